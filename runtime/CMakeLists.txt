@@ -1,0 +1,20 @@
+add_library(selene_runtime
+  src/check.cc
+  src/config.cc
+  src/fixed_rate_loop.cc
+  src/latency_histogram.cc
+  src/log.cc
+  src/loop_clock.cc
+  src/realtime.cc
+  src/runtime_params.cc
+  src/sim_time.cc
+)
+add_library(selene::runtime ALIAS selene_runtime)
+target_include_directories(selene_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# fmt appears in public headers (check.h, log.h); yaml-cpp and spdlog do not.
+target_link_libraries(selene_runtime
+  PUBLIC fmt::fmt Threads::Threads
+  PRIVATE yaml-cpp spdlog::spdlog selene_warnings)
+# yaml-cpp 0.7's node/impl.h trips GCC 12's -Wdangling-pointer on code that
+# is correct (a known false positive in that header).
+set_source_files_properties(src/config.cc PROPERTIES COMPILE_OPTIONS -Wno-dangling-pointer)

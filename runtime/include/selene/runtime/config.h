@@ -1,0 +1,100 @@
+// Scenario configuration: one schema, YAML files, command-line overrides.
+//
+// A Schema lists every key (dotted path, e.g. "time.step_s") with its type,
+// default, unit, range and a line of help. Each module adds its own keys;
+// the executable composes them. LoadConfig reads a YAML file (nested maps or
+// dotted keys), applies "key=value" overrides, and checks everything against
+// the schema. Every error is a selene::Error whose message names the file,
+// the line and column, the key and what was expected; an unknown key comes
+// with a "did you mean" suggestion.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <string>
+#include <string_view>
+#include <variant>
+#include <vector>
+
+namespace selene {
+
+enum class FieldType { kBool, kInt, kDouble, kString, kEnum, kUtcTime };
+
+using ConfigValue = std::variant<bool, int64_t, double, std::string>;
+
+struct Field {
+  std::string key;
+  FieldType type = FieldType::kDouble;
+  ConfigValue default_value;
+  double min = -std::numeric_limits<double>::infinity();  // inclusive
+  double max = std::numeric_limits<double>::infinity();   // inclusive
+  std::vector<std::string> choices;  // kEnum
+  std::string unit;                  // shown in messages and the schema dump
+  std::string help;
+};
+
+class Schema {
+ public:
+  Schema& AddBool(std::string key, bool def, std::string help);
+  Schema& AddInt(std::string key, int64_t def, int64_t min, int64_t max, std::string unit, std::string help);
+  Schema& AddDouble(std::string key, double def, double min, double max, std::string unit, std::string help);
+  Schema& AddString(std::string key, std::string def, std::string help);
+  Schema& AddEnum(std::string key, std::string def, std::vector<std::string> choices, std::string help);
+  // A UTC instant written in ISO 8601; stored as text, read with GetUtcTaiNs.
+  Schema& AddUtcTime(std::string key, std::string def, std::string help);
+
+  const Field* Find(std::string_view key) const;
+  // True when some key starts with "prefix.".
+  bool IsSection(std::string_view prefix) const;
+  const std::vector<Field>& fields() const { return fields_; }
+  // The closest key to a misspelt one, or "" when nothing is close.
+  std::string Suggest(std::string_view key) const;
+  // The keys directly under a section, for messages ("time" -> step_s, ...).
+  std::vector<std::string> KeysUnder(std::string_view prefix) const;
+
+ private:
+  Schema& Add(Field field);
+  std::vector<Field> fields_;
+};
+
+// Validated values for every key of a schema.
+class Config {
+ public:
+  bool GetBool(std::string_view key) const;
+  int64_t GetInt(std::string_view key) const;
+  double GetDouble(std::string_view key) const;
+  const std::string& GetString(std::string_view key) const;  // kString and kEnum
+  int64_t GetUtcTaiNs(std::string_view key) const;
+  // Where the value came from: "default", "FILE:LINE" or "--set".
+  const std::string& Origin(std::string_view key) const;
+  const std::string& source() const { return source_; }
+  const Schema& schema() const { return *schema_; }
+
+ private:
+  friend class ConfigLoader;
+  struct Entry {
+    ConfigValue value;
+    std::string origin;
+  };
+  const Entry& At(std::string_view key, FieldType type) const;
+  const Schema* schema_ = nullptr;
+  std::string source_;
+  std::map<std::string, Entry, std::less<>> entries_;
+};
+
+// Reads and validates a scenario file. The schema must outlive the Config.
+Config LoadConfig(const Schema& schema, const std::filesystem::path& file,
+                  const std::vector<std::string>& overrides = {});
+// Same, from text; source_name stands for the file in messages.
+Config LoadConfigFromString(const Schema& schema, std::string_view yaml, const std::string& source_name,
+                            const std::vector<std::string>& overrides = {});
+
+// Edit distance (Levenshtein), for suggestions.
+size_t EditDistance(std::string_view a, std::string_view b);
+
+// A human-readable listing of the schema: key, type, default, unit, range.
+std::string DescribeSchema(const Schema& schema);
+
+}  // namespace selene

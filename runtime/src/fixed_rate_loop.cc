@@ -1,0 +1,36 @@
+#include "selene/runtime/fixed_rate_loop.h"
+
+#include <cmath>
+
+#include "selene/runtime/check.h"
+
+namespace selene {
+
+FixedRateLoop::FixedRateLoop(const LoopConfig& config, LoopClock* clock) : config_(config), clock_(clock) {
+  SELENE_DEMAND(clock != nullptr);
+  SELENE_THROW_UNLESS(config.period_ns > 0, "loop period must be positive, got {} ns", config.period_ns);
+  SELENE_THROW_UNLESS(std::isfinite(config.real_time_factor) && config.real_time_factor > 0.0,
+                      "real-time factor must be positive, got {}", config.real_time_factor);
+  wall_period_ns_ = std::max<int64_t>(
+      1, std::llround(static_cast<double>(config.period_ns) / config.real_time_factor));
+}
+
+void FixedRateLoop::AfterStep(int64_t tick, int64_t end_ns) {
+  ++stats_.ticks;
+  if (config_.mode != LoopMode::kRealTime) return;
+  next_deadline_ns_ += wall_period_ns_;
+  if (end_ns <= next_deadline_ns_) return;
+  // Overrun: every deadline that has already passed is skipped, so the next
+  // tick is due at the first deadline still in the future.
+  const int64_t late = end_ns - next_deadline_ns_;
+  const int64_t skipped = late / wall_period_ns_ + 1;
+  next_deadline_ns_ += skipped * wall_period_ns_;
+  stats_.missed_cycles += skipped;
+  ++stats_.overruns;
+  SELENE_LOG_THROTTLED(log::Level::kWarn, 1.0,
+                       "loop overrun at tick {}: step ended {:.1f} us past its deadline, {} cycle(s) skipped "
+                       "({} missed so far)",
+                       tick, static_cast<double>(late) * 1e-3, skipped, stats_.missed_cycles);
+}
+
+}  // namespace selene

@@ -1,0 +1,51 @@
+#include "selene/runtime/latency_histogram.h"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+
+namespace selene {
+
+int LatencyHistogram::BucketOf(int64_t v) {
+  if (v < kLinear) return static_cast<int>(v);
+  const int msb = 63 - std::countl_zero(static_cast<uint64_t>(v));
+  const int shift = msb - kSubBits;              // >= 1
+  const int top = static_cast<int>(v >> shift);  // in [kSub, 2 kSub)
+  return std::min(kLinear + (shift - 1) * kSub + (top - kSub), kBuckets - 1);
+}
+
+int64_t LatencyHistogram::BucketLow(int b) {
+  if (b < kLinear) return b;
+  const int shift = (b - kLinear) / kSub + 1;
+  const int64_t top = kSub + (b - kLinear) % kSub;
+  return top << shift;
+}
+
+int64_t LatencyHistogram::BucketHigh(int b) {
+  if (b < kLinear) return b;
+  const int shift = (b - kLinear) / kSub + 1;
+  return BucketLow(b) + (int64_t{1} << shift) - 1;
+}
+
+void LatencyHistogram::Record(int64_t v) {
+  v = std::max<int64_t>(v, 0);
+  ++buckets_[BucketOf(v)];
+  ++count_;
+  sum_ += v;
+  min_ = std::min(min_, v);
+  max_ = std::max(max_, v);
+}
+
+int64_t LatencyHistogram::Quantile(double q) const {
+  if (count_ == 0) return 0;
+  q = std::clamp(q, 0.0, 1.0);
+  const auto rank = std::max<int64_t>(1, static_cast<int64_t>(std::ceil(q * static_cast<double>(count_))));
+  int64_t seen = 0;
+  for (int b = 0; b < kBuckets; ++b) {
+    seen += static_cast<int64_t>(buckets_[b]);
+    if (seen >= rank) return std::min(BucketHigh(b), max_);
+  }
+  return max_;
+}
+
+}  // namespace selene

@@ -1,0 +1,137 @@
+// The `selene` command line, run as a user runs it.
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+Result Selene(const std::string& args) {
+  const std::string cmd = std::string(SELENE_BINARY) + " " + args + " 2>&1";
+  Result r;
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) return r;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) r.output.append(buf, n);
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+fs::path TempDir(const std::string& name) {
+  const fs::path d = fs::path(::testing::TempDir()) / ("selene_cli_" + name);
+  fs::remove_all(d);
+  return d;
+}
+
+nlohmann::json ReadJson(const fs::path& p) {
+  std::ifstream in(p);
+  return nlohmann::json::parse(in);
+}
+
+const std::string kDefault = std::string(SELENE_SOURCE_DIR) + "/tools/scenarios/default.yaml";
+
+TEST(Cli, VersionAndHelp) {
+  const Result v = Selene("--version");
+  EXPECT_EQ(v.code, 0);
+  EXPECT_EQ(v.output.rfind("selene 0.", 0), 0u) << v.output;
+  const Result h = Selene("--help");
+  EXPECT_EQ(h.code, 0);
+  for (const char* word : {"run", "bench", "scenario"}) EXPECT_NE(h.output.find(word), std::string::npos);
+}
+
+TEST(Cli, BatchRunWritesTheReport) {
+  const fs::path out = TempDir("batch");
+  const Result r = Selene("run " + kDefault + " --batch --duration 2.5 --seed 7 --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = ReadJson(out / "report.json");
+  EXPECT_EQ(j["schema_version"], 1);
+  EXPECT_EQ(j["scenario"], "default");
+  EXPECT_EQ(j["mode"], "batch");
+  EXPECT_EQ(j["seed"], 7);
+  EXPECT_EQ(j["ticks"], 250);
+  EXPECT_DOUBLE_EQ(j["sim_time_s"].get<double>(), 2.5);
+  EXPECT_EQ(j["deadline_misses"], 0);
+  EXPECT_EQ(j["epoch_utc"], "2026-01-01T00:00:00.000Z");
+  EXPECT_EQ(j["end_utc"], "2026-01-01T00:00:02.500Z");
+  EXPECT_FALSE(j["interrupted"].get<bool>());
+  EXPECT_GT(j["wall_time_s"].get<double>(), 0.0);
+  EXPECT_GT(j["real_time_factor"].get<double>(), 0.0);
+  EXPECT_EQ(j["step_time_us"]["count"], 250);
+  // Nothing is made up for models that do not exist yet.
+  for (const char* absent : {"distance_m", "energy_consumed_Wh", "battery_soc_final", "waypoints_reached"})
+    EXPECT_FALSE(j.contains(absent)) << absent;
+}
+
+TEST(Cli, RealTimeRunReportsJitter) {
+  const fs::path out = TempDir("realtime");
+  const Result r = Selene("run " + kDefault + " --realtime --duration 0.4 --set loop.real_time_factor=4 --out " +
+                          out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = ReadJson(out / "report.json");
+  EXPECT_EQ(j["mode"], "realtime");
+  EXPECT_EQ(j["ticks"], 40);
+  for (const char* k : {"p50", "p99", "max"}) EXPECT_TRUE(j["loop_jitter_us"][k].is_number()) << k;
+  EXPECT_EQ(j["loop_jitter_us"]["count"], 40);
+  EXPECT_DOUBLE_EQ(j["real_time_factor_requested"].get<double>(), 4.0);
+}
+
+TEST(Cli, BadInputExitsNonZeroWithOneClearMessage) {
+  const Result missing = Selene("run /no/such/scenario.yaml --batch");
+  EXPECT_EQ(missing.code, 1);
+  EXPECT_EQ(missing.output, "selene: error: /no/such/scenario.yaml: scenario file not found\n");
+  const Result unknown = Selene("run " + kDefault + " --batch --set time.stepp=0.1");
+  EXPECT_EQ(unknown.code, 1);
+  EXPECT_EQ(unknown.output, "selene: error: --set: unknown key 'time.stepp'; did you mean 'time.step_s'?\n");
+  const Result negative = Selene("run " + kDefault + " --batch --duration -3");
+  EXPECT_EQ(negative.code, 1);
+  EXPECT_NE(negative.output.find("time.duration_s"), std::string::npos) << negative.output;
+  const Result bad_out = Selene("run " + kDefault + " --batch --duration 0.1 --out /proc/selene-cannot-write");
+  EXPECT_EQ(bad_out.code, 1);
+  EXPECT_NE(bad_out.output.find("--out /proc/selene-cannot-write"), std::string::npos) << bad_out.output;
+}
+
+TEST(Cli, ScenarioSchemaAndCheck) {
+  const Result s = Selene("scenario schema");
+  EXPECT_EQ(s.code, 0);
+  EXPECT_NE(s.output.find("time.step_s"), std::string::npos);
+  const Result c = Selene("scenario check " + kDefault);
+  EXPECT_EQ(c.code, 0) << c.output;
+  const Result bad = Selene("scenario check " + kDefault + " --set loop.mode=fast");
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.output.find("expected one of realtime, batch, got 'fast'"), std::string::npos) << bad.output;
+}
+
+TEST(Cli, EveryShippedScenarioIsValid) {
+  for (const auto& e : fs::directory_iterator(std::string(SELENE_SOURCE_DIR) + "/tools/scenarios")) {
+    if (e.path().extension() != ".yaml") continue;
+    const Result c = Selene("scenario check " + e.path().string());
+    EXPECT_EQ(c.code, 0) << e.path() << ": " << c.output;
+  }
+}
+
+TEST(Cli, BenchLoopPrintsFigures) {
+  const Result b = Selene("bench loop --rate 1000 --duration 0.2 --json");
+  ASSERT_EQ(b.code, 0) << b.output;
+  const auto j = nlohmann::json::parse(b.output);
+  EXPECT_EQ(j["ticks"], 200);
+  for (const char* k : {"p50", "p99", "p999", "max"}) EXPECT_TRUE(j["jitter_us"][k].is_number()) << k;
+  const Result bad = Selene("bench loop --rate 0");
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.output.find("--rate"), std::string::npos);
+}
+
+}  // namespace

@@ -1,0 +1,16 @@
+
+# The command line as a library, so that tests can call the commands too.
+add_library(selene_cli STATIC
+  cli/bench_command.cc
+  cli/loop_summary.cc
+  cli/run_command.cc
+  cli/scenario_schema.cc
+)
+target_include_directories(selene_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(selene_cli
+  PUBLIC selene::runtime nlohmann_json::nlohmann_json
+  PRIVATE selene_warnings)
+
+add_executable(selene selene_main.cc)
+target_link_libraries(selene PRIVATE selene_cli CLI11::CLI11 selene_warnings)
+target_compile_definitions(selene PRIVATE SELENE_VERSION="${PROJECT_VERSION}")

@@ -1,0 +1,25 @@
+// `selene bench loop`: runs the fixed-rate loop on the wall clock with a
+// step of a given busy time and prints wake-up jitter, step time and misses.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "selene/runtime/realtime.h"
+
+namespace selene::cli {
+
+struct BenchLoopOptions {
+  double rate_hz = 1000.0;
+  double duration_s = 10.0;
+  double spin_us = 150.0;
+  double work_us = 0.0;  // busy time inside each step
+  RealtimeSettings realtime;
+};
+
+// Runs the benchmark and returns its figures (jitter and step time in us).
+nlohmann::json BenchLoop(const BenchLoopOptions& options);
+
+}  // namespace selene::cli

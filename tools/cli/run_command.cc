@@ -1,0 +1,142 @@
+#include "cli/run_command.h"
+
+#include <chrono>
+#include <fstream>
+#include <thread>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "cli/loop_summary.h"
+#include "cli/scenario_schema.h"
+#include "selene/runtime/check.h"
+#include "selene/runtime/fixed_rate_loop.h"
+#include "selene/runtime/handoff.h"
+#include "selene/runtime/log.h"
+#include "selene/runtime/runtime_params.h"
+#include "selene/runtime/sim_time.h"
+
+namespace selene::cli {
+namespace {
+
+constexpr int kReportSchemaVersion = 1;
+
+// What the loop publishes each tick for other threads.
+struct Snapshot {
+  int64_t tick = -1;
+  int64_t missed_cycles = 0;
+};
+
+void PrepareOutDir(const std::filesystem::path& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  SELENE_THROW_UNLESS(!ec && std::filesystem::is_directory(dir), "--out {}: cannot create the output directory ({})",
+                      dir.string(), ec ? ec.message() : "not a directory");
+}
+
+void WriteJsonAtomically(const std::filesystem::path& path, const nlohmann::json& j) {
+  const auto tmp = std::filesystem::path(path.string() + ".tmp");
+  {
+    std::ofstream out(tmp);
+    SELENE_THROW_UNLESS(static_cast<bool>(out), "{}: cannot write", tmp.string());
+    out << j.dump(2) << "\n";
+    SELENE_THROW_UNLESS(static_cast<bool>(out), "{}: write failed", tmp.string());
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+}  // namespace
+
+std::vector<std::string> EffectiveOverrides(const RunOptions& o) {
+  std::vector<std::string> out = o.overrides;
+  if (o.batch) out.push_back(*o.batch ? "loop.mode=batch" : "loop.mode=realtime");
+  if (o.duration_s) out.push_back(fmt::format("time.duration_s={}", *o.duration_s));
+  if (o.seed) out.push_back(fmt::format("seed={}", *o.seed));
+  return out;
+}
+
+int RunScenario(const RunOptions& options) {
+  // load and check everything before the loop starts
+  const Config config = LoadConfig(ScenarioSchema(), options.scenario, EffectiveOverrides(options));
+  const RuntimeParams rp = RuntimeParamsFromConfig(config);
+  log::SetLevel(rp.log_level);
+  PrepareOutDir(options.out_dir);
+
+  const SimClock sim_clock(rp.step_ns, rp.epoch_tai_ns);
+  const int64_t total_ticks = sim_clock.TicksIn(rp.duration_s);
+  const bool realtime = rp.mode == LoopMode::kRealTime;
+  log::Info("scenario '{}' from {}: {} ticks of {} ms, {} mode{}, epoch {}", rp.name, config.source(), total_ticks,
+            static_cast<double>(rp.step_ns) * 1e-6, realtime ? "realtime" : "batch",
+            realtime && rp.real_time_factor != 1.0 ? fmt::format(" at {}x", rp.real_time_factor) : "",
+            sim_clock.UtcIso8601(0));
+
+  MonotonicClock wall_clock(realtime ? rp.spin_ns : 0);
+  FixedRateLoop loop({.period_ns = rp.step_ns, .mode = rp.mode, .real_time_factor = rp.real_time_factor},
+                     &wall_clock);
+  TryLockBox<Snapshot> published;
+  std::atomic<bool> finished{false};
+  RealtimeOutcome rt_outcome;
+  const std::atomic<bool>* stop = options.stop;
+
+  // The sim thread: latch (nothing to latch until io lands), advance, publish.
+  std::thread sim([&] {
+    rt_outcome = ApplyRealtimeSettings(rp.realtime);
+    loop.Run(0, total_ticks, [&](int64_t tick) {
+      // publish: never blocks; a reader holding the box just misses one tick
+      published.TrySet({tick, loop.stats().missed_cycles});
+    }, stop);
+    finished.store(true, std::memory_order_release);
+  });
+
+  // Status lines from this thread, from the published snapshot only.
+  const auto period = std::chrono::duration<double>(rp.status_period_s);
+  auto next_status = std::chrono::steady_clock::now() + period;
+  while (!finished.load(std::memory_order_acquire)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (realtime && rp.status_period_s > 0 && std::chrono::steady_clock::now() >= next_status) {
+      next_status += std::chrono::duration_cast<std::chrono::steady_clock::duration>(period);
+      const Snapshot s = published.Get();
+      if (s.tick >= 0) {
+        log::Info("t = {:.2f} s ({})  missed cycles {}", sim_clock.ElapsedS(s.tick + 1), sim_clock.UtcIso8601(s.tick + 1),
+                  s.missed_cycles);
+      }
+    }
+  }
+  sim.join();
+
+  const LoopStats& st = loop.stats();
+  const double sim_time_s = sim_clock.ElapsedS(st.ticks);
+  const double wall_time_s = static_cast<double>(st.wall_ns()) * 1e-9;
+  const bool interrupted = st.ticks < total_ticks;
+  nlohmann::json report = {
+      {"schema_version", kReportSchemaVersion},
+      {"scenario", rp.name},
+      {"scenario_file", config.source()},
+      {"seed", rp.seed},
+      {"mode", realtime ? "realtime" : "batch"},
+      {"real_time_factor_requested", realtime ? nlohmann::json(rp.real_time_factor) : nlohmann::json(nullptr)},
+      {"epoch_utc", sim_clock.UtcIso8601(0)},
+      {"end_utc", sim_clock.UtcIso8601(st.ticks)},
+      {"step_s", sim_clock.dt_s()},
+      {"ticks", st.ticks},
+      {"interrupted", interrupted},
+      {"sim_time_s", sim_time_s},
+      {"wall_time_s", wall_time_s},
+      {"real_time_factor", wall_time_s > 0 ? nlohmann::json(sim_time_s / wall_time_s) : nlohmann::json(nullptr)},
+      {"deadline_misses", st.missed_cycles},
+      {"overruns", st.overruns},
+      {"loop_jitter_us", realtime ? HistogramJsonUs(st.lateness_ns) : nlohmann::json(nullptr)},
+      {"step_time_us", HistogramJsonUs(st.step_ns)},
+      {"realtime", {{"fifo", rt_outcome.fifo}, {"pinned", rt_outcome.pinned},
+                    {"memory_locked", rt_outcome.memory_locked}, {"warnings", rt_outcome.warnings}}},
+  };
+  // Fields of models that have not landed yet (distance, energy, battery,
+  // waypoints) are absent rather than zero.
+  const auto report_path = options.out_dir / "report.json";
+  WriteJsonAtomically(report_path, report);
+  log::Info("done: {:.2f} s simulated in {:.2f} s wall (x{:.2f}), {} deadline misses; report {}", sim_time_s,
+            wall_time_s, wall_time_s > 0 ? sim_time_s / wall_time_s : 0.0, st.missed_cycles, report_path.string());
+  return interrupted ? 130 : 0;
+}
+
+}  // namespace selene::cli

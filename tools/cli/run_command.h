@@ -1,0 +1,31 @@
+// `selene run SCENARIO ...`: loads a scenario, runs the fixed-rate loop with
+// the models the scenario configures, and writes OUT/report.json.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace selene::cli {
+
+struct RunOptions {
+  std::filesystem::path scenario;
+  std::optional<bool> batch;           // --batch / --realtime; unset: the scenario's loop.mode
+  std::optional<double> duration_s;    // --duration
+  std::optional<int64_t> seed;         // --seed
+  std::vector<std::string> overrides;  // --set key=value, in order
+  std::filesystem::path out_dir = "selene-out";
+  const std::atomic<bool>* stop = nullptr;  // set by SIGINT/SIGTERM
+};
+
+// Returns the process exit code (0, or 130 when stopped early). Throws
+// selene::Error on bad input, before anything runs.
+int RunScenario(const RunOptions& options);
+
+// The overrides a RunOptions stands for: --set ones first, then the flags.
+std::vector<std::string> EffectiveOverrides(const RunOptions& options);
+
+}  // namespace selene::cli
