@@ -53,6 +53,7 @@ int main(int argc, char** argv) {
   bench_loop->add_option("--rate", bench.rate_hz, "loop rate in Hz")->capture_default_str();
   bench_loop->add_option("--duration", bench.duration_s, "seconds to run")->capture_default_str();
   bench_loop->add_option("--spin-us", bench.spin_us, "busy-wait before each deadline (us)")->capture_default_str();
+  bench_loop->add_option("--nap-us", bench.nap_us, "longest single sleep (us, 0: one per cycle)")->capture_default_str();
   bench_loop->add_option("--work-us", bench.work_us, "busy work inside each step (us)")->capture_default_str();
   bench_loop->add_option("--priority", bench.realtime.fifo_priority, "SCHED_FIFO priority (0: none)");
   bench_loop->add_option("--cpu", bench.realtime.cpu, "pin to this CPU (-1: none)");

@@ -1,5 +1,6 @@
 #include "selene/runtime/loop_clock.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <ctime>
 
@@ -23,8 +24,9 @@ void MonotonicClock::SleepUntilNs(int64_t deadline_ns) {
   // Sleep on an absolute deadline so that time spent in the step and in
   // wake-up latency never accumulates as drift.
   const int64_t sleep_until = deadline_ns - spin_ns_;
-  if (sleep_until > NowNs()) {
-    const timespec ts = ToTimespec(sleep_until);
+  for (int64_t now = NowNs(); now < sleep_until; now = NowNs()) {
+    const int64_t wake = max_sleep_ns_ > 0 ? std::min(sleep_until, now + max_sleep_ns_) : sleep_until;
+    const timespec ts = ToTimespec(wake);
     while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
     }
   }

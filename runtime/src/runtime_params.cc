@@ -20,6 +20,9 @@ void AddRuntimeSchema(Schema* s) {
                "simulated seconds per wall second in realtime mode (1 = real time)");
   s->AddDouble("loop.spin_us", 150.0, 0.0, 5000.0, "us",
                "busy-wait this long before each deadline instead of sleeping");
+  s->AddDouble("loop.nap_us", 0.0, 0.0, 1e6, "us",
+               "longest single sleep while waiting (0: one sleep per cycle); short naps keep a virtual "
+               "CPU from being descheduled");
   s->AddInt("loop.rt_priority", 0, 0, 99, "", "SCHED_FIFO priority of the loop thread (0: do not ask)");
   s->AddInt("loop.cpu", -1, -1, 1023, "", "pin the loop thread to this CPU (-1: do not pin)");
   s->AddBool("loop.lock_memory", false, "mlockall the process before the loop starts");
@@ -44,6 +47,7 @@ RuntimeParams RuntimeParamsFromConfig(const Config& c) {
   p.mode = c.GetString("loop.mode") == "batch" ? LoopMode::kBatch : LoopMode::kRealTime;
   p.real_time_factor = c.GetDouble("loop.real_time_factor");
   p.spin_ns = std::llround(c.GetDouble("loop.spin_us") * 1e3);
+  p.nap_ns = std::llround(c.GetDouble("loop.nap_us") * 1e3);
   p.realtime.fifo_priority = static_cast<int>(c.GetInt("loop.rt_priority"));
   p.realtime.cpu = static_cast<int>(c.GetInt("loop.cpu"));
   p.realtime.lock_memory = c.GetBool("loop.lock_memory");

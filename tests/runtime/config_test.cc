@@ -130,8 +130,8 @@ TEST_F(ConfigTest, SetOverridesAnyKeyAndIsValidatedTheSameWay) {
   EXPECT_EQ(ErrorOf(p, {"time.step_s=2"}),
             "--set key 'time.step_s': value 2 is out of range: expected 1e-05 <= time.step_s <= 1 s");
   EXPECT_EQ(ErrorOf(p, {"loop=1"}),
-            "--set loop: 'loop' is a section; set one of its keys (mode, real_time_factor, spin_us, rt_priority, "
-            "cpu, lock_memory)");
+            "--set loop: 'loop' is a section; set one of its keys (mode, real_time_factor, spin_us, nap_us, "
+            "rt_priority, cpu, lock_memory)");
 }
 
 TEST(Schema, SuggestAndEditDistance) {

@@ -25,7 +25,7 @@ TEST(RuntimeParams, ReadsEveryKey) {
   AddRuntimeSchema(&s);
   const RuntimeParams p = RuntimeParamsFromConfig(LoadConfigFromString(s,
       "name: n\nseed: 9\ntime: {epoch_utc: '2030-06-01T12:00:00Z', step_s: 0.001, duration_s: 3}\n"
-      "loop: {mode: batch, real_time_factor: 4, spin_us: 0, rt_priority: 80, cpu: 1, lock_memory: true}\n"
+      "loop: {mode: batch, real_time_factor: 4, spin_us: 0, nap_us: 200, rt_priority: 80, cpu: 1, lock_memory: true}\n"
       "log: {level: warn, status_period_s: 0}\n",
       "x.yaml"));
   EXPECT_EQ(p.name, "n");
@@ -36,6 +36,7 @@ TEST(RuntimeParams, ReadsEveryKey) {
   EXPECT_EQ(p.mode, LoopMode::kBatch);
   EXPECT_DOUBLE_EQ(p.real_time_factor, 4.0);
   EXPECT_EQ(p.spin_ns, 0);
+  EXPECT_EQ(p.nap_ns, 200'000);
   EXPECT_EQ(p.realtime.fifo_priority, 80);
   EXPECT_EQ(p.realtime.cpu, 1);
   EXPECT_TRUE(p.realtime.lock_memory);

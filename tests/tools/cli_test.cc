@@ -15,11 +15,12 @@ namespace fs = std::filesystem;
 
 struct Result {
   int code = -1;
-  std::string output;  // stdout and stderr together
+  std::string output;
 };
 
-Result Selene(const std::string& args) {
-  const std::string cmd = std::string(SELENE_BINARY) + " " + args + " 2>&1";
+// stdout and stderr together, or stdout alone (stderr carries the log).
+Result Selene(const std::string& args, bool stdout_only = false) {
+  const std::string cmd = std::string(SELENE_BINARY) + " " + args + (stdout_only ? " 2>/dev/null" : " 2>&1");
   Result r;
   FILE* pipe = popen(cmd.c_str(), "r");
   if (!pipe) return r;
@@ -124,7 +125,7 @@ TEST(Cli, EveryShippedScenarioIsValid) {
 }
 
 TEST(Cli, BenchLoopPrintsFigures) {
-  const Result b = Selene("bench loop --rate 1000 --duration 0.2 --json");
+  const Result b = Selene("bench loop --rate 1000 --duration 0.2 --json", /*stdout_only=*/true);
   ASSERT_EQ(b.code, 0) << b.output;
   const auto j = nlohmann::json::parse(b.output);
   EXPECT_EQ(j["ticks"], 200);

@@ -15,6 +15,7 @@ struct BenchLoopOptions {
   double rate_hz = 1000.0;
   double duration_s = 10.0;
   double spin_us = 150.0;
+  double nap_us = 0.0;   // longest single sleep (0: one sleep per cycle)
   double work_us = 0.0;  // busy time inside each step
   RealtimeSettings realtime;
 };

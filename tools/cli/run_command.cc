@@ -70,7 +70,7 @@ int RunScenario(const RunOptions& options) {
             realtime && rp.real_time_factor != 1.0 ? fmt::format(" at {}x", rp.real_time_factor) : "",
             sim_clock.UtcIso8601(0));
 
-  MonotonicClock wall_clock(realtime ? rp.spin_ns : 0);
+  MonotonicClock wall_clock(realtime ? rp.spin_ns : 0, rp.nap_ns);
   FixedRateLoop loop({.period_ns = rp.step_ns, .mode = rp.mode, .real_time_factor = rp.real_time_factor},
                      &wall_clock);
   TryLockBox<Snapshot> published;

@@ -17,15 +17,21 @@ class LoopClock {
 
 // CLOCK_MONOTONIC with clock_nanosleep(TIMER_ABSTIME). With spin_ns > 0 it
 // sleeps until spin_ns before the deadline and busy-waits the rest, which
-// trades one core's idle time for lower wake-up jitter.
+// trades one core's idle time for lower wake-up jitter. With
+// max_sleep_ns > 0 it sleeps in naps of at most that length: on a virtual
+// machine a long sleep lets the hypervisor deschedule the virtual CPU, and
+// waking it can take milliseconds, while short naps stay within the
+// host's halt-polling window.
 class MonotonicClock final : public LoopClock {
  public:
-  explicit MonotonicClock(int64_t spin_ns = 0) : spin_ns_(spin_ns) {}
+  explicit MonotonicClock(int64_t spin_ns = 0, int64_t max_sleep_ns = 0)
+      : spin_ns_(spin_ns), max_sleep_ns_(max_sleep_ns) {}
   int64_t NowNs() override;
   void SleepUntilNs(int64_t deadline_ns) override;
 
  private:
   int64_t spin_ns_;
+  int64_t max_sleep_ns_;
 };
 
 // A clock for tests and replays: time moves only when told to. Sleeping

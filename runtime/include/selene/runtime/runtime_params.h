@@ -2,7 +2,7 @@
 // logging. Keys (see `selene scenario schema` for defaults and ranges):
 //   name, description, seed
 //   time.epoch_utc, time.step_s, time.duration_s
-//   loop.mode, loop.real_time_factor, loop.spin_us, loop.rt_priority,
+//   loop.mode, loop.real_time_factor, loop.spin_us, loop.nap_us, loop.rt_priority,
 //   loop.cpu, loop.lock_memory
 //   log.level, log.status_period_s
 #pragma once
@@ -27,6 +27,7 @@ struct RuntimeParams {
   LoopMode mode = LoopMode::kRealTime;
   double real_time_factor = 1.0;
   int64_t spin_ns = 0;
+  int64_t nap_ns = 0;
   RealtimeSettings realtime;
   log::Level log_level = log::Level::kInfo;
   double status_period_s = 1.0;  // 0: no status lines
