@@ -13,6 +13,7 @@ cases=(
   "default (sleep, spin 150 us)|--spin-us 150"
   "SCHED_FIFO 80, spin 150 us|--spin-us 150 --priority 80"
   "SCHED_FIFO 80, spin 150 us, naps 200 us|--spin-us 150 --priority 80 --nap-us 200"
+  "SCHED_FIFO 80, spin 900 us|--spin-us 900 --priority 80"
 )
 printf '%-8s %-42s %9s %9s %9s %9s %7s\n' load case p50_us p99_us p999_us max_us misses
 for load in idle loaded; do
