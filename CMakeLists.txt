@@ -37,6 +37,7 @@ find_package(spdlog REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
 # Modules, left to right in ARCHITECTURE.md's picture. A module folder joins
 # the build once it holds code.

@@ -32,3 +32,9 @@ selene_add_test(tools_test
   LIBS selene_cli nlohmann_json::nlohmann_json)
 add_dependencies(tools_test selene)
 target_compile_definitions(tools_test PRIVATE SELENE_BINARY="$<TARGET_FILE:selene>")
+
+selene_add_test(terrain_test
+  SOURCES
+    terrain/dem_test.cc
+    terrain/tile_cache_test.cc
+  LIBS selene::terrain)

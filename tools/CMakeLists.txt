@@ -5,10 +5,11 @@ add_library(selene_cli STATIC
   cli/loop_summary.cc
   cli/run_command.cc
   cli/scenario_schema.cc
+  cli/terrain_command.cc
 )
 target_include_directories(selene_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(selene_cli
-  PUBLIC selene::runtime nlohmann_json::nlohmann_json
+  PUBLIC selene::runtime selene::terrain nlohmann_json::nlohmann_json
   PRIVATE selene_warnings)
 
 add_executable(selene selene_main.cc)

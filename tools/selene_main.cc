@@ -2,6 +2,7 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <sstream>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -9,6 +10,7 @@
 #include "cli/bench_command.h"
 #include "cli/run_command.h"
 #include "cli/scenario_schema.h"
+#include "cli/terrain_command.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/config.h"
 #include "selene/runtime/log.h"
@@ -70,6 +72,38 @@ int main(int argc, char** argv) {
   check_cmd->add_option("scenario", check_file, "scenario file (YAML)")->required();
   check_cmd->add_option("--set", check_sets, "override a scenario key: --set key=value");
 
+  // terrain
+  auto* terrain_cmd = app.add_subcommand("terrain", "DEM import, terrain caches and maps");
+  terrain_cmd->require_subcommand(1);
+  cli::TerrainImportOptions import;
+  std::string center;
+  double half_extent = 0, spacing = 0;
+  auto* import_cmd = terrain_cmd->add_subcommand("import", "convert a DEM (any GDAL format) into a tiled cache");
+  import_cmd->add_option("input", import.input, "DEM file")->required();
+  import_cmd->add_option("--out", import.out, "cache directory to write")->required();
+  import_cmd->add_option("--center", center, "LAT,LON of the local frame (geographic DEMs)");
+  import_cmd->add_option("--half-extent", half_extent, "half-width in m of the area to cut out (geographic DEMs)");
+  import_cmd->add_option("--spacing", spacing, "post spacing in m of a reprojected DEM");
+  import_cmd->add_flag("--fill-nodata", import.read.fill_nodata, "fill holes (marked as filled)");
+  import_cmd->add_option("--tile-size", import.tile_size, "cells per tile side")->capture_default_str();
+  std::string info_path;
+  auto* info_cmd = terrain_cmd->add_subcommand("info", "describe a cache directory or a DEM file (JSON)");
+  info_cmd->add_option("path", info_path, "cache directory or DEM file")->required();
+  std::string map_cache, map_png;
+  double max_slope = 45, sun_az = 315, sun_el = 30;
+  int map_level = -1;
+  auto* slope_cmd = terrain_cmd->add_subcommand("slope", "slope map PNG with a legend in degrees");
+  slope_cmd->add_option("cache", map_cache, "cache directory")->required();
+  slope_cmd->add_option("--png", map_png, "PNG file to write")->required();
+  slope_cmd->add_option("--max-deg", max_slope, "slope at the top of the colour scale")->capture_default_str();
+  slope_cmd->add_option("--level", map_level, "pyramid level (default: the finest up to 4096 px)");
+  auto* relief_cmd = terrain_cmd->add_subcommand("relief", "shaded-relief PNG");
+  relief_cmd->add_option("cache", map_cache, "cache directory")->required();
+  relief_cmd->add_option("--png", map_png, "PNG file to write")->required();
+  relief_cmd->add_option("--sun-azimuth", sun_az, "deg from north, clockwise")->capture_default_str();
+  relief_cmd->add_option("--sun-elevation", sun_el, "deg above the horizon")->capture_default_str();
+  relief_cmd->add_option("--level", map_level, "pyramid level (default: the finest up to 4096 px)");
+
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -101,6 +135,34 @@ int main(int argc, char** argv) {
             jit["p99"].get<double>(), jit["p999"].get<double>(), jit["max"].get<double>(), stp["p50"].get<double>(),
             stp["p99"].get<double>(), stp["p999"].get<double>(), stp["max"].get<double>());
       }
+      return 0;
+    }
+    if (*import_cmd) {
+      if (!center.empty()) {
+        double lat = 0, lon = 0;
+        char comma = 0;
+        std::istringstream in(center);
+        SELENE_THROW_UNLESS(static_cast<bool>(in >> lat >> comma >> lon) && comma == ',',
+                            "--center '{}': expected LAT,LON in degrees", center);
+        import.read.center_lat_deg = lat;
+        import.read.center_lon_deg = lon;
+      }
+      if (import_cmd->count("--half-extent")) import.read.half_extent_m = half_extent;
+      if (import_cmd->count("--spacing")) import.read.spacing_m = spacing;
+      std::cout << cli::TerrainImport(import) << "\n";
+      return 0;
+    }
+    if (*info_cmd) {
+      std::cout << cli::TerrainInfo(info_path) << "\n";
+      return 0;
+    }
+    if (*slope_cmd) {
+      cli::TerrainSlopePng(map_cache, map_png, max_slope, map_level >= 0 ? std::optional<int>(map_level) : std::nullopt);
+      return 0;
+    }
+    if (*relief_cmd) {
+      cli::TerrainReliefPng(map_cache, map_png, sun_az, sun_el,
+                            map_level >= 0 ? std::optional<int>(map_level) : std::nullopt);
       return 0;
     }
     if (*schema_cmd) {

@@ -1,0 +1,14 @@
+find_package(GDAL REQUIRED)
+
+add_library(selene_terrain
+  src/dem.cc
+  src/terrain_maps.cc
+  src/terrain_query.cc
+  src/tile_cache.cc
+)
+add_library(selene::terrain ALIAS selene_terrain)
+target_include_directories(selene_terrain PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# Eigen appears in public headers (query results); GDAL never does.
+target_link_libraries(selene_terrain
+  PUBLIC selene::runtime Eigen3::Eigen
+  PRIVATE GDAL::GDAL nlohmann_json::nlohmann_json selene_warnings)

@@ -1,0 +1,79 @@
+// Reading digital elevation models through GDAL (GeoTIFF, PDS3/ISIS3/PDS4,
+// ASCII grids and anything else GDAL reads), into a HeightGrid in a local
+// metric frame.
+//
+// Frames. A DEM in a projected metric CRS (polar stereographic, UTM, ...)
+// keeps its own grid and frame: no resampling, x/y are the CRS's easting
+// and northing. A DEM in geographic coordinates is reprojected by GDAL/PROJ
+// (gdalwarp, bilinear) to a local frame centred on the area of interest:
+// polar stereographic with true scale at the centre latitude when
+// |lat| >= 80 deg, an oblique stereographic (local tangent plane) elsewhere,
+// on the body's own sphere. Scale and offset are applied; NoData (and any
+// GDAL mask) becomes a cleared kValid flag and stays missing. Hole filling
+// happens only when asked (fill_nodata), and filled posts carry kFilled.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "selene/terrain/height_grid.h"
+
+namespace selene::terrain {
+
+struct DemReadOptions {
+  // Geographic DEMs: centre of the local frame (default: the DEM's centre)
+  // and half-width of the area to cut out (default: the whole DEM, allowed
+  // when it spans at most 60 deg).
+  std::optional<double> center_lat_deg;
+  std::optional<double> center_lon_deg;
+  std::optional<double> half_extent_m;
+  // Post spacing of a reprojected grid (default: the source resolution at
+  // the centre).
+  std::optional<double> spacing_m;
+  // Opt-in: GDAL's inverse-distance hole filling, marked kFilled.
+  bool fill_nodata = false;
+  double fill_max_distance_posts = 100.0;
+};
+
+struct DemInfo {
+  std::string path;
+  std::string driver;
+  std::string source_crs_wkt;
+  std::string crs_wkt;       // of the grid returned
+  bool reprojected = false;
+  int source_width = 0, source_height = 0;
+  double scale = 1.0, offset = 0.0;
+  std::optional<double> nodata;
+  double valid_fraction = 0.0;  // of the source posts
+  double min_z = 0.0, max_z = 0.0;
+  double body_radius_m = 0.0;   // semi-major axis of the CRS's body
+  double center_lat_deg = 0.0, center_lon_deg = 0.0;
+  // True distances on the body between the raster's corners (the width and
+  // height of its footprint), which differ from grid distances by the
+  // projection's scale factor.
+  double ground_width_m = 0.0, ground_height_m = 0.0;
+};
+
+struct Dem {
+  HeightGrid grid;
+  DemInfo info;
+};
+
+// Throws selene::Error naming the file and the problem: missing, empty,
+// truncated or corrupt file, no georeferencing, no or unknown CRS, a DEM
+// that holds no valid post.
+Dem ReadDem(const std::filesystem::path& path, const DemReadOptions& options = {});
+
+// Reads band 1 as it is, in the DEM's own CRS units (degrees for a
+// geographic DEM), with scale, offset and mask applied. For inspection and
+// tests; the simulation uses ReadDem.
+Dem ReadDemNative(const std::filesystem::path& path);
+
+// Writes a grid as a Float32 GeoTIFF (NaN for missing posts).
+void WriteGeoTiff(const HeightGrid& grid, const std::string& crs_wkt, const std::filesystem::path& path);
+
+// Writes an 8-bit RGB image (row 0 at the top) as PNG.
+void WritePng(const std::vector<uint8_t>& rgb, int width, int height, const std::filesystem::path& path);
+
+}  // namespace selene::terrain

@@ -1,0 +1,113 @@
+// The tiled, multi-resolution on-disk terrain cache and its bounded
+// in-memory LRU.
+//
+// On disk, a cache is a directory: index.json (geometry, CRS, levels,
+// provenance) and one level_N.bin per pyramid level. Level 0 holds the
+// posts at full resolution; level n+1 has every other post of level n
+// (spacing x2), smoothed with a 3x3 tent over the valid posts; a coarse
+// post is valid only where the fine post under it is. Each level is cut into
+// tiles of T x T cells stored as (T+1) x (T+1) posts -- neighbouring tiles
+// share their border posts, so any bilinear cell lies inside one tile. A
+// tile record is (T+1)^2 float32 heights (NaN where missing) followed by
+// (T+1)^2 flag bytes (PostFlag), tiles in row-major order (tx fastest).
+//
+// In memory, TileCache reads tiles with pread into an LRU bounded by a byte
+// budget; a resident tile is never read twice, and Prefetch loads the tiles
+// around a point before they are needed. TileCache is not thread-safe: one
+// owner thread.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <list>
+#include <memory>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "selene/terrain/height_grid.h"
+
+namespace selene::terrain {
+
+struct CacheLevel {
+  GridGeometry geometry;  // posts of this level
+  int tiles_x = 0, tiles_y = 0;
+};
+
+struct CacheIndex {
+  int tile_size = 256;  // cells per tile side
+  std::vector<CacheLevel> levels;
+  std::string crs_wkt;
+  std::string source;        // what the cache was made from
+  double valid_fraction = 0;  // of level 0
+  double min_z = 0, max_z = 0;
+  bool filled = false;        // holes were filled (kFilled posts exist)
+  bool synthetic = false;     // some heights are procedural (kSynthetic)
+  double ground_width_m = 0, ground_height_m = 0;  // true size on the body, when known
+};
+
+struct Tile {
+  int level = 0, tx = 0, ty = 0;
+  int posts = 0;          // tile_size + 1
+  int i0 = 0, j0 = 0;     // level post index of the tile's post (0, 0)
+  std::vector<float> z;
+  std::vector<uint8_t> flags;
+  size_t bytes() const { return z.size() * sizeof(float) + flags.size(); }
+};
+
+// Cuts a grid into a cache at dir (created; an existing cache there is
+// replaced). Levels are added down to one tile.
+void WriteCache(const HeightGrid& grid, const CacheIndex& metadata, const std::filesystem::path& dir,
+                int tile_size = 256);
+
+// Reads index.json; throws selene::Error naming the file and the problem.
+CacheIndex ReadCacheIndex(const std::filesystem::path& dir);
+
+struct TileCacheStats {
+  int64_t hits = 0;
+  int64_t misses = 0;      // Get calls that had to read the tile
+  int64_t prefetched = 0;  // tiles read by Prefetch
+  int64_t evictions = 0;
+  int64_t resident_bytes = 0;
+  int64_t peak_resident_bytes = 0;
+};
+
+class TileCache {
+ public:
+  // Throws selene::Error if the cache is missing or inconsistent.
+  TileCache(const std::filesystem::path& dir, int64_t budget_bytes);
+  ~TileCache();
+  TileCache(const TileCache&) = delete;
+  TileCache& operator=(const TileCache&) = delete;
+
+  const CacheIndex& index() const { return index_; }
+  const TileCacheStats& stats() const { return stats_; }
+  int64_t budget_bytes() const { return budget_; }
+
+  // The tile, read from disk if not resident. Null outside the level.
+  std::shared_ptr<const Tile> Get(int level, int tx, int ty);
+  // Loads every tile of a level within radius_m of (x, y) that is not resident.
+  void Prefetch(double x, double y, double radius_m, int level = 0);
+  bool Resident(int level, int tx, int ty) const;
+
+ private:
+  struct Entry {
+    std::shared_ptr<const Tile> tile;
+    std::list<uint64_t>::iterator lru;
+  };
+  static uint64_t Key(int level, int tx, int ty) {
+    return (static_cast<uint64_t>(level) << 48) | (static_cast<uint64_t>(ty) << 24) | static_cast<uint64_t>(tx);
+  }
+  std::shared_ptr<const Tile> Load(int level, int tx, int ty);
+  void Insert(uint64_t key, std::shared_ptr<const Tile> tile);
+
+  std::filesystem::path dir_;
+  CacheIndex index_;
+  int64_t budget_;
+  std::vector<int> fds_;  // one per level
+  std::unordered_map<uint64_t, Entry> map_;
+  std::list<uint64_t> lru_;  // front: most recent
+  TileCacheStats stats_;
+};
+
+}  // namespace selene::terrain

@@ -1,0 +1,358 @@
+#include "selene/terrain/dem.h"
+
+#include <cpl_conv.h>
+#include <cpl_error.h>
+#include <gdal_alg.h>
+#include <gdal_priv.h>
+#include <gdal_utils.h>
+#include <ogr_spatialref.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <numbers>
+#include <vector>
+
+#include "selene/runtime/check.h"
+#include "gdal_support.h"
+
+namespace selene::terrain {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+struct GeoTransform {
+  double gt[6];
+};
+
+GeoTransform ReadGeoTransform(GDALDataset* ds, const std::string& path) {
+  GeoTransform g{};
+  SELENE_THROW_UNLESS(ds->GetGeoTransform(g.gt) == CE_None,
+                      "{}: the DEM has no georeferencing (no geotransform)", path);
+  SELENE_THROW_UNLESS(g.gt[2] == 0.0 && g.gt[4] == 0.0,
+                      "{}: rotated or sheared rasters are not supported (geotransform terms {} and {})", path,
+                      g.gt[2], g.gt[4]);
+  SELENE_THROW_UNLESS(g.gt[1] != 0.0 && g.gt[5] != 0.0, "{}: zero pixel size in the geotransform", path);
+  return g;
+}
+
+// Band 1 into a grid whose j grows north (GDAL's row 0 is the top row).
+// Heights get scale and offset; posts masked by GDAL (NoData, alpha,
+// per-dataset masks) or not finite are missing. xy_scale converts CRS
+// units to the grid's units.
+HeightGrid ReadBand(GDALDataset* ds, const std::string& path, double xy_scale, DemInfo* info) {
+  GDALRasterBand* band = ds->GetRasterBand(1);
+  const int w = ds->GetRasterXSize(), h = ds->GetRasterYSize();
+  SELENE_THROW_UNLESS(w >= 2 && h >= 2, "{}: a DEM needs at least 2x2 posts, this one has {}x{}", path, w, h);
+  const GeoTransform g = ReadGeoTransform(ds, path);
+
+  int has = 0;
+  info->scale = band->GetScale(&has);
+  if (!has) info->scale = 1.0;
+  info->offset = band->GetOffset(&has);
+  if (!has) info->offset = 0.0;
+  const double nodata = band->GetNoDataValue(&has);
+  info->nodata = has ? std::optional<double>(nodata) : std::nullopt;
+
+  std::vector<double> raw(static_cast<size_t>(w) * h);
+  std::vector<uint8_t> mask(static_cast<size_t>(w) * h);
+  GdalErrors errors;
+  SELENE_THROW_UNLESS(band->RasterIO(GF_Read, 0, 0, w, h, raw.data(), w, h, GDT_Float64, 0, 0) == CE_None,
+                      "{}: cannot read the heights (truncated or corrupt file?): {}", path, errors.Last());
+  SELENE_THROW_UNLESS(
+      band->GetMaskBand()->RasterIO(GF_Read, 0, 0, w, h, mask.data(), w, h, GDT_Byte, 0, 0) == CE_None,
+      "{}: cannot read the validity mask: {}", path, errors.Last());
+
+  GridGeometry geo;
+  geo.width = w;
+  geo.height = h;
+  geo.spacing_x = std::abs(g.gt[1]) * xy_scale;
+  geo.spacing_y = std::abs(g.gt[5]) * xy_scale;
+  // Posts stand at pixel centres.
+  geo.origin_x = (g.gt[1] > 0 ? g.gt[0] + 0.5 * g.gt[1] : g.gt[0] + (w - 0.5) * g.gt[1]) * xy_scale;
+  geo.origin_y = (g.gt[5] < 0 ? g.gt[3] + (h - 0.5) * g.gt[5] : g.gt[3] + 0.5 * g.gt[5]) * xy_scale;
+  HeightGrid grid(geo);
+
+  size_t valid = 0;
+  double zmin = INFINITY, zmax = -INFINITY;
+  for (int row = 0; row < h; ++row) {
+    const int j = g.gt[5] < 0 ? h - 1 - row : row;
+    for (int col = 0; col < w; ++col) {
+      const int i = g.gt[1] > 0 ? col : w - 1 - col;
+      const size_t k = static_cast<size_t>(row) * w + col;
+      const double z = raw[k] * info->scale + info->offset;
+      if (mask[k] != 0 && std::isfinite(raw[k]) && !(has && raw[k] == nodata)) {
+        grid.Set(i, j, static_cast<float>(z));
+        ++valid;
+        zmin = std::min(zmin, z);
+        zmax = std::max(zmax, z);
+      }
+    }
+  }
+  SELENE_THROW_UNLESS(valid > 0, "{}: the DEM holds no valid post (all {}x{} are NoData)", path, w, h);
+  info->valid_fraction = static_cast<double>(valid) / static_cast<double>(grid.size());
+  info->min_z = zmin;
+  info->max_z = zmax;
+  return grid;
+}
+
+const OGRSpatialReference* RequireCrs(GDALDataset* ds, const std::string& path) {
+  const OGRSpatialReference* srs = ds->GetSpatialRef();
+  SELENE_THROW_UNLESS(srs != nullptr && !srs->IsEmpty(),
+                      "{}: unknown CRS: the DEM names no coordinate reference system, so it cannot be placed", path);
+  SELENE_THROW_UNLESS(srs->IsProjected() || srs->IsGeographic(),
+                      "{}: unknown CRS: '{}' is neither projected nor geographic", path,
+                      srs->GetName() ? srs->GetName() : "?");
+  return srs;
+}
+
+// Great-circle distance on a sphere of radius r (haversine).
+double GroundDistance(double lat1, double lon1, double lat2, double lon2, double r) {
+  const double s1 = std::sin((lat2 - lat1) * kDeg / 2), s2 = std::sin((lon2 - lon1) * kDeg / 2);
+  const double a = s1 * s1 + std::cos(lat1 * kDeg) * std::cos(lat2 * kDeg) * s2 * s2;
+  return 2 * r * std::asin(std::min(1.0, std::sqrt(a)));
+}
+
+// Transforms raster (col,row) pixel-edge coordinates to lon/lat degrees.
+class ToLonLat {
+ public:
+  ToLonLat(const OGRSpatialReference& srs, const GeoTransform& g) : g_(g) {
+    geog_.CopyGeogCSFrom(&srs);
+    geog_.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+    src_ = srs;
+    src_.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+    ct_.reset(OGRCreateCoordinateTransformation(&src_, &geog_));
+  }
+  bool operator()(double col, double row, double* lon, double* lat) const {
+    double x = g_.gt[0] + col * g_.gt[1], y = g_.gt[3] + row * g_.gt[5];
+    if (!ct_ || !ct_->Transform(1, &x, &y)) return false;
+    *lon = x;
+    *lat = y;
+    return true;
+  }
+
+ private:
+  GeoTransform g_;
+  OGRSpatialReference src_, geog_;
+  std::unique_ptr<OGRCoordinateTransformation> ct_;
+};
+
+void FillFootprint(GDALDataset* ds, const OGRSpatialReference& srs, const std::string& path, DemInfo* info) {
+  const GeoTransform g = ReadGeoTransform(ds, path);
+  const double w = ds->GetRasterXSize(), h = ds->GetRasterYSize();
+  info->body_radius_m = srs.GetSemiMajor();
+  ToLonLat to(srs, g);
+  double lon[4], lat[4], clon, clat;
+  const bool ok = to(0, 0, &lon[0], &lat[0]) && to(w, 0, &lon[1], &lat[1]) && to(0, h, &lon[2], &lat[2]) &&
+                  to(w / 2, h / 2, &clon, &clat);
+  SELENE_THROW_UNLESS(ok, "{}: cannot transform the DEM's corners to latitude/longitude", path);
+  info->center_lat_deg = clat;
+  info->center_lon_deg = clon;
+  info->ground_width_m = GroundDistance(lat[0], lon[0], lat[1], lon[1], info->body_radius_m);
+  info->ground_height_m = GroundDistance(lat[0], lon[0], lat[2], lon[2], info->body_radius_m);
+}
+
+// The local frame for a geographic DEM, as a PROJ string on the body sphere.
+std::string LocalFrame(double lat0, double lon0, double radius) {
+  if (std::abs(lat0) >= 80.0) {
+    return fmt::format("+proj=stere +lat_0={} +lat_ts={} +lon_0={} +R={} +units=m +no_defs", lat0 > 0 ? 90 : -90,
+                       lat0, lon0, radius);
+  }
+  return fmt::format("+proj=stere +lat_0={} +lon_0={} +k=1 +R={} +units=m +no_defs", lat0, lon0, radius);
+}
+
+Dem Reproject(GDALDataset* src, const std::string& path, const DemReadOptions& o,
+              DemInfo info) {
+  const GeoTransform g = ReadGeoTransform(src, path);
+  const double span_lon = std::abs(g.gt[1]) * src->GetRasterXSize();
+  const double span_lat = std::abs(g.gt[5]) * src->GetRasterYSize();
+  const double lat0 = o.center_lat_deg.value_or(info.center_lat_deg);
+  const double lon0 = o.center_lon_deg.value_or(info.center_lon_deg);
+  SELENE_THROW_UNLESS(std::abs(lat0) <= 90.0, "{}: centre latitude {} is out of range -90..90", path, lat0);
+  const double r = info.body_radius_m;
+  const double spacing = o.spacing_m.value_or(std::abs(g.gt[5]) * kDeg * r);
+  SELENE_THROW_UNLESS(spacing > 0 && std::isfinite(spacing), "{}: post spacing must be positive", path);
+  double half;
+  if (o.half_extent_m) {
+    half = *o.half_extent_m;
+  } else {
+    SELENE_THROW_UNLESS(span_lon <= 60.0 && span_lat <= 60.0,
+                        "{}: the DEM spans {:.0f} x {:.0f} degrees; give a centre and a half extent to cut out a "
+                        "local area",
+                        path, span_lon, span_lat);
+    half = 0.5 * std::max(span_lon * kDeg * r * std::cos(lat0 * kDeg), span_lat * kDeg * r);
+  }
+  SELENE_THROW_UNLESS(half > spacing && half < 0.5 * std::numbers::pi * r,
+                      "{}: half extent {} m must lie between the spacing and a quarter of the body's circumference",
+                      path, half);
+  const long posts = std::lround(2 * half / spacing);
+  SELENE_THROW_UNLESS(posts <= 65536, "{}: {} posts per side is too many; raise the spacing", path, posts);
+
+  const std::string frame = LocalFrame(lat0, lon0, r);
+  const std::string te = fmt::format("{}", half), nte = fmt::format("{}", -half);
+  const std::string ts = fmt::format("{}", posts);
+  std::vector<const char*> argv = {"-t_srs", frame.c_str(), "-te", nte.c_str(), nte.c_str(), te.c_str(), te.c_str(),
+                                   "-ts", ts.c_str(), ts.c_str(), "-r", "bilinear", "-ot", "Float64", "-of", "MEM",
+                                   "-dstnodata", "nan", nullptr};
+  GdalErrors errors;
+  std::unique_ptr<GDALWarpAppOptions, decltype(&GDALWarpAppOptionsFree)> opts(
+      GDALWarpAppOptionsNew(const_cast<char**>(argv.data()), nullptr), &GDALWarpAppOptionsFree);
+  SELENE_THROW_UNLESS(opts != nullptr, "{}: bad reprojection options: {}", path, errors.Last());
+  GDALDatasetH src_h = GDALDataset::ToHandle(src);
+  int usage_error = 0;
+  GdalDataset warped(GDALDataset::FromHandle(GDALWarp("", nullptr, 1, &src_h, opts.get(), &usage_error)));
+  SELENE_THROW_UNLESS(warped != nullptr, "{}: reprojection to the local frame failed: {}", path, errors.Last());
+
+  // gdalwarp moves raw values; the source band's scale and offset apply
+  // once, when the warped band is read.
+  warped->GetRasterBand(1)->SetScale(info.scale);
+  warped->GetRasterBand(1)->SetOffset(info.offset);
+  DemInfo winfo;
+  HeightGrid grid = ReadBand(warped.get(), path, 1.0, &winfo);
+  info.reprojected = true;
+  char* wkt = nullptr;
+  warped->GetSpatialRef()->exportToWkt(&wkt);
+  info.crs_wkt = wkt ? wkt : "";
+  CPLFree(wkt);
+  info.center_lat_deg = lat0;
+  info.center_lon_deg = lon0;
+  return {std::move(grid), std::move(info)};
+}
+
+void FillHoles(HeightGrid* grid, double max_distance, const std::string& path) {
+  const int w = grid->width(), h = grid->height();
+  GDALDriver* mem = GetGDALDriverManager()->GetDriverByName("MEM");
+  GdalDataset z(mem->Create("", w, h, 1, GDT_Float32, nullptr));
+  GdalDataset m(mem->Create("", w, h, 1, GDT_Byte, nullptr));
+  std::vector<uint8_t> mask(grid->size());
+  for (size_t k = 0; k < mask.size(); ++k) mask[k] = (grid->flags_data()[k] & kValid) ? 1 : 0;
+  GdalErrors errors;
+  bool ok = z->GetRasterBand(1)->RasterIO(GF_Write, 0, 0, w, h, grid->data(), w, h, GDT_Float32, 0, 0) == CE_None &&
+            m->GetRasterBand(1)->RasterIO(GF_Write, 0, 0, w, h, mask.data(), w, h, GDT_Byte, 0, 0) == CE_None;
+  ok = ok && GDALFillNodata(z->GetRasterBand(1), m->GetRasterBand(1), max_distance, 0, 0, nullptr, nullptr,
+                            nullptr) == CE_None;
+  std::vector<float> filled(grid->size());
+  ok = ok && z->GetRasterBand(1)->RasterIO(GF_Read, 0, 0, w, h, filled.data(), w, h, GDT_Float32, 0, 0) == CE_None;
+  SELENE_THROW_UNLESS(ok, "{}: hole filling failed: {}", path, errors.Last());
+  for (size_t k = 0; k < filled.size(); ++k) {
+    if (!mask[k] && std::isfinite(filled[k])) {
+      grid->data()[k] = filled[k];
+      grid->flags_data()[k] = kValid | kFilled;
+    }
+  }
+}
+
+GdalDataset OpenDem(const std::filesystem::path& path) {
+  EnsureGdal();
+  const std::string p = path.string();
+  std::error_code ec;
+  SELENE_THROW_UNLESS(std::filesystem::exists(path, ec), "{}: DEM file not found", p);
+  SELENE_THROW_UNLESS(!std::filesystem::is_directory(path, ec), "{}: is a directory, not a DEM file", p);
+  SELENE_THROW_UNLESS(std::filesystem::file_size(path, ec) > 0, "{}: the DEM file is empty", p);
+  GdalErrors errors;
+  GdalDataset ds(GDALDataset::FromHandle(
+      GDALOpenEx(p.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, nullptr, nullptr, nullptr)));
+  SELENE_THROW_UNLESS(ds != nullptr, "{}: not a DEM that GDAL can read: {}", p,
+                      errors.Last().empty() ? "unrecognised format" : errors.Last());
+  SELENE_THROW_UNLESS(ds->GetRasterCount() >= 1, "{}: the file holds no raster band", p);
+  return ds;
+}
+
+std::string Wkt(const OGRSpatialReference& srs) {
+  char* wkt = nullptr;
+  srs.exportToWkt(&wkt);
+  std::string s = wkt ? wkt : "";
+  CPLFree(wkt);
+  return s;
+}
+
+}  // namespace
+
+Dem ReadDemNative(const std::filesystem::path& path) {
+  GdalDataset ds = OpenDem(path);
+  Dem dem;
+  dem.info.path = path.string();
+  dem.info.driver = ds->GetDriver() ? ds->GetDriver()->GetDescription() : "";
+  dem.info.source_width = ds->GetRasterXSize();
+  dem.info.source_height = ds->GetRasterYSize();
+  if (const OGRSpatialReference* srs = ds->GetSpatialRef()) {
+    dem.info.source_crs_wkt = dem.info.crs_wkt = Wkt(*srs);
+  }
+  dem.grid = ReadBand(ds.get(), dem.info.path, 1.0, &dem.info);
+  return dem;
+}
+
+Dem ReadDem(const std::filesystem::path& path, const DemReadOptions& options) {
+  GdalDataset ds = OpenDem(path);
+  const std::string p = path.string();
+  const OGRSpatialReference* srs = RequireCrs(ds.get(), p);
+  DemInfo info;
+  info.path = p;
+  info.driver = ds->GetDriver() ? ds->GetDriver()->GetDescription() : "";
+  info.source_width = ds->GetRasterXSize();
+  info.source_height = ds->GetRasterYSize();
+  info.source_crs_wkt = Wkt(*srs);
+  FillFootprint(ds.get(), *srs, p, &info);
+
+  Dem dem;
+  if (srs->IsGeographic()) {
+    // Source statistics (valid fraction, range) come from the source posts.
+    DemInfo src_info = info;
+    ReadBand(ds.get(), p, 1.0, &src_info);
+    info.scale = src_info.scale;
+    info.offset = src_info.offset;
+    info.nodata = src_info.nodata;
+    info.valid_fraction = src_info.valid_fraction;
+    dem = Reproject(ds.get(), p, options, info);
+    dem.info.min_z = src_info.min_z;
+    dem.info.max_z = src_info.max_z;
+  } else {
+    const double unit = srs->GetLinearUnits();
+    dem.grid = ReadBand(ds.get(), p, unit, &info);
+    info.crs_wkt = info.source_crs_wkt;
+    dem.info = info;
+  }
+  if (options.fill_nodata) FillHoles(&dem.grid, options.fill_max_distance_posts, p);
+  return dem;
+}
+
+void WriteGeoTiff(const HeightGrid& grid, const std::string& crs_wkt, const std::filesystem::path& path) {
+  EnsureGdal();
+  const int w = grid.width(), h = grid.height();
+  const GridGeometry& g = grid.geometry();
+  GDALDriver* gtiff = GetGDALDriverManager()->GetDriverByName("GTiff");
+  const char* create_opts[] = {"TILED=YES", "COMPRESS=DEFLATE", "PREDICTOR=3", "BIGTIFF=IF_SAFER", nullptr};
+  GdalErrors errors;
+  GdalDataset ds(gtiff->Create(path.string().c_str(), w, h, 1, GDT_Float32, const_cast<char**>(create_opts)));
+  SELENE_THROW_UNLESS(ds != nullptr, "{}: cannot create GeoTIFF: {}", path.string(), errors.Last());
+  double gt[6] = {g.origin_x - 0.5 * g.spacing_x, g.spacing_x, 0, g.origin_y + (h - 0.5) * g.spacing_y, 0,
+                  -g.spacing_y};
+  ds->SetGeoTransform(gt);
+  if (!crs_wkt.empty()) ds->SetProjection(crs_wkt.c_str());
+  GDALRasterBand* band = ds->GetRasterBand(1);
+  band->SetNoDataValue(std::numeric_limits<double>::quiet_NaN());
+  std::vector<float> row(w);
+  for (int r = 0; r < h; ++r) {
+    const int j = h - 1 - r;
+    for (int i = 0; i < w; ++i) row[i] = grid.valid(i, j) ? grid.z(i, j) : std::numeric_limits<float>::quiet_NaN();
+    SELENE_THROW_UNLESS(band->RasterIO(GF_Write, 0, r, w, 1, row.data(), w, 1, GDT_Float32, 0, 0) == CE_None,
+                        "{}: write failed: {}", path.string(), errors.Last());
+  }
+}
+
+void WritePng(const std::vector<uint8_t>& rgb, int width, int height, const std::filesystem::path& path) {
+  EnsureGdal();
+  SELENE_DEMAND(rgb.size() == static_cast<size_t>(width) * height * 3);
+  GDALDriver* mem = GetGDALDriverManager()->GetDriverByName("MEM");
+  GDALDriver* png = GetGDALDriverManager()->GetDriverByName("PNG");
+  GdalDataset img(mem->Create("", width, height, 3, GDT_Byte, nullptr));
+  GdalErrors errors;
+  int bands[] = {1, 2, 3};
+  SELENE_THROW_UNLESS(img->RasterIO(GF_Write, 0, 0, width, height, const_cast<uint8_t*>(rgb.data()), width, height,
+                                    GDT_Byte, 3, bands, 3, 3 * static_cast<GSpacing>(width), 1, nullptr) == CE_None,
+                      "PNG encoding failed: {}", errors.Last());
+  GdalDataset out(png->CreateCopy(path.string().c_str(), img.get(), FALSE, nullptr, nullptr, nullptr));
+  SELENE_THROW_UNLESS(out != nullptr, "{}: cannot write PNG: {}", path.string(), errors.Last());
+}
+
+}  // namespace selene::terrain

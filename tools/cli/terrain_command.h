@@ -1,0 +1,29 @@
+// `selene terrain ...`: import a DEM into a cache, describe a cache or DEM,
+// draw slope and shaded-relief maps.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "selene/terrain/dem.h"
+
+namespace selene::cli {
+
+struct TerrainImportOptions {
+  std::filesystem::path input;
+  std::filesystem::path out;
+  terrain::DemReadOptions read;
+  int tile_size = 256;
+};
+
+// Returns a one-paragraph summary of what was written.
+std::string TerrainImport(const TerrainImportOptions& options);
+// Describes a cache directory or a DEM file as JSON text.
+std::string TerrainInfo(const std::filesystem::path& cache_or_dem);
+void TerrainSlopePng(const std::filesystem::path& cache, const std::filesystem::path& png, double max_slope_deg,
+                     std::optional<int> level);
+void TerrainReliefPng(const std::filesystem::path& cache, const std::filesystem::path& png, double sun_azimuth_deg,
+                      double sun_elevation_deg, std::optional<int> level);
+
+}  // namespace selene::cli
