@@ -36,63 +36,101 @@ GeoTransform ReadGeoTransform(GDALDataset* ds, const std::string& path) {
   return g;
 }
 
-// Band 1 into a grid whose j grows north (GDAL's row 0 is the top row).
-// Heights get scale and offset; posts masked by GDAL (NoData, alpha,
-// per-dataset masks) or not finite are missing. xy_scale converts CRS
-// units to the grid's units.
-HeightGrid ReadBand(GDALDataset* ds, const std::string& path, double xy_scale, DemInfo* info) {
-  GDALRasterBand* band = ds->GetRasterBand(1);
-  const int w = ds->GetRasterXSize(), h = ds->GetRasterYSize();
-  SELENE_THROW_UNLESS(w >= 2 && h >= 2, "{}: a DEM needs at least 2x2 posts, this one has {}x{}", path, w, h);
-  const GeoTransform g = ReadGeoTransform(ds, path);
+// Reads band 1 into grids whose j grows north (GDAL's row 0 is the top
+// row), a window of rows at a time. Heights get scale and offset; posts
+// masked by GDAL (NoData, alpha, per-dataset masks) or not finite are
+// missing. xy_scale converts CRS units to the grid's units.
+class BandReader {
+ public:
+  BandReader(GDALDataset* ds, const std::string& path, double xy_scale)
+      : path_(path), band_(ds->GetRasterBand(1)), w_(ds->GetRasterXSize()), h_(ds->GetRasterYSize()),
+        g_(ReadGeoTransform(ds, path)) {
+    SELENE_THROW_UNLESS(w_ >= 2 && h_ >= 2, "{}: a DEM needs at least 2x2 posts, this one has {}x{}", path, w_, h_);
+    int has = 0;
+    scale_ = band_->GetScale(&has);
+    if (!has) scale_ = 1.0;
+    offset_ = band_->GetOffset(&has);
+    if (!has) offset_ = 0.0;
+    nodata_ = band_->GetNoDataValue(&has_nodata_);
+    geo_.width = w_;
+    geo_.height = h_;
+    geo_.spacing_x = std::abs(g_.gt[1]) * xy_scale;
+    geo_.spacing_y = std::abs(g_.gt[5]) * xy_scale;
+    // Posts stand at pixel centres.
+    geo_.origin_x = (g_.gt[1] > 0 ? g_.gt[0] + 0.5 * g_.gt[1] : g_.gt[0] + (w_ - 0.5) * g_.gt[1]) * xy_scale;
+    geo_.origin_y = (g_.gt[5] < 0 ? g_.gt[3] + (h_ - 0.5) * g_.gt[5] : g_.gt[3] + 0.5 * g_.gt[5]) * xy_scale;
+  }
 
-  int has = 0;
-  info->scale = band->GetScale(&has);
-  if (!has) info->scale = 1.0;
-  info->offset = band->GetOffset(&has);
-  if (!has) info->offset = 0.0;
-  const double nodata = band->GetNoDataValue(&has);
-  info->nodata = has ? std::optional<double>(nodata) : std::nullopt;
+  const GridGeometry& geometry() const { return geo_; }
+  void FillInfo(DemInfo* info) const {
+    info->scale = scale_;
+    info->offset = offset_;
+    info->nodata = has_nodata_ ? std::optional<double>(nodata_) : std::nullopt;
+  }
 
-  std::vector<double> raw(static_cast<size_t>(w) * h);
-  std::vector<uint8_t> mask(static_cast<size_t>(w) * h);
-  GdalErrors errors;
-  SELENE_THROW_UNLESS(band->RasterIO(GF_Read, 0, 0, w, h, raw.data(), w, h, GDT_Float64, 0, 0) == CE_None,
-                      "{}: cannot read the heights (truncated or corrupt file?): {}", path, errors.Last());
-  SELENE_THROW_UNLESS(
-      band->GetMaskBand()->RasterIO(GF_Read, 0, 0, w, h, mask.data(), w, h, GDT_Byte, 0, 0) == CE_None,
-      "{}: cannot read the validity mask: {}", path, errors.Last());
-
-  GridGeometry geo;
-  geo.width = w;
-  geo.height = h;
-  geo.spacing_x = std::abs(g.gt[1]) * xy_scale;
-  geo.spacing_y = std::abs(g.gt[5]) * xy_scale;
-  // Posts stand at pixel centres.
-  geo.origin_x = (g.gt[1] > 0 ? g.gt[0] + 0.5 * g.gt[1] : g.gt[0] + (w - 0.5) * g.gt[1]) * xy_scale;
-  geo.origin_y = (g.gt[5] < 0 ? g.gt[3] + (h - 0.5) * g.gt[5] : g.gt[3] + 0.5 * g.gt[5]) * xy_scale;
-  HeightGrid grid(geo);
-
-  size_t valid = 0;
-  double zmin = INFINITY, zmax = -INFINITY;
-  for (int row = 0; row < h; ++row) {
-    const int j = g.gt[5] < 0 ? h - 1 - row : row;
-    for (int col = 0; col < w; ++col) {
-      const int i = g.gt[1] > 0 ? col : w - 1 - col;
-      const size_t k = static_cast<size_t>(row) * w + col;
-      const double z = raw[k] * info->scale + info->offset;
-      if (mask[k] != 0 && std::isfinite(raw[k]) && !(has && raw[k] == nodata)) {
-        grid.Set(i, j, static_cast<float>(z));
-        ++valid;
-        zmin = std::min(zmin, z);
-        zmax = std::max(zmax, z);
+  // Posts j in [j0, j0 + rows) into rows 0.. of strip (width w).
+  void Read(int j0, int rows, HeightGrid* strip) {
+    const bool flip = g_.gt[5] < 0;
+    const int row0 = flip ? h_ - j0 - rows : j0;
+    raw_.resize(static_cast<size_t>(w_) * rows);
+    mask_.resize(raw_.size());
+    GdalErrors errors;
+    SELENE_THROW_UNLESS(
+        band_->RasterIO(GF_Read, 0, row0, w_, rows, raw_.data(), w_, rows, GDT_Float64, 0, 0) == CE_None,
+        "{}: cannot read the heights (truncated or corrupt file?): {}", path_, errors.Last());
+    SELENE_THROW_UNLESS(
+        band_->GetMaskBand()->RasterIO(GF_Read, 0, row0, w_, rows, mask_.data(), w_, rows, GDT_Byte, 0, 0) == CE_None,
+        "{}: cannot read the validity mask: {}", path_, errors.Last());
+    for (int r = 0; r < rows; ++r) {
+      const int j = flip ? rows - 1 - r : r;
+      for (int col = 0; col < w_; ++col) {
+        const int i = g_.gt[1] > 0 ? col : w_ - 1 - col;
+        const size_t k = static_cast<size_t>(r) * w_ + col;
+        const double v = raw_[k];
+        if (mask_[k] != 0 && std::isfinite(v) && !(has_nodata_ && v == nodata_)) {
+          strip->Set(i, j, static_cast<float>(v * scale_ + offset_));
+        } else {
+          strip->SetMissing(i, j);
+        }
       }
     }
   }
-  SELENE_THROW_UNLESS(valid > 0, "{}: the DEM holds no valid post (all {}x{} are NoData)", path, w, h);
+
+ private:
+  std::string path_;
+  GDALRasterBand* band_;
+  int w_, h_;
+  GeoTransform g_;
+  GridGeometry geo_;
+  double scale_ = 1.0, offset_ = 0.0, nodata_ = 0.0;
+  int has_nodata_ = 0;
+  std::vector<double> raw_;
+  std::vector<uint8_t> mask_;
+};
+
+// Range and valid fraction of a grid; throws when nothing is valid.
+void CountValid(const HeightGrid& grid, const std::string& path, DemInfo* info) {
+  size_t valid = 0;
+  double zmin = INFINITY, zmax = -INFINITY;
+  for (size_t k = 0; k < grid.size(); ++k) {
+    if (!(grid.flags_data()[k] & kValid)) continue;
+    ++valid;
+    zmin = std::min<double>(zmin, grid.data()[k]);
+    zmax = std::max<double>(zmax, grid.data()[k]);
+  }
+  SELENE_THROW_UNLESS(valid > 0, "{}: the DEM holds no valid post (all {}x{} are NoData)", path, grid.width(),
+                      grid.height());
   info->valid_fraction = static_cast<double>(valid) / static_cast<double>(grid.size());
   info->min_z = zmin;
   info->max_z = zmax;
+}
+
+HeightGrid ReadBand(GDALDataset* ds, const std::string& path, double xy_scale, DemInfo* info) {
+  BandReader reader(ds, path, xy_scale);
+  reader.FillInfo(info);
+  HeightGrid grid(reader.geometry());
+  reader.Read(0, grid.height(), &grid);
+  CountValid(grid, path, info);
   return grid;
 }
 
@@ -314,6 +352,57 @@ Dem ReadDem(const std::filesystem::path& path, const DemReadOptions& options) {
   }
   if (options.fill_nodata) FillHoles(&dem.grid, options.fill_max_distance_posts, p);
   return dem;
+}
+
+DemInfo ImportDem(const std::filesystem::path& path, const std::filesystem::path& cache_dir,
+                  const DemReadOptions& options, int tile_size) {
+  const auto metadata = [&](const DemInfo& info) {
+    CacheIndex meta;
+    meta.crs_wkt = info.crs_wkt;
+    meta.source = info.path;
+    meta.filled = options.fill_nodata;
+    meta.ground_width_m = info.ground_width_m;
+    meta.ground_height_m = info.ground_height_m;
+    return meta;
+  };
+  GdalDataset ds = OpenDem(path);
+  const std::string p = path.string();
+  const OGRSpatialReference* srs = RequireCrs(ds.get(), p);
+  if (srs->IsGeographic() || options.fill_nodata) {
+    ds.reset();
+    const Dem dem = ReadDem(path, options);
+    WriteCache(dem.grid, metadata(dem.info), cache_dir, tile_size);
+    return dem.info;
+  }
+  DemInfo info;
+  info.path = p;
+  info.driver = ds->GetDriver() ? ds->GetDriver()->GetDescription() : "";
+  info.source_width = ds->GetRasterXSize();
+  info.source_height = ds->GetRasterYSize();
+  info.source_crs_wkt = info.crs_wkt = Wkt(*srs);
+  FillFootprint(ds.get(), *srs, p, &info);
+  BandReader reader(ds.get(), p, srs->GetLinearUnits());
+  reader.FillInfo(&info);
+  CacheWriter writer(cache_dir, reader.geometry(), tile_size);
+  GridGeometry sg = reader.geometry();
+  for (int ty = 0; ty < writer.tile_rows(); ++ty) {
+    const int j0 = ty * tile_size;
+    sg.height = std::min(tile_size, reader.geometry().height - 1 - j0) + 1;
+    sg.origin_y = reader.geometry().Y(j0);
+    HeightGrid strip(sg);
+    reader.Read(j0, sg.height, &strip);
+    writer.AddTileRow(ty, strip);
+  }
+  if (writer.valid_posts() == 0) {
+    std::filesystem::remove_all(cache_dir);
+    throw Error(fmt::format("{}: the DEM holds no valid post (all {}x{} are NoData)", p, info.source_width,
+                            info.source_height));
+  }
+  const CacheIndex index = writer.Finish(metadata(info));
+  info.valid_fraction = index.valid_fraction;
+  info.min_z = index.min_z;
+  info.max_z = index.max_z;
+  return info;
 }
 
 void WriteGeoTiff(const HeightGrid& grid, const std::string& crs_wkt, const std::filesystem::path& path) {

@@ -12,6 +12,8 @@ namespace selene::terrain {
 inline void EnsureGdal() {
   static const bool registered = [] {
     GDALAllRegister();
+    // A small block cache: imports stream, and memory belongs to the tile cache.
+    GDALSetCacheMax64(64LL << 20);
     return true;
   }();
   (void)registered;

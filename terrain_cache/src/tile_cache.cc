@@ -26,109 +26,17 @@ size_t RecordBytes(int tile_size) {
 
 int TilesFor(int posts, int tile_size) { return std::max(1, (posts - 1 + tile_size - 1) / tile_size); }
 
-// One level coarser: every other post, a 3x3 tent over the valid posts;
-// valid only where the post under it is valid, so holes stay holes.
-HeightGrid Coarsen(const HeightGrid& fine) {
-  const GridGeometry& f = fine.geometry();
-  GridGeometry c = f;
-  c.width = (f.width - 1) / 2 + 1;
-  c.height = (f.height - 1) / 2 + 1;
-  c.spacing_x *= 2;
-  c.spacing_y *= 2;
-  HeightGrid coarse(c);
-  static constexpr double kW[3] = {0.25, 0.5, 0.25};
-  for (int j = 0; j < c.height; ++j) {
-    for (int i = 0; i < c.width; ++i) {
-      const int fi = 2 * i, fj = 2 * j;
-      if (!fine.valid(fi, fj)) continue;
-      double sum = 0, wsum = 0;
-      uint8_t flags = kValid;
-      for (int dj = -1; dj <= 1; ++dj) {
-        for (int di = -1; di <= 1; ++di) {
-          const int x = fi + di, y = fj + dj;
-          if (x < 0 || y < 0 || x >= f.width || y >= f.height || !fine.valid(x, y)) continue;
-          const double w = kW[di + 1] * kW[dj + 1];
-          sum += w * fine.z(x, y);
-          wsum += w;
-          flags |= fine.flags(x, y) & (kFilled | kSynthetic);
-        }
-      }
-      coarse.Set(i, j, static_cast<float>(sum / wsum), flags);
-    }
-  }
-  return coarse;
-}
+std::string LevelFile(int level) { return "level_" + std::to_string(level) + ".bin"; }
 
 nlohmann::json GeometryJson(const GridGeometry& g) {
   return {{"width", g.width},         {"height", g.height},     {"spacing_x", g.spacing_x},
           {"spacing_y", g.spacing_y}, {"origin_x", g.origin_x}, {"origin_y", g.origin_y}};
 }
 
-void WriteLevel(const HeightGrid& grid, int tile_size, const std::filesystem::path& file, CacheLevel* level) {
-  const int posts = tile_size + 1;
-  level->geometry = grid.geometry();
-  level->tiles_x = TilesFor(grid.width(), tile_size);
-  level->tiles_y = TilesFor(grid.height(), tile_size);
-  std::ofstream out(file, std::ios::binary | std::ios::trunc);
-  SELENE_THROW_UNLESS(static_cast<bool>(out), "{}: cannot create the cache file", file.string());
-  std::vector<float> z(static_cast<size_t>(posts) * posts);
-  std::vector<uint8_t> flags(z.size());
-  for (int ty = 0; ty < level->tiles_y; ++ty) {
-    for (int tx = 0; tx < level->tiles_x; ++tx) {
-      for (int b = 0; b < posts; ++b) {
-        for (int a = 0; a < posts; ++a) {
-          const int i = tx * tile_size + a, j = ty * tile_size + b;
-          const size_t k = static_cast<size_t>(b) * posts + a;
-          if (i < grid.width() && j < grid.height() && grid.valid(i, j)) {
-            z[k] = grid.z(i, j);
-            flags[k] = grid.flags(i, j);
-          } else {
-            z[k] = std::numeric_limits<float>::quiet_NaN();
-            flags[k] = 0;
-          }
-        }
-      }
-      out.write(reinterpret_cast<const char*>(z.data()), static_cast<std::streamsize>(z.size() * sizeof(float)));
-      out.write(reinterpret_cast<const char*>(flags.data()), static_cast<std::streamsize>(flags.size()));
-    }
-  }
-  SELENE_THROW_UNLESS(static_cast<bool>(out), "{}: write failed (disk full?)", file.string());
-}
-
-std::string LevelFile(int level) { return "level_" + std::to_string(level) + ".bin"; }
-
-}  // namespace
-
-void WriteCache(const HeightGrid& grid, const CacheIndex& metadata, const std::filesystem::path& dir,
-                int tile_size) {
-  SELENE_THROW_UNLESS(tile_size >= 8 && tile_size <= 4096, "tile size {} out of range 8..4096", tile_size);
-  SELENE_THROW_UNLESS(grid.width() >= 2 && grid.height() >= 2, "a terrain cache needs at least 2x2 posts");
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  SELENE_THROW_UNLESS(!ec, "{}: cannot create the cache directory ({})", dir.string(), ec.message());
-  for (const auto& e : std::filesystem::directory_iterator(dir)) {
-    const std::string name = e.path().filename().string();
-    if (name.rfind("level_", 0) == 0 || name == "index.json") std::filesystem::remove(e.path());
-  }
-
-  CacheIndex index = metadata;
-  index.tile_size = tile_size;
-  index.levels.clear();
-  index.valid_fraction = grid.ValidFraction();
-  const HeightGrid* current = &grid;
-  HeightGrid coarser;
-  for (int level = 0;; ++level) {
-    CacheLevel l;
-    WriteLevel(*current, tile_size, dir / LevelFile(level), &l);
-    index.levels.push_back(l);
-    if (l.tiles_x == 1 && l.tiles_y == 1) break;
-    coarser = Coarsen(*current);
-    current = &coarser;
-  }
-
+void WriteIndex(const CacheIndex& index, const std::filesystem::path& dir) {
   nlohmann::json j = {{"format", kFormat},
                       {"version", kVersion},
-                      {"tile_size", tile_size},
+                      {"tile_size", index.tile_size},
                       {"crs_wkt", index.crs_wkt},
                       {"source", index.source},
                       {"valid_fraction", index.valid_fraction},
@@ -145,8 +53,209 @@ void WriteCache(const HeightGrid& grid, const CacheIndex& metadata, const std::f
                            {"tiles_x", index.levels[k].tiles_x},
                            {"tiles_y", index.levels[k].tiles_y}});
   }
-  // index.json last: a cache without it is incomplete and refused.
-  std::ofstream(dir / "index.json") << j.dump(2) << "\n";
+  // write then rename, so a reader never sees half an index
+  const auto tmp = dir / "index.json.tmp";
+  {
+    std::ofstream out(tmp);
+    out << j.dump(2) << "\n";
+    SELENE_THROW_UNLESS(static_cast<bool>(out), "{}: cannot write the cache index", tmp.string());
+  }
+  std::filesystem::rename(tmp, dir / "index.json");
+}
+
+int OpenForWrite(const std::filesystem::path& file) {
+  const int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  SELENE_THROW_UNLESS(fd >= 0, "{}: cannot create the cache file ({})", file.string(), std::strerror(errno));
+  return fd;
+}
+
+void WriteAll(int fd, const void* data, size_t bytes, const std::string& what) {
+  const auto* p = static_cast<const char*>(data);
+  while (bytes > 0) {
+    const ssize_t n = ::write(fd, p, bytes);
+    if (n < 0 && errno == EINTR) continue;
+    SELENE_THROW_UNLESS(n > 0, "{}: write failed ({})", what, n < 0 ? std::strerror(errno) : "no progress");
+    p += n;
+    bytes -= static_cast<size_t>(n);
+  }
+}
+
+// One tile record from a post accessor post(i, j, &z, &flags) over level
+// post indices; posts outside the level are missing.
+template <typename PostFn>
+void WriteTile(int fd, int tile_size, int tx, int ty, const GridGeometry& g, PostFn&& post, std::vector<float>* z,
+               std::vector<uint8_t>* flags, const std::string& what) {
+  const int n = tile_size + 1;
+  for (int b = 0; b < n; ++b) {
+    for (int a = 0; a < n; ++a) {
+      const int i = tx * tile_size + a, j = ty * tile_size + b;
+      const size_t k = static_cast<size_t>(b) * n + a;
+      float zz = std::numeric_limits<float>::quiet_NaN();
+      uint8_t ff = 0;
+      if (i < g.width && j < g.height) post(i, j, &zz, &ff);
+      if (!(ff & kValid)) {
+        zz = std::numeric_limits<float>::quiet_NaN();
+        ff = 0;
+      }
+      (*z)[k] = zz;
+      (*flags)[k] = ff;
+    }
+  }
+  WriteAll(fd, z->data(), z->size() * sizeof(float), what);
+  WriteAll(fd, flags->data(), flags->size(), what);
+}
+
+CacheLevel LevelFor(const GridGeometry& g, int tile_size) {
+  return {g, TilesFor(g.width, tile_size), TilesFor(g.height, tile_size)};
+}
+
+// Level n+1 from level n, read back through a bounded TileCache: every
+// other post, a 3x3 tent over the valid posts; valid only where the post
+// under it is valid, so holes stay holes.
+void WriteCoarserLevel(const std::filesystem::path& dir, CacheIndex* index) {
+  static constexpr double kW[3] = {0.25, 0.5, 0.25};
+  const int level = static_cast<int>(index->levels.size()) - 1;
+  const GridGeometry f = index->levels.back().geometry;
+  GridGeometry c = f;
+  c.width = (f.width - 1) / 2 + 1;
+  c.height = (f.height - 1) / 2 + 1;
+  c.spacing_x *= 2;
+  c.spacing_y *= 2;
+  const CacheLevel out = LevelFor(c, index->tile_size);
+
+  WriteIndex(*index, dir);  // the levels so far, for the reader
+  const int ts = index->tile_size;
+  // Output rows are swept in order and each needs four rows of fine tiles:
+  // keep a few rows resident so no fine tile is read twice.
+  const int64_t budget = std::max<int64_t>(32LL << 20, 5LL * (TilesFor(f.width, ts) + 2) * RecordBytes(ts));
+  TileCache fine(dir, budget);
+  std::shared_ptr<const Tile> memo;
+  const auto fine_post = [&](int i, int j, float* z, uint8_t* flags) {
+    const int tx = std::min(i, std::max(0, f.width - 2)) / ts, ty = std::min(j, std::max(0, f.height - 2)) / ts;
+    if (!memo || memo->tx != tx || memo->ty != ty) memo = fine.Get(level, tx, ty);
+    const size_t k = static_cast<size_t>(j - memo->j0) * memo->posts + (i - memo->i0);
+    *z = memo->z[k];
+    *flags = memo->flags[k];
+  };
+  const auto coarse_post = [&](int i, int j, float* z, uint8_t* flags) {
+    float zc;
+    uint8_t fc;
+    fine_post(2 * i, 2 * j, &zc, &fc);
+    if (!(fc & kValid)) return;
+    double sum = 0, wsum = 0;
+    uint8_t acc = kValid;
+    for (int dj = -1; dj <= 1; ++dj) {
+      for (int di = -1; di <= 1; ++di) {
+        const int x = 2 * i + di, y = 2 * j + dj;
+        if (x < 0 || y < 0 || x >= f.width || y >= f.height) continue;
+        float zz;
+        uint8_t ff;
+        fine_post(x, y, &zz, &ff);
+        if (!(ff & kValid)) continue;
+        const double w = kW[di + 1] * kW[dj + 1];
+        sum += w * zz;
+        wsum += w;
+        acc |= ff & (kFilled | kSynthetic);
+      }
+    }
+    *z = static_cast<float>(sum / wsum);
+    *flags = acc;
+  };
+  const auto file = dir / LevelFile(level + 1);
+  const int fd = OpenForWrite(file);
+  std::vector<float> zbuf(static_cast<size_t>(ts + 1) * (ts + 1));
+  std::vector<uint8_t> fbuf(zbuf.size());
+  try {
+    for (int ty = 0; ty < out.tiles_y; ++ty)
+      for (int tx = 0; tx < out.tiles_x; ++tx) WriteTile(fd, ts, tx, ty, c, coarse_post, &zbuf, &fbuf, file.string());
+  } catch (...) {
+    ::close(fd);
+    throw;
+  }
+  ::close(fd);
+  index->levels.push_back(out);
+}
+
+}  // namespace
+
+CacheWriter::CacheWriter(const std::filesystem::path& dir, const GridGeometry& level0, int tile_size)
+    : dir_(dir), level0_(level0), tile_size_(tile_size), min_z_(INFINITY), max_z_(-INFINITY) {
+  SELENE_THROW_UNLESS(tile_size >= 8 && tile_size <= 4096, "tile size {} out of range 8..4096", tile_size);
+  SELENE_THROW_UNLESS(level0.width >= 2 && level0.height >= 2, "a terrain cache needs at least 2x2 posts");
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  SELENE_THROW_UNLESS(!ec, "{}: cannot create the cache directory ({})", dir.string(), ec.message());
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("level_", 0) == 0 || name.rfind("index.json", 0) == 0) std::filesystem::remove(e.path());
+  }
+  fd_ = OpenForWrite(dir / LevelFile(0));
+}
+
+CacheWriter::~CacheWriter() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+int CacheWriter::tile_rows() const { return TilesFor(level0_.height, tile_size_); }
+
+void CacheWriter::AddTileRow(int ty, const HeightGrid& strip) {
+  SELENE_DEMAND_MSG(ty == next_row_, "tile row {} added out of order (expected {})", ty, next_row_);
+  const int j0 = ty * tile_size_;
+  const int rows = std::min(tile_size_, level0_.height - 1 - j0) + 1;
+  SELENE_DEMAND(strip.width() == level0_.width && strip.height() >= rows);
+  std::vector<float> zbuf(static_cast<size_t>(tile_size_ + 1) * (tile_size_ + 1));
+  std::vector<uint8_t> fbuf(zbuf.size());
+  const auto post = [&](int i, int j, float* z, uint8_t* flags) {
+    *z = strip.z(i, j - j0);
+    *flags = strip.flags(i, j - j0);
+  };
+  const std::string what = (dir_ / LevelFile(0)).string();
+  for (int tx = 0; tx < TilesFor(level0_.width, tile_size_); ++tx)
+    WriteTile(fd_, tile_size_, tx, ty, level0_, post, &zbuf, &fbuf, what);
+  // statistics over the rows this strip owns (its top row is the next strip's bottom)
+  const int own = ty + 1 == tile_rows() ? rows : rows - 1;
+  for (int j = 0; j < own; ++j) {
+    for (int i = 0; i < level0_.width; ++i) {
+      if (!strip.valid(i, j)) continue;
+      ++valid_;
+      min_z_ = std::min<double>(min_z_, strip.z(i, j));
+      max_z_ = std::max<double>(max_z_, strip.z(i, j));
+    }
+  }
+  ++next_row_;
+}
+
+CacheIndex CacheWriter::Finish(const CacheIndex& metadata) {
+  SELENE_DEMAND_MSG(next_row_ == tile_rows(), "cache finished after {} of {} tile rows", next_row_, tile_rows());
+  ::close(fd_);
+  fd_ = -1;
+  CacheIndex index = metadata;
+  index.tile_size = tile_size_;
+  index.levels = {LevelFor(level0_, tile_size_)};
+  index.valid_fraction = static_cast<double>(valid_) / (static_cast<double>(level0_.width) * level0_.height);
+  if (valid_ > 0) {
+    index.min_z = min_z_;
+    index.max_z = max_z_;
+  }
+  while (index.levels.back().tiles_x > 1 || index.levels.back().tiles_y > 1) WriteCoarserLevel(dir_, &index);
+  WriteIndex(index, dir_);
+  return index;
+}
+
+CacheIndex WriteCache(const HeightGrid& grid, const CacheIndex& metadata, const std::filesystem::path& dir,
+                      int tile_size) {
+  CacheWriter writer(dir, grid.geometry(), tile_size);
+  for (int ty = 0; ty < writer.tile_rows(); ++ty) {
+    const int j0 = ty * tile_size;
+    GridGeometry sg = grid.geometry();
+    sg.height = std::min(tile_size, grid.height() - 1 - j0) + 1;
+    sg.origin_y = grid.geometry().Y(j0);
+    HeightGrid strip(sg);
+    std::copy_n(grid.data() + grid.Index(0, j0), strip.size(), strip.data());
+    std::copy_n(grid.flags_data() + grid.Index(0, j0), strip.size(), strip.flags_data());
+    writer.AddTileRow(ty, strip);
+  }
+  return writer.Finish(metadata);
 }
 
 CacheIndex ReadCacheIndex(const std::filesystem::path& dir) {

@@ -281,3 +281,35 @@ TEST(Dem, GeoTiffRoundTrip) {
 
 }  // namespace
 }  // namespace selene::terrain
+
+namespace selene::terrain {
+namespace {
+
+std::string Bytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+
+// Streaming (a row of tiles at a time) and reading whole give the same cache.
+TEST(Dem, StreamedImportEqualsInMemoryImport) {
+  for (const fs::path& dem : {kNoData, kMoonTile}) {
+    const fs::path streamed = Temp("streamed_" + dem.stem().string());
+    const fs::path whole = Temp("whole_" + dem.stem().string());
+    const DemInfo info = ImportDem(dem, streamed, {}, 16);
+    const Dem read = ReadDem(dem);
+    WriteCache(read.grid, CacheIndex{}, whole, 16);
+    const CacheIndex a = ReadCacheIndex(streamed), b = ReadCacheIndex(whole);
+    ASSERT_EQ(a.levels.size(), b.levels.size());
+    for (size_t l = 0; l < a.levels.size(); ++l) {
+      const std::string f = "level_" + std::to_string(l) + ".bin";
+      EXPECT_EQ(Bytes(streamed / f), Bytes(whole / f)) << dem << " " << f;
+    }
+    EXPECT_DOUBLE_EQ(a.valid_fraction, read.info.valid_fraction);
+    EXPECT_DOUBLE_EQ(info.min_z, read.info.min_z);
+    EXPECT_DOUBLE_EQ(info.max_z, read.info.max_z);
+    EXPECT_EQ(a.source, dem.string());
+  }
+}
+
+}  // namespace
+}  // namespace selene::terrain

@@ -23,22 +23,13 @@ nlohmann::json GeometryJson(const terrain::GridGeometry& g) {
 }  // namespace
 
 std::string TerrainImport(const TerrainImportOptions& o) {
-  const terrain::Dem dem = terrain::ReadDem(o.input, o.read);
-  terrain::CacheIndex meta;
-  meta.crs_wkt = dem.info.crs_wkt;
-  meta.source = dem.info.path;
-  meta.min_z = dem.info.min_z;
-  meta.max_z = dem.info.max_z;
-  meta.filled = o.read.fill_nodata;
-  meta.ground_width_m = dem.info.ground_width_m;
-  meta.ground_height_m = dem.info.ground_height_m;
-  terrain::WriteCache(dem.grid, meta, o.out, o.tile_size);
+  const terrain::DemInfo info = terrain::ImportDem(o.input, o.out, o.read, o.tile_size);
   const terrain::CacheIndex index = terrain::ReadCacheIndex(o.out);
-  const auto& g = dem.grid.geometry();
+  const auto& g = index.levels.front().geometry;
   return fmt::format("{} -> {}: {}x{} posts of {:.4g} x {:.4g} m{}, {} levels, {:.2f} % valid, heights {:.3f} .. {:.3f} m",
                      o.input.string(), o.out.string(), g.width, g.height, g.spacing_x, g.spacing_y,
-                     dem.info.reprojected ? " (reprojected to a local frame)" : "", index.levels.size(),
-                     100.0 * index.valid_fraction, dem.info.min_z, dem.info.max_z);
+                     info.reprojected ? " (reprojected to a local frame)" : "", index.levels.size(),
+                     100.0 * index.valid_fraction, index.min_z, index.max_z);
 }
 
 std::string TerrainInfo(const std::filesystem::path& path) {

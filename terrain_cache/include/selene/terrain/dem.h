@@ -18,6 +18,7 @@
 #include <string>
 
 #include "selene/terrain/height_grid.h"
+#include "selene/terrain/tile_cache.h"
 
 namespace selene::terrain {
 
@@ -69,6 +70,13 @@ Dem ReadDem(const std::filesystem::path& path, const DemReadOptions& options = {
 // geographic DEM), with scale, offset and mask applied. For inspection and
 // tests; the simulation uses ReadDem.
 Dem ReadDemNative(const std::filesystem::path& path);
+
+// Imports a DEM into a terrain cache at cache_dir. A DEM in a projected
+// CRS (no reprojection, no filling) is streamed a row of tiles at a time,
+// so it may be larger than memory; otherwise the DEM is read whole
+// (ReadDem) and then cut. Returns what was read; throws like ReadDem.
+DemInfo ImportDem(const std::filesystem::path& path, const std::filesystem::path& cache_dir,
+                  const DemReadOptions& options = {}, int tile_size = 256);
 
 // Writes a grid as a Float32 GeoTIFF (NaN for missing posts).
 void WriteGeoTiff(const HeightGrid& grid, const std::string& crs_wkt, const std::filesystem::path& path);

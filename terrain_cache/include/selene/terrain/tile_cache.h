@@ -55,10 +55,43 @@ struct Tile {
   size_t bytes() const { return z.size() * sizeof(float) + flags.size(); }
 };
 
+// Writes a cache strip by strip, so that a DEM larger than memory can be
+// imported: level 0 arrives one row of tiles at a time (south to north),
+// then Finish builds the coarser levels from the files and writes the
+// index. Memory: one strip plus a bounded tile cache.
+class CacheWriter {
+ public:
+  // Creates dir (an existing cache there is replaced).
+  CacheWriter(const std::filesystem::path& dir, const GridGeometry& level0, int tile_size = 256);
+  ~CacheWriter();
+  CacheWriter(const CacheWriter&) = delete;
+  CacheWriter& operator=(const CacheWriter&) = delete;
+
+  int tile_size() const { return tile_size_; }
+  int tile_rows() const;
+  int64_t valid_posts() const { return valid_; }
+  // Level-0 posts of tile row ty: j in [ty * T, min(ty * T + T, height - 1)],
+  // all i; strip(i, j - ty * T). Rows must come in order ty = 0, 1, ...
+  void AddTileRow(int ty, const HeightGrid& strip);
+  // Builds the pyramid and writes index.json (last, so a cache is
+  // complete when it has one). Valid fraction and height range are
+  // counted from the posts written.
+  CacheIndex Finish(const CacheIndex& metadata);
+
+ private:
+  std::filesystem::path dir_;
+  GridGeometry level0_;
+  int tile_size_;
+  int next_row_ = 0;
+  int fd_ = -1;
+  int64_t valid_ = 0;
+  double min_z_, max_z_;
+};
+
 // Cuts a grid into a cache at dir (created; an existing cache there is
 // replaced). Levels are added down to one tile.
-void WriteCache(const HeightGrid& grid, const CacheIndex& metadata, const std::filesystem::path& dir,
-                int tile_size = 256);
+CacheIndex WriteCache(const HeightGrid& grid, const CacheIndex& metadata, const std::filesystem::path& dir,
+                      int tile_size = 256);
 
 // Reads index.json; throws selene::Error naming the file and the problem.
 CacheIndex ReadCacheIndex(const std::filesystem::path& dir);
