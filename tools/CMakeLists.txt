@@ -2,6 +2,7 @@
 # The command line as a library, so that tests can call the commands too.
 add_library(selene_cli STATIC
   cli/bench_command.cc
+  cli/bench_terrain.cc
   cli/loop_summary.cc
   cli/run_command.cc
   cli/scenario_schema.cc

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "cli/bench_command.h"
+#include "cli/bench_terrain.h"
 #include "cli/run_command.h"
 #include "cli/scenario_schema.h"
 #include "cli/terrain_command.h"
@@ -61,6 +62,22 @@ int main(int argc, char** argv) {
   bench_loop->add_option("--cpu", bench.realtime.cpu, "pin to this CPU (-1: none)");
   bench_loop->add_flag("--lock-memory", bench.realtime.lock_memory, "mlockall before running");
   bench_loop->add_flag("--json", bench_json, "print the figures as JSON");
+
+  auto* bench_terrain = bench_cmd->add_subcommand("terrain", "large-DEM benchmark phases (one process each)");
+  bench_terrain->require_subcommand(1);
+  int bt_size = 4096;
+  double bt_spacing = 1.0, bt_budget_mb = 256;
+  std::string bt_file, bt_cache;
+  auto* bt_make = bench_terrain->add_subcommand("make", "write an uncompressed Float32 GeoTIFF of a known surface");
+  bt_make->add_option("--size", bt_size, "posts per side")->capture_default_str();
+  bt_make->add_option("--spacing", bt_spacing, "post spacing (m)")->capture_default_str();
+  bt_make->add_option("--out", bt_file, "GeoTIFF to write")->required();
+  auto* bt_import = bench_terrain->add_subcommand("import", "import a DEM, report MB/s and peak RSS");
+  bt_import->add_option("dem", bt_file, "DEM file")->required();
+  bt_import->add_option("--out", bt_cache, "cache directory")->required();
+  auto* bt_traverse = bench_terrain->add_subcommand("traverse", "moving query point with a cache budget");
+  bt_traverse->add_option("cache", bt_cache, "cache directory (from bench terrain import)")->required();
+  bt_traverse->add_option("--budget-mb", bt_budget_mb, "tile cache budget (MB)")->capture_default_str();
 
   // scenario schema / check
   auto* scen_cmd = app.add_subcommand("scenario", "scenario files");
@@ -163,6 +180,18 @@ int main(int argc, char** argv) {
     if (*relief_cmd) {
       cli::TerrainReliefPng(map_cache, map_png, sun_az, sun_el,
                             map_level >= 0 ? std::optional<int>(map_level) : std::nullopt);
+      return 0;
+    }
+    if (*bt_make) {
+      std::cout << cli::BenchTerrainMake(bt_size, bt_spacing, bt_file).dump() << "\n";
+      return 0;
+    }
+    if (*bt_import) {
+      std::cout << cli::BenchTerrainImport(bt_file, bt_cache).dump() << "\n";
+      return 0;
+    }
+    if (*bt_traverse) {
+      std::cout << cli::BenchTerrainTraverse(bt_cache, static_cast<int64_t>(bt_budget_mb * 1e6)).dump() << "\n";
       return 0;
     }
     if (*schema_cmd) {

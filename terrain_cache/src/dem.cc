@@ -405,28 +405,65 @@ DemInfo ImportDem(const std::filesystem::path& path, const std::filesystem::path
   return info;
 }
 
-void WriteGeoTiff(const HeightGrid& grid, const std::string& crs_wkt, const std::filesystem::path& path) {
+struct GeoTiffWriter::Impl {
+  std::string path;
+  GridGeometry geometry;
+  GdalDataset ds;
+  std::vector<float> row;
+};
+
+GeoTiffWriter::GeoTiffWriter(const std::filesystem::path& path, const GridGeometry& g, const std::string& crs_wkt,
+                             bool compress)
+    : impl_(std::make_unique<Impl>()) {
   EnsureGdal();
-  const int w = grid.width(), h = grid.height();
-  const GridGeometry& g = grid.geometry();
+  impl_->path = path.string();
+  impl_->geometry = g;
   GDALDriver* gtiff = GetGDALDriverManager()->GetDriverByName("GTiff");
-  const char* create_opts[] = {"TILED=YES", "COMPRESS=DEFLATE", "PREDICTOR=3", "BIGTIFF=IF_SAFER", nullptr};
-  GdalErrors errors;
-  GdalDataset ds(gtiff->Create(path.string().c_str(), w, h, 1, GDT_Float32, const_cast<char**>(create_opts)));
-  SELENE_THROW_UNLESS(ds != nullptr, "{}: cannot create GeoTIFF: {}", path.string(), errors.Last());
-  double gt[6] = {g.origin_x - 0.5 * g.spacing_x, g.spacing_x, 0, g.origin_y + (h - 0.5) * g.spacing_y, 0,
-                  -g.spacing_y};
-  ds->SetGeoTransform(gt);
-  if (!crs_wkt.empty()) ds->SetProjection(crs_wkt.c_str());
-  GDALRasterBand* band = ds->GetRasterBand(1);
-  band->SetNoDataValue(std::numeric_limits<double>::quiet_NaN());
-  std::vector<float> row(w);
-  for (int r = 0; r < h; ++r) {
-    const int j = h - 1 - r;
-    for (int i = 0; i < w; ++i) row[i] = grid.valid(i, j) ? grid.z(i, j) : std::numeric_limits<float>::quiet_NaN();
-    SELENE_THROW_UNLESS(band->RasterIO(GF_Write, 0, r, w, 1, row.data(), w, 1, GDT_Float32, 0, 0) == CE_None,
-                        "{}: write failed: {}", path.string(), errors.Last());
+  std::vector<const char*> opts = {"TILED=YES", "BIGTIFF=IF_SAFER"};
+  if (compress) {
+    opts.push_back("COMPRESS=DEFLATE");
+    opts.push_back("PREDICTOR=3");
   }
+  opts.push_back(nullptr);
+  GdalErrors errors;
+  impl_->ds.reset(gtiff->Create(impl_->path.c_str(), g.width, g.height, 1, GDT_Float32, const_cast<char**>(opts.data())));
+  SELENE_THROW_UNLESS(impl_->ds != nullptr, "{}: cannot create GeoTIFF: {}", impl_->path, errors.Last());
+  double gt[6] = {g.origin_x - 0.5 * g.spacing_x, g.spacing_x, 0, g.origin_y + (g.height - 0.5) * g.spacing_y, 0,
+                  -g.spacing_y};
+  impl_->ds->SetGeoTransform(gt);
+  if (!crs_wkt.empty()) impl_->ds->SetProjection(crs_wkt.c_str());
+  impl_->ds->GetRasterBand(1)->SetNoDataValue(std::numeric_limits<double>::quiet_NaN());
+  impl_->row.resize(g.width);
+}
+
+GeoTiffWriter::~GeoTiffWriter() = default;
+
+void GeoTiffWriter::WriteRows(int j0, const HeightGrid& strip) {
+  SELENE_DEMAND(impl_->ds != nullptr && strip.width() == impl_->geometry.width);
+  const int h = impl_->geometry.height, w = impl_->geometry.width;
+  GDALRasterBand* band = impl_->ds->GetRasterBand(1);
+  GdalErrors errors;
+  for (int r = 0; r < strip.height(); ++r) {
+    const int j = j0 + r;
+    for (int i = 0; i < w; ++i)
+      impl_->row[i] = strip.valid(i, r) ? strip.z(i, r) : std::numeric_limits<float>::quiet_NaN();
+    SELENE_THROW_UNLESS(
+        band->RasterIO(GF_Write, 0, h - 1 - j, w, 1, impl_->row.data(), w, 1, GDT_Float32, 0, 0) == CE_None,
+        "{}: write failed: {}", impl_->path, errors.Last());
+  }
+}
+
+void GeoTiffWriter::Close() {
+  if (!impl_->ds) return;
+  GdalErrors errors;
+  GDALClose(GDALDataset::ToHandle(impl_->ds.release()));
+  SELENE_THROW_UNLESS(errors.Last().empty(), "{}: closing the GeoTIFF failed: {}", impl_->path, errors.Last());
+}
+
+void WriteGeoTiff(const HeightGrid& grid, const std::string& crs_wkt, const std::filesystem::path& path) {
+  GeoTiffWriter writer(path, grid.geometry(), crs_wkt);
+  writer.WriteRows(0, grid);
+  writer.Close();
 }
 
 void WritePng(const std::vector<uint8_t>& rgb, int width, int height, const std::filesystem::path& path) {

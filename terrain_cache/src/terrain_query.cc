@@ -23,11 +23,12 @@ bool TerrainQuery::Locate(double x, double y, int level, bool load, Cell* cell) 
   const int ci = std::min(static_cast<int>(fi), std::max(0, g.width - 2));
   const int cj = std::min(static_cast<int>(fj), std::max(0, g.height - 2));
   const int tx = ci / ts, ty = cj / ts;
-  const Tile* t = last_[level].get();
+  std::shared_ptr<const Tile>& slot = last_[level][Slot(tx, ty)];
+  const Tile* t = slot.get();
   if (t == nullptr || t->tx != tx || t->ty != ty) {
     if (!load && !cache_->Resident(level, tx, ty)) return false;
-    last_[level] = cache_->Get(level, tx, ty);
-    t = last_[level].get();
+    slot = cache_->Get(level, tx, ty);
+    t = slot.get();
     if (t == nullptr) return false;
   }
   *cell = {t, ci - t->i0, cj - t->j0, fi - ci, fj - cj, g.spacing_x, g.spacing_y};
@@ -168,11 +169,9 @@ HeightGrid TerrainQuery::Window(double cx, double cy, double half_x, double half
     for (int i = i0; i <= i1; ++i) {
       if (i < 0 || i >= g.width) continue;
       const int tx = std::min(i, cells_x - 1) / ts, ty = std::min(j, cells_y - 1) / ts;
-      const Tile* t = last_[level].get();
-      if (t == nullptr || t->tx != tx || t->ty != ty) {
-        last_[level] = cache_->Get(level, tx, ty);
-        t = last_[level].get();
-      }
+      std::shared_ptr<const Tile>& slot = last_[level][Slot(tx, ty)];
+      if (slot == nullptr || slot->tx != tx || slot->ty != ty) slot = cache_->Get(level, tx, ty);
+      const Tile* t = slot.get();
       const size_t k = static_cast<size_t>(j - t->j0) * t->posts + (i - t->i0);
       if (t->flags[k] & kValid) out.Set(i - i0, j - j0, t->z[k], t->flags[k]);
     }

@@ -14,6 +14,7 @@
 #pragma once
 
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -77,6 +78,26 @@ Dem ReadDemNative(const std::filesystem::path& path);
 // (ReadDem) and then cut. Returns what was read; throws like ReadDem.
 DemInfo ImportDem(const std::filesystem::path& path, const std::filesystem::path& cache_dir,
                   const DemReadOptions& options = {}, int tile_size = 256);
+
+// Writes a Float32 GeoTIFF (NaN for missing posts) strip by strip, for
+// rasters larger than memory. Compression is optional: an uncompressed
+// file reads fastest and has a predictable size.
+class GeoTiffWriter {
+ public:
+  GeoTiffWriter(const std::filesystem::path& path, const GridGeometry& geometry, const std::string& crs_wkt,
+                bool compress = true);
+  ~GeoTiffWriter();
+  GeoTiffWriter(const GeoTiffWriter&) = delete;
+  GeoTiffWriter& operator=(const GeoTiffWriter&) = delete;
+  // Posts j in [j0, j0 + strip.height()) (j grows north), all i.
+  void WriteRows(int j0, const HeightGrid& strip);
+  // Flushes and closes; throws if GDAL reports a failure.
+  void Close();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 // Writes a grid as a Float32 GeoTIFF (NaN for missing posts).
 void WriteGeoTiff(const HeightGrid& grid, const std::string& crs_wkt, const std::filesystem::path& path);

@@ -6,6 +6,7 @@
 // per thread: it remembers the last tile of each level for speed.
 #pragma once
 
+#include <array>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -72,8 +73,14 @@ class TerrainQuery {
   // The cell under (x, y) on a level; false when outside the level.
   bool Locate(double x, double y, int level, bool load, Cell* cell);
 
+  // A few recently used tiles per level, direct-mapped by tile position,
+  // so queries that hop between neighbouring tiles skip the cache lookup.
+  static constexpr int kMemo = 8;
+  using Memo = std::array<std::shared_ptr<const Tile>, kMemo>;
+  static int Slot(int tx, int ty) { return (tx + 3 * ty) & (kMemo - 1); }
+
   TileCache* cache_;
-  std::vector<std::shared_ptr<const Tile>> last_;  // per level
+  std::vector<Memo> last_;  // per level
 };
 
 }  // namespace selene::terrain
