@@ -36,6 +36,7 @@ target_compile_definitions(tools_test PRIVATE SELENE_BINARY="$<TARGET_FILE:selen
 selene_add_test(terrain_test
   SOURCES
     terrain/dem_test.cc
+    terrain/refined_terrain_test.cc
     terrain/soil_map_test.cc
     terrain/tile_cache_test.cc
   LIBS selene::terrain)

@@ -114,6 +114,18 @@ int main(int argc, char** argv) {
   slope_cmd->add_option("--png", map_png, "PNG file to write")->required();
   slope_cmd->add_option("--max-deg", max_slope, "slope at the top of the colour scale")->capture_default_str();
   slope_cmd->add_option("--level", map_level, "pyramid level (default: the finest up to 4096 px)");
+  std::string refine_center, refine_out;
+  double refine_half = 50, refine_spacing = 0.05;
+  int64_t refine_seed = 1;
+  bool refine_no_detail = false;
+  auto* refine_cmd = terrain_cmd->add_subcommand("refine", "procedural detail on demand: refine a window into a new cache");
+  refine_cmd->add_option("cache", map_cache, "cache directory")->required();
+  refine_cmd->add_option("--center", refine_center, "X,Y of the window centre (m, the cache's frame)")->required();
+  refine_cmd->add_option("--half", refine_half, "half-width of the window (m)")->capture_default_str();
+  refine_cmd->add_option("--spacing", refine_spacing, "post spacing of the refined grid (m)")->capture_default_str();
+  refine_cmd->add_option("--seed", refine_seed, "seed of the detail")->capture_default_str();
+  refine_cmd->add_flag("--no-detail", refine_no_detail, "bicubic only, no procedural detail");
+  refine_cmd->add_option("--out", refine_out, "cache directory to write")->required();
   auto* relief_cmd = terrain_cmd->add_subcommand("relief", "shaded-relief PNG");
   relief_cmd->add_option("cache", map_cache, "cache directory")->required();
   relief_cmd->add_option("--png", map_png, "PNG file to write")->required();
@@ -171,6 +183,17 @@ int main(int argc, char** argv) {
     }
     if (*info_cmd) {
       std::cout << cli::TerrainInfo(info_path) << "\n";
+      return 0;
+    }
+    if (*refine_cmd) {
+      double cx = 0, cy = 0;
+      char comma = 0;
+      std::istringstream in(refine_center);
+      SELENE_THROW_UNLESS(static_cast<bool>(in >> cx >> comma >> cy) && comma == ',',
+                          "--center '{}': expected X,Y in metres", refine_center);
+      std::cout << cli::TerrainRefine(map_cache, cx, cy, refine_half, refine_spacing,
+                                      static_cast<uint64_t>(refine_seed), !refine_no_detail, refine_out)
+                << "\n";
       return 0;
     }
     if (*slope_cmd) {

@@ -190,13 +190,28 @@ void FillFootprint(GDALDataset* ds, const OGRSpatialReference& srs, const std::s
   info->ground_height_m = GroundDistance(lat[0], lon[0], lat[2], lon[2], info->body_radius_m);
 }
 
-// The local frame for a geographic DEM, as a PROJ string on the body sphere.
-std::string LocalFrame(double lat0, double lon0, double radius) {
-  if (std::abs(lat0) >= 80.0) {
-    return fmt::format("+proj=stere +lat_0={} +lat_ts={} +lon_0={} +R={} +units=m +no_defs", lat0 > 0 ? 90 : -90,
-                       lat0, lon0, radius);
+// The local frame for a geographic DEM, as a PROJ string on the body
+// sphere, with the centre at (0, 0). Near a pole: polar stereographic with
+// true scale at the centre latitude, shifted by the centre's own projected
+// coordinates (computed by PROJ through OGR); elsewhere an oblique
+// stereographic, which is centred already.
+std::string LocalFrame(const OGRSpatialReference& source, double lat0, double lon0, double radius,
+                       const std::string& path) {
+  if (std::abs(lat0) < 80.0) {
+    return fmt::format("+proj=stere +lat_0={} +lon_0={} +k=1 +R={} +units=m +no_defs", lat0, lon0, radius);
   }
-  return fmt::format("+proj=stere +lat_0={} +lon_0={} +k=1 +R={} +units=m +no_defs", lat0, lon0, radius);
+  const std::string polar = fmt::format("+proj=stere +lat_0={} +lat_ts={} +lon_0={} +R={} +units=m +no_defs",
+                                        lat0 > 0 ? 90 : -90, lat0, lon0, radius);
+  OGRSpatialReference target, geog;
+  target.importFromProj4(polar.c_str());
+  target.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+  geog.CopyGeogCSFrom(&source);
+  geog.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+  std::unique_ptr<OGRCoordinateTransformation> ct(OGRCreateCoordinateTransformation(&geog, &target));
+  double x = lon0, y = lat0;
+  SELENE_THROW_UNLESS(ct && ct->Transform(1, &x, &y), "{}: cannot place the centre ({}, {}) in the polar frame", path,
+                      lat0, lon0);
+  return fmt::format("{} +x_0={} +y_0={}", polar, -x, -y);
 }
 
 Dem Reproject(GDALDataset* src, const std::string& path, const DemReadOptions& o,
@@ -208,7 +223,12 @@ Dem Reproject(GDALDataset* src, const std::string& path, const DemReadOptions& o
   const double lon0 = o.center_lon_deg.value_or(info.center_lon_deg);
   SELENE_THROW_UNLESS(std::abs(lat0) <= 90.0, "{}: centre latitude {} is out of range -90..90", path, lat0);
   const double r = info.body_radius_m;
-  const double spacing = o.spacing_m.value_or(std::abs(g.gt[5]) * kDeg * r);
+  // Default spacing: the source's finer direction at the centre (so no
+  // direction is downsampled), but not below 1/16 of its meridional
+  // resolution (near a pole, meridians converge).
+  const double res_lat = std::abs(g.gt[5]) * kDeg * r;
+  const double res_lon = std::abs(g.gt[1]) * kDeg * r * std::cos(lat0 * kDeg);
+  const double spacing = o.spacing_m.value_or(std::max(std::min(res_lat, res_lon), res_lat / 16));
   SELENE_THROW_UNLESS(spacing > 0 && std::isfinite(spacing), "{}: post spacing must be positive", path);
   double half;
   if (o.half_extent_m) {
@@ -226,7 +246,7 @@ Dem Reproject(GDALDataset* src, const std::string& path, const DemReadOptions& o
   const long posts = std::lround(2 * half / spacing);
   SELENE_THROW_UNLESS(posts <= 65536, "{}: {} posts per side is too many; raise the spacing", path, posts);
 
-  const std::string frame = LocalFrame(lat0, lon0, r);
+  const std::string frame = LocalFrame(*src->GetSpatialRef(), lat0, lon0, r, path);
   const std::string te = fmt::format("{}", half), nte = fmt::format("{}", -half);
   const std::string ts = fmt::format("{}", posts);
   std::vector<const char*> argv = {"-t_srs", frame.c_str(), "-te", nte.c_str(), nte.c_str(), te.c_str(), te.c_str(),

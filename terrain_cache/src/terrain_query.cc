@@ -149,6 +149,20 @@ SightLine TerrainQuery::LineOfSight(const Eigen::Vector3d& a, const Eigen::Vecto
   return s;
 }
 
+bool TerrainQuery::Post(int level, int i, int j, float* z) {
+  if (level < 0 || level >= static_cast<int>(last_.size())) return false;
+  const GridGeometry& g = cache_->index().levels[level].geometry;
+  if (i < 0 || j < 0 || i >= g.width || j >= g.height) return false;
+  const int ts = cache_->index().tile_size;
+  const int tx = std::min(i, std::max(0, g.width - 2)) / ts, ty = std::min(j, std::max(0, g.height - 2)) / ts;
+  std::shared_ptr<const Tile>& slot = last_[level][Slot(tx, ty)];
+  if (slot == nullptr || slot->tx != tx || slot->ty != ty) slot = cache_->Get(level, tx, ty);
+  const size_t k = static_cast<size_t>(j - slot->j0) * slot->posts + (i - slot->i0);
+  if (!(slot->flags[k] & kValid)) return false;
+  *z = slot->z[k];
+  return true;
+}
+
 HeightGrid TerrainQuery::Window(double cx, double cy, double half_x, double half_y, int level) {
   SELENE_THROW_UNLESS(level >= 0 && level < static_cast<int>(last_.size()), "terrain level {} does not exist",
                       level);

@@ -93,31 +93,43 @@ TEST(Dem, GlobalLolaSpotHeightsMatchGdallocationinfo) {
 // Reprojection to a local frame, checked point by point: the local point's
 // latitude/longitude from gdaltransform, the four source pixels around it
 // from gdallocationinfo; a bilinear value must lie within them.
-TEST(Dem, GlobalLolaReprojectedAroundASite) {
+void CheckReprojection(double lat0, double lon0, double half_extent, const std::string& frame) {
   DemReadOptions o;
-  o.center_lat_deg = 10.0;
-  o.center_lon_deg = 20.0;
-  o.half_extent_m = 150'000;
+  o.center_lat_deg = lat0;
+  o.center_lon_deg = lon0;
+  o.half_extent_m = half_extent;
   const Dem dem = ReadDem(kLola, o);
   EXPECT_TRUE(dem.info.reprojected);
   const GridGeometry& g = dem.grid.geometry();
-  EXPECT_NEAR(g.spacing_x, 0.3515625 * M_PI / 180 * 1737400, 200);
-  const std::string frame = "+proj=stere +lat_0=10 +lon_0=20 +k=1 +R=1737400 +units=m";
+  // the default spacing is the source's finer direction at the site
+  const double res = 0.3515625 * M_PI / 180 * 1737400;
+  const double expect = std::min(res, res * std::cos(lat0 * M_PI / 180));
+  EXPECT_NEAR(g.spacing_x, expect, 0.05 * expect);
+  // the centre of the area is the frame's origin
+  EXPECT_NEAR(g.X(0.5 * (g.width - 1)), 0.0, g.spacing_x);
+  EXPECT_NEAR(g.Y(0.5 * (g.height - 1)), 0.0, g.spacing_y);
   int checked = 0;
   for (int k = 0; k < 6; ++k) {
     const int i = 2 + k * (g.width - 5) / 5, j = 3 + k * (g.height - 7) / 5;
     if (!dem.grid.valid(i, j)) continue;
     const double x = g.X(i), y = g.Y(j);
     std::istringstream ll(Shell("echo " + std::to_string(x) + " " + std::to_string(y) + " | gdaltransform -s_srs '" +
-                              frame + "' -t_srs '+proj=longlat +R=1737400'"));
+                                frame + "' -t_srs '+proj=longlat +R=1737400'"));
     double lon = 0, lat = 0;
     ASSERT_TRUE(static_cast<bool>(ll >> lon >> lat));
+    if (k == 0) {
+      std::istringstream c(Shell("echo 0 0 | gdaltransform -s_srs '" + frame + "' -t_srs '+proj=longlat +R=1737400'"));
+      double clon = 0, clat = 0;
+      ASSERT_TRUE(static_cast<bool>(c >> clon >> clat));
+      EXPECT_NEAR(clat, lat0, 1e-6);
+      EXPECT_NEAR(clon, lon0, 1e-6);
+    }
     double lo = INFINITY, hi = -INFINITY;
     const double half = 0.3515625 / 2;
     for (double dlon : {-half, half}) {
       for (double dlat : {-half, half}) {
         const std::string v = Shell("gdallocationinfo -valonly -geoloc " + kLola.string() + " " +
-                                  std::to_string(lon + dlon) + " " + std::to_string(lat + dlat));
+                                    std::to_string(lon + dlon) + " " + std::to_string(lat + dlat));
         ASSERT_FALSE(v.empty());
         lo = std::min(lo, std::stod(v) * 0.5);
         hi = std::max(hi, std::stod(v) * 0.5);
@@ -128,6 +140,25 @@ TEST(Dem, GlobalLolaReprojectedAroundASite) {
     ++checked;
   }
   EXPECT_GE(checked, 5);
+}
+
+// Reprojection to a local frame, checked point by point: the local point's
+// latitude/longitude from gdaltransform, the four source pixels around it
+// from gdallocationinfo; a bilinear value must lie within them.
+TEST(Dem, GlobalLolaReprojectedAroundASite) {
+  CheckReprojection(10.0, 20.0, 150'000, "+proj=stere +lat_0=10 +lon_0=20 +k=1 +R=1737400 +units=m");
+}
+
+// Near a pole: polar stereographic, true scale at the site, site at (0, 0).
+TEST(Dem, GlobalLolaReprojectedNearThePole) {
+  // PROJ's own numbers for the shift: the site's polar coordinates
+  std::istringstream s(Shell("echo 30 -85 | gdaltransform -s_srs '+proj=longlat +R=1737400' -t_srs "
+                             "'+proj=stere +lat_0=-90 +lat_ts=-85 +lon_0=30 +R=1737400 +units=m'"));
+  double xs = 0, ys = 0;
+  ASSERT_TRUE(static_cast<bool>(s >> xs >> ys));
+  CheckReprojection(-85.0, 30.0, 60'000,
+                    "+proj=stere +lat_0=-90 +lat_ts=-85 +lon_0=30 +R=1737400 +units=m +x_0=" + std::to_string(-xs) +
+                        " +y_0=" + std::to_string(-ys));
 }
 
 TEST(Dem, WholeGlobeNeedsAnAreaOfInterest) {

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "selene/runtime/check.h"
+#include "selene/terrain/refined_terrain.h"
 #include "selene/terrain/terrain_maps.h"
 #include "selene/terrain/terrain_query.h"
 #include "selene/terrain/tile_cache.h"
@@ -80,6 +81,25 @@ std::string TerrainInfo(const std::filesystem::path& path) {
     }
   }
   return j.dump(2);
+}
+
+std::string TerrainRefine(const std::filesystem::path& cache, double cx, double cy, double half_m, double spacing_m,
+                          uint64_t seed, bool detail, const std::filesystem::path& out) {
+  terrain::TileCache tiles(cache, kMapCacheBudget);
+  terrain::TerrainQuery q(&tiles);
+  terrain::RefinementParams p;
+  p.seed = seed;
+  p.enabled = detail;
+  terrain::RefinedTerrain refined(&q, p);
+  const terrain::HeightGrid grid = refined.Window(cx, cy, half_m, half_m, spacing_m);
+  terrain::CacheIndex meta;
+  meta.crs_wkt = tiles.index().crs_wkt;
+  meta.source = fmt::format("{} refined around ({}, {}) at {} m, seed {}{}", cache.string(), cx, cy, spacing_m, seed,
+                            detail ? "" : ", detail off");
+  meta.synthetic = detail;
+  const terrain::CacheIndex index = terrain::WriteCache(grid, meta, out);
+  return fmt::format("{}: {}x{} posts of {} m, {:.2f} % valid, heights {:.3f} .. {:.3f} m", out.string(),
+                     grid.width(), grid.height(), spacing_m, 100 * index.valid_fraction, index.min_z, index.max_z);
 }
 
 void TerrainSlopePng(const std::filesystem::path& cache, const std::filesystem::path& png, double max_slope_deg,

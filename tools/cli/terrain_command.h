@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <optional>
+#include <cstdint>
 #include <string>
 
 #include "selene/terrain/dem.h"
@@ -21,6 +22,9 @@ struct TerrainImportOptions {
 std::string TerrainImport(const TerrainImportOptions& options);
 // Describes a cache directory or a DEM file as JSON text.
 std::string TerrainInfo(const std::filesystem::path& cache_or_dem);
+// Refines a window of a cache (detail on demand) into a new cache.
+std::string TerrainRefine(const std::filesystem::path& cache, double cx, double cy, double half_m, double spacing_m,
+                          uint64_t seed, bool detail, const std::filesystem::path& out);
 void TerrainSlopePng(const std::filesystem::path& cache, const std::filesystem::path& png, double max_slope_deg,
                      std::optional<int> level);
 void TerrainReliefPng(const std::filesystem::path& cache, const std::filesystem::path& png, double sun_azimuth_deg,

@@ -5,10 +5,10 @@
 // Frames. A DEM in a projected metric CRS (polar stereographic, UTM, ...)
 // keeps its own grid and frame: no resampling, x/y are the CRS's easting
 // and northing. A DEM in geographic coordinates is reprojected by GDAL/PROJ
-// (gdalwarp, bilinear) to a local frame centred on the area of interest:
-// polar stereographic with true scale at the centre latitude when
-// |lat| >= 80 deg, an oblique stereographic (local tangent plane) elsewhere,
-// on the body's own sphere. Scale and offset are applied; NoData (and any
+// (gdalwarp, bilinear) to a local frame centred on the area of interest
+// (the centre is at x = y = 0): polar stereographic with true scale at the
+// centre latitude when |lat| >= 80 deg, an oblique stereographic (local
+// tangent plane) elsewhere, on the body's own sphere. Scale and offset are applied; NoData (and any
 // GDAL mask) becomes a cleared kValid flag and stays missing. Hole filling
 // happens only when asked (fill_nodata), and filled posts carry kFilled.
 #pragma once

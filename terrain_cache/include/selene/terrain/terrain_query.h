@@ -61,6 +61,9 @@ class TerrainQuery {
   // one a physics heightfield reads.
   HeightGrid Window(double cx, double cy, double half_x, double half_y, int level = 0);
 
+  // One post of a level by index; false when outside or missing.
+  bool Post(int level, int i, int j, float* z);
+
   TileCache& cache() { return *cache_; }
 
  private:
