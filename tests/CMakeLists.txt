@@ -19,6 +19,7 @@ selene_add_test(runtime_test
     runtime/handoff_test.cc
     runtime/latency_histogram_test.cc
     runtime/log_test.cc
+    runtime/realtime_test.cc
     runtime/runtime_params_test.cc
     runtime/sim_time_test.cc
   LIBS selene::runtime)

@@ -158,10 +158,13 @@ int main(int argc, char** argv) {
         std::cout << fmt::format(
             "loop {} Hz for {} s: {} ticks, {} deadline misses ({} overruns)\n"
             "  jitter     p50 {:.1f} us  p99 {:.1f} us  p99.9 {:.1f} us  max {:.1f} us\n"
+            "  period err p50 {:.1f} us  p99 {:.1f} us  p99.9 {:.1f} us  max {:.1f} us\n"
             "  step time  p50 {:.1f} us  p99 {:.1f} us  p99.9 {:.1f} us  max {:.1f} us\n",
             j["rate_hz"].get<double>(), j["duration_s"].get<double>(), j["ticks"].get<int64_t>(),
             j["deadline_misses"].get<int64_t>(), j["overruns"].get<int64_t>(), jit["p50"].get<double>(),
-            jit["p99"].get<double>(), jit["p999"].get<double>(), jit["max"].get<double>(), stp["p50"].get<double>(),
+            jit["p99"].get<double>(), jit["p999"].get<double>(), jit["max"].get<double>(),
+            j["period_error_us"]["p50"].get<double>(), j["period_error_us"]["p99"].get<double>(),
+            j["period_error_us"]["p999"].get<double>(), j["period_error_us"]["max"].get<double>(), stp["p50"].get<double>(),
             stp["p99"].get<double>(), stp["p999"].get<double>(), stp["max"].get<double>());
       }
       return 0;

@@ -62,6 +62,28 @@ TEST(FixedRateLoop, OverrunSkipsMissedCyclesAndCountsThem) {
   EXPECT_EQ(loop.stats().lateness_ns.max(), 0);  // no tick ran late: they were skipped
 }
 
+TEST(FixedRateLoop, PeriodErrorMeasuresWakeToWakeIntervals) {
+  FakeClock clock;
+  FixedRateLoop loop({.period_ns = kMs}, &clock);
+  loop.Run(0, 10, [&](int64_t tick) {
+    // tick 4 wakes 30 us late: the periods into and out of it are off by 30 us
+    if (tick == 3) clock.set_wake_latency_ns(30'000);
+    if (tick == 4) clock.set_wake_latency_ns(0);
+  });
+  const LatencyHistogram& p = loop.stats().period_error_ns;
+  EXPECT_EQ(p.count(), 9);
+  EXPECT_EQ(p.max(), 30'000);
+  EXPECT_EQ(p.Quantile(0.5), 0);
+  EXPECT_EQ(p.Quantile(0.99), 30'000);
+  // exactly two periods were off
+  LatencyHistogram expect;
+  for (int k = 0; k < 7; ++k) expect.Record(0);
+  expect.Record(30'000);
+  expect.Record(30'000);
+  EXPECT_EQ(p.Quantile(7.0 / 9.0), expect.Quantile(7.0 / 9.0));
+  EXPECT_EQ(p.Quantile(8.0 / 9.0), 30'000);
+}
+
 TEST(FixedRateLoop, OverrunByLessThanAPeriodSkipsOne) {
   FakeClock clock;
   FixedRateLoop loop({.period_ns = kMs}, &clock);

@@ -53,6 +53,7 @@ nlohmann::json BenchLoop(const BenchLoopOptions& o) {
       {"deadline_misses", s.missed_cycles},
       {"overruns", s.overruns},
       {"jitter_us", HistogramJsonUs(s.lateness_ns)},
+      {"period_error_us", HistogramJsonUs(s.period_error_ns)},
       {"step_time_us", HistogramJsonUs(s.step_ns)},
       {"realtime", {{"fifo", rt.fifo}, {"pinned", rt.pinned}, {"memory_locked", rt.memory_locked}}},
   };

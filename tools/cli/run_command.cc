@@ -126,6 +126,7 @@ int RunScenario(const RunOptions& options) {
       {"deadline_misses", st.missed_cycles},
       {"overruns", st.overruns},
       {"loop_jitter_us", realtime ? HistogramJsonUs(st.lateness_ns) : nlohmann::json(nullptr)},
+      {"loop_period_error_us", realtime ? HistogramJsonUs(st.period_error_ns) : nlohmann::json(nullptr)},
       {"step_time_us", HistogramJsonUs(st.step_ns)},
       {"realtime", {{"fifo", rt_outcome.fifo}, {"pinned", rt_outcome.pinned},
                     {"memory_locked", rt_outcome.memory_locked}, {"warnings", rt_outcome.warnings}}},

@@ -10,8 +10,10 @@
 //
 // Batch mode: no sleeping; ticks run back to back as fast as the steps go.
 //
-// Statistics (fixed memory): wake-up lateness past each deadline ("jitter")
-// and step execution time, both as histograms; misses and overrun events.
+// Statistics (fixed memory): wake-up lateness past each deadline ("jitter"),
+// the error of each wake-to-wake period, and step execution time, as
+// histograms; misses and overrun events. A period spanning skipped cycles
+// is measured against the number of periods it spans.
 #pragma once
 
 #include <atomic>
@@ -38,6 +40,7 @@ struct LoopStats {
   int64_t start_ns = 0;         // loop clock at the first tick
   int64_t end_ns = 0;           // loop clock after the last step
   LatencyHistogram lateness_ns; // wake-up past the deadline (real-time only)
+  LatencyHistogram period_error_ns;  // |wake-to-wake interval - wall period| (real-time only)
   LatencyHistogram step_ns;     // step execution time
 
   int64_t wall_ns() const { return end_ns - start_ns; }
@@ -67,6 +70,8 @@ class FixedRateLoop {
   LoopClock* clock_;
   int64_t wall_period_ns_;
   int64_t next_deadline_ns_ = 0;
+  int64_t last_wake_ns_ = -1;       // previous tick's wake-up (real-time)
+  int64_t last_deadline_ns_ = 0;    // and its deadline
   LoopStats stats_;
 };
 
@@ -76,6 +81,7 @@ int64_t FixedRateLoop::Run(int64_t first_tick, int64_t max_ticks, StepFn&& step,
   const int64_t now = clock_->NowNs();
   if (stats_.ticks == 0) stats_.start_ns = now;
   next_deadline_ns_ = now;
+  last_wake_ns_ = -1;
   int64_t done = 0;
   for (; done < max_ticks; ++done) {
     if (stop != nullptr && stop->load(std::memory_order_relaxed)) break;
@@ -84,6 +90,13 @@ int64_t FixedRateLoop::Run(int64_t first_tick, int64_t max_ticks, StepFn&& step,
       clock_->SleepUntilNs(next_deadline_ns_);
       begin = clock_->NowNs();
       stats_.lateness_ns.Record(begin - next_deadline_ns_);
+      if (last_wake_ns_ >= 0) {
+        const int64_t nominal = next_deadline_ns_ - last_deadline_ns_;
+        const int64_t err = (begin - last_wake_ns_) - nominal;
+        stats_.period_error_ns.Record(err < 0 ? -err : err);
+      }
+      last_wake_ns_ = begin;
+      last_deadline_ns_ = next_deadline_ns_;
     } else {
       begin = clock_->NowNs();
     }
