@@ -2,6 +2,7 @@ find_package(GDAL REQUIRED)
 
 add_library(selene_terrain
   src/dem.cc
+  src/synthetic.cc
   src/refined_terrain.cc
   src/soil_map.cc
   src/terrain_maps.cc

@@ -39,5 +39,6 @@ selene_add_test(terrain_test
     terrain/dem_test.cc
     terrain/refined_terrain_test.cc
     terrain/soil_map_test.cc
+    terrain/synthetic_test.cc
     terrain/tile_cache_test.cc
   LIBS selene::terrain)

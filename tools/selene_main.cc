@@ -126,6 +126,25 @@ int main(int argc, char** argv) {
   refine_cmd->add_option("--seed", refine_seed, "seed of the detail")->capture_default_str();
   refine_cmd->add_flag("--no-detail", refine_no_detail, "bicubic only, no procedural detail");
   refine_cmd->add_option("--out", refine_out, "cache directory to write")->required();
+  cli::TerrainSynthOptions synth;
+  std::string synth_site;
+  auto* synth_cmd = terrain_cmd->add_subcommand("synth", "synthetic lunar terrain: fBm, craters, rocks (seeded)");
+  auto& sp = synth.params;
+  synth_cmd->add_option("--size", sp.size, "posts per side (16..8192)")->capture_default_str();
+  synth_cmd->add_option("--spacing", sp.spacing_m, "post spacing (m)")->capture_default_str();
+  synth_cmd->add_option("--seed", sp.seed, "random seed")->capture_default_str();
+  synth_cmd->add_option("--hurst", sp.hurst, "Hurst exponent H of the fBm base (D = 3 - H)")->capture_default_str();
+  synth_cmd->add_option("--fbm-rms", sp.fbm_rms_m, "RMS height of the fBm base (m)")->capture_default_str();
+  synth_cmd->add_option("--crater-density", sp.crater_density_c, "c in N(>=D) = c D^-b per m^2")->capture_default_str();
+  synth_cmd->add_option("--crater-b", sp.crater_b, "b in N(>=D) = c D^-b")->capture_default_str();
+  synth_cmd->add_option("--crater-min", sp.crater_min_diameter_m, "smallest crater (m)")->capture_default_str();
+  synth_cmd->add_option("--crater-max", sp.crater_max_diameter_m, "largest crater (m)")->capture_default_str();
+  synth_cmd->add_option("--rock-density", sp.rock_density_scale, "x the Surveyor 3 counts")->capture_default_str();
+  synth_cmd->add_flag("--lava-flow", sp.lava_flow, "add a lava-flow edge (Black Point analog)");
+  synth_cmd->add_option("--lava-height", sp.lava_flow_height_m, "flow height above the plain (m)")->capture_default_str();
+  synth_cmd->add_option("--site", synth_site, "LAT,LON of the local frame on the Moon (default 0,0)");
+  synth_cmd->add_option("--out", synth.geotiff, "GeoTIFF to write (plus .craters.csv, .rocks.csv)");
+  synth_cmd->add_option("--cache", synth.cache, "terrain cache directory to write");
   auto* relief_cmd = terrain_cmd->add_subcommand("relief", "shaded-relief PNG");
   relief_cmd->add_option("cache", map_cache, "cache directory")->required();
   relief_cmd->add_option("--png", map_png, "PNG file to write")->required();
@@ -186,6 +205,16 @@ int main(int argc, char** argv) {
     }
     if (*info_cmd) {
       std::cout << cli::TerrainInfo(info_path) << "\n";
+      return 0;
+    }
+    if (*synth_cmd) {
+      if (!synth_site.empty()) {
+        char comma = 0;
+        std::istringstream in(synth_site);
+        SELENE_THROW_UNLESS(static_cast<bool>(in >> synth.site_lat_deg >> comma >> synth.site_lon_deg) && comma == ',',
+                            "--site '{}': expected LAT,LON in degrees", synth_site);
+      }
+      std::cout << cli::TerrainSynth(synth) << "\n";
       return 0;
     }
     if (*refine_cmd) {

@@ -486,6 +486,18 @@ void WriteGeoTiff(const HeightGrid& grid, const std::string& crs_wkt, const std:
   writer.Close();
 }
 
+std::string LocalFrameWkt(double lat_deg, double lon_deg, double radius_m) {
+  EnsureGdal();
+  SELENE_THROW_UNLESS(std::abs(lat_deg) <= 90 && std::abs(lon_deg) <= 360 && radius_m > 0,
+                      "local frame at ({}, {}) on radius {} m is out of range", lat_deg, lon_deg, radius_m);
+  OGRSpatialReference geog;
+  geog.importFromProj4(fmt::format("+proj=longlat +R={} +no_defs", radius_m).c_str());
+  OGRSpatialReference frame;
+  const std::string proj = LocalFrame(geog, lat_deg, lon_deg, radius_m, "local frame");
+  SELENE_THROW_UNLESS(frame.importFromProj4(proj.c_str()) == OGRERR_NONE, "cannot build the local frame '{}'", proj);
+  return Wkt(frame);
+}
+
 void WritePng(const std::vector<uint8_t>& rgb, int width, int height, const std::filesystem::path& path) {
   EnsureGdal();
   SELENE_DEMAND(rgb.size() == static_cast<size_t>(width) * height * 3);

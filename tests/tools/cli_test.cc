@@ -201,3 +201,33 @@ TEST(CliTerrain, BenchPipelineReadsBackEveryPostExactly) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(CliTerrain, SynthWritesGeoTiffCacheAndLists) {
+  const fs::path dir = TempDir("synth");
+  fs::create_directories(dir);
+  const std::string tif = (dir / "s.tif").string(), cache = (dir / "c").string();
+  const Result r = Selene("terrain synth --size 200 --spacing 0.5 --seed 4 --lava-flow --site -89.5,0 --out " + tif +
+                          " --cache " + cache);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const Result info = Selene("terrain info " + tif, true);
+  ASSERT_EQ(info.code, 0) << info.output;
+  const auto j = nlohmann::json::parse(info.output);
+  EXPECT_DOUBLE_EQ(j["valid_fraction"].get<double>(), 1.0);
+  EXPECT_NEAR(j["ground_width_m"].get<double>(), 100.0, 0.05);  // 200 posts of 0.5 m
+  EXPECT_NEAR(j["center_lat_deg"].get<double>(), -89.5, 1e-6);
+  const Result ci = Selene("terrain info " + cache, true);
+  EXPECT_TRUE(nlohmann::json::parse(ci.output)["synthetic"].get<bool>());
+  std::ifstream rocks(tif + ".rocks.csv"), craters(cache + "/terrain.craters.csv");
+  std::string header;
+  std::getline(rocks, header);
+  EXPECT_EQ(header, "x_m,y_m,diameter_m,height_m");
+  std::getline(craters, header);
+  EXPECT_EQ(header, "x_m,y_m,diameter_m,depth_m,rim_height_m,class");
+  const Result bad = Selene("terrain synth --size 8 --out " + tif);
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.output.find("size = 8"), std::string::npos) << bad.output;
+}
+
+}  // namespace

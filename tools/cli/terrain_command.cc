@@ -1,5 +1,7 @@
 #include "cli/terrain_command.h"
 
+#include <fstream>
+
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
@@ -100,6 +102,52 @@ std::string TerrainRefine(const std::filesystem::path& cache, double cx, double 
   const terrain::CacheIndex index = terrain::WriteCache(grid, meta, out);
   return fmt::format("{}: {}x{} posts of {} m, {:.2f} % valid, heights {:.3f} .. {:.3f} m", out.string(),
                      grid.width(), grid.height(), spacing_m, 100 * index.valid_fraction, index.min_z, index.max_z);
+}
+
+std::string TerrainSynth(const TerrainSynthOptions& o) {
+  SELENE_THROW_UNLESS(!o.geotiff.empty() || !o.cache.empty(), "terrain synth: give --out FILE.tif and/or --cache DIR");
+  constexpr double kMoonRadius = 1737400.0;  // IAU Moon 2000 sphere
+  const terrain::SyntheticTerrain t = terrain::GenerateSynthetic(o.params);
+  // Centre the grid on the site.
+  terrain::HeightGrid grid = t.grid;
+  terrain::GridGeometry g = grid.geometry();
+  const double ox = -0.5 * g.size_x(), oy = -0.5 * g.size_y();
+  g.origin_x += ox;
+  g.origin_y += oy;
+  terrain::HeightGrid placed(g);
+  std::copy_n(grid.data(), grid.size(), placed.data());
+  std::copy_n(grid.flags_data(), grid.size(), placed.flags_data());
+  const std::string wkt = terrain::LocalFrameWkt(o.site_lat_deg, o.site_lon_deg, kMoonRadius);
+  std::string summary = fmt::format("synthetic terrain {}x{} posts of {} m, seed {}: {} craters, {} rocks",
+                                    g.width, g.height, g.spacing_x, o.params.seed, t.craters.size(), t.rocks.size());
+  const auto write_lists = [&](const std::filesystem::path& base) {
+    std::ofstream craters(base.string() + ".craters.csv");
+    craters << "x_m,y_m,diameter_m,depth_m,rim_height_m,class\n";
+    for (const auto& c : t.craters)
+      craters << fmt::format("{},{},{},{},{},{}\n", c.x + ox, c.y + oy, c.diameter, c.depth, c.rim_height,
+                             terrain::CraterClassName(c.cls));
+    std::ofstream rocks(base.string() + ".rocks.csv");
+    rocks << "x_m,y_m,diameter_m,height_m\n";
+    for (const auto& r : t.rocks) rocks << fmt::format("{},{},{},{}\n", r.x + ox, r.y + oy, r.diameter, r.height);
+    SELENE_THROW_UNLESS(static_cast<bool>(craters) && static_cast<bool>(rocks), "{}: cannot write the crater and rock lists",
+                        base.string());
+  };
+  if (!o.geotiff.empty()) {
+    terrain::WriteGeoTiff(placed, wkt, o.geotiff);
+    write_lists(o.geotiff);
+    summary += "; " + o.geotiff.string();
+  }
+  if (!o.cache.empty()) {
+    terrain::CacheIndex meta;
+    meta.crs_wkt = wkt;
+    meta.source = fmt::format("synthetic: seed {}, H {}, {} x {} m", o.params.seed, o.params.hurst, g.size_x(),
+                              g.size_y());
+    meta.synthetic = true;
+    terrain::WriteCache(placed, meta, o.cache, o.tile_size);
+    write_lists(o.cache / "terrain");
+    summary += "; cache " + o.cache.string();
+  }
+  return summary;
 }
 
 void TerrainSlopePng(const std::filesystem::path& cache, const std::filesystem::path& png, double max_slope_deg,

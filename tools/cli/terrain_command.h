@@ -8,6 +8,7 @@
 #include <string>
 
 #include "selene/terrain/dem.h"
+#include "selene/terrain/synthetic.h"
 
 namespace selene::cli {
 
@@ -18,6 +19,14 @@ struct TerrainImportOptions {
   int tile_size = 256;
 };
 
+struct TerrainSynthOptions {
+  terrain::SyntheticParams params;
+  double site_lat_deg = 0.0, site_lon_deg = 0.0;  // where the local frame sits on the Moon
+  std::filesystem::path geotiff;                 // empty: none
+  std::filesystem::path cache;                   // empty: none
+  int tile_size = 256;
+};
+
 // Returns a one-paragraph summary of what was written.
 std::string TerrainImport(const TerrainImportOptions& options);
 // Describes a cache directory or a DEM file as JSON text.
@@ -25,6 +34,11 @@ std::string TerrainInfo(const std::filesystem::path& cache_or_dem);
 // Refines a window of a cache (detail on demand) into a new cache.
 std::string TerrainRefine(const std::filesystem::path& cache, double cx, double cy, double half_m, double spacing_m,
                           uint64_t seed, bool detail, const std::filesystem::path& out);
+struct TerrainSynthOptions;
+// Generates synthetic terrain; writes a GeoTIFF and/or a cache, and the
+// crater and rock lists as CSV beside them.
+std::string TerrainSynth(const TerrainSynthOptions& options);
+
 void TerrainSlopePng(const std::filesystem::path& cache, const std::filesystem::path& png, double max_slope_deg,
                      std::optional<int> level);
 void TerrainReliefPng(const std::filesystem::path& cache, const std::filesystem::path& png, double sun_azimuth_deg,

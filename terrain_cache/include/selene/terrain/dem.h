@@ -102,6 +102,11 @@ class GeoTiffWriter {
 // Writes a grid as a Float32 GeoTIFF (NaN for missing posts).
 void WriteGeoTiff(const HeightGrid& grid, const std::string& crs_wkt, const std::filesystem::path& path);
 
+// WKT of a local frame on a sphere of the given radius centred at
+// (lat, lon): oblique stereographic, or polar stereographic with true scale
+// at lat when |lat| >= 80 deg -- the frames the importer reprojects to.
+std::string LocalFrameWkt(double lat_deg, double lon_deg, double radius_m);
+
 // Writes an 8-bit RGB image (row 0 at the top) as PNG.
 void WritePng(const std::vector<uint8_t>& rgb, int width, int height, const std::filesystem::path& path);
 
