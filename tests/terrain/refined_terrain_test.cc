@@ -31,7 +31,9 @@ class RefinedTerrainTest : public ::testing::Test {
     for (int j = 0; j < kPosts; ++j)
       for (int i = 0; i < kPosts; ++i)
         grid_.Set(i, j, static_cast<float>(20 * std::sin(i / 6.0) * std::cos(j / 9.0) + noise(rng)));
-    dir_ = fs::path(::testing::TempDir()) / "selene_refined_test";
+    // one directory per test: ctest runs tests in parallel processes
+    dir_ = fs::path(::testing::TempDir()) / "selene_refined_test" /
+           ::testing::UnitTest::GetInstance()->current_test_info()->name();
     WriteCache(grid_, CacheIndex{}, dir_, 16);
     cache_ = std::make_unique<TileCache>(dir_, 64 << 20);
     query_ = std::make_unique<TerrainQuery>(cache_.get());

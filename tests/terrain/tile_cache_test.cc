@@ -16,7 +16,9 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path TempDir(const std::string& name) {
-  const fs::path d = fs::path(::testing::TempDir()) / "selene_tile_cache_test" / name;
+  // one directory per test: ctest runs tests in parallel processes
+  const fs::path d = fs::path(::testing::TempDir()) / "selene_tile_cache_test" /
+                     ::testing::UnitTest::GetInstance()->current_test_info()->name() / name;
   fs::remove_all(d);
   return d;
 }
