@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "selene/runtime/check.h"
+#include "selene/terrain/synthetic.h"
 
 namespace selene::terrain {
 namespace {
@@ -67,12 +68,8 @@ double CatmullRom(const double p[4], double t) {
                 (-p[0] + 3 * p[1] - 3 * p[2] + p[3]) * t * t * t);
 }
 
-// Surveyor 3 block counts per 100 m^2 (seed 001 Table 2): heights in m.
-struct RockClass {
-  double per_100m2, h_min, h_max;
-};
-constexpr RockClass kRockClasses[] = {{100.0, 0.06, 0.25}, {3.5, 0.25, 0.5}, {0.6, 0.5, 1.0}};
-constexpr double kRockCell = 2.0;  // m; a rock of height h has radius h <= 1 m
+constexpr double kRockCell = 2.0;        // m; a rock of height h has radius h
+constexpr double kRockMaxHeight = 1.0;   // m; caps Surveyor 3's open top class within one cell
 
 }  // namespace
 
@@ -149,9 +146,10 @@ double RefinedTerrain::Craters(double x, double y) const {
         const double py = (static_cast<double>(j) + rnd.Uniform()) * cell;
         // inverse transform of the truncated power law N(>D) ~ D^-b
         const double d = std::pow(a - rnd.Uniform() * (a - b), -1.0 / p_.crater_b);
-        // young simple craters (seed 001 Table 1): depth 0.17-0.19 D, rim 0.016-0.045 D
-        const double depth = (0.17 + 0.02 * rnd.Uniform()) * d;
-        const double rim = (0.016 + 0.029 * rnd.Uniform()) * d;
+        // young simple craters (seed 001 Table 1)
+        const CraterShapeRange shape = CraterShapeFor(CraterClass::kYoung);
+        const double depth = (shape.depth_ratio_min + (shape.depth_ratio_max - shape.depth_ratio_min) * rnd.Uniform()) * d;
+        const double rim = (shape.rim_ratio_min + (shape.rim_ratio_max - shape.rim_ratio_min) * rnd.Uniform()) * d;
         const double r = std::hypot(x - px, y - py), radius = 0.5 * d;
         if (r < radius) {
           const double s = r / radius;
@@ -174,12 +172,13 @@ double RefinedTerrain::Rocks(double x, double y) const {
   for (int64_t j = cy - 1; j <= cy + 1; ++j) {
     for (int64_t i = cx - 1; i <= cx + 1; ++i) {
       CellRandom rnd(Hash(p_.seed, i, j, 3));
-      for (const RockClass& rc : kRockClasses) {
+      for (const RockHeightClass& rc : kSurveyor3Rocks) {
+        const double h_min = rc.min_height_m, h_max = std::min(rc.max_height_m, kRockMaxHeight);
         const int n = rnd.Poisson(rc.per_100m2 / 100.0 * kRockCell * kRockCell * p_.rock_density_scale);
         for (int k = 0; k < n; ++k) {
           const double px = (static_cast<double>(i) + rnd.Uniform()) * kRockCell;
           const double py = (static_cast<double>(j) + rnd.Uniform()) * kRockCell;
-          const double height = rc.h_min * std::pow(rc.h_max / rc.h_min, rnd.Uniform());  // log-uniform
+          const double height = h_min * std::pow(h_max / h_min, rnd.Uniform());  // log-uniform
           if (height >= spacing_) continue;  // the DEM resolves it
           const double r = std::hypot(x - px, y - py);
           if (r < height) h += height * 0.5 * (1 + std::cos(std::numbers::pi * r / height));  // a smooth dome

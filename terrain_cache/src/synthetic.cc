@@ -22,12 +22,12 @@ constexpr std::array<CraterShapeRange, 3> kCraterShapes = {{
     {0.11, 0.13, 0.008, 0.030},  // mature
 }};
 
-// Table 2 of seed 001: blocks per 100 m^2 at the Surveyor 3 landing site, by
-// height class. The paper gives "3~4" for the middle class; 3.5 is used.
+// Table 2 of seed 001 (kSurveyor3Rocks), by name.
 constexpr double kRockAreaM2 = 100.0;
-constexpr double kRockClassAMin = 0.06, kRockClassAMax = 0.25, kRockClassACount = 100.0;
-constexpr double kRockClassBMax = 0.50, kRockClassBCount = 3.5;
-constexpr double kRockClassCCount = 0.6;
+constexpr double kRockClassAMin = kSurveyor3Rocks[0].min_height_m, kRockClassAMax = kSurveyor3Rocks[0].max_height_m;
+constexpr double kRockClassACount = kSurveyor3Rocks[0].per_100m2;
+constexpr double kRockClassBMax = kSurveyor3Rocks[1].max_height_m, kRockClassBCount = kSurveyor3Rocks[1].per_100m2;
+constexpr double kRockClassCCount = kSurveyor3Rocks[2].per_100m2;
 
 // Crater profile: the ejecta flank reaches this many radii from the centre.
 constexpr double kEjectaExtentRadii = 2.0;

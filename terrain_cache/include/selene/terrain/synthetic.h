@@ -50,6 +50,15 @@ struct CraterShapeRange {
 };
 CraterShapeRange CraterShapeFor(CraterClass c);
 
+// Blocks per 100 m^2 at the Surveyor 3 landing site by height class, seed
+// 001 Table 2 (the paper's "3~4" for the middle class taken as 3.5). The
+// last class is open above; users cap it.
+struct RockHeightClass {
+  double min_height_m, max_height_m, per_100m2;
+};
+inline constexpr RockHeightClass kSurveyor3Rocks[3] = {
+    {0.06, 0.25, 100.0}, {0.25, 0.50, 3.5}, {0.50, 1e9, 0.6}};
+
 struct SyntheticParams {
   // Grid: size x size posts, square, 16..8192; spacing in metres, > 0.
   int size = 1024;
