@@ -35,3 +35,26 @@ print(f'{load:<8} {name:<42} {q["p50"]:9.1f} {q["p99"]:9.1f} {q["p999"]:9.1f} {q
 PY
   done
 done
+
+# The machine's own floor, if rt-tests is installed: cyclictest at the same
+# rate, SCHED_FIFO 80, memory locked, sleeping only (no spin).
+if command -v cyclictest >/dev/null; then
+  hist=$(mktemp)
+  cyclictest -m -p80 -i1000 -D"${duration}" -q -h 10000 --histfile="$hist" >/dev/null 2>&1 || true
+  python3 - "$hist" <<'PY'
+import sys
+rows = [l.split() for l in open(sys.argv[1]) if l[:1].isdigit()]
+counts = [(int(r[0]), int(r[1])) for r in rows]
+total = sum(c for _, c in counts)
+mx = next((l.split()[-1] for l in open(sys.argv[1]) if l.startswith("# Max Latencies")), "?")
+acc, q = 0, {}
+for us, c in counts:
+    acc += c
+    for p in (0.5, 0.99, 0.999):
+        if p not in q and acc >= p * total:
+            q[p] = us
+print(f'{"idle":<8} {"cyclictest -p80 -m (reference, 1 us bins)":<42} {q.get(0.5, 0):9.1f} {q.get(0.99, 0):9.1f} '
+      f'{q.get(0.999, 0):9.1f} {float(mx):9.1f} {"-":>7}')
+PY
+  rm -f "$hist"
+fi
