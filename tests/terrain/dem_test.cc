@@ -233,6 +233,35 @@ TEST(Dem, NoDataHolesStayHolesThroughImportCacheAndQueries) {
     }
 }
 
+// The same DEMs written by GDAL's own translator into planetary (ISIS3,
+// PDS4) and ASCII grid formats read back to the same figures.
+TEST(Dem, ReadsPlanetaryAndAsciiGridFormats) {
+  const fs::path dir = Temp("formats");
+  fs::remove_all(dir);
+  fs::create_directories(dir / "isis3");
+  fs::create_directories(dir / "pds4");
+  fs::create_directories(dir / "ascii");
+  const std::string cub = (dir / "isis3/tile.cub").string(), xml = (dir / "pds4/tile.xml").string();
+  const std::string asc = (dir / "ascii/nodata.asc").string();
+  Shell("gdal_translate -q -of ISIS3 " + kMoonTile.string() + " " + cub);
+  Shell("gdal_translate -q -of PDS4 " + kMoonTile.string() + " " + xml);
+  Shell("gdal_translate -q -of AAIGrid " + kNoData.string() + " " + asc);
+  for (const std::string& f : {cub, xml}) {
+    const Dem dem = ReadDem(f);
+    EXPECT_NEAR(dem.info.min_z, -212.29616, 1e-4) << f;
+    EXPECT_NEAR(dem.info.max_z, -205.44009, 1e-4) << f;
+    EXPECT_NEAR(dem.info.ground_width_m, 80.04, 0.01) << f;
+  }
+  EXPECT_EQ(ReadDem(cub).info.driver, "ISIS3");
+  EXPECT_EQ(ReadDem(xml).info.driver, "PDS4");
+  const Dem ascii = ReadDem(asc);
+  EXPECT_EQ(ascii.info.driver, "AAIGrid");
+  EXPECT_NEAR(ascii.info.valid_fraction, 0.9773, 0.00005);
+  const Dem tiff = ReadDem(kNoData);
+  for (int j = 0; j < 65; ++j)
+    for (int i = 0; i < 65; ++i) ASSERT_EQ(ascii.grid.valid(i, j), tiff.grid.valid(i, j)) << i << "," << j;
+}
+
 TEST(Dem, HoleFillingIsOptInAndMarked) {
   DemReadOptions o;
   o.fill_nodata = true;
