@@ -1,5 +1,6 @@
 #include "selene/runtime/sim_time.h"
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
@@ -112,6 +113,24 @@ int TaiMinusUtcAtUtc(int64_t posix_utc_s) {
   return value;
 }
 
+namespace {
+constexpr int64_t k1950PosixS = -631152000;  // 1950-01-01T00:00:00
+constexpr int64_t k1958PosixS = -378691200;  // 1958-01-01T00:00:00
+constexpr int64_t k1972PosixS = 63072000;    // 1972-01-01T00:00:00
+}  // namespace
+
+int64_t TaiMinusUtcNs(int64_t posix_utc_ns) {
+  const int64_t s = posix_utc_ns / kNsPerS;
+  if (s >= k1972PosixS) return static_cast<int64_t>(TaiMinusUtcAtUtc(s)) * kNsPerS;
+  SELENE_THROW_UNLESS(s >= k1950PosixS, "UTC instants before 1950-01-01 are not supported");
+  // piecewise linear through (1950, -3.0 s), (1958, 0 s), (1972, 10 s)
+  const double t = static_cast<double>(posix_utc_ns) * 1e-9;
+  const double v = t < k1958PosixS
+                       ? -3.0 * (k1958PosixS - t) / static_cast<double>(k1958PosixS - k1950PosixS)
+                       : 10.0 * (t - k1958PosixS) / static_cast<double>(k1972PosixS - k1958PosixS);
+  return static_cast<int64_t>(std::llround(v * 1e9));
+}
+
 int64_t ParseUtcIso8601(std::string_view text) {
   const auto fail = [&](std::string_view what) {
     throw Error(fmt::format("invalid UTC time '{}': {} (expected ISO 8601 like 2026-01-01T00:00:00Z)",
@@ -168,8 +187,9 @@ int64_t ParseUtcIso8601(std::string_view text) {
     second = 59;
   }
   const int64_t posix_s = day_s + hour * 3600 + minute * 60 + second - offset_s;
-  const int64_t tai_s = posix_s + TaiMinusUtcAtUtc(posix_s) + (leap_label ? 1 : 0);
-  return tai_s * kNsPerS + frac_ns;
+  if (posix_s < k1950PosixS) fail("instants before 1950-01-01 are not supported");
+  const int64_t posix_ns = posix_s * kNsPerS + frac_ns;
+  return posix_ns + TaiMinusUtcNs(posix_ns) + (leap_label ? kNsPerS : 0);
 }
 
 std::string FormatUtcIso8601(int64_t tai_ns) {
@@ -184,8 +204,25 @@ std::string FormatUtcIso8601(int64_t tai_ns) {
   // LeapPosixS(k) + offset(k); the second before that is the leap second.
   int offset = kLeapTable.front().tai_minus_utc;
   bool in_leap_second = false;
-  SELENE_THROW_UNLESS(tai_s >= LeapPosixS(kLeapTable.front()) + offset,
-                      "TAI instant before 1972-01-01 UTC cannot be written as UTC");
+  if (tai_s < LeapPosixS(kLeapTable.front()) + offset) {
+    // before 1972: invert the smooth offset by fixed-point iteration
+    int64_t posix_ns = tai_ns;
+    for (int k = 0; k < 3; ++k) posix_ns = tai_ns - TaiMinusUtcNs(std::max(posix_ns, k1950PosixS * kNsPerS));
+    SELENE_THROW_UNLESS(posix_ns >= k1950PosixS * kNsPerS, "TAI instant before 1950-01-01 UTC cannot be written as UTC");
+    int64_t ps = posix_ns / kNsPerS, sub = posix_ns % kNsPerS;
+    if (sub < 0) {
+      sub += kNsPerS;
+      --ps;
+    }
+    int64_t d = ps / 86400, sec = ps % 86400;
+    if (sec < 0) {
+      sec += 86400;
+      --d;
+    }
+    const Civil c = CivilFromDays(d);
+    return fmt::format("{:04d}-{:02d}-{:02d}T{:02d}:{:02d}:{:02d}.{:03d}Z", c.year, c.month, c.day, sec / 3600,
+                       sec / 60 % 60, sec % 60, sub / 1'000'000);
+  }
   for (size_t i = 0; i < kLeapTable.size(); ++i) {
     const int64_t start_tai = LeapPosixS(kLeapTable[i]) + kLeapTable[i].tai_minus_utc;
     if (tai_s >= start_tai) {

@@ -26,7 +26,12 @@ TEST(SimTime, TaiMinusUtcFollowsBulletinC) {
   EXPECT_EQ(TaiMinusUtcAtUtc(63072000), 10);  // 1972-01-01
   EXPECT_EQ(TaiMinusUtcAtUtc(1483228800 - 1), 36);  // 2016-12-31T23:59:59
   EXPECT_EQ(TaiMinusUtcAtUtc(1483228800), 37);      // 2017-01-01
-  EXPECT_THROW(TaiMinusUtcAtUtc(0), Error);  // 1970
+  EXPECT_THROW(TaiMinusUtcAtUtc(0), Error);  // 1970: not a whole-second offset
+  // before 1972: the documented approximation, 0 at the TAI epoch 1958
+  EXPECT_EQ(TaiMinusUtcNs(-378691200LL * kNsPerS), 0);
+  EXPECT_EQ(TaiMinusUtcNs(-631152000LL * kNsPerS), -3'000'000'000);
+  EXPECT_NEAR(static_cast<double>(TaiMinusUtcNs(0)), 8.57e9, 0.01e9);  // 1970, true value 8.0 s
+  EXPECT_THROW(TaiMinusUtcNs(-631152001LL * kNsPerS), Error);
 }
 
 TEST(SimTime, LeapSecondIsOneRealSecond) {
@@ -52,6 +57,16 @@ TEST(SimTime, ParsesOffsetsFractionsAndDates) {
   EXPECT_EQ(FormatUtcIso8601(z + 1234 * 1'000'000), "2026-01-01T00:00:01.234Z");
 }
 
+TEST(SimTime, RoundTripsBefore1972) {
+  for (const char* t : {"1950-01-01T00:00:00.000Z", "1969-07-20T20:17:40.000Z", "1971-12-31T23:59:59.000Z"}) {
+    EXPECT_EQ(FormatUtcIso8601(ParseUtcIso8601(t)), t);
+  }
+  // across the 1972 switch to whole leap seconds, 1 s apart in UTC
+  EXPECT_NEAR(static_cast<double>(ParseUtcIso8601("1972-01-01T00:00:00Z") -
+                                  ParseUtcIso8601("1971-12-31T23:59:59Z")),
+              1e9, 1e6);
+}
+
 TEST(SimTime, RoundTripsAcrossManyInstants) {
   int64_t t = ParseUtcIso8601("1990-06-15T12:34:56Z");
   for (int i = 0; i < 500; ++i, t += 86'400'123'000'000LL / 7) {
@@ -62,7 +77,7 @@ TEST(SimTime, RoundTripsAcrossManyInstants) {
 
 TEST(SimTime, RejectsBadTextWithTheText) {
   for (const char* bad : {"", "2026", "2026-13-01T00:00:00Z", "2026-02-29T00:00:00Z", "2026-01-01T24:00:00Z",
-                          "2026-01-01T00:00:00", "2026-01-01T00:00:00Zjunk", "1969-07-20T20:17:40Z",
+                          "2026-01-01T00:00:00", "2026-01-01T00:00:00Zjunk", "1949-07-20T20:17:40Z",
                           "2026-01-01T00:00:00.Z"}) {
     try {
       ParseUtcIso8601(bad);

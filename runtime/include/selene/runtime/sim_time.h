@@ -6,8 +6,12 @@
 // second; UTC labels (ISO 8601) are produced and parsed only at the edges.
 // TT = TAI + 32.184 s, and J2000.0 is JD 2451545.0 TT
 // (= 2000-01-01T11:58:55.816 UTC). Leap seconds from IERS Bulletin C
-// (TAI - UTC = 10 s on 1972-01-01 up to 37 s since 2017-01-01); instants
-// before 1972-01-01 UTC are rejected.
+// (TAI - UTC = 10 s on 1972-01-01 up to 37 s since 2017-01-01). Before
+// 1972 UTC ran with fractional, drifting offsets; from 1950 to 1972 Selene
+// takes TAI - UTC piecewise linear through -3.0 s on 1950-01-01 (Delta T of
+// 29.15 s minus 32.184 s), 0 s on 1958-01-01 (the TAI epoch) and 10 s on
+// 1972-01-01 -- within about 1 s of the true offsets, which moves the Moon
+// by under 0.0002 deg of rotation. Instants before 1950 are rejected.
 #pragma once
 
 #include <cstdint>
@@ -27,6 +31,9 @@ inline constexpr double kJdJ2000 = 2451545.0;
 // TAI - UTC in whole seconds at the UTC instant posix_utc_s (POSIX seconds).
 // Throws selene::Error before 1972-01-01.
 int TaiMinusUtcAtUtc(int64_t posix_utc_s);
+// TAI - UTC in ns at a UTC instant (POSIX ns), 1950 onwards (approximate
+// before 1972, see above). Throws selene::Error before 1950-01-01.
+int64_t TaiMinusUtcNs(int64_t posix_utc_ns);
 
 // Parses an ISO 8601 / RFC 3339 UTC instant: YYYY-MM-DDTHH:MM:SS[.fff...]
 // followed by Z or a numeric offset (+HH:MM); a space may stand for the T,
