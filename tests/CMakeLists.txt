@@ -15,6 +15,7 @@ endfunction()
 selene_add_test(runtime_test
   SOURCES
     runtime/config_test.cc
+    runtime/ephemeris_test.cc
     runtime/fixed_rate_loop_test.cc
     runtime/handoff_test.cc
     runtime/latency_histogram_test.cc

@@ -14,6 +14,9 @@
 #include "cli/terrain_command.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/config.h"
+#include "selene/runtime/ephemeris.h"
+#include "selene/runtime/sim_time.h"
+#include <nlohmann/json.hpp>
 #include "selene/runtime/log.h"
 #include "selene/runtime/runtime_params.h"
 
@@ -78,6 +81,12 @@ int main(int argc, char** argv) {
   auto* bt_traverse = bench_terrain->add_subcommand("traverse", "moving query point with a cache budget");
   bt_traverse->add_option("cache", bt_cache, "cache directory (from bench terrain import)")->required();
   bt_traverse->add_option("--budget-mb", bt_budget_mb, "tile cache budget (MB)")->capture_default_str();
+
+  // ephemeris
+  std::string eph_utc, eph_site;
+  auto* eph_cmd = app.add_subcommand("ephemeris", "Sun and Earth seen from the Moon at a UTC instant (JSON)");
+  eph_cmd->add_option("--utc", eph_utc, "UTC instant, ISO 8601 (1950..2100)")->required();
+  eph_cmd->add_option("--site", eph_site, "LAT,LON[,HEIGHT_M] on the Moon (east longitude)");
 
   // scenario schema / check
   auto* scen_cmd = app.add_subcommand("scenario", "scenario files");
@@ -247,6 +256,43 @@ int main(int argc, char** argv) {
     }
     if (*bt_traverse) {
       std::cout << cli::BenchTerrainTraverse(bt_cache, static_cast<int64_t>(bt_budget_mb * 1e6)).dump() << "\n";
+      return 0;
+    }
+    if (*eph_cmd) {
+      const MoonEphemeris e = ComputeMoonEphemeris(ParseUtcIso8601(eph_utc));
+      nlohmann::json j = {{"utc", FormatUtcIso8601(ParseUtcIso8601(eph_utc))},
+                          {"subsolar_lat_deg", e.subsolar_lat_deg},
+                          {"subsolar_lon_deg", e.subsolar_lon_deg},
+                          {"subearth_lat_deg", e.subearth_lat_deg},
+                          {"subearth_lon_deg", e.subearth_lon_deg},
+                          {"sun_distance_km", e.sun_distance_km},
+                          {"earth_distance_km", e.earth_distance_km}};
+      if (!eph_site.empty()) {
+        double v[3] = {0, 0, 0};
+        int n = 0;
+        std::istringstream in(eph_site);
+        std::string part;
+        while (n < 4 && std::getline(in, part, ',')) {
+          try {
+            size_t used = 0;
+            v[n] = std::stod(part, &used);
+            SELENE_THROW_UNLESS(used == part.size(), "x");
+          } catch (const std::exception&) {
+            throw Error(fmt::format("--site '{}': expected LAT,LON[,HEIGHT_M] in degrees and metres", eph_site));
+          }
+          ++n;
+        }
+        SELENE_THROW_UNLESS(n == 2 || n == 3, "--site '{}': expected LAT,LON[,HEIGHT_M] in degrees and metres",
+                            eph_site);
+        const Horizontal sun = SiteHorizontal(e.sun_km, v[0], v[1], v[2]);
+        const Horizontal earth = SiteHorizontal(e.earth_km, v[0], v[1], v[2]);
+        j["site"] = {{"lat_deg", v[0]}, {"lon_deg", v[1]}, {"height_m", v[2]}};
+        j["sun_azimuth_deg"] = sun.azimuth_deg;
+        j["sun_elevation_deg"] = sun.elevation_deg;
+        j["earth_azimuth_deg"] = earth.azimuth_deg;
+        j["earth_elevation_deg"] = earth.elevation_deg;
+      }
+      std::cout << j.dump(2) << "\n";
       return 0;
     }
     if (*schema_cmd) {

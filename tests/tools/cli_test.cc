@@ -231,3 +231,29 @@ TEST(CliTerrain, SynthWritesGeoTiffCacheAndLists) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(CliEphemeris, PrintsTheContractFields) {
+  const Result r = Selene("ephemeris --utc 2020-01-01T00:00:00Z --site -89.9,0,1000", true);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.output);
+  for (const char* k : {"subsolar_lat_deg", "subsolar_lon_deg", "subearth_lat_deg", "subearth_lon_deg",
+                        "sun_distance_km", "earth_distance_km", "sun_azimuth_deg", "sun_elevation_deg",
+                        "earth_azimuth_deg", "earth_elevation_deg"})
+    EXPECT_TRUE(j[k].is_number()) << k;
+  // NASA SVS 2020 table, first row: Slon 114.557, Slat -0.045, Elon 0.773, Elat 6.360
+  EXPECT_NEAR(j["subsolar_lon_deg"].get<double>(), 114.557, 0.01);
+  EXPECT_NEAR(j["subearth_lat_deg"].get<double>(), 6.360, 0.01);
+  const Result bad = Selene("ephemeris --utc 1900-01-01T00:00:00Z");
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.output.find("before 1950"), std::string::npos) << bad.output;
+  const Result off = Selene("ephemeris --utc 2020-01-01T00:00:00Z --site 0,0,-50000");
+  EXPECT_EQ(off.code, 1);
+  EXPECT_NE(off.output.find("off the body"), std::string::npos) << off.output;
+  const Result junk = Selene("ephemeris --utc 2020-01-01T00:00:00Z --site north");
+  EXPECT_EQ(junk.code, 1);
+  EXPECT_NE(junk.output.find("expected LAT,LON[,HEIGHT_M]"), std::string::npos) << junk.output;
+}
+
+}  // namespace
