@@ -43,3 +43,9 @@ selene_add_test(terrain_test
     terrain/synthetic_test.cc
     terrain/tile_cache_test.cc
   LIBS selene::terrain)
+
+selene_add_test(vehicle_test
+  SOURCES
+    vehicle/power_test.cc
+    vehicle/sight_test.cc
+  LIBS selene::vehicle)

@@ -205,6 +205,35 @@ MoonEphemeris ComputeMoonEphemeris(int64_t tai_ns) {
   return e;
 }
 
+Vec3 SitePosition(double lat_deg, double lon_deg, double height_m) {
+  const double r = kMoonRadiusKm + height_m * 1e-3;
+  return {r * Cos(lat_deg) * Cos(lon_deg), r * Cos(lat_deg) * Sin(lon_deg), r * Sin(lat_deg)};
+}
+
+Vec3 SiteEnuDirection(const Vec3& target_km, double lat_deg, double lon_deg, double height_m) {
+  const Horizontal h = SiteHorizontal(target_km, lat_deg, lon_deg, height_m);
+  return {Sin(h.azimuth_deg) * Cos(h.elevation_deg), Cos(h.azimuth_deg) * Cos(h.elevation_deg), Sin(h.elevation_deg)};
+}
+
+double SunFractionNotEclipsed(const Vec3& site_km, const Vec3& sun_km, const Vec3& earth_km) {
+  const Vec3 s{sun_km[0] - site_km[0], sun_km[1] - site_km[1], sun_km[2] - site_km[2]};
+  const Vec3 e{earth_km[0] - site_km[0], earth_km[1] - site_km[1], earth_km[2] - site_km[2]};
+  const double ds = Norm(s), de = Norm(e);
+  const double rs = std::asin(std::min(1.0, kSunRadiusKm / ds)), re = std::asin(std::min(1.0, kEarthRadiusKm / de));
+  const double c = std::clamp((s[0] * e[0] + s[1] * e[1] + s[2] * e[2]) / (ds * de), -1.0, 1.0);
+  const double sep = std::acos(c);
+  if (de > ds || sep >= rs + re) return 1.0;  // the Earth is behind the Sun or clear of it
+  if (sep <= re - rs) return 0.0;             // total
+  if (sep <= rs - re) return 1.0 - (re * re) / (rs * rs);  // annular (cannot happen from the Moon)
+  // overlap of two circles of angular radii rs, re at separation sep (small-angle plane geometry)
+  const double a1 = std::acos(std::clamp((sep * sep + rs * rs - re * re) / (2 * sep * rs), -1.0, 1.0));
+  const double a2 = std::acos(std::clamp((sep * sep + re * re - rs * rs) / (2 * sep * re), -1.0, 1.0));
+  const double overlap = rs * rs * a1 + re * re * a2 -
+                         0.5 * std::sqrt(std::max(0.0, (-sep + rs + re) * (sep + rs - re) * (sep - rs + re) *
+                                                           (sep + rs + re)));
+  return std::clamp(1.0 - overlap / (std::numbers::pi * rs * rs), 0.0, 1.0);
+}
+
 Horizontal SiteHorizontal(const Vec3& target_km, double lat_deg, double lon_deg, double height_m) {
   SELENE_THROW_UNLESS(std::isfinite(lat_deg) && std::abs(lat_deg) <= 90, "site latitude {} is off the body: expected -90..90 deg",
                       lat_deg);

@@ -91,55 +91,101 @@ std::optional<double> TerrainQuery::Slope(double x, double y, int level) {
 }
 
 RayHit TerrainQuery::Raycast(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double max_distance,
-                             int level) {
-  RayHit hit;
+                             int level, double clearance_m) {
   const double len = direction.norm();
-  if (len <= 0 || level < 0 || level >= static_cast<int>(last_.size())) return hit;
+  if (len <= 0 || max_distance < 0 || level < 0 || level >= static_cast<int>(last_.size())) return {};
   const Eigen::Vector3d d = direction / len;
   const GridGeometry& g = cache_->index().levels[level].geometry;
-  // March at half a post so no cell is skipped, then bisect the crossing.
-  const double step = 0.5 * std::min(g.spacing_x, g.spacing_y);
-  const auto above = [&](double t, bool* known) {
+  const auto inside = [&](const Eigen::Vector3d& p) {
+    const double fi = g.I(p.x()), fj = g.J(p.y());
+    return fi >= 0 && fj >= 0 && fi <= g.width - 1 && fj <= g.height - 1;
+  };
+  // f(t): height of the ray above the (raised) surface; empty over a hole.
+  const auto f = [&](double t) -> std::optional<double> {
     const Eigen::Vector3d p = origin + t * d;
     const auto h = Height(p.x(), p.y(), level);
-    *known = h.has_value();
-    return h ? p.z() - *h : 0.0;
+    if (!h) return std::nullopt;
+    return p.z() - *h - clearance_m;
   };
-  bool known = false;
-  double t_prev = 0.0;
-  double f_prev = above(0.0, &known);
-  if (!known) return {RayResult::kNoData, 0.0, origin};
-  if (f_prev <= 0) return {RayResult::kHit, 0.0, origin};
-  for (double t = std::min(step, max_distance); t_prev < max_distance; t = std::min(t + step, max_distance)) {
-    const double f = above(t, &known);
-    if (!known) return {RayResult::kNoData, t, origin + t * d};
-    if (f <= 0) {
-      double lo = t_prev, hi = t;
-      for (int k = 0; k < 40; ++k) {
-        const double mid = 0.5 * (lo + hi);
-        bool mk = false;
-        (above(mid, &mk) > 0 ? lo : hi) = mid;
-      }
-      return {RayResult::kHit, hi, origin + hi * d};
+  if (!inside(origin)) return {RayResult::kMiss, 0.0, origin};
+
+  // The ray's horizontal track crosses grid lines at known t; inside one
+  // cell the bilinear surface along the ray is a quadratic in t, so its
+  // samples at the crossings plus the quadratic's vertex bound it exactly:
+  // a grazing line over a sharp crest is not missed.
+  std::vector<double>& ts = ray_ts_;
+  ts.clear();
+  ts.push_back(0.0);
+  const auto add_crossings = [&](double o, double dir, double origin_g, double spacing, int posts) {
+    if (std::abs(dir) < 1e-15) return;
+    const double fi0 = (o - origin_g) / spacing;
+    const double fi1 = (o + max_distance * dir - origin_g) / spacing;
+    const int lo = static_cast<int>(std::ceil(std::min(fi0, fi1))), hi = static_cast<int>(std::floor(std::max(fi0, fi1)));
+    for (int i = std::max(lo, 0); i <= std::min(hi, posts - 1); ++i) {
+      const double t = (origin_g + i * spacing - o) / dir;
+      if (t > 0 && t < max_distance) ts.push_back(t);
     }
-    t_prev = t;
-    f_prev = f;
-    if (t >= max_distance) break;
+  };
+  add_crossings(origin.x(), d.x(), g.origin_x, g.spacing_x, g.width);
+  add_crossings(origin.y(), d.y(), g.origin_y, g.spacing_y, g.height);
+  ts.push_back(max_distance);
+  std::sort(ts.begin(), ts.end());
+
+  const auto bisect = [&](double lo, double hi) {
+    for (int k = 0; k < 50; ++k) {
+      const double mid = 0.5 * (lo + hi);
+      const auto fm = f(mid);
+      (fm && *fm > 0 ? lo : hi) = mid;
+    }
+    return RayHit{RayResult::kHit, hi, origin + hi * d};
+  };
+  auto f_prev = f(0.0);
+  if (!f_prev) return {RayResult::kNoData, 0.0, origin};
+  if (*f_prev <= 0) return {RayResult::kHit, 0.0, origin};
+  double t_prev = 0.0;
+  for (size_t k = 1; k < ts.size(); ++k) {
+    const double t1 = ts[k];
+    if (t1 <= t_prev) continue;
+    if (!inside(origin + t1 * d)) {
+      // leaves the terrain inside this cell: check up to the edge, then miss
+      double lo = t_prev, hi = t1;
+      for (int it = 0; it < 50; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (inside(origin + mid * d) ? lo : hi) = mid;
+      }
+      const auto fe = f(lo);
+      if (fe && *fe <= 0) return bisect(t_prev, lo);
+      return {RayResult::kMiss, hi, origin + hi * d};
+    }
+    const double tm = 0.5 * (t_prev + t1);
+    const auto fm = f(tm), f1 = f(t1);
+    if (!fm || !f1) return {RayResult::kNoData, fm ? t1 : tm, origin + (fm ? t1 : tm) * d};
+    // vertex of the quadratic through (t_prev, f_prev), (tm, fm), (t1, f1)
+    const double h = 0.5 * (t1 - t_prev);
+    const double c2 = (*f1 - 2 * *fm + *f_prev) / (2 * h * h);
+    if (c2 > 0) {
+      const double tv = tm - (*f1 - *f_prev) / (4 * h * c2);
+      if (tv > t_prev && tv < t1) {
+        const auto fv = f(tv);
+        if (fv && *fv <= 0) return bisect(t_prev, tv);
+      }
+    }
+    if (*fm <= 0) return bisect(t_prev, tm);
+    if (*f1 <= 0) return bisect(tm, t1);
+    t_prev = t1;
+    f_prev = f1;
   }
-  (void)f_prev;
-  hit.result = RayResult::kMiss;
-  hit.distance = max_distance;
-  hit.point = origin + max_distance * d;
-  return hit;
+  return {RayResult::kMiss, max_distance, origin + max_distance * d};
 }
 
-SightLine TerrainQuery::LineOfSight(const Eigen::Vector3d& a, const Eigen::Vector3d& b, int level) {
+SightLine TerrainQuery::LineOfSight(const Eigen::Vector3d& a, const Eigen::Vector3d& b, int level,
+                                    double clearance_m) {
   const Eigen::Vector3d ab = b - a;
   const double dist = ab.norm();
   SightLine s;
   if (dist <= 0) return s;
   // Stop just short of b: an endpoint standing on the ground is not blocked by it.
-  const RayHit h = Raycast(a, ab, std::max(0.0, dist - 1e-6 * std::max(1.0, dist)), level);
+  const RayHit h = Raycast(a, ab, std::max(0.0, dist - 1e-6 * std::max(1.0, dist)), level, clearance_m);
   if (h.result == RayResult::kHit) {
     s.visibility = Visibility::kBlocked;
     s.blocked_at = h.point;

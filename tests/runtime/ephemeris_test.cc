@@ -126,6 +126,24 @@ TEST(Ephemeris, SouthPoleSunElevationAndPolarDayNight) {
   }
 }
 
+// Published lunar eclipses (NASA eclipse catalogue): the total eclipse of
+// 2019-01-21 (greatest 05:12 UTC) and the penumbral one of 2020-01-10
+// (greatest 19:10 UTC, penumbral magnitude 0.90).
+TEST(Ephemeris, EarthEclipsesTheSunAtPublishedLunarEclipses) {
+  const Vec3 centre{0, 0, 0};
+  const auto fraction = [&](const char* utc) {
+    const MoonEphemeris e = ComputeMoonEphemeris(ParseUtcIso8601(utc));
+    return SunFractionNotEclipsed(centre, e.sun_km, e.earth_km);
+  };
+  EXPECT_DOUBLE_EQ(fraction("2019-01-21T05:12:00Z"), 0.0);
+  EXPECT_DOUBLE_EQ(fraction("2019-01-20T23:00:00Z"), 1.0);
+  const double penumbral = fraction("2020-01-10T19:10:00Z");
+  EXPECT_GT(penumbral, 0.0);
+  EXPECT_LT(penumbral, 1.0);
+  EXPECT_DOUBLE_EQ(fraction("2020-01-10T12:00:00Z"), 1.0);
+  EXPECT_DOUBLE_EQ(fraction("2020-06-01T00:00:00Z"), 1.0);
+}
+
 TEST(Ephemeris, SiteGeometry) {
   // a target straight above the site is at elevation 90; one due north on
   // the horizon of an equatorial site is at azimuth 0

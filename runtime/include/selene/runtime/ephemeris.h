@@ -49,4 +49,19 @@ inline constexpr double kMoonRadiusKm = 1737.4;  // IAU mean radius
 // [-360, 360] or a height outside [-20 km, 100 km].
 Horizontal SiteHorizontal(const Vec3& target_km, double lat_deg, double lon_deg, double height_m);
 
+// Unit vector to a body-fixed target from a site, in the site's east,
+// north, up axes (the local frame of a DEM centred there).
+Vec3 SiteEnuDirection(const Vec3& target_km, double lat_deg, double lon_deg, double height_m);
+
+inline constexpr double kSunRadiusKm = 696000.0;     // IAU 2015 nominal
+inline constexpr double kEarthRadiusKm = 6378.137;   // equatorial; the atmosphere is ignored
+
+// Fraction of the solar disc not hidden by the Earth's disc, as seen from a
+// site (body-fixed position, km): 1 in daylight, 0 in a total lunar
+// eclipse. Discs are uniform (no limb darkening).
+double SunFractionNotEclipsed(const Vec3& site_km, const Vec3& sun_km, const Vec3& earth_km);
+
+// A site's body-fixed position, km.
+Vec3 SitePosition(double lat_deg, double lon_deg, double height_m);
+
 }  // namespace selene

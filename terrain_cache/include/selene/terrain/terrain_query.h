@@ -49,11 +49,13 @@ class TerrainQuery {
   std::optional<double> Slope(double x, double y, int level = 0);
 
   // First intersection of origin + t * direction (t in [0, max_distance])
-  // with the surface. direction need not be normalised.
+  // with the surface raised by clearance_m. direction need not be
+  // normalised. A ray that leaves the terrain's extent is a kMiss (nothing
+  // is known to block it); one that meets a hole inside it is kNoData.
   RayHit Raycast(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double max_distance,
-                 int level = 0);
-  // Whether the segment from a to b clears the terrain.
-  SightLine LineOfSight(const Eigen::Vector3d& a, const Eigen::Vector3d& b, int level = 0);
+                 int level = 0, double clearance_m = 0.0);
+  // Whether the segment from a to b clears the terrain by clearance_m.
+  SightLine LineOfSight(const Eigen::Vector3d& a, const Eigen::Vector3d& b, int level = 0, double clearance_m = 0.0);
 
   // The level's posts covering [cx - half_x, cx + half_x] x [cy - half_y,
   // cy + half_y], aligned with the level's own posts; posts outside the
@@ -83,7 +85,8 @@ class TerrainQuery {
   static int Slot(int tx, int ty) { return (tx + 3 * ty) & (kMemo - 1); }
 
   TileCache* cache_;
-  std::vector<Memo> last_;  // per level
+  std::vector<Memo> last_;    // per level
+  std::vector<double> ray_ts_;  // scratch for Raycast, reused
 };
 
 }  // namespace selene::terrain

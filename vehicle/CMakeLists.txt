@@ -1,0 +1,9 @@
+add_library(selene_vehicle
+  src/power.cc
+  src/sight.cc
+)
+add_library(selene::vehicle ALIAS selene_vehicle)
+target_include_directories(selene_vehicle PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(selene_vehicle
+  PUBLIC selene::runtime selene::terrain
+  PRIVATE selene_warnings)
