@@ -4,14 +4,17 @@ add_library(selene_cli STATIC
   cli/bench_command.cc
   cli/bench_terrain.cc
   cli/loop_summary.cc
+  cli/mission.cc
+  cli/plot.cc
   cli/run_command.cc
   cli/scenario_schema.cc
   cli/terrain_command.cc
 )
 target_include_directories(selene_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(selene_cli
-  PUBLIC selene::runtime selene::terrain nlohmann_json::nlohmann_json
-  PRIVATE selene_warnings)
+  PUBLIC selene::runtime selene::terrain selene::vehicle nlohmann_json::nlohmann_json
+  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs selene_warnings)
+target_include_directories(selene_cli SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 add_executable(selene selene_main.cc)
 target_link_libraries(selene PRIVATE selene_cli CLI11::CLI11 selene_warnings)

@@ -1,6 +1,8 @@
 add_library(selene_vehicle
   src/power.cc
   src/sight.cc
+  src/traverse.cc
+  src/mission_params.cc
 )
 add_library(selene::vehicle ALIAS selene_vehicle)
 target_include_directories(selene_vehicle PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

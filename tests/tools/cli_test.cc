@@ -257,3 +257,42 @@ TEST(CliEphemeris, PrintsTheContractFields) {
 }
 
 }  // namespace
+
+namespace {
+
+const std::string kPowerScenario = std::string(SELENE_SOURCE_DIR) + "/tools/scenarios/south_pole_power.yaml";
+
+// The shipped power scenario on flat ground: the consumer's energy is
+// hotel load over the run plus rolling resistance over the distance, by hand.
+TEST(CliMission, PowerTraverseReportMatchesHandEnergy) {
+  const fs::path out = TempDir("power");
+  const Result r = Selene("run " + kPowerScenario + " --duration 3600 --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = ReadJson(out / "report.json");
+  for (const char* k : {"distance_m", "waypoints_reached", "energy_consumed_Wh", "energy_generated_Wh",
+                        "battery_soc_final", "los_fraction", "earth_visible_fraction"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  const double distance = j["distance_m"].get<double>();
+  // 3000 kg x 1.625 m/s^2 x 0.05 at 1 m/s = 243.75 W while driving; 300 W hotel
+  const double by_hand = 300.0 * 3600 / 3600 + 243.75 * distance / 1.0 / 3600;
+  EXPECT_NEAR(j["energy_consumed_Wh"].get<double>() / by_hand, 1.0, 0.001);
+  EXPECT_EQ(j["waypoints_reached"], 4);  // 800 m loop + 600 s stop < 1 h
+  EXPECT_GT(j["energy_generated_Wh"].get<double>(), 0.0);  // low Sun at the pole, horizontal panel
+  EXPECT_LT(j["battery_soc_final"].get<double>(), 0.8);
+  EXPECT_TRUE(j["battery_empty_at_s"].is_null());
+  EXPECT_TRUE(fs::exists(out / "energy.png"));
+  EXPECT_TRUE(fs::exists(out / "soc.png"));
+}
+
+TEST(CliMission, BadWaypointFileNamesFileAndLine) {
+  const fs::path dir = TempDir("bad_waypoints");
+  fs::create_directories(dir);
+  std::ofstream(dir / "w.csv") << "x_m,y_m\n10,20\n30,abc\n";
+  std::ofstream(dir / "s.yaml") << "traverse:\n  waypoints_file: w.csv\n";
+  const Result r = Selene("run " + (dir / "s.yaml").string() + " --batch --duration 1 --out " + (dir / "o").string());
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find("w.csv:3: field 2 'abc' is not a number"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("traverse.waypoints_file"), std::string::npos) << r.output;
+}
+
+}  // namespace

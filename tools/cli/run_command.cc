@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/loop_summary.h"
+#include "cli/mission.h"
 #include "cli/scenario_schema.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/fixed_rate_loop.h"
@@ -59,6 +60,7 @@ int RunScenario(const RunOptions& options) {
   // load and check everything before the loop starts
   const Config config = LoadConfig(ScenarioSchema(), options.scenario, EffectiveOverrides(options));
   const RuntimeParams rp = RuntimeParamsFromConfig(config);
+  const vehicle::MissionParams mp = vehicle::MissionParamsFromConfig(config);
   log::SetLevel(rp.log_level);
   PrepareOutDir(options.out_dir);
 
@@ -70,6 +72,7 @@ int RunScenario(const RunOptions& options) {
             realtime && rp.real_time_factor != 1.0 ? fmt::format(" at {}x", rp.real_time_factor) : "",
             sim_clock.UtcIso8601(0));
 
+  Mission mission(mp, sim_clock, total_ticks);
   MonotonicClock wall_clock(realtime ? rp.spin_ns : 0, rp.nap_ns);
   FixedRateLoop loop({.period_ns = rp.step_ns, .mode = rp.mode, .real_time_factor = rp.real_time_factor},
                      &wall_clock);
@@ -82,7 +85,9 @@ int RunScenario(const RunOptions& options) {
   std::thread sim([&] {
     rt_outcome = ApplyRealtimeSettings(rp.realtime);
     loop.Run(0, total_ticks, [&](int64_t tick) {
-      // publish: never blocks; a reader holding the box just misses one tick
+      // advance the configured models, then publish: never blocks; a reader
+      // holding the box just misses one tick
+      if (mission.active()) mission.Step(tick);
       published.TrySet({tick, loop.stats().missed_cycles});
     }, stop);
     finished.store(true, std::memory_order_release);
@@ -131,8 +136,9 @@ int RunScenario(const RunOptions& options) {
       {"realtime", {{"fifo", rt_outcome.fifo}, {"pinned", rt_outcome.pinned},
                     {"memory_locked", rt_outcome.memory_locked}, {"warnings", rt_outcome.warnings}}},
   };
-  // Fields of models that have not landed yet (distance, energy, battery,
-  // waypoints) are absent rather than zero.
+  // Fields of models that did not run are absent rather than zero.
+  mission.AddReportFields(&report);
+  mission.WritePlots(options.out_dir);
   const auto report_path = options.out_dir / "report.json";
   WriteJsonAtomically(report_path, report);
   log::Info("done: {:.2f} s simulated in {:.2f} s wall (x{:.2f}), {} deadline misses; report {}", sim_time_s,

@@ -1,6 +1,7 @@
 #include "cli/scenario_schema.h"
 
 #include "selene/runtime/runtime_params.h"
+#include "selene/vehicle/mission_params.h"
 
 namespace selene::cli {
 
@@ -8,6 +9,7 @@ const Schema& ScenarioSchema() {
   static const Schema schema = [] {
     Schema s;
     AddRuntimeSchema(&s);
+    vehicle::AddMissionSchema(&s);
     return s;
   }();
   return schema;

@@ -1,0 +1,131 @@
+#include "cli/mission.h"
+
+#include <cmath>
+
+#include "cli/plot.h"
+#include "selene/runtime/check.h"
+#include "selene/runtime/ephemeris.h"
+#include "selene/vehicle/sight.h"
+
+namespace selene::cli {
+namespace {
+constexpr double kSkyPeriodS = 10.0;    // the Sun moves 0.005 deg in this time
+constexpr double kSamplePeriodS = 1.0;  // line of sight and time series
+constexpr double kHorizonRangeM = 50'000.0;
+}  // namespace
+
+Mission::Mission(const vehicle::MissionParams& params, const SimClock& clock, int64_t total_ticks)
+    : p_(params), clock_(clock) {
+  if (!p_.terrain_cache.empty()) {
+    tiles_ = std::make_unique<terrain::TileCache>(p_.terrain_cache, p_.terrain_budget_bytes);
+    terrain_ = std::make_unique<terrain::TerrainQuery>(tiles_.get());
+  }
+  traverse_ = vehicle::InitialTraverseState(p_.traverse_params, terrain_.get());
+  battery_ = vehicle::InitialBatteryState(p_.battery);
+  soc_ = p_.battery.initial_soc;
+  sky_period_ticks_ = std::max<int64_t>(1, clock.TicksIn(kSkyPeriodS));
+  sample_period_ticks_ = std::max<int64_t>(1, clock.TicksIn(kSamplePeriodS));
+  const size_t samples = static_cast<size_t>(total_ticks / sample_period_ticks_ + 2);
+  t_h_.reserve(samples);
+  consumed_series_.reserve(samples);
+  soc_series_.reserve(samples);
+}
+
+void Mission::UpdateSky(int64_t tick) {
+  const MoonEphemeris e = ComputeMoonEphemeris(clock_.TaiNs(tick));
+  sun_enu_ = SiteEnuDirection(e.sun_km, p_.site_lat_deg, p_.site_lon_deg, p_.site_height_m);
+  earth_enu_ = SiteEnuDirection(e.earth_km, p_.site_lat_deg, p_.site_lon_deg, p_.site_height_m);
+  sun_distance_km_ = e.sun_distance_km;
+  const Vec3 site = SitePosition(p_.site_lat_deg, p_.site_lon_deg, p_.site_height_m);
+  const double unclipped = SunFractionNotEclipsed(site, e.sun_km, e.earth_km);
+  const Eigen::Vector3d at(traverse_.x, traverse_.y, traverse_.z + p_.rover_antenna_height_m);
+  const auto clear = [&](const std::array<double, 3>& dir) {
+    if (dir[2] <= 0) return false;
+    return terrain_ ? vehicle::AboveTerrainHorizon(terrain_.get(), at, dir, kHorizonRangeM) : true;
+  };
+  sun_visible_ = clear(sun_enu_) ? unclipped : 0.0;
+  earth_visible_ = clear(earth_enu_);
+  ++sky_samples_;
+  sun_visible_samples_ += sun_visible_ > 0;
+  earth_visible_samples_ += earth_visible_;
+}
+
+void Mission::Step(int64_t tick) {
+  const double dt = clock_.dt_s();
+  if ((p_.power || p_.comms) && tick % sky_period_ticks_ == 0) UpdateSky(tick);
+
+  // A flat battery stops the rover: it waits (hotel load only) for sunlight.
+  vehicle::TraverseOutput motion;
+  const bool can_drive = !(p_.power && battery_.empty);
+  if (p_.traverse && can_drive) vehicle::StepTraverse(p_.traverse_params, dt, terrain_.get(), &traverse_, &motion);
+
+  if (p_.power) {
+    vehicle::SolarPanelOutput panel;
+    vehicle::SolarPanelInput in;
+    in.sun_dir_body = sun_enu_;  // the kinematic rover keeps its panel level
+    in.sun_distance_km = sun_distance_km_;
+    in.visible_fraction = sun_visible_;
+    vehicle::StepSolarPanel(p_.panel, in, &panel);
+    vehicle::ConsumerOutput load;
+    vehicle::StepConsumer(p_.consumer, {motion.horizontal_speed_m_s, motion.vertical_speed_m_s}, &load);
+    vehicle::BatteryOutput bat;
+    vehicle::StepBattery(p_.battery, {panel.power_w, load.power_w, dt}, &battery_, &bat);
+    generated_Wh_ += panel.power_w * dt / 3600.0;
+    consumed_Wh_ += load.power_w * dt / 3600.0;
+    soc_ = bat.soc;
+    if (bat.empty && !empty_at_s_) empty_at_s_ = clock_.ElapsedS(tick + 1);
+  }
+
+  if (tick % sample_period_ticks_ == 0) {
+    if (p_.comms) {
+      const double base_ground =
+          terrain_ ? terrain_->Height(p_.base_x, p_.base_y).value_or(NAN) : 0.0;
+      const Eigen::Vector3d rover(traverse_.x, traverse_.y, traverse_.z + p_.rover_antenna_height_m);
+      const Eigen::Vector3d base(p_.base_x, p_.base_y, base_ground + p_.base_antenna_height_m);
+      const bool visible = std::isfinite(base_ground) &&
+                           (!terrain_ || vehicle::AntennaLineOfSight(terrain_.get(), rover, base, p_.comms_clearance_m) ==
+                                             terrain::Visibility::kVisible);
+      ++los_samples_;
+      los_visible_samples_ += visible;
+    }
+    if (p_.power && t_h_.size() < t_h_.capacity()) {
+      t_h_.push_back(clock_.ElapsedS(tick) / 3600.0);
+      consumed_series_.push_back(consumed_Wh_ / 1000.0);
+      soc_series_.push_back(soc_);
+    }
+  }
+}
+
+void Mission::AddReportFields(nlohmann::json* r) const {
+  if (p_.traverse) {
+    (*r)["distance_m"] = traverse_.distance_m;
+    (*r)["waypoints_reached"] = traverse_.reached;
+    (*r)["waypoints_total"] = p_.traverse_params.waypoints.size();
+    (*r)["traverse_complete"] = traverse_.done;
+    (*r)["final_position_m"] = {traverse_.x, traverse_.y, traverse_.z};
+  }
+  if (p_.power) {
+    (*r)["energy_consumed_Wh"] = consumed_Wh_;
+    (*r)["energy_generated_Wh"] = generated_Wh_;
+    (*r)["energy_spilled_Wh"] = battery_.spilled_Wh;
+    (*r)["energy_unmet_Wh"] = battery_.unmet_Wh;
+    (*r)["battery_soc_final"] = soc_;
+    (*r)["battery_empty_at_s"] = empty_at_s_ ? nlohmann::json(*empty_at_s_) : nlohmann::json(nullptr);
+    (*r)["sun_visible_fraction"] =
+        sky_samples_ ? static_cast<double>(sun_visible_samples_) / static_cast<double>(sky_samples_) : 0.0;
+  }
+  if (p_.comms) {
+    (*r)["los_fraction"] =
+        los_samples_ ? static_cast<double>(los_visible_samples_) / static_cast<double>(los_samples_) : 0.0;
+    (*r)["earth_visible_fraction"] =
+        sky_samples_ ? static_cast<double>(earth_visible_samples_) / static_cast<double>(sky_samples_) : 0.0;
+  }
+}
+
+void Mission::WritePlots(const std::filesystem::path& dir) const {
+  if (!p_.power) return;
+  WriteLinePlot(dir / "energy.png", "Energy consumed", "time (h)", "energy (kWh)", t_h_, consumed_series_);
+  WriteLinePlot(dir / "soc.png", "Battery state of charge", "time (h)", "state of charge", t_h_, soc_series_);
+}
+
+}  // namespace selene::cli

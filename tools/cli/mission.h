@@ -1,0 +1,59 @@
+// The models a scenario configures beyond the loop itself, composed for
+// `selene run`: a kinematic traverse over the terrain cache, the power
+// assembly under the ephemeris' Sun, and line of sight to the base and to
+// the Earth. One Step per tick from the sim thread; allocates only in the
+// constructor.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "selene/runtime/sim_time.h"
+#include "selene/terrain/terrain_query.h"
+#include "selene/terrain/tile_cache.h"
+#include "selene/vehicle/mission_params.h"
+
+namespace selene::cli {
+
+class Mission {
+ public:
+  // Throws selene::Error when the terrain cache cannot be opened or the
+  // start is off the terrain.
+  Mission(const vehicle::MissionParams& params, const SimClock& clock, int64_t total_ticks);
+
+  bool active() const { return p_.traverse || p_.power || p_.comms; }
+  void Step(int64_t tick);
+
+  // report.json fields of the models that ran (absent otherwise).
+  void AddReportFields(nlohmann::json* report) const;
+  // energy.png and soc.png (power only).
+  void WritePlots(const std::filesystem::path& dir) const;
+
+ private:
+  void UpdateSky(int64_t tick);
+
+  vehicle::MissionParams p_;
+  SimClock clock_;
+  std::unique_ptr<terrain::TileCache> tiles_;
+  std::unique_ptr<terrain::TerrainQuery> terrain_;
+  vehicle::TraverseState traverse_;
+  vehicle::BatteryState battery_;
+  double soc_ = 0;
+  double generated_Wh_ = 0, consumed_Wh_ = 0;
+  std::optional<double> empty_at_s_;
+  // sky, refreshed every kSkyPeriod ticks
+  std::array<double, 3> sun_enu_{0, 0, -1}, earth_enu_{0, 0, -1};
+  double sun_distance_km_ = 0, sun_visible_ = 0;
+  bool earth_visible_ = false;
+  int64_t sky_period_ticks_ = 1, sample_period_ticks_ = 1;
+  int64_t sky_samples_ = 0, sun_visible_samples_ = 0, earth_visible_samples_ = 0;
+  int64_t los_samples_ = 0, los_visible_samples_ = 0;
+  // time series at one sample per simulated second (reserved up front)
+  std::vector<double> t_h_, consumed_series_, soc_series_;
+};
+
+}  // namespace selene::cli

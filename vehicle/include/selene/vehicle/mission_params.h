@@ -1,0 +1,41 @@
+// The vehicle module's part of a scenario: site, terrain, traverse, power
+// assembly, communications. Keys (see `selene scenario schema`):
+//   site.lat_deg, site.lon_deg, site.height_m
+//   terrain.cache, terrain.budget_mb
+//   traverse.waypoints_file, traverse.speed_m_s, traverse.capture_radius_m,
+//   traverse.start_x_m, traverse.start_y_m
+//   power.enabled, power.panel.*, power.battery.*, power.consumer.*
+//   comms.enabled, comms.base_x_m, comms.base_y_m, comms.base_antenna_height_m,
+//   comms.rover_antenna_height_m, comms.clearance_m
+// Paths are relative to the scenario file's folder.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "selene/runtime/config.h"
+#include "selene/vehicle/power.h"
+#include "selene/vehicle/traverse.h"
+
+namespace selene::vehicle {
+
+struct MissionParams {
+  double site_lat_deg = 0, site_lon_deg = 0, site_height_m = 0;
+  std::filesystem::path terrain_cache;  // empty: flat ground
+  int64_t terrain_budget_bytes = 256LL << 20;
+  bool traverse = false;
+  TraverseParams traverse_params;
+  bool power = false;
+  SolarPanelParams panel;
+  BatteryParams battery;
+  ConsumerParams consumer;
+  bool comms = false;
+  double base_x = 0, base_y = 0, base_antenna_height_m = 10, rover_antenna_height_m = 2, comms_clearance_m = 0;
+};
+
+void AddMissionSchema(Schema* schema);
+// Reads and checks the keys; loads the waypoint file. Throws selene::Error
+// naming the key or the file.
+MissionParams MissionParamsFromConfig(const Config& config);
+
+}  // namespace selene::vehicle

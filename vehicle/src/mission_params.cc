@@ -1,0 +1,98 @@
+#include "selene/vehicle/mission_params.h"
+
+#include "selene/runtime/check.h"
+
+namespace selene::vehicle {
+
+void AddMissionSchema(Schema* s) {
+  s->AddDouble("site.lat_deg", 0.0, -90, 90, "deg", "latitude of the local frame's origin on the Moon");
+  s->AddDouble("site.lon_deg", 0.0, -360, 360, "deg", "east longitude of the local frame's origin");
+  s->AddDouble("site.height_m", 0.0, -20000, 20000, "m", "height of the site above the 1737.4 km sphere");
+  s->AddString("terrain.cache", "", "terrain cache directory (selene terrain import); empty: flat ground");
+  s->AddDouble("terrain.budget_mb", 256, 1, 65536, "MB", "tile cache memory budget");
+  s->AddString("traverse.waypoints_file", "", "CSV of x_m,y_m[,dwell_s] navigation points; empty: no traverse");
+  s->AddDouble("traverse.speed_m_s", 1.0, 0.01, 20, "m/s", "driving speed between points");
+  s->AddDouble("traverse.capture_radius_m", 3.0, 0.1, 1000, "m", "a point counts as reached within this radius");
+  s->AddDouble("traverse.start_x_m", 0.0, -1e7, 1e7, "m", "start position, terrain frame");
+  s->AddDouble("traverse.start_y_m", 0.0, -1e7, 1e7, "m", "start position, terrain frame");
+  s->AddBool("power.enabled", false, "run the power assembly (panel, battery, consumer)");
+  s->AddDouble("power.panel.max_power_w", 2000, 0, 1e6, "W", "panel output at 1 AU, normal incidence");
+  s->AddDouble("power.panel.incidence_exponent", 1.0, 0.1, 10, "", "k in cos(incidence)^k (1: cosine law)");
+  s->AddBool("power.panel.sun_tracking", false, "two-axis sun-tracking gimbal (else a horizontal panel)");
+  s->AddDouble("power.battery.capacity_kWh", 20, 0.001, 1e5, "kWh", "battery capacity");
+  s->AddDouble("power.battery.max_level", 1.0, 0.01, 1.0, "", "fraction of capacity never charged beyond");
+  s->AddDouble("power.battery.charge_efficiency", 0.95, 0.01, 1.0, "", "fraction of charging power stored");
+  s->AddDouble("power.battery.discharge_efficiency", 0.95, 0.01, 1.0, "", "fraction of drawn energy delivered");
+  s->AddDouble("power.battery.initial_soc", 1.0, 0.0, 1.0, "", "state of charge at the start");
+  s->AddDouble("power.consumer.mass_kg", 3000, 1, 1e6, "kg", "vehicle mass (LER: about 3000 kg)");
+  s->AddDouble("power.consumer.gravity_m_s2", 1.625, 0.01, 30, "m/s^2", "surface gravity (Moon 1.625, Earth 9.81)");
+  s->AddDouble("power.consumer.rolling_resistance_fraction", 0.05, 0, 0.99, "",
+               "rolling resistance as a fraction of weight");
+  s->AddDouble("power.consumer.hotel_load_w", 300, 0, 1e6, "W", "standing-still power (hotel load)");
+  s->AddBool("comms.enabled", false, "line of sight from the rover antenna to the base antenna");
+  s->AddDouble("comms.base_x_m", 0, -1e7, 1e7, "m", "base (habitat) position, terrain frame");
+  s->AddDouble("comms.base_y_m", 0, -1e7, 1e7, "m", "base (habitat) position, terrain frame");
+  s->AddDouble("comms.base_antenna_height_m", 10, 0, 1000, "m", "base antenna above the ground");
+  s->AddDouble("comms.rover_antenna_height_m", 2, 0, 100, "m", "rover antenna above the ground");
+  s->AddDouble("comms.clearance_m", 0, 0, 100, "m", "terrain must stay this far below the line");
+}
+
+MissionParams MissionParamsFromConfig(const Config& c) {
+  MissionParams m;
+  const std::filesystem::path base = std::filesystem::path(c.source()).parent_path();
+  const auto path = [&](const char* key) -> std::filesystem::path {
+    const std::string& v = c.GetString(key);
+    if (v.empty()) return {};
+    const std::filesystem::path p(v);
+    return p.is_absolute() ? p : base / p;
+  };
+  m.site_lat_deg = c.GetDouble("site.lat_deg");
+  m.site_lon_deg = c.GetDouble("site.lon_deg");
+  m.site_height_m = c.GetDouble("site.height_m");
+  m.terrain_cache = path("terrain.cache");
+  m.terrain_budget_bytes = static_cast<int64_t>(c.GetDouble("terrain.budget_mb") * (1 << 20));
+  const std::filesystem::path wp = path("traverse.waypoints_file");
+  m.traverse = !wp.empty();
+  auto& t = m.traverse_params;
+  if (m.traverse) {
+    try {
+      t.waypoints = LoadWaypoints(wp);
+    } catch (const Error& e) {
+      throw Error(fmt::format("key 'traverse.waypoints_file' ({}): {}", c.Origin("traverse.waypoints_file"), e.what()));
+    }
+  }
+  t.speed_m_s = c.GetDouble("traverse.speed_m_s");
+  t.capture_radius_m = c.GetDouble("traverse.capture_radius_m");
+  t.start_x = c.GetDouble("traverse.start_x_m");
+  t.start_y = c.GetDouble("traverse.start_y_m");
+  ValidateTraverseParams(t);
+  m.power = c.GetBool("power.enabled");
+  m.panel.max_power_w = c.GetDouble("power.panel.max_power_w");
+  m.panel.incidence_exponent = c.GetDouble("power.panel.incidence_exponent");
+  m.panel.sun_tracking = c.GetBool("power.panel.sun_tracking");
+  m.battery.capacity_kWh = c.GetDouble("power.battery.capacity_kWh");
+  m.battery.max_level = c.GetDouble("power.battery.max_level");
+  m.battery.charge_efficiency = c.GetDouble("power.battery.charge_efficiency");
+  m.battery.discharge_efficiency = c.GetDouble("power.battery.discharge_efficiency");
+  m.battery.initial_soc = c.GetDouble("power.battery.initial_soc");
+  m.consumer.mass_kg = c.GetDouble("power.consumer.mass_kg");
+  m.consumer.gravity_m_s2 = c.GetDouble("power.consumer.gravity_m_s2");
+  m.consumer.rolling_resistance_fraction = c.GetDouble("power.consumer.rolling_resistance_fraction");
+  m.consumer.hotel_load_w = c.GetDouble("power.consumer.hotel_load_w");
+  try {
+    ValidateSolarPanelParams(m.panel);
+    ValidateBatteryParams(m.battery);
+    ValidateConsumerParams(m.consumer);
+  } catch (const Error& e) {
+    throw Error(fmt::format("{}: {}", c.source(), e.what()));
+  }
+  m.comms = c.GetBool("comms.enabled");
+  m.base_x = c.GetDouble("comms.base_x_m");
+  m.base_y = c.GetDouble("comms.base_y_m");
+  m.base_antenna_height_m = c.GetDouble("comms.base_antenna_height_m");
+  m.rover_antenna_height_m = c.GetDouble("comms.rover_antenna_height_m");
+  m.comms_clearance_m = c.GetDouble("comms.clearance_m");
+  return m;
+}
+
+}  // namespace selene::vehicle
