@@ -296,3 +296,25 @@ TEST(CliMission, BadWaypointFileNamesFileAndLine) {
 }
 
 }  // namespace
+
+namespace {
+
+// A battery too small for the loop: the rover stops when it is empty and
+// the report says when; it cannot have driven the whole loop.
+TEST(CliMission, EmptyBatteryStopsTheRoverAndIsReported) {
+  const fs::path out = TempDir("empty_battery");
+  const Result r = Selene("run " + std::string(SELENE_SOURCE_DIR) +
+                          "/tools/scenarios/south_pole_power.yaml --duration 3600 --set power.battery.capacity_kWh=0.05 "
+                          "--set power.panel.max_power_w=0 --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = ReadJson(out / "report.json");
+  ASSERT_TRUE(j["battery_empty_at_s"].is_number());
+  // 0.8 x 50 Wh x 0.95 = 38 Wh at 543.75 W while driving: about 251 s
+  EXPECT_NEAR(j["battery_empty_at_s"].get<double>(), 0.8 * 50 * 0.95 / 543.75 * 3600, 2.0);
+  EXPECT_LT(j["distance_m"].get<double>(), 260.0);
+  EXPECT_LT(j["waypoints_reached"].get<int>(), 4);
+  EXPECT_GT(j["energy_unmet_Wh"].get<double>(), 0.0);
+  EXPECT_NEAR(j["battery_soc_final"].get<double>(), 0.0, 1e-9);
+}
+
+}  // namespace
