@@ -46,6 +46,8 @@ selene_add_test(terrain_test
 
 selene_add_test(vehicle_test
   SOURCES
+    vehicle/dc_motor_test.cc
     vehicle/power_test.cc
+    vehicle/velocity_controller_test.cc
     vehicle/sight_test.cc
   LIBS selene::vehicle)

@@ -1,5 +1,7 @@
 add_library(selene_vehicle
+  src/dc_motor.cc
   src/power.cc
+  src/velocity_controller.cc
   src/sight.cc
   src/traverse.cc
   src/mission_params.cc

@@ -1,0 +1,64 @@
+// Velocity mode: a commanded chassis linear speed v (body x, forward) and
+// yaw rate w become six steer angles and six wheel speeds about one
+// instantaneous centre of rotation (ICR), with all-wheel steering.
+//
+// Body frame: x forward, y left, z up (ISO 8855), origin at the chassis
+// reference point the command refers to. The ICR lies on the body y axis at
+// y = v / w; each wheel is steered so that its rolling direction is
+// perpendicular to the line from the ICR to its contact point, and turns at
+// w times that distance -- so no wheel fights another. |v| below
+// point_turn_speed with w != 0 is a point turn about the origin. A wheel
+// whose ideal angle lies beyond its steer limit takes the opposite heading
+// and turns backwards; beyond that, the command is scaled back until every
+// wheel fits. Steer angles move at most max_steer_rate per second; while a
+// wheel is still steering, its speed is cut by the cosine of its error, so
+// the drive does not push a wheel sideways. Commands pass through
+// acceleration and jerk limits first.
+#pragma once
+
+#include <array>
+
+namespace selene::vehicle {
+
+inline constexpr int kWheels = 6;
+
+struct VelocityControllerParams {
+  std::array<double, kWheels> wheel_x{};  // contact points in the body frame, m
+  std::array<double, kWheels> wheel_y{};
+  double wheel_radius = 0.5;              // m
+  double max_steer = 1.75;                // rad, each way (beyond 90 deg: can point sideways)
+  double max_steer_rate = 1.0;            // rad/s
+  double max_speed = 2.8;                 // m/s (about 10 km/h)
+  double max_yaw_rate = 0.5;              // rad/s
+  double max_accel = 0.5;                 // m/s^2
+  double max_yaw_accel = 0.5;             // rad/s^2
+  double max_jerk = 2.0;                  // m/s^3 (and rad/s^3 for yaw)
+  double point_turn_speed = 0.02;         // m/s
+};
+
+struct VelocityControllerState {
+  double v = 0, w = 0;      // limited command being followed
+  double a = 0, alpha = 0;  // its rates of change
+  std::array<double, kWheels> steer{};  // rad, actual (rate-limited)
+};
+
+struct VelocityCommand {
+  double v = 0, w = 0;  // m/s, rad/s
+};
+
+struct VelocityControllerOutput {
+  std::array<double, kWheels> steer{};        // commanded this step, rad
+  std::array<double, kWheels> wheel_speed{};  // rad/s about the wheel axle (+ forward)
+  std::array<double, kWheels> steer_target{};  // ideal angles
+  double v = 0, w = 0;                        // the limited command
+};
+
+void ValidateVelocityControllerParams(const VelocityControllerParams& p);  // throws selene::Error
+void StepVelocityController(const VelocityControllerParams& p, const VelocityCommand& cmd, double dt,
+                            VelocityControllerState* s, VelocityControllerOutput* out);
+
+// Ideal steer angle and ground speed of one wheel about the ICR of (v, w),
+// without limits (exposed for tests).
+void IdealWheel(const VelocityControllerParams& p, int wheel, double v, double w, double* steer, double* speed);
+
+}  // namespace selene::vehicle
