@@ -1,5 +1,6 @@
 add_library(selene_vehicle
   src/dc_motor.cc
+  src/navigator.cc
   src/power.cc
   src/velocity_controller.cc
   src/sight.cc
