@@ -49,6 +49,7 @@ selene_add_test(vehicle_test
     vehicle/dc_motor_test.cc
     vehicle/navigator_test.cc
     vehicle/power_test.cc
+    vehicle/vehicle_description_test.cc
     vehicle/velocity_controller_test.cc
     vehicle/sight_test.cc
   LIBS selene::vehicle)

@@ -2,6 +2,7 @@ add_library(selene_vehicle
   src/dc_motor.cc
   src/navigator.cc
   src/power.cc
+  src/vehicle_description.cc
   src/velocity_controller.cc
   src/sight.cc
   src/traverse.cc
