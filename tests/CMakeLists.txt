@@ -51,5 +51,6 @@ selene_add_test(vehicle_test
     vehicle/power_test.cc
     vehicle/vehicle_description_test.cc
     vehicle/velocity_controller_test.cc
+    vehicle/sensors_test.cc
     vehicle/sight_test.cc
   LIBS selene::vehicle)

@@ -4,6 +4,7 @@ add_library(selene_vehicle
   src/power.cc
   src/vehicle_description.cc
   src/velocity_controller.cc
+  src/sensors.cc
   src/sight.cc
   src/traverse.cc
   src/mission_params.cc
