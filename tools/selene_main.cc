@@ -1,8 +1,10 @@
 // selene: the command line and composition root.
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <sstream>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -23,6 +25,28 @@
 namespace {
 
 std::atomic<bool> g_stop{false};
+
+// Parses "A,B[,C...]" (min..max numbers); throws selene::Error naming the
+// option and the expected form.
+std::vector<double> ParseNumbers(const std::string& text, size_t min, size_t max, const std::string& option,
+                                 const char* form) {
+  std::vector<double> out;
+  std::istringstream in(text);
+  std::string part;
+  const auto bad = [&] { return selene::Error(fmt::format("{} '{}': expected {}", option, text, form)); };
+  while (std::getline(in, part, ',')) {
+    try {
+      size_t used = 0;
+      const double v = std::stod(part, &used);
+      if (used != part.size() || !std::isfinite(v)) throw bad();
+      out.push_back(v);
+    } catch (const std::logic_error&) {
+      throw bad();
+    }
+  }
+  if (out.size() < min || out.size() > max) throw bad();
+  return out;
+}
 extern "C" void OnSignal(int) { g_stop.store(true); }
 
 }  // namespace
@@ -199,13 +223,9 @@ int main(int argc, char** argv) {
     }
     if (*import_cmd) {
       if (!center.empty()) {
-        double lat = 0, lon = 0;
-        char comma = 0;
-        std::istringstream in(center);
-        SELENE_THROW_UNLESS(static_cast<bool>(in >> lat >> comma >> lon) && comma == ',',
-                            "--center '{}': expected LAT,LON in degrees", center);
-        import.read.center_lat_deg = lat;
-        import.read.center_lon_deg = lon;
+        const auto ll = ParseNumbers(center, 2, 2, "--center", "LAT,LON in degrees");
+        import.read.center_lat_deg = ll[0];
+        import.read.center_lon_deg = ll[1];
       }
       if (import_cmd->count("--half-extent")) import.read.half_extent_m = half_extent;
       if (import_cmd->count("--spacing")) import.read.spacing_m = spacing;
@@ -218,21 +238,16 @@ int main(int argc, char** argv) {
     }
     if (*synth_cmd) {
       if (!synth_site.empty()) {
-        char comma = 0;
-        std::istringstream in(synth_site);
-        SELENE_THROW_UNLESS(static_cast<bool>(in >> synth.site_lat_deg >> comma >> synth.site_lon_deg) && comma == ',',
-                            "--site '{}': expected LAT,LON in degrees", synth_site);
+        const auto ll = ParseNumbers(synth_site, 2, 2, "--site", "LAT,LON in degrees");
+        synth.site_lat_deg = ll[0];
+        synth.site_lon_deg = ll[1];
       }
       std::cout << cli::TerrainSynth(synth) << "\n";
       return 0;
     }
     if (*refine_cmd) {
-      double cx = 0, cy = 0;
-      char comma = 0;
-      std::istringstream in(refine_center);
-      SELENE_THROW_UNLESS(static_cast<bool>(in >> cx >> comma >> cy) && comma == ',',
-                          "--center '{}': expected X,Y in metres", refine_center);
-      std::cout << cli::TerrainRefine(map_cache, cx, cy, refine_half, refine_spacing,
+      const auto c = ParseNumbers(refine_center, 2, 2, "--center", "X,Y in metres");
+      std::cout << cli::TerrainRefine(map_cache, c[0], c[1], refine_half, refine_spacing,
                                       static_cast<uint64_t>(refine_seed), !refine_no_detail, refine_out)
                 << "\n";
       return 0;
@@ -268,22 +283,8 @@ int main(int argc, char** argv) {
                           {"sun_distance_km", e.sun_distance_km},
                           {"earth_distance_km", e.earth_distance_km}};
       if (!eph_site.empty()) {
-        double v[3] = {0, 0, 0};
-        int n = 0;
-        std::istringstream in(eph_site);
-        std::string part;
-        while (n < 4 && std::getline(in, part, ',')) {
-          try {
-            size_t used = 0;
-            v[n] = std::stod(part, &used);
-            SELENE_THROW_UNLESS(used == part.size(), "x");
-          } catch (const std::exception&) {
-            throw Error(fmt::format("--site '{}': expected LAT,LON[,HEIGHT_M] in degrees and metres", eph_site));
-          }
-          ++n;
-        }
-        SELENE_THROW_UNLESS(n == 2 || n == 3, "--site '{}': expected LAT,LON[,HEIGHT_M] in degrees and metres",
-                            eph_site);
+        std::vector<double> v = ParseNumbers(eph_site, 2, 3, "--site", "LAT,LON[,HEIGHT_M] in degrees and metres");
+        v.resize(3, 0.0);
         const Horizontal sun = SiteHorizontal(e.sun_km, v[0], v[1], v[2]);
         const Horizontal earth = SiteHorizontal(e.earth_km, v[0], v[1], v[2]);
         j["site"] = {{"lat_deg", v[0]}, {"lon_deg", v[1]}, {"height_m", v[2]}};
