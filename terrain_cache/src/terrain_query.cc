@@ -12,25 +12,34 @@ TerrainQuery::TerrainQuery(TileCache* cache) : cache_(cache) {
   last_.resize(cache->index().levels.size());
 }
 
+const Tile* TerrainQuery::TileOfCell(int level, int ci, int cj, bool load) {
+  const int ts = cache_->index().tile_size;
+  const int tx = ci / ts, ty = cj / ts;
+  std::shared_ptr<const Tile>& slot = last_[level][Slot(tx, ty)];
+  if (slot == nullptr || slot->tx != tx || slot->ty != ty) {
+    if (!load && !cache_->Resident(level, tx, ty)) return nullptr;
+    slot = cache_->Get(level, tx, ty);
+  }
+  return slot.get();
+}
+
+const Tile* TerrainQuery::TileOfPost(int level, int i, int j) {
+  // a post on the far edge belongs to the last cell's tile
+  const GridGeometry& g = cache_->index().levels[level].geometry;
+  return TileOfCell(level, std::min(i, std::max(0, g.width - 2)), std::min(j, std::max(0, g.height - 2)), true);
+}
+
 bool TerrainQuery::Locate(double x, double y, int level, bool load, Cell* cell) {
   if (level < 0 || level >= static_cast<int>(last_.size())) return false;
   const CacheLevel& l = cache_->index().levels[level];
   const GridGeometry& g = l.geometry;
   const double fi = g.I(x), fj = g.J(y);
   if (!(fi >= 0 && fj >= 0 && fi <= g.width - 1 && fj <= g.height - 1)) return false;
-  const int ts = cache_->index().tile_size;
   // cell index, clamped so the far edge belongs to the last cell
   const int ci = std::min(static_cast<int>(fi), std::max(0, g.width - 2));
   const int cj = std::min(static_cast<int>(fj), std::max(0, g.height - 2));
-  const int tx = ci / ts, ty = cj / ts;
-  std::shared_ptr<const Tile>& slot = last_[level][Slot(tx, ty)];
-  const Tile* t = slot.get();
-  if (t == nullptr || t->tx != tx || t->ty != ty) {
-    if (!load && !cache_->Resident(level, tx, ty)) return false;
-    slot = cache_->Get(level, tx, ty);
-    t = slot.get();
-    if (t == nullptr) return false;
-  }
+  const Tile* t = TileOfCell(level, ci, cj, load);
+  if (t == nullptr) return false;
   *cell = {t, ci - t->i0, cj - t->j0, fi - ci, fj - cj, g.spacing_x, g.spacing_y};
   return true;
 }
@@ -199,13 +208,10 @@ bool TerrainQuery::Post(int level, int i, int j, float* z) {
   if (level < 0 || level >= static_cast<int>(last_.size())) return false;
   const GridGeometry& g = cache_->index().levels[level].geometry;
   if (i < 0 || j < 0 || i >= g.width || j >= g.height) return false;
-  const int ts = cache_->index().tile_size;
-  const int tx = std::min(i, std::max(0, g.width - 2)) / ts, ty = std::min(j, std::max(0, g.height - 2)) / ts;
-  std::shared_ptr<const Tile>& slot = last_[level][Slot(tx, ty)];
-  if (slot == nullptr || slot->tx != tx || slot->ty != ty) slot = cache_->Get(level, tx, ty);
-  const size_t k = static_cast<size_t>(j - slot->j0) * slot->posts + (i - slot->i0);
-  if (!(slot->flags[k] & kValid)) return false;
-  *z = slot->z[k];
+  const Tile* t = TileOfPost(level, i, j);
+  const size_t k = static_cast<size_t>(j - t->j0) * t->posts + (i - t->i0);
+  if (!(t->flags[k] & kValid)) return false;
+  *z = t->z[k];
   return true;
 }
 
@@ -214,7 +220,6 @@ HeightGrid TerrainQuery::Window(double cx, double cy, double half_x, double half
                       level);
   SELENE_THROW_UNLESS(half_x > 0 && half_y > 0, "window half sizes must be positive");
   const GridGeometry& g = cache_->index().levels[level].geometry;
-  const int ts = cache_->index().tile_size;
   const int i0 = static_cast<int>(std::floor(g.I(cx - half_x))), i1 = static_cast<int>(std::ceil(g.I(cx + half_x)));
   const int j0 = static_cast<int>(std::floor(g.J(cy - half_y))), j1 = static_cast<int>(std::ceil(g.J(cy + half_y)));
   GridGeometry w = g;
@@ -223,15 +228,11 @@ HeightGrid TerrainQuery::Window(double cx, double cy, double half_x, double half
   w.origin_x = g.X(i0);
   w.origin_y = g.Y(j0);
   HeightGrid out(w);
-  const int cells_x = std::max(1, g.width - 1), cells_y = std::max(1, g.height - 1);
   for (int j = j0; j <= j1; ++j) {
     if (j < 0 || j >= g.height) continue;
     for (int i = i0; i <= i1; ++i) {
       if (i < 0 || i >= g.width) continue;
-      const int tx = std::min(i, cells_x - 1) / ts, ty = std::min(j, cells_y - 1) / ts;
-      std::shared_ptr<const Tile>& slot = last_[level][Slot(tx, ty)];
-      if (slot == nullptr || slot->tx != tx || slot->ty != ty) slot = cache_->Get(level, tx, ty);
-      const Tile* t = slot.get();
+      const Tile* t = TileOfPost(level, i, j);
       const size_t k = static_cast<size_t>(j - t->j0) * t->posts + (i - t->i0);
       if (t->flags[k] & kValid) out.Set(i - i0, j - j0, t->z[k], t->flags[k]);
     }

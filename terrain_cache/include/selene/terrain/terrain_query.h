@@ -77,6 +77,11 @@ class TerrainQuery {
   };
   // The cell under (x, y) on a level; false when outside the level.
   bool Locate(double x, double y, int level, bool load, Cell* cell);
+  // The tile holding cell (ci, cj) through the memo; null when not
+  // resident and load is false.
+  const Tile* TileOfCell(int level, int ci, int cj, bool load);
+  // The tile holding post (i, j) (inside the level), read if needed.
+  const Tile* TileOfPost(int level, int i, int j);
 
   // A few recently used tiles per level, direct-mapped by tile position,
   // so queries that hop between neighbouring tiles skip the cache lookup.
