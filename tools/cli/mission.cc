@@ -12,6 +12,7 @@ namespace {
 constexpr double kSkyPeriodS = 10.0;    // the Sun moves 0.005 deg in this time
 constexpr double kSamplePeriodS = 1.0;  // line of sight and time series
 constexpr double kHorizonRangeM = 50'000.0;
+constexpr double kPrefetchRadiusM = 150.0;
 }  // namespace
 
 Mission::Mission(const vehicle::MissionParams& params, const SimClock& clock, int64_t total_ticks)
@@ -77,6 +78,8 @@ void Mission::Step(int64_t tick) {
   }
 
   if (tick % sample_period_ticks_ == 0) {
+    // keep the tiles around the rover resident before it needs them
+    if (tiles_) tiles_->Prefetch(traverse_.x, traverse_.y, kPrefetchRadiusM);
     if (p_.comms) {
       const double base_ground =
           terrain_ ? terrain_->Height(p_.base_x, p_.base_y).value_or(NAN) : 0.0;
