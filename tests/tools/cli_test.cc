@@ -318,3 +318,35 @@ TEST(CliMission, EmptyBatteryStopsTheRoverAndIsReported) {
 }
 
 }  // namespace
+
+namespace {
+
+// A traverse over synthetic terrain (centred on the site): the terrain
+// horizon, line of sight and the 3-D distance all come from the cache.
+TEST(CliMission, TraverseOverSyntheticTerrain) {
+  const fs::path dir = TempDir("terrain_mission");
+  fs::create_directories(dir);
+  ASSERT_EQ(Selene("terrain synth --size 301 --spacing 1 --seed 5 --fbm-rms 3 --site -89.45,222 --cache " +
+                   (dir / "cache").string())
+                .code,
+            0);
+  std::ofstream(dir / "w.csv") << "x_m,y_m\n100,0\n100,100\n";
+  std::ofstream(dir / "s.yaml") << "time: {epoch_utc: 2021-03-21T18:08:00Z, step_s: 0.1, duration_s: 600}\n"
+                                   "loop: {mode: batch}\nsite: {lat_deg: -89.45, lon_deg: 222}\n"
+                                   "terrain: {cache: cache}\ntraverse: {waypoints_file: w.csv, speed_m_s: 1.0}\n"
+                                   "power: {enabled: true}\n"
+                                   "comms: {enabled: true, base_x_m: -100, base_y_m: -100, base_antenna_height_m: 3}\n";
+  const Result r = Selene("run " + (dir / "s.yaml").string() + " --out " + (dir / "out").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = ReadJson(dir / "out/report.json");
+  EXPECT_EQ(j["waypoints_reached"], 2);
+  // over rough ground the 3-D path is longer than the planar legs (~194 m)
+  EXPECT_GT(j["distance_m"].get<double>(), 194.0);
+  for (const char* k : {"los_fraction", "earth_visible_fraction", "sun_visible_fraction"}) {
+    EXPECT_GE(j[k].get<double>(), 0.0) << k;
+    EXPECT_LE(j[k].get<double>(), 1.0) << k;
+  }
+  EXPECT_NE(j["final_position_m"][2].get<double>(), 0.0);  // z from the terrain
+}
+
+}  // namespace
