@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -312,7 +313,8 @@ class ConfigLoader {
       }
       case FieldType::kInt: {
         int64_t v = 0;
-        const auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+        const char* b = text.data() + (text.size() > 1 && text[0] == '+' && std::isdigit(static_cast<unsigned char>(text[1])) ? 1 : 0);
+        const auto [p, ec] = std::from_chars(b, text.data() + text.size(), v);
         if (ec != std::errc() || p != text.data() + text.size() || text.empty())
           bad(fmt::format("expected an integer{}, got '{}'", unit, text));
         if (static_cast<double>(v) < f.min || static_cast<double>(v) > f.max)
@@ -322,7 +324,10 @@ class ConfigLoader {
       }
       case FieldType::kDouble: {
         double v = 0;
-        const char* b = text.data() + (text.starts_with('+') ? 1 : 0);
+        // one leading '+' before a digit or a point; from_chars takes none
+        const bool plus = text.size() > 1 && text[0] == '+' &&
+                          (std::isdigit(static_cast<unsigned char>(text[1])) || text[1] == '.');
+        const char* b = text.data() + (plus ? 1 : 0);
         const auto [p, ec] = std::from_chars(b, text.data() + text.size(), v);
         if (ec != std::errc() || p != text.data() + text.size() || text.empty())
           bad(fmt::format("expected a number{}, got '{}'", unit, text));

@@ -22,8 +22,8 @@ void FixedRateLoop::AfterStep(int64_t tick, int64_t end_ns) {
   if (end_ns <= next_deadline_ns_) return;
   // Overrun: every deadline that has already passed is skipped, so the next
   // tick is due at the first deadline still in the future.
-  const int64_t late = end_ns - next_deadline_ns_;
-  const int64_t skipped = late / wall_period_ns_ + 1;
+  const int64_t late = end_ns - next_deadline_ns_;  // > 0
+  const int64_t skipped = (late - 1) / wall_period_ns_ + 1;
   next_deadline_ns_ += skipped * wall_period_ns_;
   stats_.missed_cycles += skipped;
   ++stats_.overruns;

@@ -414,7 +414,7 @@ DemInfo ImportDem(const std::filesystem::path& path, const std::filesystem::path
     writer.AddTileRow(ty, strip);
   }
   if (writer.valid_posts() == 0) {
-    std::filesystem::remove_all(cache_dir);
+    RemoveCacheFiles(cache_dir);  // only what the writer made; the folder may hold the user's files
     throw Error(fmt::format("{}: the DEM holds no valid post (all {}x{} are NoData)", p, info.source_width,
                             info.source_height));
   }

@@ -123,12 +123,11 @@ void WriteCoarserLevel(const std::filesystem::path& dir, CacheIndex* index) {
   c.spacing_y *= 2;
   const CacheLevel out = LevelFor(c, index->tile_size);
 
-  WriteIndex(*index, dir);  // the levels so far, for the reader
   const int ts = index->tile_size;
   // Output rows are swept in order and each needs four rows of fine tiles:
   // keep a few rows resident so no fine tile is read twice.
   const int64_t budget = std::max<int64_t>(32LL << 20, 5LL * (TilesFor(f.width, ts) + 2) * RecordBytes(ts));
-  TileCache fine(dir, budget);
+  TileCache fine(dir, *index, budget);  // index.json comes last, when all levels exist
   std::shared_ptr<const Tile> memo;
   const auto fine_post = [&](int i, int j, float* z, uint8_t* flags) {
     const int tx = std::min(i, std::max(0, f.width - 2)) / ts, ty = std::min(j, std::max(0, f.height - 2)) / ts;
@@ -185,10 +184,7 @@ CacheWriter::CacheWriter(const std::filesystem::path& dir, const GridGeometry& l
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   SELENE_THROW_UNLESS(!ec, "{}: cannot create the cache directory ({})", dir.string(), ec.message());
-  for (const auto& e : std::filesystem::directory_iterator(dir)) {
-    const std::string name = e.path().filename().string();
-    if (name.rfind("level_", 0) == 0 || name.rfind("index.json", 0) == 0) std::filesystem::remove(e.path());
-  }
+  RemoveCacheFiles(dir);
   fd_ = OpenForWrite(dir / LevelFile(0));
 }
 
@@ -258,6 +254,16 @@ CacheIndex WriteCache(const HeightGrid& grid, const CacheIndex& metadata, const 
   return writer.Finish(metadata);
 }
 
+void RemoveCacheFiles(const std::filesystem::path& dir) {
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec)) return;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    if ((name.rfind("level_", 0) == 0 && e.path().extension() == ".bin") || name.rfind("index.json", 0) == 0)
+      std::filesystem::remove(e.path());
+  }
+}
+
 CacheIndex ReadCacheIndex(const std::filesystem::path& dir) {
   const auto file = dir / "index.json";
   std::ifstream in(file);
@@ -270,6 +276,8 @@ CacheIndex ReadCacheIndex(const std::filesystem::path& dir) {
                         j.at("version").get<int>(), kVersion);
     CacheIndex index;
     index.tile_size = j.at("tile_size").get<int>();
+    SELENE_THROW_UNLESS(index.tile_size >= 8 && index.tile_size <= 4096, "{}: tile_size {} is out of range 8..4096",
+                        file.string(), index.tile_size);
     index.crs_wkt = j.at("crs_wkt").get<std::string>();
     index.source = j.at("source").get<std::string>();
     index.valid_fraction = j.at("valid_fraction").get<double>();
@@ -290,6 +298,12 @@ CacheIndex ReadCacheIndex(const std::filesystem::path& dir) {
       level.geometry.origin_y = g.at("origin_y").get<double>();
       level.tiles_x = l.at("tiles_x").get<int>();
       level.tiles_y = l.at("tiles_y").get<int>();
+      const GridGeometry& lg = level.geometry;
+      SELENE_THROW_UNLESS(lg.width >= 2 && lg.height >= 2 && lg.width <= (1 << 24) && lg.height <= (1 << 24) &&
+                              std::isfinite(lg.spacing_x) && lg.spacing_x > 0 && std::isfinite(lg.spacing_y) &&
+                              lg.spacing_y > 0 && std::isfinite(lg.origin_x) && std::isfinite(lg.origin_y),
+                          "{}: level {} has an invalid geometry ({}x{} posts, spacing {} x {})", file.string(),
+                          index.levels.size(), lg.width, lg.height, lg.spacing_x, lg.spacing_y);
       SELENE_THROW_UNLESS(level.tiles_x == TilesFor(level.geometry.width, index.tile_size) &&
                               level.tiles_y == TilesFor(level.geometry.height, index.tile_size),
                           "{}: level {} tile counts do not match its size", file.string(), index.levels.size());
@@ -303,7 +317,10 @@ CacheIndex ReadCacheIndex(const std::filesystem::path& dir) {
 }
 
 TileCache::TileCache(const std::filesystem::path& dir, int64_t budget_bytes)
-    : dir_(dir), index_(ReadCacheIndex(dir)), budget_(budget_bytes) {
+    : TileCache(dir, ReadCacheIndex(dir), budget_bytes) {}
+
+TileCache::TileCache(const std::filesystem::path& dir, const CacheIndex& index, int64_t budget_bytes)
+    : dir_(dir), index_(index), budget_(budget_bytes) {
   SELENE_THROW_UNLESS(budget_bytes >= static_cast<int64_t>(RecordBytes(index_.tile_size)),
                       "tile cache budget {} B is smaller than one tile ({} B)", budget_bytes,
                       RecordBytes(index_.tile_size));
@@ -401,20 +418,34 @@ void TileCache::Prefetch(double x, double y, double radius_m, int level) {
   const auto& l = index_.levels[level];
   const GridGeometry& g = l.geometry;
   const int ts = index_.tile_size;
-  const auto tile_x = [&](double wx) { return static_cast<int>(std::floor(g.I(wx) / ts)); };
-  const auto tile_y = [&](double wy) { return static_cast<int>(std::floor(g.J(wy) / ts)); };
+  const auto tile_x = [&](double wx) { return static_cast<int>(std::floor(std::clamp(g.I(wx) / ts, -1.0, 1e7))); };
+  const auto tile_y = [&](double wy) { return static_cast<int>(std::floor(std::clamp(g.J(wy) / ts, -1.0, 1e7))); };
   const int tx0 = std::max(0, tile_x(x - radius_m)), tx1 = std::min(l.tiles_x - 1, tile_x(x + radius_m));
   const int ty0 = std::max(0, tile_y(y - radius_m)), ty1 = std::min(l.tiles_y - 1, tile_y(y + radius_m));
-  for (int ty = ty0; ty <= ty1; ++ty) {
-    for (int tx = tx0; tx <= tx1; ++tx) {
-      const uint64_t key = Key(level, tx, ty);
-      if (auto it = map_.find(key); it != map_.end()) {
-        lru_.splice(lru_.begin(), lru_, it->second.lru);
-        continue;
-      }
-      Insert(key, Load(level, tx, ty));
-      ++stats_.prefetched;
+  if (tx0 > tx1 || ty0 > ty1) return;
+  // nearest tiles first, by the distance from the point to the tile's centre
+  std::vector<std::pair<double, uint64_t>>& order = prefetch_order_;
+  order.clear();
+  const double tile_w = ts * g.spacing_x, tile_h = ts * g.spacing_y;
+  for (int ty = ty0; ty <= ty1; ++ty)
+    for (int tx = tx0; tx <= tx1; ++tx)
+      order.emplace_back(std::hypot(g.X(tx * ts) + 0.5 * tile_w - x, g.Y(ty * ts) + 0.5 * tile_h - y),
+                         Key(level, tx, ty));
+  std::sort(order.begin(), order.end());
+  // Every tile touched here moves to the front of the LRU; once the budget
+  // is full of them, loading more would evict this call's own tiles.
+  const auto capacity = static_cast<size_t>(budget_ / static_cast<int64_t>(RecordBytes(ts)));
+  size_t touched = 0;
+  for (const auto& [dist, key] : order) {
+    if (touched >= capacity) break;
+    ++touched;
+    if (auto it = map_.find(key); it != map_.end()) {
+      lru_.splice(lru_.begin(), lru_, it->second.lru);
+      continue;
     }
+    const int tx = static_cast<int>(key & 0xffffff), ty = static_cast<int>((key >> 24) & 0xffffff);
+    Insert(key, Load(level, tx, ty));
+    ++stats_.prefetched;
   }
 }
 

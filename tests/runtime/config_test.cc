@@ -91,6 +91,9 @@ TEST_F(ConfigTest, WrongType) {
   const auto v = Write("type_time.yaml", "time:\n  epoch_utc: 2026-02-30T00:00:00Z\n");
   EXPECT_EQ(ErrorOf(v), v.string() + ":2:3: key 'time.epoch_utc': invalid UTC time '2026-02-30T00:00:00Z': day out "
                                      "of range for the month (expected ISO 8601 like 2026-01-01T00:00:00Z)");
+  const auto x = Write("type_sign.yaml", "time:\n  duration_s: +-5\n");
+  EXPECT_EQ(ErrorOf(x), x.string() + ":2:3: key 'time.duration_s': expected a number (s), got '+-5'");
+  EXPECT_EQ(LoadConfigFromString(schema_, "seed: +5\ntime: {duration_s: +2.5}\n", "x.yaml").GetInt("seed"), 5);
   const auto w = Write("type_null.yaml", "seed:\n");
   EXPECT_EQ(ErrorOf(w), w.string() + ":1:1: key 'seed' has no value; expected a integer");
 }

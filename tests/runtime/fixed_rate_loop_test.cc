@@ -92,6 +92,21 @@ TEST(FixedRateLoop, OverrunByLessThanAPeriodSkipsOne) {
   EXPECT_EQ(loop.stats().overruns, 1);
 }
 
+// A step that ends exactly on a later deadline has missed only the
+// deadlines before it; the one it ends on is met.
+TEST(FixedRateLoop, OverrunEndingOnADeadlineSkipsOnlyThePassedOnes) {
+  FakeClock clock;
+  FixedRateLoop loop({.period_ns = kMs}, &clock);
+  std::vector<int64_t> begins;
+  loop.Run(0, 3, [&](int64_t tick) {
+    begins.push_back(clock.NowNs());
+    if (tick == 0) clock.Advance(2 * kMs);  // ends exactly at the deadline of tick 2
+  });
+  // the 1 ms deadline passed; the 2 ms one is met exactly (not late)
+  EXPECT_EQ(loop.stats().missed_cycles, 1);
+  EXPECT_EQ(begins[1], 2 * kMs);
+}
+
 TEST(FixedRateLoop, RealTimeFactorScalesTheWallPeriod) {
   FakeClock clock;
   FixedRateLoop loop({.period_ns = 10 * kMs, .mode = LoopMode::kRealTime, .real_time_factor = 4.0}, &clock);

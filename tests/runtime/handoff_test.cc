@@ -40,9 +40,10 @@ TEST(TryLockBox, ReaderNeverSeesATornValue) {
     Pair p;
     uint64_t v = 0;
     if (box.TryGet(&p, &v)) {
-      ASSERT_EQ(p.b, -p.a);
-      ASSERT_GE(p.a, last);   // newest wins, never goes back
-      ASSERT_GE(v, last_version);
+      // EXPECT and break, not ASSERT: the writer thread must still be joined
+      const bool ok = p.b == -p.a && p.a >= last && v >= last_version;  // whole, newest wins
+      EXPECT_TRUE(ok) << p.a << " " << p.b << " after " << last;
+      if (!ok) break;
       last = p.a;
       last_version = v;
       ++got;
@@ -76,12 +77,17 @@ TEST(SpscQueue, TwoThreadsLoseNothingAndKeepOrder) {
     }
   });
   int64_t expected = 0;
-  while (expected < kN) {
+  bool in_order = true;
+  while (expected < kN && in_order) {
     int64_t v;
     if (q.TryPop(&v)) {
-      ASSERT_EQ(v, expected);
+      in_order = v == expected;
+      EXPECT_EQ(v, expected);
       ++expected;
     }
+  }
+  if (!in_order) {  // drain so the producer can finish
+    for (int64_t v; expected < kN;) expected += q.TryPop(&v);
   }
   producer.join();
   EXPECT_EQ(q.SizeApprox(), 0u);

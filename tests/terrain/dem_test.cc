@@ -326,6 +326,13 @@ TEST(Dem, BadInputGivesClearErrors) {
   const fs::path all_nodata = Temp("all_nodata.tif");
   WriteGeoTiff(holes, tile.info.crs_wkt, all_nodata);
   EXPECT_EQ(ErrorOf(all_nodata), all_nodata.string() + ": the DEM holds no valid post (all 8x8 are NoData)");
+  // importing it into a folder that holds other files leaves them alone
+  const fs::path folder = Temp("user_folder");
+  fs::create_directories(folder);
+  std::ofstream(folder / "notes.txt") << "mine";
+  EXPECT_THROW(ImportDem(all_nodata, folder), Error);
+  EXPECT_TRUE(fs::exists(folder / "notes.txt"));
+  EXPECT_FALSE(fs::exists(folder / "level_0.bin"));
 }
 
 TEST(Dem, GeoTiffRoundTrip) {

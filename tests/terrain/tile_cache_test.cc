@@ -129,6 +129,18 @@ TEST(TileCache, PrefetchLoadsAroundAPoint) {
   EXPECT_EQ(cache.stats().prefetched, 9);  // nothing read twice
 }
 
+TEST(TileCache, PrefetchNeverEvictsWhatItLoads) {
+  const HeightGrid grid = Analytic(129, 129, 1.0);
+  const fs::path dir = TempDir("prefetch_bounded");
+  WriteCache(grid, CacheIndex{}, dir, 16);
+  TileCache cache(dir, 3 * 17 * 17 * 5);  // room for three tiles
+  const GridGeometry& g = grid.geometry();
+  cache.Prefetch(g.X(40), g.Y(40), 30.0);  // asks for 5 x 5 tiles
+  EXPECT_EQ(cache.stats().prefetched, 3);
+  EXPECT_EQ(cache.stats().evictions, 0);
+  EXPECT_TRUE(cache.Resident(0, 2, 2));  // the tile under the point, nearest first
+}
+
 TEST(TileCache, ResidentQueryFallsBackToACoarserLevel) {
   const HeightGrid grid = Analytic(129, 129, 1.0);
   const fs::path dir = TempDir("resident");
@@ -161,6 +173,22 @@ TEST(TileCache, BadCachesAreRefused) {
     FAIL();
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("level_0.bin: truncated or wrong size"), std::string::npos) << e.what();
+  }
+  {
+    // a readable index with a nonsense tile size
+    std::ifstream in(dir / "index.json");
+    std::string text((std::istreambuf_iterator<char>(in)), {});
+    const std::string from = "\"tile_size\": 16";
+    const auto at = text.find(from);
+    ASSERT_NE(at, std::string::npos);
+    text.replace(at, from.size(), "\"tile_size\": 0");
+    std::ofstream(dir / "index.json") << text;
+    try {
+      TileCache c(dir, 1 << 20);
+      FAIL();
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("tile_size 0 is out of range 8..4096"), std::string::npos) << e.what();
+    }
   }
   std::ofstream(dir / "index.json") << "{ \"format\": \"selene-terrain-cache\", \"version\": 1, \"tile_size\": ";
   try {

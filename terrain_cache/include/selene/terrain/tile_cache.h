@@ -96,6 +96,10 @@ CacheIndex WriteCache(const HeightGrid& grid, const CacheIndex& metadata, const 
 // Reads index.json; throws selene::Error naming the file and the problem.
 CacheIndex ReadCacheIndex(const std::filesystem::path& dir);
 
+// Removes a cache's own files (level_*.bin, index.json*) from dir and
+// nothing else.
+void RemoveCacheFiles(const std::filesystem::path& dir);
+
 struct TileCacheStats {
   int64_t hits = 0;
   int64_t misses = 0;      // Get calls that had to read the tile
@@ -109,6 +113,9 @@ class TileCache {
  public:
   // Throws selene::Error if the cache is missing or inconsistent.
   TileCache(const std::filesystem::path& dir, int64_t budget_bytes);
+  // Over the levels an index names, before index.json exists (the cache
+  // writer reads back the levels it has written).
+  TileCache(const std::filesystem::path& dir, const CacheIndex& index, int64_t budget_bytes);
   ~TileCache();
   TileCache(const TileCache&) = delete;
   TileCache& operator=(const TileCache&) = delete;
@@ -119,7 +126,9 @@ class TileCache {
 
   // The tile, read from disk if not resident. Null outside the level.
   std::shared_ptr<const Tile> Get(int level, int tx, int ty);
-  // Loads every tile of a level within radius_m of (x, y) that is not resident.
+  // Loads the tiles of a level within radius_m of (x, y) that are not
+  // resident, nearest first, and no more than the budget holds: it never
+  // evicts a tile it loaded (or touched) in the same call.
   void Prefetch(double x, double y, double radius_m, int level = 0);
   bool Resident(int level, int tx, int ty) const;
 
@@ -140,6 +149,7 @@ class TileCache {
   std::vector<int> fds_;  // one per level
   std::unordered_map<uint64_t, Entry> map_;
   std::list<uint64_t> lru_;  // front: most recent
+  std::vector<std::pair<double, uint64_t>> prefetch_order_;  // scratch, reused
   TileCacheStats stats_;
 };
 
