@@ -117,6 +117,24 @@ RayHit TerrainQuery::Raycast(const Eigen::Vector3d& origin, const Eigen::Vector3
     return p.z() - *h - clearance_m;
   };
   if (!inside(origin)) return {RayResult::kMiss, 0.0, origin};
+  // Clip the ray where its track leaves the level's extent (slab test), so
+  // a huge or infinite max_distance costs nothing and overflows nothing.
+  {
+    double t_exit = max_distance;
+    const auto slab = [&](double o, double dir, double lo, double hi) {
+      if (std::abs(dir) < 1e-300) return;
+      const double t = ((dir > 0 ? hi : lo) - o) / dir;
+      t_exit = std::min(t_exit, std::max(0.0, t));
+    };
+    slab(origin.x(), d.x(), g.X(0), g.X(g.width - 1));
+    slab(origin.y(), d.y(), g.Y(0), g.Y(g.height - 1));
+    if (t_exit < max_distance) {
+      // up to the edge, then a miss if nothing was hit on the way
+      const RayHit inner = Raycast(origin, d, t_exit * (1 - 1e-12), level, clearance_m);
+      if (inner.result != RayResult::kMiss) return inner;
+      return {RayResult::kMiss, t_exit, origin + t_exit * d};
+    }
+  }
 
   // The ray's horizontal track crosses grid lines at known t; inside one
   // cell the bilinear surface along the ray is a quadratic in t, so its

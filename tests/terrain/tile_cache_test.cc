@@ -243,6 +243,21 @@ TEST_F(PlaneTest, RaycastHitsThePlaneWhereTheAlgebraSays) {
   EXPECT_EQ(q_->Raycast(o, Eigen::Vector3d(0, 0, 1), 50).result, RayResult::kMiss);
 }
 
+// A ray of any length, even infinite, still meets the wall at x = 60.
+TEST_F(PlaneTest, LongRaysStillHitAndThenLeave) {
+  const Eigen::Vector3d o(10, 50, kA * 10 + kB * 50 + kC + 2);
+  for (const double max : {100.0, 1e4, 1e10, std::numeric_limits<double>::infinity()}) {
+    // parallel to the plane, 2 m above it, until the wall
+    const RayHit h = q_->Raycast(o, Eigen::Vector3d(1, 0, kA), max);
+    ASSERT_EQ(h.result, RayResult::kHit) << max;
+    EXPECT_NEAR(h.point.x(), 59.0, 1.0) << max;
+  }
+  // upward and away: leaves the terrain, a miss at the edge
+  const RayHit up = q_->Raycast(o, Eigen::Vector3d(-1, 0, 1), std::numeric_limits<double>::infinity());
+  EXPECT_EQ(up.result, RayResult::kMiss);
+  EXPECT_TRUE(std::isfinite(up.distance));
+}
+
 TEST_F(PlaneTest, LineOfSightOverWallAndHole) {
   const auto ground = [](double x, double y) { return kA * x + kB * y + kC; };
   const Eigen::Vector3d a(50, 50, ground(50, 50) + 2), b(70, 50, ground(70, 50) + 2);
