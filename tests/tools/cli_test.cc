@@ -284,6 +284,18 @@ TEST(CliMission, PowerTraverseReportMatchesHandEnergy) {
   EXPECT_TRUE(fs::exists(out / "soc.png"));
 }
 
+TEST(CliMission, RunOutsideTheEphemerisRangeIsRefusedBeforeItStarts) {
+  const fs::path out = TempDir("late_run");
+  const Result r = Selene("run " + kPowerScenario + " --set time.epoch_utc=2100-12-31T23:00:00Z --duration 7200 --out " +
+                          out.string());
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find("leaves the ephemeris range 1950-01-01 .. 2100-12-31 UTC (keys time.epoch_utc and "
+                          "time.duration_s)"),
+            std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(out / "report.json"));
+}
+
 TEST(CliMission, BadWaypointFileNamesFileAndLine) {
   const fs::path dir = TempDir("bad_waypoints");
   fs::create_directories(dir);

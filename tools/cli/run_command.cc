@@ -28,6 +28,17 @@ struct Snapshot {
   int64_t missed_cycles = 0;
 };
 
+std::string ErrorText(const std::exception_ptr& e) {
+  try {
+    if (e) std::rethrow_exception(e);
+  } catch (const std::exception& x) {
+    return x.what();
+  } catch (...) {
+    return "unknown error";
+  }
+  return {};
+}
+
 void PrepareOutDir(const std::filesystem::path& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
@@ -72,6 +83,15 @@ int RunScenario(const RunOptions& options) {
             realtime && rp.real_time_factor != 1.0 ? fmt::format(" at {}x", rp.real_time_factor) : "",
             sim_clock.UtcIso8601(0));
 
+  if (mp.power || mp.comms) {
+    // the Sun and the Earth are needed over the whole run: check before it starts
+    const int64_t first = sim_clock.TaiNs(0), last = sim_clock.TaiNs(total_ticks);
+    const int64_t lo = ParseUtcIso8601("1950-01-01T00:00:00Z"), hi = ParseUtcIso8601("2101-01-01T00:00:00Z");
+    SELENE_THROW_UNLESS(first >= lo && last < hi,
+                        "{}: the run {} .. {} leaves the ephemeris range 1950-01-01 .. 2100-12-31 UTC (keys "
+                        "time.epoch_utc and time.duration_s)",
+                        config.source(), FormatUtcIso8601(first), FormatUtcIso8601(last));
+  }
   Mission mission(mp, sim_clock, total_ticks);
   MonotonicClock wall_clock(realtime ? rp.spin_ns : 0, rp.nap_ns);
   FixedRateLoop loop({.period_ns = rp.step_ns, .mode = rp.mode, .real_time_factor = rp.real_time_factor},
@@ -82,14 +102,23 @@ int RunScenario(const RunOptions& options) {
   const std::atomic<bool>* stop = options.stop;
 
   // The sim thread: latch (nothing to latch until io lands), advance, publish.
+  // A failure inside the loop (a tile that cannot be read) stops the run
+  // and is reported after the report is written, not by std::terminate.
+  std::exception_ptr failure;
+  std::atomic<bool> failed{false};
   std::thread sim([&] {
-    rt_outcome = ApplyRealtimeSettings(rp.realtime);
-    loop.Run(0, total_ticks, [&](int64_t tick) {
-      // advance the configured models, then publish: never blocks; a reader
-      // holding the box just misses one tick
-      if (mission.active()) mission.Step(tick);
-      published.TrySet({tick, loop.stats().missed_cycles});
-    }, stop);
+    try {
+      rt_outcome = ApplyRealtimeSettings(rp.realtime);
+      loop.Run(0, total_ticks, [&](int64_t tick) {
+        // advance the configured models, then publish: never blocks; a
+        // reader holding the box just misses one tick
+        if (mission.active()) mission.Step(tick);
+        published.TrySet({tick, loop.stats().missed_cycles});
+      }, stop);
+    } catch (...) {
+      failure = std::current_exception();
+      failed.store(true);
+    }
     finished.store(true, std::memory_order_release);
   });
 
@@ -125,6 +154,7 @@ int RunScenario(const RunOptions& options) {
       {"step_s", sim_clock.dt_s()},
       {"ticks", st.ticks},
       {"interrupted", interrupted},
+      {"error", failed ? nlohmann::json(ErrorText(failure)) : nlohmann::json(nullptr)},
       {"sim_time_s", sim_time_s},
       {"wall_time_s", wall_time_s},
       {"real_time_factor", wall_time_s > 0 ? nlohmann::json(sim_time_s / wall_time_s) : nlohmann::json(nullptr)},
@@ -143,6 +173,7 @@ int RunScenario(const RunOptions& options) {
   WriteJsonAtomically(report_path, report);
   log::Info("done: {:.2f} s simulated in {:.2f} s wall (x{:.2f}), {} deadline misses; report {}", sim_time_s,
             wall_time_s, wall_time_s > 0 ? sim_time_s / wall_time_s : 0.0, st.missed_cycles, report_path.string());
+  if (failure) std::rethrow_exception(failure);
   return interrupted ? 130 : 0;
 }
 

@@ -83,6 +83,11 @@ int64_t FixedRateLoop::Run(int64_t first_tick, int64_t max_ticks, StepFn&& step,
   next_deadline_ns_ = now;
   last_wake_ns_ = -1;
   int64_t done = 0;
+  // the statistics stay whole even if a step throws (steps should not)
+  struct EndGuard {
+    FixedRateLoop* loop;
+    ~EndGuard() { loop->stats_.end_ns = loop->clock_->NowNs(); }
+  } guard{this};
   for (; done < max_ticks; ++done) {
     if (stop != nullptr && stop->load(std::memory_order_relaxed)) break;
     int64_t begin = 0;
@@ -105,7 +110,6 @@ int64_t FixedRateLoop::Run(int64_t first_tick, int64_t max_ticks, StepFn&& step,
     stats_.step_ns.Record(end - begin);
     AfterStep(first_tick + done, end);
   }
-  stats_.end_ns = clock_->NowNs();
   return done;
 }
 
