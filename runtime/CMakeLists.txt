@@ -16,6 +16,3 @@ target_include_directories(selene_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc
 target_link_libraries(selene_runtime
   PUBLIC fmt::fmt Threads::Threads
   PRIVATE yaml-cpp spdlog::spdlog selene_warnings)
-# yaml-cpp 0.7's node/impl.h trips GCC 12's -Wdangling-pointer on code that
-# is correct (a known false positive in that header).
-set_source_files_properties(src/config.cc PROPERTIES COMPILE_OPTIONS -Wno-dangling-pointer)

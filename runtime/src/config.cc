@@ -266,9 +266,11 @@ class ConfigLoader {
   }
 
   void Walk(const YAML::Node& map, const std::string& prefix) {
-    for (auto it = map.begin(); it != map.end(); ++it) {
-      const YAML::Node& k = it->first;
-      const YAML::Node& v = it->second;
+    for (const auto& kv : map) {
+      // copies: yaml-cpp's iterator yields a temporary pair, references into
+      // it would dangle (AddressSanitizer: stack-use-after-scope)
+      const YAML::Node k = kv.first;
+      const YAML::Node v = kv.second;
       if (!k.IsScalar()) throw Error(Where(k.Mark()) + "keys must be plain names");
       const std::string path = prefix.empty() ? k.Scalar() : prefix + "." + k.Scalar();
       const std::string where = Where(k.Mark());
