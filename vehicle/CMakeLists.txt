@@ -1,5 +1,6 @@
 add_library(selene_vehicle
   src/dc_motor.cc
+  src/drive_power.cc
   src/navigator.cc
   src/power.cc
   src/vehicle_description.cc

@@ -282,6 +282,19 @@ TEST(CliMission, PowerTraverseReportMatchesHandEnergy) {
   EXPECT_TRUE(j["battery_empty_at_s"].is_null());
   EXPECT_TRUE(fs::exists(out / "energy.png"));
   EXPECT_TRUE(fs::exists(out / "soc.png"));
+  // Beside it, the LER's drive motors (vehicle/models/ler.yaml: R 0.3 ohm,
+  // Kt = Ke 0.08, b 2e-5, N 80, eta 0.9, wheel radius 0.45 m), by hand at
+  // 1 m/s on flat ground: 40.625 N per wheel, 18.28 N m at the axle,
+  // motor at 177.8 rad/s with 0.2539 N m -> i = 3.218 A, V = 15.19 V,
+  // 48.87 W per motor, 293.2 W for six (against 243.75 W of wheel work).
+  const double w_m = 1.0 / 0.45 * 80, tau = 40.625 * 0.45 / (80 * 0.9);
+  const double i = (tau + 2e-5 * w_m) / 0.08, v = 0.3 * i + 0.08 * w_m;
+  const double motors_Wh = 6 * v * i * distance / 3600;
+  EXPECT_NEAR(j["drive_motor_energy_Wh"].get<double>() / motors_Wh, 1.0, 0.001);
+  EXPECT_NEAR(j["drive_wheel_work_Wh"].get<double>() / (243.75 * distance / 3600), 1.0, 0.001);
+  EXPECT_NEAR(j["energy_consumed_motor_model_Wh"].get<double>(), motors_Wh + 300.0, 0.5);
+  EXPECT_EQ(j["drive_over_limit_s"].get<double>(), 0.0);
+  EXPECT_EQ(j["vehicle"], "ler");
 }
 
 TEST(CliMission, RunOutsideTheEphemerisRangeIsRefusedBeforeItStarts) {

@@ -5,6 +5,7 @@
 #include "cli/plot.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/ephemeris.h"
+#include "selene/vehicle/drive_power.h"
 #include "selene/vehicle/sight.h"
 
 namespace selene::cli {
@@ -22,6 +23,7 @@ Mission::Mission(const vehicle::MissionParams& params, const SimClock& clock, in
     terrain_ = std::make_unique<terrain::TerrainQuery>(tiles_.get());
   }
   traverse_ = vehicle::InitialTraverseState(p_.traverse_params, terrain_.get());
+  if (p_.power && !p_.vehicle_file.empty()) vehicle_ = vehicle::LoadVehicle(p_.vehicle_file);
   battery_ = vehicle::InitialBatteryState(p_.battery);
   soc_ = p_.battery.initial_soc;
   sky_period_ticks_ = std::max<int64_t>(1, clock.TicksIn(kSkyPeriodS));
@@ -53,6 +55,7 @@ void Mission::UpdateSky(int64_t tick) {
 
 void Mission::Step(int64_t tick) {
   const double dt = clock_.dt_s();
+  ticks_run_ = tick + 1;
   if ((p_.power || p_.comms) && tick % sky_period_ticks_ == 0) UpdateSky(tick);
 
   // A flat battery stops the rover: it waits (hotel load only) for sunlight.
@@ -73,6 +76,18 @@ void Mission::Step(int64_t tick) {
     vehicle::StepBattery(p_.battery, {panel.power_w, load.power_w, dt}, &battery_, &bat);
     generated_Wh_ += panel.power_w * dt / 3600.0;
     consumed_Wh_ += load.power_w * dt / 3600.0;
+    if (vehicle_) {
+      vehicle::DrivePowerOutput drive;
+      vehicle::DrivePower(vehicle_->drive_motor,
+                          {std::hypot(motion.horizontal_speed_m_s, motion.vertical_speed_m_s),
+                           std::atan2(motion.vertical_speed_m_s, std::max(1e-9, motion.horizontal_speed_m_s)),
+                           p_.consumer.mass_kg, p_.consumer.gravity_m_s2, p_.consumer.rolling_resistance_fraction,
+                           vehicle_->wheel_radius_m},
+                          &drive);
+      motor_Wh_ += drive.electrical_w * dt / 3600.0;
+      wheel_work_Wh_ += drive.mechanical_w * dt / 3600.0;
+      over_limit_s_ += drive.over_limit ? dt : 0.0;
+    }
     soc_ = bat.soc;
     if (bat.empty && !empty_at_s_) empty_at_s_ = clock_.ElapsedS(tick + 1);
   }
@@ -114,6 +129,14 @@ void Mission::AddReportFields(nlohmann::json* r) const {
     (*r)["energy_unmet_Wh"] = battery_.unmet_Wh;
     (*r)["battery_soc_final"] = soc_;
     (*r)["battery_empty_at_s"] = empty_at_s_ ? nlohmann::json(*empty_at_s_) : nlohmann::json(nullptr);
+    if (vehicle_) {
+      // the same traverse through the vehicle's drive motors, plus the hotel load
+      (*r)["energy_consumed_motor_model_Wh"] = motor_Wh_ + p_.consumer.hotel_load_w * clock_.ElapsedS(ticks_run_) / 3600.0;
+      (*r)["drive_motor_energy_Wh"] = motor_Wh_;
+      (*r)["drive_wheel_work_Wh"] = wheel_work_Wh_;
+      (*r)["drive_over_limit_s"] = over_limit_s_;
+      (*r)["vehicle"] = vehicle_->name;
+    }
     (*r)["sun_visible_fraction"] =
         sky_samples_ ? static_cast<double>(sun_visible_samples_) / static_cast<double>(sky_samples_) : 0.0;
   }

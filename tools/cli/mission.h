@@ -16,6 +16,7 @@
 #include "selene/terrain/terrain_query.h"
 #include "selene/terrain/tile_cache.h"
 #include "selene/vehicle/mission_params.h"
+#include "selene/vehicle/vehicle_description.h"
 
 namespace selene::cli {
 
@@ -44,6 +45,10 @@ class Mission {
   vehicle::BatteryState battery_;
   double soc_ = 0;
   double generated_Wh_ = 0, consumed_Wh_ = 0;
+  // the motor-model power beside the LSOS consumer (power.vehicle_file)
+  std::optional<vehicle::VehicleDescription> vehicle_;
+  double motor_Wh_ = 0, wheel_work_Wh_ = 0, over_limit_s_ = 0;
+  int64_t ticks_run_ = 0;
   std::optional<double> empty_at_s_;
   // sky, refreshed every kSkyPeriod ticks
   std::array<double, 3> sun_enu_{0, 0, -1}, earth_enu_{0, 0, -1};

@@ -29,6 +29,8 @@ power:
     mass_kg: 3000
     rolling_resistance_fraction: 0.05
     hotel_load_w: 300
+  # the same run through the LER's drive motors, beside the LSOS formula
+  vehicle_file: ../../vehicle/models/ler.yaml
 comms:
   enabled: true
   base_x_m: 0

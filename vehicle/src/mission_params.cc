@@ -29,6 +29,9 @@ void AddMissionSchema(Schema* s) {
   s->AddDouble("power.consumer.rolling_resistance_fraction", 0.05, 0, 0.99, "",
                "rolling resistance as a fraction of weight");
   s->AddDouble("power.consumer.hotel_load_w", 300, 0, 1e6, "W", "standing-still power (hotel load)");
+  s->AddString("power.vehicle_file", "",
+               "vehicle file (vehicle/models/*.yaml) whose drive motors give the motor-model power beside the "
+               "LSOS consumer; empty: none");
   s->AddBool("comms.enabled", false, "line of sight from the rover antenna to the base antenna");
   s->AddDouble("comms.base_x_m", 0, -1e7, 1e7, "m", "base (habitat) position, terrain frame");
   s->AddDouble("comms.base_y_m", 0, -1e7, 1e7, "m", "base (habitat) position, terrain frame");
@@ -86,6 +89,7 @@ MissionParams MissionParamsFromConfig(const Config& c) {
   } catch (const Error& e) {
     throw Error(fmt::format("{}: {}", c.source(), e.what()));
   }
+  m.vehicle_file = path("power.vehicle_file");
   m.comms = c.GetBool("comms.enabled");
   m.base_x = c.GetDouble("comms.base_x_m");
   m.base_y = c.GetDouble("comms.base_y_m");

@@ -4,7 +4,8 @@
 //   terrain.cache, terrain.budget_mb
 //   traverse.waypoints_file, traverse.speed_m_s, traverse.capture_radius_m,
 //   traverse.start_x_m, traverse.start_y_m
-//   power.enabled, power.panel.*, power.battery.*, power.consumer.*
+//   power.enabled, power.panel.*, power.battery.*, power.consumer.*,
+//   power.vehicle_file
 //   comms.enabled, comms.base_x_m, comms.base_y_m, comms.base_antenna_height_m,
 //   comms.rover_antenna_height_m, comms.clearance_m
 // Paths are relative to the scenario file's folder.
@@ -29,6 +30,8 @@ struct MissionParams {
   SolarPanelParams panel;
   BatteryParams battery;
   ConsumerParams consumer;
+  // vehicle file whose drive motors give the motor-model power (empty: none)
+  std::filesystem::path vehicle_file;
   bool comms = false;
   double base_x = 0, base_y = 0, base_antenna_height_m = 10, rover_antenna_height_m = 2, comms_clearance_m = 0;
 };
