@@ -195,6 +195,8 @@ int main(int argc, char** argv) {
       if (duration >= 0 || run_cmd->count("--duration")) run.duration_s = duration;
       if (run_cmd->count("--seed")) run.seed = seed;
       run.out_dir = out_dir;
+      // an explicit --log-level wins over the scenario's log.level
+      if (app.count("--log-level")) run.overrides.push_back("log.level=" + log_level);
       run.stop = &g_stop;
       std::signal(SIGINT, OnSignal);
       std::signal(SIGTERM, OnSignal);
