@@ -375,3 +375,15 @@ TEST(CliMission, TraverseOverSyntheticTerrain) {
 }
 
 }  // namespace
+
+#include "cli/run_command.h"
+
+namespace {
+
+TEST(CliProgress, LineShowsFractionSimTimeFactorAndEta) {
+  EXPECT_EQ(selene::cli::ProgressLine(0.5, 3600, 10),
+            "\r[###############...............]  50.0 %  sim 1:00:00  x360  ETA 0:00:10   ");
+  EXPECT_EQ(selene::cli::ProgressLine(1.0, 620640, 1800).substr(0, 44), "\r[##############################] 100.0 %  s");
+}
+
+}  // namespace

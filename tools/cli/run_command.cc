@@ -1,6 +1,11 @@
 #include "cli/run_command.h"
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <thread>
 
@@ -27,6 +32,24 @@ struct Snapshot {
   int64_t tick = -1;
   int64_t missed_cycles = 0;
 };
+
+}  // namespace
+
+std::string ProgressLine(double fraction, double sim_s, double wall_s) {
+  fraction = std::clamp(fraction, 0.0, 1.0);
+  constexpr int kWidth = 30;
+  const int filled = static_cast<int>(fraction * kWidth);
+  const double rtf = wall_s > 0 ? sim_s / wall_s : 0.0;
+  const double left_s = fraction > 0 ? wall_s * (1 - fraction) / fraction : 0.0;
+  const auto hms = [](double t) {
+    const auto s = static_cast<long>(t);
+    return fmt::format("{}:{:02d}:{:02d}", s / 3600, s / 60 % 60, s % 60);
+  };
+  return fmt::format("\r[{}{}] {:5.1f} %  sim {}  x{:.0f}  ETA {}   ", std::string(filled, '#'),
+                     std::string(kWidth - filled, '.'), 100 * fraction, hms(sim_s), rtf, hms(left_s));
+}
+
+namespace {
 
 std::string ErrorText(const std::exception_ptr& e) {
   try {
@@ -122,11 +145,29 @@ int RunScenario(const RunOptions& options) {
     finished.store(true, std::memory_order_release);
   });
 
-  // Status lines from this thread, from the published snapshot only.
+  // Status lines from this thread, from the published snapshot only; in
+  // batch mode on a terminal (not in CI), a progress bar with the achieved
+  // real-time factor and the time left.
   const auto period = std::chrono::duration<double>(rp.status_period_s);
   auto next_status = std::chrono::steady_clock::now() + period;
+  const bool progress = !realtime && isatty(STDERR_FILENO) && std::getenv("CI") == nullptr;
+  const auto wall_start = std::chrono::steady_clock::now();
+  auto next_bar = wall_start + std::chrono::milliseconds(500);
+  bool bar_shown = false;
   while (!finished.load(std::memory_order_acquire)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (progress && std::chrono::steady_clock::now() >= next_bar) {
+      next_bar += std::chrono::milliseconds(250);
+      const Snapshot s = published.Get();
+      if (s.tick >= 0 && total_ticks > 0) {
+        std::fputs(ProgressLine(static_cast<double>(s.tick + 1) / static_cast<double>(total_ticks),
+                                sim_clock.ElapsedS(s.tick + 1),
+                                std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count())
+                       .c_str(),
+                   stderr);
+        bar_shown = true;
+      }
+    }
     if (realtime && rp.status_period_s > 0 && std::chrono::steady_clock::now() >= next_status) {
       next_status += std::chrono::duration_cast<std::chrono::steady_clock::duration>(period);
       const Snapshot s = published.Get();
@@ -137,6 +178,7 @@ int RunScenario(const RunOptions& options) {
     }
   }
   sim.join();
+  if (bar_shown) std::fputs("\n", stderr);
 
   const LoopStats& st = loop.stats();
   const double sim_time_s = sim_clock.ElapsedS(st.ticks);

@@ -25,6 +25,10 @@ struct RunOptions {
 // selene::Error on bad input, before anything runs.
 int RunScenario(const RunOptions& options);
 
+// One progress-bar line (starting with a carriage return): done fraction,
+// simulated time, achieved real-time factor and time left.
+std::string ProgressLine(double fraction, double sim_s, double wall_s);
+
 // The overrides a RunOptions stands for: --set ones first, then the flags.
 std::vector<std::string> EffectiveOverrides(const RunOptions& options);
 
