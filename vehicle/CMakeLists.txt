@@ -1,3 +1,8 @@
+find_package(PkgConfig REQUIRED)
+# Double-precision Bullet (Debian's BulletConfig.cmake is broken; pkg-config
+# gives the float64 build and its -DBT_USE_DOUBLE_PRECISION).
+pkg_check_modules(BULLET64 REQUIRED IMPORTED_TARGET bullet-float64)
+
 add_library(selene_vehicle
   src/dc_motor.cc
   src/drive_power.cc
@@ -9,9 +14,11 @@ add_library(selene_vehicle
   src/sight.cc
   src/traverse.cc
   src/mission_params.cc
+  src/multibody_rover.cc
+  src/wheel_contact.cc
 )
 add_library(selene::vehicle ALIAS selene_vehicle)
 target_include_directories(selene_vehicle PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(selene_vehicle
   PUBLIC selene::runtime selene::terrain
-  PRIVATE selene_warnings)
+  PRIVATE PkgConfig::BULLET64 selene_warnings)

@@ -1,0 +1,153 @@
+// The multibody rover on flat rigid ground: statics and velocity-mode
+// kinematics against the geometry.
+#include "selene/vehicle/multibody_rover.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "selene/vehicle/velocity_controller.h"
+
+namespace selene::vehicle {
+namespace {
+
+const std::string kLer = std::string(SELENE_SOURCE_DIR) + "/vehicle/models/ler.yaml";
+
+std::array<std::unique_ptr<WheelContact>, 6> FlatContacts() {
+  std::array<std::unique_ptr<WheelContact>, 6> c;
+  for (auto& w : c)
+    w = std::make_unique<RigidWheelContact>(
+        [](double, double, double* z, Eigen::Vector3d* n) {
+          *z = 0;
+          *n = Eigen::Vector3d::UnitZ();
+          return true;
+        },
+        RigidContactParams{});
+  return c;
+}
+
+// At rest on flat ground the six wheel loads carry the whole weight, and by
+// the symmetry of the geometry (centre of mass over the middle axle, equal
+// springs) each carries a sixth.
+TEST(MultibodyRover, StaticWheelLoadsCarryTheWeight) {
+  const VehicleDescription v = LoadVehicle(kLer);
+  for (const double g : {1.625, 9.81}) {
+    MultibodyRoverOptions o;
+    o.gravity = g;
+    MultibodyRover rover(v, o, FlatContacts());
+    for (int k = 0; k < 8000; ++k) rover.Step({});
+    double sum = 0;
+    for (double f : rover.state().normal_force) sum += f;
+    const double weight = v.total_mass_kg() * g;
+    std::printf("g %.3f: wheel loads sum %.2f N of %.2f N (%.4f); per wheel %.1f .. %.1f N\n", g, sum, weight,
+                sum / weight, *std::min_element(rover.state().normal_force.begin(), rover.state().normal_force.end()),
+                *std::max_element(rover.state().normal_force.begin(), rover.state().normal_force.end()));
+    EXPECT_NEAR(sum / weight, 1.0, 0.005) << "g = " << g;
+    for (double f : rover.state().normal_force) EXPECT_NEAR(f / (weight / 6), 1.0, 0.02) << "g = " << g;
+    EXPECT_NEAR(rover.state().velocity.norm(), 0.0, 1e-3);
+  }
+}
+
+VelocityControllerParams ControllerFor(const MultibodyRover& rover) {
+  VelocityControllerParams p;
+  p.wheel_x = rover.wheel_x();
+  p.wheel_y = rover.wheel_y();
+  p.wheel_radius = rover.vehicle().wheel_radius_m;
+  p.max_steer = rover.vehicle().max_steer_rad;
+  p.max_steer_rate = rover.vehicle().max_steer_rate_rad_s;
+  p.max_speed = rover.vehicle().max_speed_m_s;
+  p.max_accel = rover.vehicle().max_accel_m_s2;
+  p.max_jerk = rover.vehicle().max_jerk_m_s3;
+  return p;
+}
+
+struct Drive {
+  double speed = 0, yaw_rate = 0;
+};
+
+Drive DriveFor(double v_cmd, double w_cmd, double seconds) {
+  const VehicleDescription v = LoadVehicle(kLer);
+  MultibodyRoverOptions o;
+  MultibodyRover rover(v, o, FlatContacts());
+  const VelocityControllerParams cp = ControllerFor(rover);
+  VelocityControllerState cs;
+  const int steps = static_cast<int>(seconds / o.step_s);
+  Drive d;
+  int n = 0;
+  for (int k = 0; k < steps; ++k) {
+    VelocityControllerOutput out;
+    StepVelocityController(cp, {k * o.step_s < 2 ? 0.0 : v_cmd, k * o.step_s < 2 ? 0.0 : w_cmd}, o.step_s, &cs, &out);
+    RoverCommand c;
+    c.steer = out.steer;
+    c.wheel_speed = out.wheel_speed;
+    rover.Step(c);
+    if (k > steps - 5000) {  // the last 5 s
+      d.speed += rover.state().velocity.head<2>().norm();
+      d.yaw_rate += rover.state().angular_velocity.z();
+      ++n;
+    }
+  }
+  d.speed /= n;
+  d.yaw_rate /= n;
+  return d;
+}
+
+TEST(MultibodyRover, CommandedSpeedAndTurnRadiusOnFlatGround) {
+  const Drive straight = DriveFor(1.0, 0.0, 20);
+  std::printf("straight: speed %.4f m/s, yaw rate %.5f rad/s\n", straight.speed, straight.yaw_rate);
+  EXPECT_NEAR(straight.speed, 1.0, 0.02);
+  EXPECT_NEAR(straight.yaw_rate, 0.0, 1e-3);
+  const Drive arc = DriveFor(1.0, 0.1, 20);  // radius 10 m
+  std::printf("arc: speed %.4f m/s, yaw rate %.5f rad/s, radius %.3f m\n", arc.speed, arc.yaw_rate,
+              arc.speed / arc.yaw_rate);
+  EXPECT_NEAR(arc.speed, 1.0, 0.02);
+  EXPECT_NEAR(arc.speed / arc.yaw_rate, 10.0, 0.3);
+}
+
+// A point turn stays in place: less than 5 cm of drift per revolution.
+TEST(MultibodyRover, PointTurnStaysInPlace) {
+  const VehicleDescription v = LoadVehicle(kLer);
+  MultibodyRoverOptions o;
+  MultibodyRover rover(v, o, FlatContacts());
+  const VelocityControllerParams cp = ControllerFor(rover);
+  VelocityControllerState cs;
+  double yaw_turned = 0;
+  // settle, let the wheels steer for the turn, then turn one full revolution
+  Eigen::Vector3d start = Eigen::Vector3d::Zero();
+  for (int k = 0;; ++k) {
+    const double t = k * o.step_s;
+    VelocityControllerOutput out;
+    StepVelocityController(cp, {0.0, t < 1 ? 0.0 : 0.2}, o.step_s, &cs, &out);
+    rover.Step({out.steer, out.wheel_speed, -1});
+    if (k == 999) start = rover.state().position;
+    if (t >= 1) yaw_turned += rover.state().angular_velocity.z() * o.step_s;
+    if (yaw_turned >= 2 * M_PI || t > 120) break;
+  }
+  const double drift = (rover.state().position - start).head<2>().norm();
+  std::printf("point turn: %.3f rad turned, drift %.4f m\n", yaw_turned, drift);
+  EXPECT_GE(yaw_turned, 2 * M_PI);
+  EXPECT_LT(drift, 0.05);
+}
+
+// Active suspension: the commanded ride height is reached within 1 cm.
+TEST(MultibodyRover, RideHeightIsReached) {
+  const VehicleDescription v = LoadVehicle(kLer);
+  MultibodyRoverOptions o;
+  MultibodyRover rover(v, o, FlatContacts());
+  for (int k = 0; k < 5000; ++k) rover.Step({});
+  const double nominal_z = rover.state().position.z();
+  for (const double ride : {v.ride_height_max_m, v.ride_height_min_m}) {
+    RoverCommand c;
+    c.ride_height = ride;
+    for (int k = 0; k < 8000; ++k) rover.Step(c);
+    const double change = rover.state().position.z() - nominal_z;
+    std::printf("ride height %.2f m: chassis moved %.4f m (commanded %.4f)\n", ride, change,
+                ride - v.ride_height_nominal_m);
+    EXPECT_NEAR(change, ride - v.ride_height_nominal_m, 0.01);
+  }
+}
+
+}  // namespace
+}  // namespace selene::vehicle

@@ -1,0 +1,80 @@
+// The six-wheel rover as a Bullet multibody (btMultiBody, Featherstone).
+//
+// Tree: the chassis (with the cabin, one rigid body) is the base; each
+// wheel hangs from it through three joints in series -- suspension,
+// steer (revolute about the body z axis), spin (revolute about the wheel
+// axle). The suspension joint is a prismatic joint along body z: it stands
+// for the wishbone four-bar with parallel links, whose upright keeps its
+// orientation and moves the wheel on an arc of the link length; over the
+// travel used here the arc's sideways part stays below a few centimetres,
+// and the vertical motion, spring and damper are the four-bar's. A
+// spring-damper acts on that joint about the commanded ride height (active
+// suspension), the steer joint is held by a stiff PD servo standing for the
+// steer motor, and each wheel is driven by its DC motor through the gearbox.
+// Ground forces come from one WheelContact per wheel.
+//
+// Body frame: x forward, y left, z up; world frame: x east, y north, z up.
+// Bullet types stay inside the implementation.
+#pragma once
+
+#include <array>
+#include <memory>
+
+#include <Eigen/Core>
+
+#include "selene/vehicle/dc_motor.h"
+#include "selene/vehicle/vehicle_description.h"
+#include "selene/vehicle/wheel_contact.h"
+
+namespace selene::vehicle {
+
+struct MultibodyRoverOptions {
+  double gravity = 1.625;  // m/s^2, down
+  double step_s = 1e-3;
+  Eigen::Vector3d start{0, 0, 0};  // ground point under the chassis
+  double start_yaw = 0;            // rad from +x
+  double steer_stiffness = 2e4;    // N m / rad, the steer servo
+  double steer_damping = 5e2;      // N m s / rad
+};
+
+struct RoverCommand {
+  std::array<double, 6> steer{};         // rad
+  std::array<double, 6> wheel_speed{};   // rad/s, drive speed targets
+  double ride_height = -1;               // m above the wheel centres' plane; < 0: nominal
+};
+
+struct RoverState {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  // chassis centre of mass, world
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
+  Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();
+  double yaw = 0, pitch = 0, roll = 0;
+  std::array<double, 6> steer{}, wheel_speed{}, suspension{};  // joint positions/rates
+  std::array<double, 6> normal_force{}, motor_current{}, motor_voltage{};
+  double electrical_energy_J = 0;  // into the six drive motors
+  double time_s = 0;
+};
+
+class MultibodyRover {
+ public:
+  // Throws selene::Error on bad options.
+  MultibodyRover(const VehicleDescription& vehicle, const MultibodyRoverOptions& options,
+                 std::array<std::unique_ptr<WheelContact>, 6> contacts);
+  ~MultibodyRover();
+  MultibodyRover(const MultibodyRover&) = delete;
+  MultibodyRover& operator=(const MultibodyRover&) = delete;
+
+  void Step(const RoverCommand& command);
+  const RoverState& state() const { return state_; }
+  const VehicleDescription& vehicle() const { return vehicle_; }
+  // Wheel contact points in the body frame (x, y), for the controller.
+  std::array<double, 6> wheel_x() const;
+  std::array<double, 6> wheel_y() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  VehicleDescription vehicle_;
+  RoverState state_;
+};
+
+}  // namespace selene::vehicle

@@ -1,0 +1,60 @@
+// The wheel-ground interface: one narrow WheelContact per wheel. In: the
+// wheel's pose and the velocity of its lowest point; out: the force the
+// ground puts on the wheel at the contact point. The soil model (its own
+// issue) implements the same interface; until then RigidWheelContact
+// stands behind it -- a stiff, damped penalty contact with regularised
+// Coulomb friction on a rigid surface, named as such.
+// World frame: x east, y north, z up; SI units.
+#pragma once
+
+#include <functional>
+
+#include <Eigen/Core>
+
+namespace selene::vehicle {
+
+struct WheelContactInput {
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();  // wheel centre
+  Eigen::Vector3d axle = Eigen::Vector3d::UnitY();   // unit spin axis
+  Eigen::Vector3d linear_velocity = Eigen::Vector3d::Zero();   // of the centre
+  Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();  // of the wheel
+  double radius = 0.4, width = 0.25;
+};
+
+struct WheelContactOutput {
+  bool in_contact = false;
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();  // where the force acts
+  Eigen::Vector3d force = Eigen::Vector3d::Zero();  // on the wheel
+  double normal_force = 0;   // N
+  double penetration = 0;    // m (sinkage, for the soil model)
+  double slip_speed = 0;     // m/s of the contact point over the ground
+};
+
+class WheelContact {
+ public:
+  virtual ~WheelContact() = default;
+  virtual void Compute(const WheelContactInput& in, WheelContactOutput* out) = 0;
+};
+
+// The ground as the contact sees it: height and upward unit normal at
+// (x, y); false where there is no data.
+using GroundFn = std::function<bool(double x, double y, double* z, Eigen::Vector3d* normal)>;
+
+struct RigidContactParams {
+  double stiffness = 2e5;       // N/m
+  double damping = 3e3;         // N s/m
+  double friction = 0.8;        // Coulomb coefficient
+  double slip_regularization = 0.01;  // m/s: friction ramps up over this sliding speed
+};
+
+class RigidWheelContact final : public WheelContact {
+ public:
+  RigidWheelContact(GroundFn ground, const RigidContactParams& params) : ground_(std::move(ground)), p_(params) {}
+  void Compute(const WheelContactInput& in, WheelContactOutput* out) override;
+
+ private:
+  GroundFn ground_;
+  RigidContactParams p_;
+};
+
+}  // namespace selene::vehicle

@@ -1,0 +1,172 @@
+#include "selene/vehicle/multibody_rover.h"
+
+#include <BulletDynamics/Featherstone/btMultiBody.h>
+#include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
+#include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
+#include <btBulletDynamicsCommon.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Geometry>
+
+#include "selene/runtime/check.h"
+
+namespace selene::vehicle {
+namespace {
+
+constexpr int kPerWheel = 3;  // suspension, steer, spin
+constexpr double kBumpTravel = 0.15;  // m of wheel travel beyond the ride-height range, each way
+constexpr double kStopStiffness = 2e6;
+
+Eigen::Vector3d E(const btVector3& v) { return {v.x(), v.y(), v.z()}; }
+btVector3 B(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+}  // namespace
+
+struct MultibodyRover::Impl {
+  btDefaultCollisionConfiguration config;
+  btCollisionDispatcher dispatcher{&config};
+  btDbvtBroadphase broadphase;
+  btMultiBodyConstraintSolver solver;
+  btMultiBodyDynamicsWorld world{&dispatcher, &broadphase, &solver, &config};
+  std::unique_ptr<btMultiBody> body;
+  std::array<std::unique_ptr<WheelContact>, 6> contacts;
+  std::array<double, 6> wx{}, wy{};
+  std::array<double, 6> speed_integral{};
+  double preload = 0;
+  double travel = 0;  // bump stops at +-travel of joint position
+  btAlignedObjectArray<btVector3> omega, vel;
+  MultibodyRoverOptions opt;
+};
+
+MultibodyRover::MultibodyRover(const VehicleDescription& v, const MultibodyRoverOptions& o,
+                               std::array<std::unique_ptr<WheelContact>, 6> contacts)
+    : impl_(std::make_unique<Impl>()), vehicle_(v) {
+  SELENE_THROW_UNLESS(o.step_s > 0 && o.step_s <= 0.01, "multibody step {} s must lie in (0, 0.01]", o.step_s);
+  SELENE_THROW_UNLESS(o.gravity > 0 && o.gravity < 30, "gravity {} m/s^2 must lie in (0, 30)", o.gravity);
+  for (const auto& c : contacts) SELENE_THROW_UNLESS(c != nullptr, "every wheel needs a WheelContact");
+  Impl& m = *impl_;
+  m.opt = o;
+  m.contacts = std::move(contacts);
+  const double r = v.wheel_radius_m, h = v.cg_height_m;
+  const double xs[3] = {0.5 * v.wheelbase_m, 0.0, -0.5 * v.wheelbase_m};
+  for (int k = 0; k < 6; ++k) {
+    m.wx[k] = xs[k / 2];
+    m.wy[k] = (k % 2 == 0 ? 0.5 : -0.5) * v.track_m;
+  }
+  const double base_mass = v.chassis_mass_kg + v.cabin_mass_kg;
+  // a wheel's mass split over its three links: upright, hub, wheel
+  const double m_up = 0.2 * v.wheel_mass_kg, m_hub = 0.2 * v.wheel_mass_kg, m_wheel = 0.6 * v.wheel_mass_kg;
+  const double rotor = v.drive_motor.rotor_inertia * v.drive_motor.gear_ratio * v.drive_motor.gear_ratio;
+  const btVector3 small_inertia(0.01, 0.01, 0.01);
+  const btVector3 wheel_inertia(m_wheel * (3 * r * r + v.wheel_width_m * v.wheel_width_m) / 12,
+                                0.5 * m_wheel * r * r + rotor,
+                                m_wheel * (3 * r * r + v.wheel_width_m * v.wheel_width_m) / 12);
+  m.body = std::make_unique<btMultiBody>(6 * kPerWheel, base_mass, btVector3(v.inertia_xx, v.inertia_yy, v.inertia_zz),
+                                         false, false);
+  for (int k = 0; k < 6; ++k) {
+    const int s = k * kPerWheel;
+    m.body->setupPrismatic(s, m_up, small_inertia, -1, btQuaternion::getIdentity(), btVector3(0, 0, 1),
+                           btVector3(m.wx[k], m.wy[k], r - h), btVector3(0, 0, 0), true);
+    m.body->setupRevolute(s + 1, m_hub, small_inertia, s, btQuaternion::getIdentity(), btVector3(0, 0, 1),
+                          btVector3(0, 0, 0), btVector3(0, 0, 0), true);
+    m.body->setupRevolute(s + 2, m_wheel, wheel_inertia, s + 1, btQuaternion::getIdentity(), btVector3(0, 1, 0),
+                          btVector3(0, 0, 0), btVector3(0, 0, 0), true);
+  }
+  m.body->finalizeMultiDof();
+  m.body->setLinearDamping(0);
+  m.body->setAngularDamping(0);
+  m.body->setCanSleep(false);
+  m.body->setHasSelfCollision(false);
+  m.body->setBasePos(btVector3(o.start.x(), o.start.y(), o.start.z() + h));
+  m.body->setWorldToBaseRot(btQuaternion(btVector3(0, 0, 1), -o.start_yaw));
+  m.world.setGravity(btVector3(0, 0, -o.gravity));
+  m.world.addMultiBody(m.body.get());
+  // each spring carries a sixth of the chassis at nominal ride height
+  m.preload = base_mass * o.gravity / 6.0;
+  m.travel = std::max(v.ride_height_max_m - v.ride_height_nominal_m, v.ride_height_nominal_m - v.ride_height_min_m) +
+             kBumpTravel;
+  m.omega.resize(6 * kPerWheel + 1);
+  m.vel.resize(6 * kPerWheel + 1);
+  state_.position = E(m.body->getBasePos());
+}
+
+MultibodyRover::~MultibodyRover() {
+  impl_->world.removeMultiBody(impl_->body.get());
+}
+
+std::array<double, 6> MultibodyRover::wheel_x() const { return impl_->wx; }
+std::array<double, 6> MultibodyRover::wheel_y() const { return impl_->wy; }
+
+void MultibodyRover::Step(const RoverCommand& cmd) {
+  Impl& m = *impl_;
+  btMultiBody& b = *m.body;
+  const VehicleDescription& v = vehicle_;
+  const double dt = m.opt.step_s;
+  const double ride = cmd.ride_height < 0 ? v.ride_height_nominal_m
+                                          : std::clamp(cmd.ride_height, v.ride_height_min_m, v.ride_height_max_m);
+  const double q0 = -(ride - v.ride_height_nominal_m);  // wheel position along body z for that ride height
+  b.compTreeLinkVelocities(&m.omega[0], &m.vel[0]);
+  const DcMotorParams& mot = v.drive_motor;
+  for (int k = 0; k < 6; ++k) {
+    const int s = k * kPerWheel;
+    // suspension: preload, spring about the ride height, damper, bump stops
+    const double q = b.getJointPos(s), qd = b.getJointVel(s);
+    double f = -m.preload - v.spring_stiffness_N_m * v.spring_mount_fraction * (q - q0) - v.damping_N_s_m * qd;
+    if (q > m.travel) f -= kStopStiffness * (q - m.travel);
+    if (q < -m.travel) f -= kStopStiffness * (q + m.travel);
+    b.addJointTorque(s, f);
+    // steer servo
+    const double steer = std::clamp(cmd.steer[k], -v.max_steer_rad, v.max_steer_rad);
+    b.addJointTorque(s + 1, m.opt.steer_stiffness * (steer - b.getJointPos(s + 1)) -
+                                m.opt.steer_damping * b.getJointVel(s + 1));
+    // drive: a PI speed loop sets the voltage; the DC motor (quasi-static
+    // electrically, rigidly geared) gives current and torque
+    const double w = b.getJointVel(s + 2), wt = cmd.wheel_speed[k];
+    const double err = wt - w;
+    m.speed_integral[k] = std::clamp(m.speed_integral[k] + err * dt, -5.0, 5.0);
+    const double motor_w = w * mot.gear_ratio;
+    double volt = mot.back_emf_constant * wt * mot.gear_ratio + 20.0 * err + 100.0 * m.speed_integral[k];
+    volt = std::clamp(volt, -mot.max_voltage, mot.max_voltage);
+    double amp = std::clamp((volt - mot.back_emf_constant * motor_w) / mot.resistance_ohm, -mot.max_current,
+                            mot.max_current);
+    volt = mot.resistance_ohm * amp + mot.back_emf_constant * motor_w;  // what the limit leaves
+    const double tau_m = mot.torque_constant * amp - mot.damping * motor_w;
+    const bool driving = tau_m * w >= 0;
+    b.addJointTorque(s + 2, tau_m * mot.gear_ratio * (driving ? mot.gear_efficiency : 1.0 / mot.gear_efficiency));
+    state_.motor_current[k] = amp;
+    state_.motor_voltage[k] = volt;
+    state_.electrical_energy_J += volt * amp * dt;
+    // ground contact on the wheel
+    WheelContactInput in;
+    in.center = E(b.localPosToWorld(s + 2, btVector3(0, 0, 0)));
+    in.axle = E(b.localDirToWorld(s + 2, btVector3(0, 1, 0))).normalized();
+    in.linear_velocity = E(b.localDirToWorld(s + 2, m.vel[s + 3]));
+    in.angular_velocity = E(b.localDirToWorld(s + 2, m.omega[s + 3]));
+    in.radius = v.wheel_radius_m;
+    in.width = v.wheel_width_m;
+    WheelContactOutput out;
+    m.contacts[k]->Compute(in, &out);
+    state_.normal_force[k] = out.normal_force;
+    if (out.in_contact) {
+      b.addLinkForce(s + 2, B(out.force));
+      b.addLinkTorque(s + 2, B((out.point - in.center).cross(out.force)));
+    }
+  }
+  m.world.stepSimulation(dt, 0, dt);
+
+  state_.time_s += dt;
+  state_.position = E(b.getBasePos());
+  state_.velocity = E(b.getBaseVel());
+  state_.angular_velocity = E(b.getBaseOmega());
+  const btQuaternion base_to_world = b.getWorldToBaseRot().inverse();
+  btMatrix3x3(base_to_world).getEulerYPR(state_.yaw, state_.pitch, state_.roll);
+  for (int k = 0; k < 6; ++k) {
+    state_.suspension[k] = b.getJointPos(k * kPerWheel);
+    state_.steer[k] = b.getJointPos(k * kPerWheel + 1);
+    state_.wheel_speed[k] = b.getJointVel(k * kPerWheel + 2);
+  }
+}
+
+}  // namespace selene::vehicle

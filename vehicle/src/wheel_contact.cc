@@ -1,0 +1,42 @@
+#include "selene/vehicle/wheel_contact.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Geometry>
+
+namespace selene::vehicle {
+
+void RigidWheelContact::Compute(const WheelContactInput& in, WheelContactOutput* out) {
+  *out = {};
+  double z = 0;
+  Eigen::Vector3d n(0, 0, 1);
+  if (!ground_(in.center.x(), in.center.y(), &z, &n)) return;  // no data: no contact, never made up
+  // the lowest point of the wheel's rim towards the ground: along -n with
+  // the axle component removed
+  Eigen::Vector3d down = -(n - n.dot(in.axle) * in.axle);
+  if (down.norm() < 1e-9) return;  // wheel lying flat
+  down.normalize();
+  const Eigen::Vector3d rim = in.center + in.radius * down;
+  // height of the rim point above the plane through the ground point
+  const Eigen::Vector3d ground_point(in.center.x(), in.center.y(), z);
+  const double gap = (rim - ground_point).dot(n);
+  if (gap >= 0) return;
+  const double pen = -gap;
+  const Eigen::Vector3d r = rim - in.center;
+  const Eigen::Vector3d v = in.linear_velocity + in.angular_velocity.cross(r);
+  const double vn = v.dot(n);
+  const double fn = std::max(0.0, p_.stiffness * pen - p_.damping * vn);
+  const Eigen::Vector3d vt = v - vn * n;
+  const double speed = vt.norm();
+  const Eigen::Vector3d ft = speed > 0 ? Eigen::Vector3d(-p_.friction * fn * vt / std::hypot(speed, p_.slip_regularization))
+                                       : Eigen::Vector3d::Zero();
+  out->in_contact = true;
+  out->point = rim;
+  out->force = fn * n + ft;
+  out->normal_force = fn;
+  out->penetration = pen;
+  out->slip_speed = speed;
+}
+
+}  // namespace selene::vehicle
