@@ -36,7 +36,9 @@ TEST(TryLockBox, ReaderNeverSeesATornValue) {
   });
   int64_t last = 0, got = 0;
   uint64_t last_version = 0;
-  while (!done) {
+  // until the writer is done, and at least once (a loaded machine may let
+  // the writer finish before the reader's first try)
+  while (!done || got == 0) {
     Pair p;
     uint64_t v = 0;
     if (box.TryGet(&p, &v)) {
