@@ -151,3 +151,84 @@ TEST(MultibodyRover, RideHeightIsReached) {
 
 }  // namespace
 }  // namespace selene::vehicle
+
+#include <filesystem>
+
+#include "selene/terrain/synthetic.h"
+#include "selene/terrain/terrain_query.h"
+#include "selene/terrain/tile_cache.h"
+#include "selene/vehicle/navigator.h"
+
+namespace selene::vehicle {
+namespace {
+
+// A 20 cm step under the front-left wheel's track: the body's response is
+// bounded and damped out.
+TEST(MultibodyRover, StepUnderOneWheelIsDampedAndBounded) {
+  const VehicleDescription v = LoadVehicle(kLer);
+  MultibodyRoverOptions o;
+  std::array<std::unique_ptr<WheelContact>, 6> c;
+  for (auto& w : c)
+    w = std::make_unique<RigidWheelContact>(
+        [](double x, double y, double* z, Eigen::Vector3d* n) {
+          *z = (x > 5.0 && y > 0.5) ? 0.2 : 0.0;  // the step, on the left side only
+          *n = Eigen::Vector3d::UnitZ();
+          return true;
+        },
+        RigidContactParams{});
+  MultibodyRover rover(v, o, std::move(c));
+  const VelocityControllerParams cp = ControllerFor(rover);
+  VelocityControllerState cs;
+  double max_roll = 0, max_susp = 0;
+  std::vector<double> roll_tail;
+  for (int k = 0; k < 30000; ++k) {
+    VelocityControllerOutput out;
+    // drive until the front-left wheel is up the step, then stop
+    const bool drive = rover.state().position.x() < 5.0 + 0.5 * v.wheelbase_m + 0.6;
+    StepVelocityController(cp, {drive ? 0.5 : 0.0, 0.0}, o.step_s, &cs, &out);
+    rover.Step({out.steer, out.wheel_speed, -1});
+    max_roll = std::max(max_roll, std::abs(rover.state().roll));
+    for (double s : rover.state().suspension) max_susp = std::max(max_susp, std::abs(s));
+    if (k >= 25000) roll_tail.push_back(rover.state().roll);
+  }
+  const auto [lo, hi] = std::minmax_element(roll_tail.begin(), roll_tail.end());
+  std::printf("20 cm step: max roll %.4f rad, max suspension travel %.3f m, roll swing in the last 5 s %.2e rad\n",
+              max_roll, max_susp, *hi - *lo);
+  EXPECT_LT(max_roll, 0.2);                // bounded: no tip-over, no wild motion
+  EXPECT_LT(max_susp, 0.3 + 0.15);         // inside the bump stops
+  EXPECT_LT(*hi - *lo, 1e-3);              // damped: at rest again
+}
+
+// The navigator drives the multibody rover through its points, each within 3 m.
+TEST(MultibodyRover, NavigatorReachesEveryPoint) {
+  const VehicleDescription v = LoadVehicle(kLer);
+  MultibodyRoverOptions o;
+  o.step_s = 2e-3;
+  MultibodyRover rover(v, o, FlatContacts());
+  const VelocityControllerParams cp = ControllerFor(rover);
+  VelocityControllerState cs;
+  NavigatorParams np;
+  np.points = {{20, 0, 0}, {20, 15, 5}, {0, 15, 0}};
+  np.max_speed = 1.5;
+  np.max_yaw_rate = 0.3;
+  NavigatorState ns;
+  std::vector<double> closest(np.points.size(), 1e9);
+  for (int k = 0; k < 150000 && !ns.done; ++k) {
+    const RoverState& st = rover.state();
+    NavigatorOutput nav;
+    const size_t before = ns.next;
+    StepNavigator(np, {st.position.x(), st.position.y(), st.yaw}, o.step_s, &ns, &nav);
+    if (before < np.points.size())
+      closest[before] =
+          std::min(closest[before], std::hypot(np.points[before].x - st.position.x(), np.points[before].y - st.position.y()));
+    VelocityControllerOutput out;
+    StepVelocityController(cp, {nav.v, nav.w}, o.step_s, &cs, &out);
+    rover.Step({out.steer, out.wheel_speed, -1});
+  }
+  EXPECT_TRUE(ns.done);
+  EXPECT_EQ(ns.reached, 3);
+  for (size_t k = 0; k < closest.size(); ++k) EXPECT_LE(closest[k], 3.0) << k;
+}
+
+}  // namespace
+}  // namespace selene::vehicle
