@@ -3,8 +3,10 @@
 #include "selene/vehicle/multibody_rover.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <tuple>
 
 #include <gtest/gtest.h>
 
@@ -37,7 +39,7 @@ TEST(MultibodyRover, StaticWheelLoadsCarryTheWeight) {
     MultibodyRoverOptions o;
     o.gravity = g;
     MultibodyRover rover(v, o, FlatContacts());
-    for (int k = 0; k < 8000; ++k) rover.Step({});
+    for (int k = 0; k < static_cast<int>(8.0 / o.step_s); ++k) rover.Step({});
     double sum = 0;
     for (double f : rover.state().normal_force) sum += f;
     const double weight = v.total_mass_kg() * g;
@@ -136,12 +138,12 @@ TEST(MultibodyRover, RideHeightIsReached) {
   const VehicleDescription v = LoadVehicle(kLer);
   MultibodyRoverOptions o;
   MultibodyRover rover(v, o, FlatContacts());
-  for (int k = 0; k < 5000; ++k) rover.Step({});
+  for (int k = 0; k < static_cast<int>(5.0 / o.step_s); ++k) rover.Step({});
   const double nominal_z = rover.state().position.z();
   for (const double ride : {v.ride_height_max_m, v.ride_height_min_m}) {
     RoverCommand c;
     c.ride_height = ride;
-    for (int k = 0; k < 8000; ++k) rover.Step(c);
+    for (int k = 0; k < static_cast<int>(8.0 / o.step_s); ++k) rover.Step(c);
     const double change = rover.state().position.z() - nominal_z;
     std::printf("ride height %.2f m: chassis moved %.4f m (commanded %.4f)\n", ride, change,
                 ride - v.ride_height_nominal_m);
@@ -181,7 +183,8 @@ TEST(MultibodyRover, StepUnderOneWheelIsDampedAndBounded) {
   VelocityControllerState cs;
   double max_roll = 0, max_susp = 0;
   std::vector<double> roll_tail;
-  for (int k = 0; k < 30000; ++k) {
+  const int steps = static_cast<int>(30.0 / o.step_s), tail = static_cast<int>(25.0 / o.step_s);
+  for (int k = 0; k < steps; ++k) {
     VelocityControllerOutput out;
     // drive until the front-left wheel is up the step, then stop
     const bool drive = rover.state().position.x() < 5.0 + 0.5 * v.wheelbase_m + 0.6;
@@ -189,7 +192,7 @@ TEST(MultibodyRover, StepUnderOneWheelIsDampedAndBounded) {
     rover.Step({out.steer, out.wheel_speed, -1});
     max_roll = std::max(max_roll, std::abs(rover.state().roll));
     for (double s : rover.state().suspension) max_susp = std::max(max_susp, std::abs(s));
-    if (k >= 25000) roll_tail.push_back(rover.state().roll);
+    if (k >= tail) roll_tail.push_back(rover.state().roll);
   }
   const auto [lo, hi] = std::minmax_element(roll_tail.begin(), roll_tail.end());
   std::printf("20 cm step: max roll %.4f rad, max suspension travel %.3f m, roll swing in the last 5 s %.2e rad\n",
@@ -228,6 +231,71 @@ TEST(MultibodyRover, NavigatorReachesEveryPoint) {
   EXPECT_TRUE(ns.done);
   EXPECT_EQ(ns.reached, 3);
   for (size_t k = 0; k < closest.size(); ++k) EXPECT_LE(closest[k], 3.0) << k;
+}
+
+}  // namespace
+}  // namespace selene::vehicle
+
+namespace selene::vehicle {
+namespace {
+
+// A 100 m drive over rough synthetic terrain at the default step and at half
+// of it: end positions within 1 % of the distance. Also prints the real-time
+// factor (a figure, not an assertion).
+TEST(MultibodyRover, HalvingTheStepChangesA100mDriveByLessThan1Percent) {
+  namespace fs = std::filesystem;
+  terrain::SyntheticParams sp;
+  sp.size = 300;
+  sp.spacing_m = 0.5;
+  sp.seed = 3;
+  sp.fbm_rms_m = 0.3;
+  sp.crater_density_c = 0.01;
+  sp.crater_max_diameter_m = 10;
+  sp.rocks = false;  // rocks become collision shapes with the soil model; not in a rigid-contact test
+  const terrain::SyntheticTerrain t = terrain::GenerateSynthetic(sp);
+  const fs::path dir = fs::path(::testing::TempDir()) / "selene_multibody_rough";
+  terrain::WriteCache(t.grid, terrain::CacheIndex{}, dir, 64);
+  terrain::TileCache cache(dir, 64 << 20);
+  terrain::TerrainQuery q(&cache);
+  const auto ground = [&q](double x, double y, double* z, Eigen::Vector3d* n) {
+    const auto h = q.Height(x, y);
+    const auto nn = q.Normal(x, y);
+    if (!h || !nn) return false;
+    *z = *h;
+    *n = *nn;
+    return true;
+  };
+  const VehicleDescription v = LoadVehicle(kLer);
+  const auto drive = [&](double step, double* wall_s) {
+    MultibodyRoverOptions o;
+    o.step_s = step;
+    o.start = {20, 75, *q.Height(20, 75)};
+    std::array<std::unique_ptr<WheelContact>, 6> c;
+    for (auto& w : c) w = std::make_unique<RigidWheelContact>(ground, RigidContactParams{});
+    MultibodyRover rover(v, o, std::move(c));
+    const VelocityControllerParams cp = ControllerFor(rover);
+    VelocityControllerState cs;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int k = 0; rover.state().position.x() < 120 && k * step < 400; ++k) {
+      VelocityControllerOutput out;
+      StepVelocityController(cp, {k * step < 1 ? 0.0 : 1.0, 0.0}, step, &cs, &out);
+      rover.Step({out.steer, out.wheel_speed, -1});
+    }
+    *wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return std::tuple{rover.state().position, rover.state().time_s, rover.state().electrical_energy_J};
+  };
+  const double step = MultibodyRoverOptions{}.step_s;  // the default, validated here
+  double wall1 = 0, wall2 = 0;
+  const auto [p1, t1, e1] = drive(step, &wall1);
+  const auto [p2, t2, e2] = drive(step / 2, &wall2);
+  const double diff = (p1 - p2).head<2>().norm();
+  std::printf("100 m over rough terrain: end points %.3f m apart (%.3f %%), times %.2f / %.2f s, drive energy "
+              "%.1f / %.1f kJ (%.3f %%); real-time factor %.0fx at %.1f ms, %.0fx at %.2f ms\n",
+              diff, diff, t1, t2, e1 / 1e3, e2 / 1e3, 100 * std::abs(e1 - e2) / e2, t1 / wall1, step * 1e3,
+              t2 / wall2, step * 500);
+  EXPECT_LT(diff, 1.0);  // 1 % of 100 m
+  EXPECT_NEAR(t1, t2, 0.01 * t1);
+  EXPECT_NEAR(e1 / e2, 1.0, 0.01);
 }
 
 }  // namespace

@@ -18,6 +18,9 @@ namespace {
 constexpr int kPerWheel = 3;  // suspension, steer, spin
 constexpr double kBumpTravel = 0.15;  // m of wheel travel beyond the ride-height range, each way
 constexpr double kStopStiffness = 2e6;
+// Wheel-speed PI on top of the back-EMF feed-forward (V per rad/s and per
+// rad); the back EMF itself already damps the wheel strongly.
+constexpr double kSpeedKp = 2.0, kSpeedKi = 20.0;
 
 Eigen::Vector3d E(const btVector3& v) { return {v.x(), v.y(), v.z()}; }
 btVector3 B(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
@@ -36,6 +39,7 @@ struct MultibodyRover::Impl {
   std::array<double, 6> speed_integral{};
   double preload = 0;
   double travel = 0;  // bump stops at +-travel of joint position
+  double contact_mass = 0;  // wheel mass plus spin inertia over r^2
   btAlignedObjectArray<btVector3> omega, vel;
   MultibodyRoverOptions opt;
 };
@@ -75,6 +79,7 @@ MultibodyRover::MultibodyRover(const VehicleDescription& v, const MultibodyRover
                           btVector3(0, 0, 0), btVector3(0, 0, 0), true);
   }
   m.body->finalizeMultiDof();
+  m.contact_mass = m_wheel + wheel_inertia.y() / (r * r);
   m.body->setLinearDamping(0);
   m.body->setAngularDamping(0);
   m.body->setCanSleep(false);
@@ -127,7 +132,7 @@ void MultibodyRover::Step(const RoverCommand& cmd) {
     const double err = wt - w;
     m.speed_integral[k] = std::clamp(m.speed_integral[k] + err * dt, -5.0, 5.0);
     const double motor_w = w * mot.gear_ratio;
-    double volt = mot.back_emf_constant * wt * mot.gear_ratio + 20.0 * err + 100.0 * m.speed_integral[k];
+    double volt = mot.back_emf_constant * wt * mot.gear_ratio + kSpeedKp * err + kSpeedKi * m.speed_integral[k];
     volt = std::clamp(volt, -mot.max_voltage, mot.max_voltage);
     double amp = std::clamp((volt - mot.back_emf_constant * motor_w) / mot.resistance_ohm, -mot.max_current,
                             mot.max_current);
@@ -146,6 +151,8 @@ void MultibodyRover::Step(const RoverCommand& cmd) {
     in.angular_velocity = E(b.localDirToWorld(s + 2, m.omega[s + 3]));
     in.radius = v.wheel_radius_m;
     in.width = v.wheel_width_m;
+    in.effective_mass = m.contact_mass;
+    in.dt = dt;
     WheelContactOutput out;
     m.contacts[k]->Compute(in, &out);
     state_.normal_force[k] = out.normal_force;

@@ -29,8 +29,9 @@ void RigidWheelContact::Compute(const WheelContactInput& in, WheelContactOutput*
   const double fn = std::max(0.0, p_.stiffness * pen - p_.damping * vn);
   const Eigen::Vector3d vt = v - vn * n;
   const double speed = vt.norm();
-  const Eigen::Vector3d ft = speed > 0 ? Eigen::Vector3d(-p_.friction * fn * vt / std::hypot(speed, p_.slip_regularization))
-                                       : Eigen::Vector3d::Zero();
+  double ft_mag = speed > 0 ? p_.friction * fn * speed / std::hypot(speed, p_.slip_regularization) : 0.0;
+  if (in.effective_mass > 0 && in.dt > 0) ft_mag = std::min(ft_mag, in.effective_mass * speed / in.dt);
+  const Eigen::Vector3d ft = speed > 0 ? Eigen::Vector3d(-ft_mag * vt / speed) : Eigen::Vector3d::Zero();
   out->in_contact = true;
   out->point = rim;
   out->force = fn * n + ft;

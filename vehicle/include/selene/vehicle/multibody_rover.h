@@ -30,7 +30,7 @@ namespace selene::vehicle {
 
 struct MultibodyRoverOptions {
   double gravity = 1.625;  // m/s^2, down
-  double step_s = 1e-3;
+  double step_s = 5e-4;  // the step the step-halving test validates
   Eigen::Vector3d start{0, 0, 0};  // ground point under the chassis
   double start_yaw = 0;            // rad from +x
   double steer_stiffness = 2e4;    // N m / rad, the steer servo

@@ -19,6 +19,11 @@ struct WheelContactInput {
   Eigen::Vector3d linear_velocity = Eigen::Vector3d::Zero();   // of the centre
   Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();  // of the wheel
   double radius = 0.4, width = 0.25;
+  // For a stable explicit step: the mass the contact point moves with
+  // (wheel mass plus spin inertia over r^2) and the step length. Friction
+  // is capped so that it cannot reverse the sliding within one step.
+  double effective_mass = 0;  // kg; 0: no cap
+  double dt = 0;              // s
 };
 
 struct WheelContactOutput {
