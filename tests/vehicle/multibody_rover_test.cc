@@ -282,7 +282,15 @@ TEST(MultibodyRover, HalvingTheStepChangesA100mDriveByLessThan1Percent) {
       rover.Step({out.steer, out.wheel_speed, -1});
     }
     *wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    return std::tuple{rover.state().position, rover.state().time_s, rover.state().electrical_energy_J};
+    // energy bookkeeping over the run: electrical in = wheel work + losses
+    const RoverState& st = rover.state();
+    const double out = st.wheel_work_J + st.copper_loss_J + st.motor_damping_loss_J + st.gear_loss_J;
+    std::printf("  step %.2f ms: electrical %.1f J = wheel work %.1f + copper %.1f + damping %.1f + gear %.1f J "
+                "(%.3f %%)\n",
+                step * 1e3, st.electrical_energy_J, st.wheel_work_J, st.copper_loss_J, st.motor_damping_loss_J,
+                st.gear_loss_J, 100 * (out - st.electrical_energy_J) / st.electrical_energy_J);
+    EXPECT_NEAR(out / st.electrical_energy_J, 1.0, 0.01);
+    return std::tuple{st.position, st.time_s, st.electrical_energy_J};
   };
   const double step = MultibodyRoverOptions{}.step_s;  // the default, validated here
   double wall1 = 0, wall2 = 0;

@@ -114,6 +114,8 @@ void MultibodyRover::Step(const RoverCommand& cmd) {
   const double q0 = -(ride - v.ride_height_nominal_m);  // wheel position along body z for that ride height
   b.compTreeLinkVelocities(&m.omega[0], &m.vel[0]);
   const DcMotorParams& mot = v.drive_motor;
+  std::array<double, 6> drive_torque{}, gear_power{}, speed_before{};
+  for (int k = 0; k < 6; ++k) speed_before[k] = b.getJointVel(k * kPerWheel + 2);
   for (int k = 0; k < 6; ++k) {
     const int s = k * kPerWheel;
     // suspension: preload, spring about the ride height, damper, bump stops
@@ -139,7 +141,12 @@ void MultibodyRover::Step(const RoverCommand& cmd) {
     volt = mot.resistance_ohm * amp + mot.back_emf_constant * motor_w;  // what the limit leaves
     const double tau_m = mot.torque_constant * amp - mot.damping * motor_w;
     const bool driving = tau_m * w >= 0;
-    b.addJointTorque(s + 2, tau_m * mot.gear_ratio * (driving ? mot.gear_efficiency : 1.0 / mot.gear_efficiency));
+    const double tau_joint = tau_m * mot.gear_ratio * (driving ? mot.gear_efficiency : 1.0 / mot.gear_efficiency);
+    b.addJointTorque(s + 2, tau_joint);
+    drive_torque[k] = tau_joint;
+    state_.copper_loss_J += amp * amp * mot.resistance_ohm * dt;
+    state_.motor_damping_loss_J += mot.damping * motor_w * motor_w * dt;
+    gear_power[k] = tau_m * motor_w - tau_joint * w;  // the gearbox's loss (motor side minus wheel side)
     state_.motor_current[k] = amp;
     state_.motor_voltage[k] = volt;
     state_.electrical_energy_J += volt * amp * dt;
@@ -170,6 +177,10 @@ void MultibodyRover::Step(const RoverCommand& cmd) {
   const btQuaternion base_to_world = b.getWorldToBaseRot().inverse();
   btMatrix3x3(base_to_world).getEulerYPR(state_.yaw, state_.pitch, state_.roll);
   for (int k = 0; k < 6; ++k) {
+    // joint work over the step with the mean joint speed (the torque is held)
+    const double w_mean = 0.5 * (speed_before[k] + b.getJointVel(k * kPerWheel + 2));
+    state_.wheel_work_J += drive_torque[k] * w_mean * dt;
+    state_.gear_loss_J += gear_power[k] * dt;
     state_.suspension[k] = b.getJointPos(k * kPerWheel);
     state_.steer[k] = b.getJointPos(k * kPerWheel + 1);
     state_.wheel_speed[k] = b.getJointVel(k * kPerWheel + 2);

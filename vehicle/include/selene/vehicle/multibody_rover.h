@@ -51,6 +51,9 @@ struct RoverState {
   std::array<double, 6> steer{}, wheel_speed{}, suspension{};  // joint positions/rates
   std::array<double, 6> normal_force{}, motor_current{}, motor_voltage{};
   double electrical_energy_J = 0;  // into the six drive motors
+  // where it went: work of the wheel joints on the rover (torque x joint
+  // speed over the step, from Bullet's motion) and the motors' losses
+  double wheel_work_J = 0, copper_loss_J = 0, motor_damping_loss_J = 0, gear_loss_J = 0;
   double time_s = 0;
 };
 
