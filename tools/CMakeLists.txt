@@ -2,6 +2,7 @@
 # The command line as a library, so that tests can call the commands too.
 add_library(selene_cli STATIC
   cli/bench_command.cc
+  cli/bench_rover.cc
   cli/bench_terrain.cc
   cli/loop_summary.cc
   cli/mission.cc
@@ -18,4 +19,5 @@ target_include_directories(selene_cli SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 add_executable(selene selene_main.cc)
 target_link_libraries(selene PRIVATE selene_cli CLI11::CLI11 selene_warnings)
-target_compile_definitions(selene PRIVATE SELENE_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(selene PRIVATE SELENE_VERSION="${PROJECT_VERSION}"
+  SELENE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

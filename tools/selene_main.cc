@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "cli/bench_command.h"
+#include "cli/bench_rover.h"
 #include "cli/bench_terrain.h"
 #include "cli/run_command.h"
 #include "cli/scenario_schema.h"
@@ -105,6 +106,15 @@ int main(int argc, char** argv) {
   auto* bt_traverse = bench_terrain->add_subcommand("traverse", "moving query point with a cache budget");
   bt_traverse->add_option("cache", bt_cache, "cache directory (from bench terrain import)")->required();
   bt_traverse->add_option("--budget-mb", bt_budget_mb, "tile cache budget (MB)")->capture_default_str();
+
+  std::string br_vehicle = std::string(SELENE_SOURCE_DIR) + "/vehicle/models/ler.yaml";
+  double br_step = 0, br_distance = 100;
+  int br_repeats = 3;
+  auto* bench_rover = bench_cmd->add_subcommand("rover", "batch real-time factor of the multibody rover on rough terrain");
+  bench_rover->add_option("--vehicle", br_vehicle, "vehicle file")->capture_default_str();
+  bench_rover->add_option("--step", br_step, "physics step in s (default: the validated one)");
+  bench_rover->add_option("--distance", br_distance, "metres to drive")->capture_default_str();
+  bench_rover->add_option("--repeats", br_repeats, "runs; the median is reported")->capture_default_str();
 
   // ephemeris
   std::string eph_utc, eph_site;
@@ -261,6 +271,10 @@ int main(int argc, char** argv) {
     if (*relief_cmd) {
       cli::TerrainReliefPng(map_cache, map_png, sun_az, sun_el,
                             map_level >= 0 ? std::optional<int>(map_level) : std::nullopt);
+      return 0;
+    }
+    if (*bench_rover) {
+      std::cout << cli::BenchRover(br_vehicle, br_step, br_distance, br_repeats).dump(2) << "\n";
       return 0;
     }
     if (*bt_make) {

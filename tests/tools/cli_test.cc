@@ -387,3 +387,17 @@ TEST(CliProgress, LineShowsFractionSimTimeFactorAndEta) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(CliBench, RoverReportsItsRealTimeFactor) {
+  const Result r = Selene("bench rover --distance 5 --repeats 1", true);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.output);
+  EXPECT_EQ(j["vehicle"], "ler");
+  EXPECT_GT(j["real_time_factor_median"].get<double>(), 0.0);
+  EXPECT_GT(j["sim_time_s"].get<double>(), 4.0);  // 5 m at about 1 m/s
+  EXPECT_EQ(Selene("bench rover --distance 0").code, 1);
+}
+
+}  // namespace
