@@ -401,3 +401,35 @@ TEST(CliBench, RoverReportsItsRealTimeFactor) {
 }
 
 }  // namespace
+
+namespace {
+
+// rover.model multibody: the Bullet rover, steered by the navigator,
+// drives the scenario's points; the report gains its distance and points.
+TEST(CliMission, MultibodyRoverDrivesTheWaypoints) {
+  const fs::path dir = TempDir("multibody_run");
+  fs::create_directories(dir);
+  std::ofstream(dir / "w.csv") << "x_m,y_m\n30,0\n30,20\n";
+  std::ofstream(dir / "s.yaml") << "time: {step_s: 0.01, duration_s: 90}\nloop: {mode: batch}\n"
+                                   "traverse: {waypoints_file: w.csv, speed_m_s: 1.5}\n"
+                                   "rover: {model: multibody, vehicle_file: " +
+                                       std::string(SELENE_SOURCE_DIR) + "/vehicle/models/ler.yaml}\n"
+                                   "power: {enabled: true, vehicle_file: " +
+                                       std::string(SELENE_SOURCE_DIR) + "/vehicle/models/ler.yaml}\n";
+  const Result r = Selene("run " + (dir / "s.yaml").string() + " --out " + (dir / "out").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = ReadJson(dir / "out/report.json");
+  EXPECT_EQ(j["rover_model"], "multibody");
+  EXPECT_EQ(j["waypoints_reached"], 2);
+  EXPECT_TRUE(j["traverse_complete"].get<bool>());
+  // 30 m, a turn, then 20 m; each leg ends within the 3 m capture radius
+  EXPECT_GT(j["distance_m"].get<double>(), 40.0);
+  EXPECT_LT(j["distance_m"].get<double>(), 60.0);
+  EXPECT_GT(j["rover_drive_energy_Wh"].get<double>(), 0.0);
+  const Result bad = Selene("run " + (dir / "s.yaml").string() + " --set rover.vehicle_file= --out " +
+                            (dir / "o2").string());
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.output.find("'rover.vehicle_file' names no vehicle file"), std::string::npos) << bad.output;
+}
+
+}  // namespace

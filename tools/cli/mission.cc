@@ -1,5 +1,6 @@
 #include "cli/mission.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "cli/plot.h"
@@ -24,6 +25,49 @@ Mission::Mission(const vehicle::MissionParams& params, const SimClock& clock, in
   }
   traverse_ = vehicle::InitialTraverseState(p_.traverse_params, terrain_.get());
   if (p_.power && !p_.vehicle_file.empty()) vehicle_ = vehicle::LoadVehicle(p_.vehicle_file);
+  if (p_.multibody) {
+    const vehicle::VehicleDescription v = vehicle::LoadVehicle(p_.rover_vehicle_file);
+    // physics substeps of at most the validated step
+    vehicle::MultibodyRoverOptions o;
+    substeps_ = std::max(1, static_cast<int>(std::ceil(clock.dt_s() / o.step_s - 1e-9)));
+    o.step_s = clock.dt_s() / substeps_;
+    o.gravity = p_.rover_gravity_m_s2;
+    o.start = {traverse_.x, traverse_.y, traverse_.z};
+    terrain::TerrainQuery* q = terrain_.get();
+    std::array<std::unique_ptr<vehicle::WheelContact>, 6> contacts;
+    for (auto& c : contacts) {
+      c = std::make_unique<vehicle::RigidWheelContact>(
+          [q](double x, double y, double* z, Eigen::Vector3d* n) {
+            if (q == nullptr) {
+              *z = 0;
+              *n = Eigen::Vector3d::UnitZ();
+              return true;
+            }
+            const auto h = q->Height(x, y);
+            const auto nn = q->Normal(x, y);
+            if (!h || !nn) return false;
+            *z = *h;
+            *n = *nn;
+            return true;
+          },
+          vehicle::RigidContactParams{});
+    }
+    rover_ = std::make_unique<vehicle::MultibodyRover>(v, o, std::move(contacts));
+    nav_params_.points = p_.traverse_params.waypoints;
+    nav_params_.capture_radius = p_.traverse_params.capture_radius_m;
+    nav_params_.max_speed = std::min(p_.traverse_params.speed_m_s, v.max_speed_m_s);
+    vehicle::ValidateNavigatorParams(nav_params_);
+    ctl_params_.wheel_x = rover_->wheel_x();
+    ctl_params_.wheel_y = rover_->wheel_y();
+    ctl_params_.wheel_radius = v.wheel_radius_m;
+    ctl_params_.max_steer = v.max_steer_rad;
+    ctl_params_.max_steer_rate = v.max_steer_rate_rad_s;
+    ctl_params_.max_speed = v.max_speed_m_s;
+    ctl_params_.max_yaw_rate = v.max_yaw_rate_rad_s;
+    ctl_params_.max_accel = v.max_accel_m_s2;
+    ctl_params_.max_jerk = v.max_jerk_m_s3;
+    vehicle::ValidateVelocityControllerParams(ctl_params_);
+  }
   battery_ = vehicle::InitialBatteryState(p_.battery);
   soc_ = p_.battery.initial_soc;
   sky_period_ticks_ = std::max<int64_t>(1, clock.TicksIn(kSkyPeriodS));
@@ -53,6 +97,32 @@ void Mission::UpdateSky(int64_t tick) {
   earth_visible_samples_ += earth_visible_;
 }
 
+void Mission::StepMultibody(vehicle::TraverseOutput* motion) {
+  // navigator -> velocity-mode controller -> multibody rover, per substep;
+  // a flat battery commands a stop
+  const bool can_drive = !(p_.power && battery_.empty);
+  const double h = clock_.dt_s() / substeps_;
+  const Eigen::Vector3d before = rover_->state().position;
+  for (int k = 0; k < substeps_; ++k) {
+    const vehicle::RoverState& st = rover_->state();
+    vehicle::NavigatorOutput nav;
+    if (can_drive) vehicle::StepNavigator(nav_params_, {st.position.x(), st.position.y(), st.yaw}, h, &nav_, &nav);
+    vehicle::VelocityControllerOutput out;
+    vehicle::StepVelocityController(ctl_params_, {nav.v, nav.w}, h, &ctl_, &out);
+    rover_->Step({out.steer, out.wheel_speed, -1});
+  }
+  const Eigen::Vector3d after = rover_->state().position;
+  const Eigen::Vector3d d = after - before;
+  motion->horizontal_speed_m_s = d.head<2>().norm() / clock_.dt_s();
+  motion->vertical_speed_m_s = d.z() / clock_.dt_s();
+  traverse_.distance_m += d.norm();
+  traverse_.x = after.x();
+  traverse_.y = after.y();
+  traverse_.z = after.z() - rover_->vehicle().cg_height_m;  // the ground under the chassis, about
+  traverse_.reached = nav_.reached;
+  traverse_.done = nav_.done;
+}
+
 void Mission::Step(int64_t tick) {
   const double dt = clock_.dt_s();
   ticks_run_ = tick + 1;
@@ -61,7 +131,11 @@ void Mission::Step(int64_t tick) {
   // A flat battery stops the rover: it waits (hotel load only) for sunlight.
   vehicle::TraverseOutput motion;
   const bool can_drive = !(p_.power && battery_.empty);
-  if (p_.traverse && can_drive) vehicle::StepTraverse(p_.traverse_params, dt, terrain_.get(), &traverse_, &motion);
+  if (rover_) {
+    StepMultibody(&motion);
+  } else if (p_.traverse && can_drive) {
+    vehicle::StepTraverse(p_.traverse_params, dt, terrain_.get(), &traverse_, &motion);
+  }
 
   if (p_.power) {
     vehicle::SolarPanelOutput panel;
@@ -121,6 +195,11 @@ void Mission::AddReportFields(nlohmann::json* r) const {
     (*r)["waypoints_total"] = p_.traverse_params.waypoints.size();
     (*r)["traverse_complete"] = traverse_.done;
     (*r)["final_position_m"] = {traverse_.x, traverse_.y, traverse_.z};
+    (*r)["rover_model"] = rover_ ? "multibody" : "kinematic";
+    if (rover_) {
+      (*r)["rover_vehicle"] = rover_->vehicle().name;
+      (*r)["rover_drive_energy_Wh"] = rover_->state().electrical_energy_J / 3600.0;
+    }
   }
   if (p_.power) {
     (*r)["energy_consumed_Wh"] = consumed_Wh_;

@@ -16,7 +16,10 @@
 #include "selene/terrain/terrain_query.h"
 #include "selene/terrain/tile_cache.h"
 #include "selene/vehicle/mission_params.h"
+#include "selene/vehicle/multibody_rover.h"
+#include "selene/vehicle/navigator.h"
 #include "selene/vehicle/vehicle_description.h"
+#include "selene/vehicle/velocity_controller.h"
 
 namespace selene::cli {
 
@@ -49,6 +52,14 @@ class Mission {
   std::optional<vehicle::VehicleDescription> vehicle_;
   double motor_Wh_ = 0, wheel_work_Wh_ = 0, over_limit_s_ = 0;
   int64_t ticks_run_ = 0;
+  // the multibody rover (rover.model multibody), stepped in substeps
+  std::unique_ptr<vehicle::MultibodyRover> rover_;
+  vehicle::NavigatorParams nav_params_;
+  vehicle::NavigatorState nav_;
+  vehicle::VelocityControllerParams ctl_params_;
+  vehicle::VelocityControllerState ctl_;
+  int substeps_ = 1;
+  void StepMultibody(vehicle::TraverseOutput* motion);
   std::optional<double> empty_at_s_;
   // sky, refreshed every kSkyPeriod ticks
   std::array<double, 3> sun_enu_{0, 0, -1}, earth_enu_{0, 0, -1};

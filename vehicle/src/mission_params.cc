@@ -15,6 +15,11 @@ void AddMissionSchema(Schema* s) {
   s->AddDouble("traverse.capture_radius_m", 3.0, 0.1, 1000, "m", "a point counts as reached within this radius");
   s->AddDouble("traverse.start_x_m", 0.0, -1e7, 1e7, "m", "start position, terrain frame");
   s->AddDouble("traverse.start_y_m", 0.0, -1e7, 1e7, "m", "start position, terrain frame");
+  s->AddEnum("rover.model", "kinematic", {"kinematic", "multibody"},
+             "kinematic: a point that drives the legs; multibody: the Bullet rover of rover.vehicle_file, "
+             "driven by the navigator and the velocity-mode controller");
+  s->AddString("rover.vehicle_file", "", "vehicle file for rover.model multibody (vehicle/models/*.yaml)");
+  s->AddDouble("rover.gravity_m_s2", 1.625, 0.01, 30, "m/s^2", "gravity for the multibody rover");
   s->AddBool("power.enabled", false, "run the power assembly (panel, battery, consumer)");
   s->AddDouble("power.panel.max_power_w", 2000, 0, 1e6, "W", "panel output at 1 AU, normal incidence");
   s->AddDouble("power.panel.incidence_exponent", 1.0, 0.1, 10, "", "k in cos(incidence)^k (1: cosine law)");
@@ -69,6 +74,14 @@ MissionParams MissionParamsFromConfig(const Config& c) {
   t.start_x = c.GetDouble("traverse.start_x_m");
   t.start_y = c.GetDouble("traverse.start_y_m");
   ValidateTraverseParams(t);
+  m.multibody = c.GetString("rover.model") == "multibody";
+  m.rover_vehicle_file = path("rover.vehicle_file");
+  m.rover_gravity_m_s2 = c.GetDouble("rover.gravity_m_s2");
+  SELENE_THROW_UNLESS(!m.multibody || !m.rover_vehicle_file.empty(),
+                      "{}: key 'rover.model' is multibody but 'rover.vehicle_file' names no vehicle file", c.source());
+  SELENE_THROW_UNLESS(!m.multibody || m.traverse,
+                      "{}: key 'rover.model' is multibody but 'traverse.waypoints_file' gives it nowhere to drive",
+                      c.source());
   m.power = c.GetBool("power.enabled");
   m.panel.max_power_w = c.GetDouble("power.panel.max_power_w");
   m.panel.incidence_exponent = c.GetDouble("power.panel.incidence_exponent");

@@ -4,6 +4,7 @@
 //   terrain.cache, terrain.budget_mb
 //   traverse.waypoints_file, traverse.speed_m_s, traverse.capture_radius_m,
 //   traverse.start_x_m, traverse.start_y_m
+//   rover.model, rover.vehicle_file, rover.gravity_m_s2
 //   power.enabled, power.panel.*, power.battery.*, power.consumer.*,
 //   power.vehicle_file
 //   comms.enabled, comms.base_x_m, comms.base_y_m, comms.base_antenna_height_m,
@@ -26,6 +27,10 @@ struct MissionParams {
   int64_t terrain_budget_bytes = 256LL << 20;
   bool traverse = false;
   TraverseParams traverse_params;
+  // rover.model: the kinematic point, or the multibody rover of rover.vehicle_file
+  bool multibody = false;
+  std::filesystem::path rover_vehicle_file;
+  double rover_gravity_m_s2 = 1.625;
   bool power = false;
   SolarPanelParams panel;
   BatteryParams battery;
