@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <tuple>
 
 #include <gtest/gtest.h>
@@ -106,6 +107,28 @@ TEST(MultibodyRover, CommandedSpeedAndTurnRadiusOnFlatGround) {
               arc.speed / arc.yaw_rate);
   EXPECT_NEAR(arc.speed, 1.0, 0.02);
   EXPECT_NEAR(arc.speed / arc.yaw_rate, 10.0, 0.3);
+}
+
+// The IMU on a rover at rest reads the specific force of gravity, +g up,
+// and no rotation; the wheel encoders count what the wheels turn.
+TEST(MultibodyRover, ImuAndEncodersReadTheMotion) {
+  const VehicleDescription v = LoadVehicle(kLer);
+  MultibodyRoverOptions o;
+  MultibodyRover rover(v, o, FlatContacts());
+  for (int k = 0; k < static_cast<int>(5.0 / o.step_s); ++k) rover.Step({});
+  const RoverState& st = rover.state();
+  EXPECT_NEAR(st.imu_samples, 500, 1);  // 100 Hz for 5 s
+  EXPECT_NEAR(st.imu_accel[2], 1.625, 0.01);
+  EXPECT_NEAR(st.imu_accel[0], 0.0, 0.01);
+  EXPECT_NEAR(st.imu_gyro[2], 0.0, 0.01);
+  RoverCommand c;
+  for (auto& w : c.wheel_speed) w = 2.0;  // rad/s
+  for (int k = 0; k < static_cast<int>(10.0 / o.step_s); ++k) rover.Step(c);
+  for (int w = 0; w < 6; ++w) {
+    // ~2 rad/s for ~10 s (less the spin-up): counts = angle * 4096 / 2 pi
+    const double angle = 2.0 * std::numbers::pi * static_cast<double>(rover.state().encoder_count[w]) / 4096;
+    EXPECT_NEAR(angle, 20.0, 1.0) << w;
+  }
 }
 
 // A point turn stays in place: less than 5 cm of drift per revolution.

@@ -42,6 +42,9 @@ struct MultibodyRover::Impl {
   double contact_mass = 0;  // wheel mass plus spin inertia over r^2
   btAlignedObjectArray<btVector3> omega, vel;
   MultibodyRoverOptions opt;
+  ImuState imu;
+  std::array<EncoderState, 6> encoders{};
+  std::array<double, 6> wheel_angle{};
 };
 
 MultibodyRover::MultibodyRover(const VehicleDescription& v, const MultibodyRoverOptions& o,
@@ -92,6 +95,7 @@ MultibodyRover::MultibodyRover(const VehicleDescription& v, const MultibodyRover
   m.preload = base_mass * o.gravity / 6.0;
   m.travel = std::max(v.ride_height_max_m - v.ride_height_nominal_m, v.ride_height_nominal_m - v.ride_height_min_m) +
              kBumpTravel;
+  m.imu = InitialImuState(o.imu);
   m.omega.resize(6 * kPerWheel + 1);
   m.vel.resize(6 * kPerWheel + 1);
   state_.position = E(m.body->getBasePos());
@@ -168,6 +172,7 @@ void MultibodyRover::Step(const RoverCommand& cmd) {
       b.addLinkTorque(s + 2, B((out.point - in.center).cross(out.force)));
     }
   }
+  const Eigen::Vector3d velocity_before = E(b.getBaseVel());
   m.world.stepSimulation(dt, 0, dt);
 
   state_.time_s += dt;
@@ -176,6 +181,21 @@ void MultibodyRover::Step(const RoverCommand& cmd) {
   state_.angular_velocity = E(b.getBaseOmega());
   const btQuaternion base_to_world = b.getWorldToBaseRot().inverse();
   btMatrix3x3(base_to_world).getEulerYPR(state_.yaw, state_.pitch, state_.roll);
+  // IMU: angular rate and specific force (acceleration minus gravity) in
+  // body axes
+  {
+    const btQuaternion world_to_base = b.getWorldToBaseRot();
+    const Eigen::Vector3d accel = (state_.velocity - velocity_before) / dt - Eigen::Vector3d(0, 0, -m.opt.gravity);
+    const Eigen::Vector3d a_body = E(quatRotate(world_to_base, B(accel)));
+    const Eigen::Vector3d w_body = E(quatRotate(world_to_base, B(state_.angular_velocity)));
+    ImuOutput imu;
+    StepImu(m.opt.imu, {w_body.x(), w_body.y(), w_body.z()}, {a_body.x(), a_body.y(), a_body.z()}, dt, &m.imu, &imu);
+    if (imu.sampled) {
+      state_.imu_gyro = imu.gyro;
+      state_.imu_accel = imu.accel;
+      ++state_.imu_samples;
+    }
+  }
   for (int k = 0; k < 6; ++k) {
     // joint work over the step with the mean joint speed (the torque is held)
     const double w_mean = 0.5 * (speed_before[k] + b.getJointVel(k * kPerWheel + 2));
@@ -184,6 +204,11 @@ void MultibodyRover::Step(const RoverCommand& cmd) {
     state_.suspension[k] = b.getJointPos(k * kPerWheel);
     state_.steer[k] = b.getJointPos(k * kPerWheel + 1);
     state_.wheel_speed[k] = b.getJointVel(k * kPerWheel + 2);
+    m.wheel_angle[k] = b.getJointPos(k * kPerWheel + 2);
+    EncoderOutput enc;
+    StepEncoder(m.opt.encoder, m.wheel_angle[k], dt, &m.encoders[k], &enc);
+    state_.encoder_count[k] = enc.count;
+    state_.encoder_speed[k] = enc.speed;
   }
 }
 

@@ -23,6 +23,7 @@
 #include <Eigen/Core>
 
 #include "selene/vehicle/dc_motor.h"
+#include "selene/vehicle/sensors.h"
 #include "selene/vehicle/vehicle_description.h"
 #include "selene/vehicle/wheel_contact.h"
 
@@ -35,6 +36,8 @@ struct MultibodyRoverOptions {
   double start_yaw = 0;            // rad from +x
   double steer_stiffness = 2e4;    // N m / rad, the steer servo
   double steer_damping = 5e2;      // N m s / rad
+  ImuParams imu;                   // at the chassis centre of mass, body axes
+  EncoderParams encoder;           // on each wheel's spin joint
 };
 
 struct RoverCommand {
@@ -50,6 +53,12 @@ struct RoverState {
   double yaw = 0, pitch = 0, roll = 0;
   std::array<double, 6> steer{}, wheel_speed{}, suspension{};  // joint positions/rates
   std::array<double, 6> normal_force{}, motor_current{}, motor_voltage{};
+  // sensors: the latest IMU sample (body frame; specific force, so +g up
+  // at rest) and the wheel encoders
+  Vec3d imu_gyro{}, imu_accel{};
+  int64_t imu_samples = 0;
+  std::array<int64_t, 6> encoder_count{};
+  std::array<double, 6> encoder_speed{};
   double electrical_energy_J = 0;  // into the six drive motors
   // where it went: work of the wheel joints on the rover (torque x joint
   // speed over the step, from Bullet's motion) and the motors' losses
