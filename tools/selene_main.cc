@@ -145,6 +145,8 @@ int main(int argc, char** argv) {
   import_cmd->add_option("--half-extent", half_extent, "half-width in m of the area to cut out (geographic DEMs)");
   import_cmd->add_option("--spacing", spacing, "post spacing in m of a reprojected DEM");
   import_cmd->add_flag("--fill-nodata", import.read.fill_nodata, "fill holes (marked as filled)");
+  import_cmd->add_flag("--local-frame", import.read.local_frame,
+                       "reproject a projected DEM into the local frame centred on it (true scale at its centre)");
   import_cmd->add_option("--tile-size", import.tile_size, "cells per tile side")->capture_default_str();
   std::string info_path;
   auto* info_cmd = terrain_cmd->add_subcommand("info", "describe a cache directory or a DEM file (JSON)");

@@ -217,29 +217,37 @@ std::string LocalFrame(const OGRSpatialReference& source, double lat0, double lo
 Dem Reproject(GDALDataset* src, const std::string& path, const DemReadOptions& o,
               DemInfo info) {
   const GeoTransform g = ReadGeoTransform(src, path);
-  const double span_lon = std::abs(g.gt[1]) * src->GetRasterXSize();
-  const double span_lat = std::abs(g.gt[5]) * src->GetRasterYSize();
   const double lat0 = o.center_lat_deg.value_or(info.center_lat_deg);
   const double lon0 = o.center_lon_deg.value_or(info.center_lon_deg);
   SELENE_THROW_UNLESS(std::abs(lat0) <= 90.0, "{}: centre latitude {} is out of range -90..90", path, lat0);
   const double r = info.body_radius_m;
-  // Default spacing: the source's finer direction at the centre (so no
-  // direction is downsampled), but not below 1/16 of its meridional
-  // resolution (near a pole, meridians converge).
-  const double res_lat = std::abs(g.gt[5]) * kDeg * r;
-  const double res_lon = std::abs(g.gt[1]) * kDeg * r * std::cos(lat0 * kDeg);
-  const double spacing = o.spacing_m.value_or(std::max(std::min(res_lat, res_lon), res_lat / 16));
-  SELENE_THROW_UNLESS(spacing > 0 && std::isfinite(spacing), "{}: post spacing must be positive", path);
-  double half;
-  if (o.half_extent_m) {
-    half = *o.half_extent_m;
+  double spacing = 0, half = 0;
+  if (src->GetSpatialRef()->IsGeographic()) {
+    const double span_lon = std::abs(g.gt[1]) * src->GetRasterXSize();
+    const double span_lat = std::abs(g.gt[5]) * src->GetRasterYSize();
+    // Default spacing: the source's finer direction at the centre (so no
+    // direction is downsampled), but not below 1/16 of its meridional
+    // resolution (near a pole, meridians converge).
+    const double res_lat = std::abs(g.gt[5]) * kDeg * r;
+    const double res_lon = std::abs(g.gt[1]) * kDeg * r * std::cos(lat0 * kDeg);
+    spacing = o.spacing_m.value_or(std::max(std::min(res_lat, res_lon), res_lat / 16));
+    if (o.half_extent_m) {
+      half = *o.half_extent_m;
+    } else {
+      SELENE_THROW_UNLESS(span_lon <= 60.0 && span_lat <= 60.0,
+                          "{}: the DEM spans {:.0f} x {:.0f} degrees; give a centre and a half extent to cut out a "
+                          "local area",
+                          path, span_lon, span_lat);
+      half = 0.5 * std::max(span_lon * kDeg * r * std::cos(lat0 * kDeg), span_lat * kDeg * r);
+    }
   } else {
-    SELENE_THROW_UNLESS(span_lon <= 60.0 && span_lat <= 60.0,
-                        "{}: the DEM spans {:.0f} x {:.0f} degrees; give a centre and a half extent to cut out a "
-                        "local area",
-                        path, span_lon, span_lat);
-    half = 0.5 * std::max(span_lon * kDeg * r * std::cos(lat0 * kDeg), span_lat * kDeg * r);
+    // a projected DEM asked into the local frame: its own pixel size and
+    // its footprint on the body
+    const double unit = src->GetSpatialRef()->GetLinearUnits();
+    spacing = o.spacing_m.value_or(std::min(std::abs(g.gt[1]), std::abs(g.gt[5])) * unit);
+    half = o.half_extent_m.value_or(0.5 * std::max(info.ground_width_m, info.ground_height_m));
   }
+  SELENE_THROW_UNLESS(spacing > 0 && std::isfinite(spacing), "{}: post spacing must be positive", path);
   SELENE_THROW_UNLESS(half > spacing && half < 0.5 * std::numbers::pi * r,
                       "{}: half extent {} m must lie between the spacing and a quarter of the body's circumference",
                       path, half);
@@ -353,7 +361,7 @@ Dem ReadDem(const std::filesystem::path& path, const DemReadOptions& options) {
   FillFootprint(ds.get(), *srs, p, &info);
 
   Dem dem;
-  if (srs->IsGeographic()) {
+  if (srs->IsGeographic() || options.local_frame) {
     // Source statistics (valid fraction, range) come from the source posts.
     DemInfo src_info = info;
     ReadBand(ds.get(), p, 1.0, &src_info);
@@ -388,7 +396,7 @@ DemInfo ImportDem(const std::filesystem::path& path, const std::filesystem::path
   GdalDataset ds = OpenDem(path);
   const std::string p = path.string();
   const OGRSpatialReference* srs = RequireCrs(ds.get(), p);
-  if (srs->IsGeographic() || options.fill_nodata) {
+  if (srs->IsGeographic() || options.fill_nodata || options.local_frame) {
     ds.reset();
     const Dem dem = ReadDem(path, options);
     WriteCache(dem.grid, metadata(dem.info), cache_dir, tile_size);

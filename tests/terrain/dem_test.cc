@@ -65,6 +65,31 @@ TEST(Dem, GzCommonMoonTileRangeAndWorldSize) {
   EXPECT_NEAR(dem.info.body_radius_m, 1737400.0, 1e-6);
 }
 
+// Asked into the local frame, the polar tile is resampled onto a
+// stereographic plane with true scale at its centre: its footprint there
+// is the ground size (80.04 m), not the source plane's 80.08 m.
+TEST(Dem, ProjectedDemIntoTheLocalFrame) {
+  DemReadOptions o;
+  o.local_frame = true;
+  const Dem dem = ReadDem(kMoonTile, o);
+  EXPECT_TRUE(dem.info.reprojected);
+  const GridGeometry& g = dem.grid.geometry();
+  EXPECT_NEAR(g.X(0.5 * (g.width - 1)), 0.0, g.spacing_x);  // centred on the tile
+  EXPECT_NEAR(g.spacing_x * g.width, 80.04, 2.5);            // one post of slack
+  // resampled heights stay within the source range (bilinear)
+  double lo = INFINITY, hi = -INFINITY;
+  for (int j = 0; j < g.height; ++j)
+    for (int i = 0; i < g.width; ++i)
+      if (dem.grid.valid(i, j)) {
+        lo = std::min<double>(lo, dem.grid.z(i, j));
+        hi = std::max<double>(hi, dem.grid.z(i, j));
+      }
+  EXPECT_GE(lo, -212.29616 - 1e-4);
+  EXPECT_LE(hi, -205.44009 + 1e-4);
+  EXPECT_GT(hi - lo, 5.0);  // the relief survives
+  EXPECT_GT(dem.grid.ValidFraction(), 0.8);
+}
+
 TEST(Dem, GlobalLolaRangeAfterScaling) {
   const Dem dem = ReadDemNative(kLola);
   EXPECT_DOUBLE_EQ(dem.info.scale, 0.5);

@@ -3,8 +3,8 @@
 // metric frame.
 //
 // Frames. A DEM in a projected metric CRS (polar stereographic, UTM, ...)
-// keeps its own grid and frame: no resampling, x/y are the CRS's easting
-// and northing. A DEM in geographic coordinates is reprojected by GDAL/PROJ
+// keeps its own grid and frame by default: no resampling, x/y are the CRS's
+// easting and northing (local_frame reprojects it like a geographic one). A DEM in geographic coordinates is reprojected by GDAL/PROJ
 // (gdalwarp, bilinear) to a local frame centred on the area of interest
 // (the centre is at x = y = 0): polar stereographic with true scale at the
 // centre latitude when |lat| >= 80 deg, an oblique stereographic (local
@@ -33,6 +33,9 @@ struct DemReadOptions {
   // Post spacing of a reprojected grid (default: the source resolution at
   // the centre).
   std::optional<double> spacing_m;
+  // Projected DEMs too: reproject into the local frame centred on the DEM
+  // (true scale at its centre) instead of keeping the DEM's own grid.
+  bool local_frame = false;
   // Opt-in: GDAL's inverse-distance hole filling, marked kFilled.
   bool fill_nodata = false;
   double fill_max_distance_posts = 100.0;
