@@ -18,18 +18,7 @@ namespace {
 
 const std::string kLer = std::string(SELENE_SOURCE_DIR) + "/vehicle/models/ler.yaml";
 
-std::array<std::unique_ptr<WheelContact>, 6> FlatContacts() {
-  std::array<std::unique_ptr<WheelContact>, 6> c;
-  for (auto& w : c)
-    w = std::make_unique<RigidWheelContact>(
-        [](double, double, double* z, Eigen::Vector3d* n) {
-          *z = 0;
-          *n = Eigen::Vector3d::UnitZ();
-          return true;
-        },
-        RigidContactParams{});
-  return c;
-}
+std::array<std::unique_ptr<WheelContact>, 6> FlatContacts() { return RigidContacts(TerrainGround(nullptr)); }
 
 // At rest on flat ground the six wheel loads carry the whole weight, and by
 // the symmetry of the geometry (centre of mass over the middle axle, equal
@@ -53,19 +42,6 @@ TEST(MultibodyRover, StaticWheelLoadsCarryTheWeight) {
   }
 }
 
-VelocityControllerParams ControllerFor(const MultibodyRover& rover) {
-  VelocityControllerParams p;
-  p.wheel_x = rover.wheel_x();
-  p.wheel_y = rover.wheel_y();
-  p.wheel_radius = rover.vehicle().wheel_radius_m;
-  p.max_steer = rover.vehicle().max_steer_rad;
-  p.max_steer_rate = rover.vehicle().max_steer_rate_rad_s;
-  p.max_speed = rover.vehicle().max_speed_m_s;
-  p.max_accel = rover.vehicle().max_accel_m_s2;
-  p.max_jerk = rover.vehicle().max_jerk_m_s3;
-  return p;
-}
-
 struct Drive {
   double speed = 0, yaw_rate = 0;
 };
@@ -74,7 +50,7 @@ Drive DriveFor(double v_cmd, double w_cmd, double seconds) {
   const VehicleDescription v = LoadVehicle(kLer);
   MultibodyRoverOptions o;
   MultibodyRover rover(v, o, FlatContacts());
-  const VelocityControllerParams cp = ControllerFor(rover);
+  const VelocityControllerParams cp = ControllerParamsFor(rover);
   VelocityControllerState cs;
   const int steps = static_cast<int>(seconds / o.step_s);
   Drive d;
@@ -136,7 +112,7 @@ TEST(MultibodyRover, PointTurnStaysInPlace) {
   const VehicleDescription v = LoadVehicle(kLer);
   MultibodyRoverOptions o;
   MultibodyRover rover(v, o, FlatContacts());
-  const VelocityControllerParams cp = ControllerFor(rover);
+  const VelocityControllerParams cp = ControllerParamsFor(rover);
   VelocityControllerState cs;
   double yaw_turned = 0;
   // settle, let the wheels steer for the turn, then turn one full revolution
@@ -192,17 +168,12 @@ namespace {
 TEST(MultibodyRover, StepUnderOneWheelIsDampedAndBounded) {
   const VehicleDescription v = LoadVehicle(kLer);
   MultibodyRoverOptions o;
-  std::array<std::unique_ptr<WheelContact>, 6> c;
-  for (auto& w : c)
-    w = std::make_unique<RigidWheelContact>(
-        [](double x, double y, double* z, Eigen::Vector3d* n) {
-          *z = (x > 5.0 && y > 0.5) ? 0.2 : 0.0;  // the step, on the left side only
-          *n = Eigen::Vector3d::UnitZ();
-          return true;
-        },
-        RigidContactParams{});
-  MultibodyRover rover(v, o, std::move(c));
-  const VelocityControllerParams cp = ControllerFor(rover);
+  MultibodyRover rover(v, o, RigidContacts([](double x, double y, double* z, Eigen::Vector3d* n) {
+    *z = (x > 5.0 && y > 0.5) ? 0.2 : 0.0;  // the step, on the left side only
+    *n = Eigen::Vector3d::UnitZ();
+    return true;
+  }));
+  const VelocityControllerParams cp = ControllerParamsFor(rover);
   VelocityControllerState cs;
   double max_roll = 0, max_susp = 0;
   std::vector<double> roll_tail;
@@ -231,7 +202,7 @@ TEST(MultibodyRover, NavigatorReachesEveryPoint) {
   MultibodyRoverOptions o;
   o.step_s = 2e-3;
   MultibodyRover rover(v, o, FlatContacts());
-  const VelocityControllerParams cp = ControllerFor(rover);
+  const VelocityControllerParams cp = ControllerParamsFor(rover);
   VelocityControllerState cs;
   NavigatorParams np;
   np.points = {{20, 0, 0}, {20, 15, 5}, {0, 15, 0}};
@@ -280,23 +251,14 @@ TEST(MultibodyRover, HalvingTheStepChangesA100mDriveByLessThan1Percent) {
   terrain::WriteCache(t.grid, terrain::CacheIndex{}, dir, 64);
   terrain::TileCache cache(dir, 64 << 20);
   terrain::TerrainQuery q(&cache);
-  const auto ground = [&q](double x, double y, double* z, Eigen::Vector3d* n) {
-    const auto h = q.Height(x, y);
-    const auto nn = q.Normal(x, y);
-    if (!h || !nn) return false;
-    *z = *h;
-    *n = *nn;
-    return true;
-  };
+  const GroundFn ground = TerrainGround(&q);
   const VehicleDescription v = LoadVehicle(kLer);
   const auto drive = [&](double step, double* wall_s) {
     MultibodyRoverOptions o;
     o.step_s = step;
     o.start = {20, 75, *q.Height(20, 75)};
-    std::array<std::unique_ptr<WheelContact>, 6> c;
-    for (auto& w : c) w = std::make_unique<RigidWheelContact>(ground, RigidContactParams{});
-    MultibodyRover rover(v, o, std::move(c));
-    const VelocityControllerParams cp = ControllerFor(rover);
+    MultibodyRover rover(v, o, RigidContacts(ground));
+    const VelocityControllerParams cp = ControllerParamsFor(rover);
     VelocityControllerState cs;
     const auto t0 = std::chrono::steady_clock::now();
     for (int k = 0; rover.state().position.x() < 120 && k * step < 400; ++k) {

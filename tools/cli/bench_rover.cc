@@ -39,26 +39,8 @@ nlohmann::json BenchRover(const std::string& vehicle_file, double step_s, double
     vehicle::MultibodyRoverOptions o;
     if (step_s > 0) o.step_s = step_s;
     o.start = {20, y0, *q.Height(20, y0)};
-    std::array<std::unique_ptr<vehicle::WheelContact>, 6> contacts;
-    for (auto& c : contacts) {
-      c = std::make_unique<vehicle::RigidWheelContact>(
-          [&q](double x, double y, double* z, Eigen::Vector3d* n) {
-            const auto h = q.Height(x, y);
-            const auto nn = q.Normal(x, y);
-            if (!h || !nn) return false;
-            *z = *h;
-            *n = *nn;
-            return true;
-          },
-          vehicle::RigidContactParams{});
-    }
-    vehicle::MultibodyRover rover(v, o, std::move(contacts));
-    vehicle::VelocityControllerParams cp;
-    cp.wheel_x = rover.wheel_x();
-    cp.wheel_y = rover.wheel_y();
-    cp.wheel_radius = v.wheel_radius_m;
-    cp.max_steer = v.max_steer_rad;
-    cp.max_speed = v.max_speed_m_s;
+    vehicle::MultibodyRover rover(v, o, vehicle::RigidContacts(vehicle::TerrainGround(&q)));
+    const vehicle::VelocityControllerParams cp = vehicle::ControllerParamsFor(rover);
     vehicle::VelocityControllerState cs;
     const auto t0 = std::chrono::steady_clock::now();
     for (int k = 0; rover.state().position.x() < 20 + distance_m && k * o.step_s < 10 * distance_m; ++k) {

@@ -33,39 +33,13 @@ Mission::Mission(const vehicle::MissionParams& params, const SimClock& clock, in
     o.step_s = clock.dt_s() / substeps_;
     o.gravity = p_.rover_gravity_m_s2;
     o.start = {traverse_.x, traverse_.y, traverse_.z};
-    terrain::TerrainQuery* q = terrain_.get();
-    std::array<std::unique_ptr<vehicle::WheelContact>, 6> contacts;
-    for (auto& c : contacts) {
-      c = std::make_unique<vehicle::RigidWheelContact>(
-          [q](double x, double y, double* z, Eigen::Vector3d* n) {
-            if (q == nullptr) {
-              *z = 0;
-              *n = Eigen::Vector3d::UnitZ();
-              return true;
-            }
-            const auto h = q->Height(x, y);
-            const auto nn = q->Normal(x, y);
-            if (!h || !nn) return false;
-            *z = *h;
-            *n = *nn;
-            return true;
-          },
-          vehicle::RigidContactParams{});
-    }
-    rover_ = std::make_unique<vehicle::MultibodyRover>(v, o, std::move(contacts));
+    rover_ = std::make_unique<vehicle::MultibodyRover>(
+        v, o, vehicle::RigidContacts(vehicle::TerrainGround(terrain_.get())));
     nav_params_.points = p_.traverse_params.waypoints;
     nav_params_.capture_radius = p_.traverse_params.capture_radius_m;
     nav_params_.max_speed = std::min(p_.traverse_params.speed_m_s, v.max_speed_m_s);
     vehicle::ValidateNavigatorParams(nav_params_);
-    ctl_params_.wheel_x = rover_->wheel_x();
-    ctl_params_.wheel_y = rover_->wheel_y();
-    ctl_params_.wheel_radius = v.wheel_radius_m;
-    ctl_params_.max_steer = v.max_steer_rad;
-    ctl_params_.max_steer_rate = v.max_steer_rate_rad_s;
-    ctl_params_.max_speed = v.max_speed_m_s;
-    ctl_params_.max_yaw_rate = v.max_yaw_rate_rad_s;
-    ctl_params_.max_accel = v.max_accel_m_s2;
-    ctl_params_.max_jerk = v.max_jerk_m_s3;
+    ctl_params_ = vehicle::ControllerParamsFor(*rover_);
     vehicle::ValidateVelocityControllerParams(ctl_params_);
   }
   battery_ = vehicle::InitialBatteryState(p_.battery);

@@ -212,4 +212,19 @@ void MultibodyRover::Step(const RoverCommand& cmd) {
   }
 }
 
+VelocityControllerParams ControllerParamsFor(const MultibodyRover& rover) {
+  const VehicleDescription& v = rover.vehicle();
+  VelocityControllerParams p;
+  p.wheel_x = rover.wheel_x();
+  p.wheel_y = rover.wheel_y();
+  p.wheel_radius = v.wheel_radius_m;
+  p.max_steer = v.max_steer_rad;
+  p.max_steer_rate = v.max_steer_rate_rad_s;
+  p.max_speed = v.max_speed_m_s;
+  p.max_yaw_rate = v.max_yaw_rate_rad_s;
+  p.max_accel = v.max_accel_m_s2;
+  p.max_jerk = v.max_jerk_m_s3;
+  return p;
+}
+
 }  // namespace selene::vehicle

@@ -40,4 +40,26 @@ void RigidWheelContact::Compute(const WheelContactInput& in, WheelContactOutput*
   out->slip_speed = speed;
 }
 
+GroundFn TerrainGround(terrain::TerrainQuery* q) {
+  return [q](double x, double y, double* z, Eigen::Vector3d* n) {
+    if (q == nullptr) {
+      *z = 0;
+      *n = Eigen::Vector3d::UnitZ();
+      return true;
+    }
+    const auto h = q->Height(x, y);
+    const auto nn = q->Normal(x, y);
+    if (!h || !nn) return false;
+    *z = *h;
+    *n = *nn;
+    return true;
+  };
+}
+
+std::array<std::unique_ptr<WheelContact>, 6> RigidContacts(const GroundFn& ground, const RigidContactParams& params) {
+  std::array<std::unique_ptr<WheelContact>, 6> c;
+  for (auto& w : c) w = std::make_unique<RigidWheelContact>(ground, params);
+  return c;
+}
+
 }  // namespace selene::vehicle

@@ -25,6 +25,7 @@
 #include "selene/vehicle/dc_motor.h"
 #include "selene/vehicle/sensors.h"
 #include "selene/vehicle/vehicle_description.h"
+#include "selene/vehicle/velocity_controller.h"
 #include "selene/vehicle/wheel_contact.h"
 
 namespace selene::vehicle {
@@ -88,5 +89,9 @@ class MultibodyRover {
   VehicleDescription vehicle_;
   RoverState state_;
 };
+
+// The velocity-mode controller for a rover: its wheel layout and the
+// vehicle file's steer, speed, yaw-rate, acceleration and jerk limits.
+VelocityControllerParams ControllerParamsFor(const MultibodyRover& rover);
 
 }  // namespace selene::vehicle

@@ -7,9 +7,13 @@
 // World frame: x east, y north, z up; SI units.
 #pragma once
 
+#include <array>
 #include <functional>
+#include <memory>
 
 #include <Eigen/Core>
+
+#include "selene/terrain/terrain_query.h"
 
 namespace selene::vehicle {
 
@@ -61,5 +65,14 @@ class RigidWheelContact final : public WheelContact {
   GroundFn ground_;
   RigidContactParams p_;
 };
+
+// The ground of a terrain cache (height and normal at level 0; no data over
+// holes and outside), or flat ground at z = 0 when terrain is null. The
+// query must outlive the function.
+GroundFn TerrainGround(terrain::TerrainQuery* terrain);
+
+// Six rigid contacts on one ground, one per wheel.
+std::array<std::unique_ptr<WheelContact>, 6> RigidContacts(const GroundFn& ground,
+                                                           const RigidContactParams& params = {});
 
 }  // namespace selene::vehicle
