@@ -11,6 +11,7 @@
 #include <unsupported/Eigen/FFT>
 
 #include "selene/runtime/check.h"
+#include "selene/runtime/random.h"
 
 namespace selene::terrain {
 namespace {
@@ -48,35 +49,11 @@ uint64_t Mix64(uint64_t z) {
   return z ^ (z >> 31);
 }
 
-// Portable random numbers: std::mt19937_64's output sequence is fixed by the
-// standard; the distributions below are written out so that they are too.
-class Rng {
+// The seeded generator of the runtime (portable across platforms), with the
+// distributions the terrain draws from on top.
+class Rng : public Random {
  public:
-  Rng(uint64_t seed, Stream stream) : engine_(Mix64(seed ^ Mix64(stream))) {}
-
-  // [0, 1), 53 random bits.
-  double Uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }
-  // (0, 1].
-  double UniformPositive() { return static_cast<double>((engine_() >> 11) + 1) * 0x1.0p-53; }
-  double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
-
-  // Standard normal, Marsaglia's polar method (no sin/cos needed).
-  double Normal() {
-    if (has_spare_) {
-      has_spare_ = false;
-      return spare_;
-    }
-    double u, v, s;
-    do {
-      u = 2.0 * Uniform() - 1.0;
-      v = 2.0 * Uniform() - 1.0;
-      s = u * u + v * v;
-    } while (s >= 1.0 || s == 0.0);
-    const double f = std::sqrt(-2.0 * std::log(s) / s);
-    spare_ = v * f;
-    has_spare_ = true;
-    return u * f;
-  }
+  Rng(uint64_t seed, Stream stream) : Random(Mix64(seed ^ Mix64(stream))) {}
 
   // Poisson with mean mu >= 0. Knuth's product method below 10; above, the
   // transformed rejection method PTRS of Hormann (1993), "The transformed
@@ -123,10 +100,6 @@ class Rng {
   };
   double Draw(const PowerLaw& law) { return std::pow(law.a - UniformPositive() * law.range, law.inv_q); }
 
- private:
-  std::mt19937_64 engine_;
-  double spare_ = 0.0;
-  bool has_spare_ = false;
 };
 
 double Extent(const SyntheticParams& p) { return (p.size - 1) * p.spacing_m; }

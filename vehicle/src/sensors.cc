@@ -6,23 +6,7 @@
 namespace selene::vehicle {
 namespace {
 
-// Marsaglia's polar method on the raw engine output.
-double Normal(ImuState* s) {
-  if (s->has_spare) {
-    s->has_spare = false;
-    return s->spare;
-  }
-  double u, v, q;
-  do {
-    u = 2.0 * (static_cast<double>(s->rng() >> 11) * 0x1.0p-53) - 1.0;
-    v = 2.0 * (static_cast<double>(s->rng() >> 11) * 0x1.0p-53) - 1.0;
-    q = u * u + v * v;
-  } while (q >= 1.0 || q == 0.0);
-  const double f = std::sqrt(-2.0 * std::log(q) / q);
-  s->spare = v * f;
-  s->has_spare = true;
-  return u * f;
-}
+double Normal(ImuState* s) { return s->rng.Normal(); }
 
 }  // namespace
 
@@ -38,7 +22,7 @@ void StepEncoder(const EncoderParams& p, double angle, double dt, EncoderState* 
 
 ImuState InitialImuState(const ImuParams& p) {
   ImuState s;
-  s.rng.seed(p.seed);
+  s.rng.Seed(p.seed);
   s.gyro_bias = p.gyro_bias0;
   s.accel_bias = p.accel_bias0;
   return s;

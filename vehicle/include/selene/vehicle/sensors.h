@@ -1,6 +1,6 @@
 // Sensor models (seed 000 section III: "IMUs and encoders"). Seeded and
 // deterministic: the same seed gives the same noise, whatever the platform
-// (the normal deviates are drawn here from the raw 64-bit engine).
+// (selene::Random draws the normal deviates from the raw 64-bit engine).
 //
 //   Encoder: an incremental encoder of N counts per revolution on a shaft;
 //     the count is floor(angle * N / 2 pi); speed from the count difference
@@ -12,7 +12,8 @@
 
 #include <array>
 #include <cstdint>
-#include <random>
+
+#include "selene/runtime/random.h"
 
 namespace selene::vehicle {
 
@@ -48,11 +49,9 @@ struct ImuParams {
 };
 
 struct ImuState {
-  std::mt19937_64 rng;
+  Random rng;
   Vec3d gyro_bias{}, accel_bias{};
   double since_sample = 0;
-  bool has_spare = false;
-  double spare = 0;
 };
 
 struct ImuOutput {
