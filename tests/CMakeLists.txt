@@ -55,4 +55,5 @@ selene_add_test(vehicle_test
     vehicle/velocity_controller_test.cc
     vehicle/sensors_test.cc
     vehicle/sight_test.cc
+    vehicle/soil_contact_test.cc
   LIBS selene::vehicle)

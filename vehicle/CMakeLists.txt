@@ -15,6 +15,7 @@ add_library(selene_vehicle
   src/traverse.cc
   src/mission_params.cc
   src/multibody_rover.cc
+  src/soil_contact.cc
   src/wheel_contact.cc
 )
 add_library(selene::vehicle ALIAS selene_vehicle)

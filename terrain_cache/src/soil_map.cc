@@ -1,5 +1,6 @@
 #include "selene/terrain/soil_map.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <numbers>
@@ -9,8 +10,40 @@
 
 #include "gdal_support.h"
 #include "selene/runtime/check.h"
+#include "selene/runtime/random.h"
 
 namespace selene::terrain {
+
+namespace {
+
+struct FieldSpec {
+  const char* key;
+  double lo, hi;
+  double to_si;  // table units to SI
+};
+// In SoilParam order.
+constexpr FieldSpec kFields[kSoilParamCount] = {
+    {"n", 0.1, 3.0, 1.0},
+    {"k_c_N_per_m_n1", -1e9, 1e9, 1.0},  // negative for some simulants (GRC-1, GRC-3)
+    {"k_phi_N_per_m_n2", 0, 1e12, 1.0},
+    {"cohesion_Pa", 0, 1e7, 1.0},
+    {"friction_angle_deg", 0, 80, std::numbers::pi / 180.0},
+    {"shear_modulus_m", 1e-5, 1.0, 1.0},
+    {"density_kg_m3", 100, 5000, 1.0},
+};
+
+double& Param(SoilClass& s, int k) {
+  double* p[kSoilParamCount] = {&s.n, &s.k_c, &s.k_phi, &s.cohesion, &s.friction_angle, &s.shear_modulus, &s.density};
+  return *p[k];
+}
+
+uint64_t Mix64(uint64_t z) {  // splitmix64's finaliser
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+}  // namespace
 
 std::vector<SoilClass> LoadSoilClasses(const std::filesystem::path& path) {
   std::ifstream in(path);
@@ -27,8 +60,10 @@ std::vector<SoilClass> LoadSoilClasses(const std::filesystem::path& path) {
                       "{}: 'classes' must be a non-empty list", path.string());
   std::vector<SoilClass> out;
   std::set<int> ids;
+  std::set<std::string> names;
   for (size_t k = 0; k < j["classes"].size(); ++k) {
     const auto& c = j["classes"][k];
+    SELENE_THROW_UNLESS(c.is_object(), "{}: class {}: not an object", path.string(), k);
     const auto field = [&](const char* key, double lo, double hi) {
       SELENE_THROW_UNLESS(c.contains(key) && c[key].is_number(), "{}: class {}: field '{}' is missing or not a number",
                           path.string(), k, key);
@@ -43,17 +78,77 @@ std::vector<SoilClass> LoadSoilClasses(const std::filesystem::path& path) {
     SELENE_THROW_UNLESS(c.contains("name") && c["name"].is_string(), "{}: class {}: 'name' is missing",
                         path.string(), k);
     s.name = c["name"].get<std::string>();
-    s.n = field("n", 0.1, 3.0);
-    s.k_c = field("k_c_N_per_m_n1", 0, 1e9);
-    s.k_phi = field("k_phi_N_per_m_n2", 0, 1e12);
-    s.cohesion = field("cohesion_Pa", 0, 1e7);
-    s.friction_angle = field("friction_angle_deg", 0, 80) * std::numbers::pi / 180.0;
-    s.shear_modulus = field("shear_modulus_m", 1e-5, 1.0);
-    s.density = field("density_kg_m3", 100, 5000);
+    SELENE_THROW_UNLESS(names.insert(s.name).second, "{}: class {}: name '{}' is used twice", path.string(), k,
+                        s.name);
+    for (int f = 0; f < kSoilParamCount; ++f) Param(s, f) = field(kFields[f].key, kFields[f].lo, kFields[f].hi) * kFields[f].to_si;
     s.source = c.value("source", "");
+    if (c.contains("spread")) {
+      const auto& sp = c["spread"];
+      SELENE_THROW_UNLESS(sp.is_object(), "{}: class {}: 'spread' must be an object", path.string(), k);
+      for (const auto& [key, value] : sp.items()) {
+        int f = 0;
+        while (f < kSoilParamCount && key != kFields[f].key) ++f;
+        SELENE_THROW_UNLESS(f < kSoilParamCount, "{}: class {}: spread of '{}': no such field", path.string(), k, key);
+        SELENE_THROW_UNLESS(value.is_object() && value.size() == 1,
+                            "{}: class {}: spread of '{}' must be one of {{\"normal\": sd}}, {{\"lognormal\": cv}}, "
+                            "{{\"uniform\": half_width}}",
+                            path.string(), k, key);
+        const std::string kind = value.begin().key();
+        SELENE_THROW_UNLESS(value.begin()->is_number() && value.begin()->get<double>() >= 0,
+                            "{}: class {}: spread of '{}': '{}' needs a number >= 0", path.string(), k, key, kind);
+        SoilSpread& d = s.spread[f];
+        d.width = value.begin()->get<double>();
+        if (kind == "normal") {
+          d.kind = SoilSpread::Kind::kNormal;
+          d.width *= kFields[f].to_si;
+        } else if (kind == "uniform") {
+          d.kind = SoilSpread::Kind::kUniform;
+          d.width *= kFields[f].to_si;
+        } else if (kind == "lognormal") {
+          d.kind = SoilSpread::Kind::kLognormal;
+          SELENE_THROW_UNLESS(d.width <= 2, "{}: class {}: spread of '{}': a coefficient of variation of {} is too wide",
+                              path.string(), k, key, d.width);
+        } else {
+          throw Error(fmt::format("{}: class {}: spread of '{}': unknown distribution '{}' (normal, lognormal, uniform)",
+                                  path.string(), k, key, kind));
+        }
+      }
+    }
     out.push_back(std::move(s));
   }
   return out;
+}
+
+const SoilClass& FindSoilClass(const std::vector<SoilClass>& classes, const std::string& name) {
+  std::string known;
+  for (const auto& c : classes) {
+    if (c.name == name) return c;
+    known += (known.empty() ? "" : ", ") + c.name;
+  }
+  throw Error(fmt::format("no soil class '{}' (there are: {})", name, known));
+}
+
+SoilClass PerturbSoilClass(const SoilClass& soil, uint64_t seed) {
+  SoilClass s = soil;
+  Random rng(Mix64(seed ^ Mix64(0x5011ULL + static_cast<uint64_t>(soil.id))));
+  for (int f = 0; f < kSoilParamCount; ++f) {
+    const SoilSpread& d = soil.spread[f];
+    if (d.kind == SoilSpread::Kind::kNone || d.width == 0) continue;
+    double& v = Param(s, f);
+    switch (d.kind) {
+      case SoilSpread::Kind::kNormal: v += d.width * rng.Normal(); break;
+      case SoilSpread::Kind::kUniform: v += d.width * (2 * rng.Uniform() - 1); break;
+      case SoilSpread::Kind::kLognormal: {
+        // median v, coefficient of variation cv: sigma^2 = ln(1 + cv^2)
+        const double sigma = std::sqrt(std::log1p(d.width * d.width));
+        v *= std::exp(sigma * rng.Normal());
+        break;
+      }
+      case SoilSpread::Kind::kNone: break;
+    }
+    v = std::clamp(v, kFields[f].lo * kFields[f].to_si, kFields[f].hi * kFields[f].to_si);
+  }
+  return s;
 }
 
 SoilMap::SoilMap(const GridGeometry& geometry, std::vector<SoilClass> classes, std::vector<uint8_t> ids)
@@ -72,6 +167,12 @@ SoilMap SoilMap::Uniform(const SoilClass& soil) {
   GridGeometry g;
   g.width = g.height = 1;
   return SoilMap(g, {soil}, {static_cast<uint8_t>(soil.id)});
+}
+
+SoilMap SoilMap::Perturbed(uint64_t seed) const {
+  std::vector<SoilClass> classes;
+  for (const auto& c : classes_) classes.push_back(PerturbSoilClass(c, seed));
+  return SoilMap(geometry_, std::move(classes), ids_);
 }
 
 const SoilClass& SoilMap::At(double x, double y) const {

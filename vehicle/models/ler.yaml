@@ -38,13 +38,14 @@ steering:
   max_angle_deg: 100       # [assumed] past 90 deg: the LER can crab sideways [sourced: NASA LER, "crab-style" driving]
   max_rate_deg_s: 45       # [assumed]
 drive_motor:
-  resistance_ohm: 0.3      # [assumed]
+  resistance_ohm: 0.2      # [assumed] with the current limit: 1380 N m at the wheel, enough for the LER to
+                           # leave its own ruts on Earth sand in the field trials (the soil tests drive it there)
   torque_constant_N_m_A: 0.08    # [assumed] no-load 600 rad/s at 48 V
   back_emf_constant_V_s: 0.08    # [assumed] equal to Kt in SI units
   damping_N_m_s: 2.0e-5    # [assumed]
   rotor_inertia_kg_m2: 3.0e-4    # [assumed]
   max_voltage_V: 48        # [assumed]
-  max_current_A: 60        # [assumed]
+  max_current_A: 240       # [assumed] the stall current at 48 V
   gear_ratio: 80           # [assumed] 2.78 m/s at ~490 rad/s of motor speed
   gear_efficiency: 0.9     # [assumed]
 steer_motor:

@@ -51,6 +51,7 @@ MultibodyRover::MultibodyRover(const VehicleDescription& v, const MultibodyRover
                                std::array<std::unique_ptr<WheelContact>, 6> contacts)
     : impl_(std::make_unique<Impl>()), vehicle_(v) {
   SELENE_THROW_UNLESS(o.step_s > 0 && o.step_s <= 0.01, "multibody step {} s must lie in (0, 0.01]", o.step_s);
+  SELENE_THROW_UNLESS(std::abs(o.start_pitch) < 1.2, "start pitch {} rad must lie within +-1.2", o.start_pitch);
   SELENE_THROW_UNLESS(o.gravity > 0 && o.gravity < 30, "gravity {} m/s^2 must lie in (0, 30)", o.gravity);
   for (const auto& c : contacts) SELENE_THROW_UNLESS(c != nullptr, "every wheel needs a WheelContact");
   Impl& m = *impl_;
@@ -87,8 +88,11 @@ MultibodyRover::MultibodyRover(const VehicleDescription& v, const MultibodyRover
   m.body->setAngularDamping(0);
   m.body->setCanSleep(false);
   m.body->setHasSelfCollision(false);
-  m.body->setBasePos(btVector3(o.start.x(), o.start.y(), o.start.z() + h));
-  m.body->setWorldToBaseRot(btQuaternion(btVector3(0, 0, 1), -o.start_yaw));
+  // base orientation Rz(yaw) Ry(-pitch); Bullet keeps its inverse
+  const btQuaternion world_to_base =
+      btQuaternion(btVector3(0, 1, 0), o.start_pitch) * btQuaternion(btVector3(0, 0, 1), -o.start_yaw);
+  m.body->setWorldToBaseRot(world_to_base);
+  m.body->setBasePos(B(o.start) + quatRotate(world_to_base.inverse(), btVector3(0, 0, h)));
   m.world.setGravity(btVector3(0, 0, -o.gravity));
   m.world.addMultiBody(m.body.get());
   // each spring carries a sixth of the chassis at nominal ride height
@@ -167,9 +171,13 @@ void MultibodyRover::Step(const RoverCommand& cmd) {
     WheelContactOutput out;
     m.contacts[k]->Compute(in, &out);
     state_.normal_force[k] = out.normal_force;
+    state_.sinkage[k] = out.penetration;
+    state_.slip[k] = out.slip;
+    state_.slip_angle[k] = out.slip_angle;
+    state_.ground_torque[k] = out.torque.dot(in.axle);
     if (out.in_contact) {
       b.addLinkForce(s + 2, B(out.force));
-      b.addLinkTorque(s + 2, B((out.point - in.center).cross(out.force)));
+      b.addLinkTorque(s + 2, B(out.torque));
     }
   }
   const Eigen::Vector3d velocity_before = E(b.getBaseVel());

@@ -35,6 +35,7 @@ void RigidWheelContact::Compute(const WheelContactInput& in, WheelContactOutput*
   out->in_contact = true;
   out->point = rim;
   out->force = fn * n + ft;
+  out->torque = r.cross(out->force);
   out->normal_force = fn;
   out->penetration = pen;
   out->slip_speed = speed;

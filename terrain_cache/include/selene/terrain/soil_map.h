@@ -4,6 +4,7 @@
 // terrain module: x east, y north, metres.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -12,6 +13,22 @@
 #include "selene/terrain/height_grid.h"
 
 namespace selene::terrain {
+
+// The spread of one soil parameter for Monte Carlo runs (seed 000 section
+// III: "multiple simulations are used with parametric variations to
+// generate a statistical measure").
+struct SoilSpread {
+  enum class Kind { kNone, kNormal, kLognormal, kUniform };
+  Kind kind = Kind::kNone;
+  // normal: standard deviation, lognormal: coefficient of variation (the
+  // median stays the nominal value), uniform: half width; in the
+  // parameter's own units (radians for the friction angle)
+  double width = 0;
+};
+
+// The perturbable parameters, in the order they are drawn.
+enum SoilParam { kSoilN, kSoilKc, kSoilKphi, kSoilCohesion, kSoilFrictionAngle, kSoilShearModulus, kSoilDensity,
+                 kSoilParamCount };
 
 struct SoilClass {
   int id = 0;
@@ -24,11 +41,22 @@ struct SoilClass {
   double shear_modulus = 0.0;  // Janosi shear deformation modulus K, m
   double density = 0.0;        // kg/m^3
   std::string source;          // where the values come from
+  std::array<SoilSpread, kSoilParamCount> spread{};  // none unless the table gives one
 };
 
-// Reads a class table (JSON, see terrain_cache/soils/lunar.json). Throws
+// One seeded draw of every parameter with a spread (the others stay);
+// draws are clamped to the table's valid ranges. The same seed and class
+// give the same draw on every platform.
+SoilClass PerturbSoilClass(const SoilClass& soil, uint64_t seed);
+
+// Reads a class table (JSON, see terrain_cache/soils/lunar.json and
+// reference_sets.json). A class may give "spread": {field: {"normal" |
+// "lognormal" | "uniform": width}} for the fields below. Throws
 // selene::Error naming the file, the class and the field.
 std::vector<SoilClass> LoadSoilClasses(const std::filesystem::path& path);
+
+// The class of that name; throws naming the classes there are.
+const SoilClass& FindSoilClass(const std::vector<SoilClass>& classes, const std::string& name);
 
 class SoilMap {
  public:
@@ -39,9 +67,12 @@ class SoilMap {
 
   const GridGeometry& geometry() const { return geometry_; }
   const std::vector<SoilClass>& classes() const { return classes_; }
+  // The same map with every class drawn once from its spreads (seeded).
+  SoilMap Perturbed(uint64_t seed) const;
   // The class at the nearest cell; outside the map, the map's default
   // class (the first one).
   const SoilClass& At(double x, double y) const;
+
   int IdAt(double x, double y) const { return At(x, y).id; }
 
  private:

@@ -35,6 +35,7 @@ struct MultibodyRoverOptions {
   double step_s = 5e-4;  // the step the step-halving test validates
   Eigen::Vector3d start{0, 0, 0};  // ground point under the chassis
   double start_yaw = 0;            // rad from +x
+  double start_pitch = 0;          // rad, nose up: start aligned with a grade
   double steer_stiffness = 2e4;    // N m / rad, the steer servo
   double steer_damping = 5e2;      // N m s / rad
   ImuParams imu;                   // at the chassis centre of mass, body axes
@@ -54,6 +55,9 @@ struct RoverState {
   double yaw = 0, pitch = 0, roll = 0;
   std::array<double, 6> steer{}, wheel_speed{}, suspension{};  // joint positions/rates
   std::array<double, 6> normal_force{}, motor_current{}, motor_voltage{};
+  // from the wheel contacts: sinkage (m), slip ratio, slip angle (rad) and
+  // the ground's torque about each wheel axle (N m, + along the axle)
+  std::array<double, 6> sinkage{}, slip{}, slip_angle{}, ground_torque{};
   // sensors: the latest IMU sample (body frame; specific force, so +g up
   // at rest) and the wheel encoders
   Vec3d imu_gyro{}, imu_accel{};

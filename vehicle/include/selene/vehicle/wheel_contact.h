@@ -32,11 +32,14 @@ struct WheelContactInput {
 
 struct WheelContactOutput {
   bool in_contact = false;
-  Eigen::Vector3d point = Eigen::Vector3d::Zero();  // where the force acts
-  Eigen::Vector3d force = Eigen::Vector3d::Zero();  // on the wheel
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();   // the contact point (lowest rim point)
+  Eigen::Vector3d force = Eigen::Vector3d::Zero();   // on the wheel, acting at its centre...
+  Eigen::Vector3d torque = Eigen::Vector3d::Zero();  // ...with this torque about the centre
   double normal_force = 0;   // N
-  double penetration = 0;    // m (sinkage, for the soil model)
+  double penetration = 0;    // m: into the rigid ground, or the soil model's sinkage
   double slip_speed = 0;     // m/s of the contact point over the ground
+  double slip = 0;           // slip ratio (soil model; + driving, - braking)
+  double slip_angle = 0;     // rad (soil model)
 };
 
 class WheelContact {
