@@ -115,6 +115,12 @@ int main(int argc, char** argv) {
   bench_rover->add_option("--step", br_step, "physics step in s (default: the validated one)");
   bench_rover->add_option("--distance", br_distance, "metres to drive")->capture_default_str();
   bench_rover->add_option("--repeats", br_repeats, "runs; the median is reported")->capture_default_str();
+  std::string br_contact = "both";
+  bench_rover->add_option("--contact", br_contact, "rigid, soil or both (side by side)")->capture_default_str();
+  auto* bench_soil = bench_cmd->add_subcommand(
+      "soil", "wheel-soil model: ns per wheel-step, rolling resistance, stall grade of the vehicle");
+  bench_soil->add_option("--vehicle", br_vehicle, "vehicle file")->capture_default_str();
+  bench_soil->add_option("--repeats", br_repeats, "timing runs; the median is reported")->capture_default_str();
 
   // ephemeris
   std::string eph_utc, eph_site;
@@ -276,7 +282,11 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*bench_rover) {
-      std::cout << cli::BenchRover(br_vehicle, br_step, br_distance, br_repeats).dump(2) << "\n";
+      std::cout << cli::BenchRover(br_vehicle, br_step, br_distance, br_repeats, br_contact).dump(2) << "\n";
+      return 0;
+    }
+    if (*bench_soil) {
+      std::cout << cli::BenchSoil(br_vehicle, br_repeats).dump(2) << "\n";
       return 0;
     }
     if (*bt_make) {

@@ -23,3 +23,6 @@ target_include_directories(selene_vehicle PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc
 target_link_libraries(selene_vehicle
   PUBLIC selene::runtime selene::terrain
   PRIVATE PkgConfig::BULLET64 selene_warnings)
+# The soil sets shipped with the sources: the default of soil.classes_file.
+target_compile_definitions(selene_vehicle PRIVATE
+  SELENE_REFERENCE_SOILS="${PROJECT_SOURCE_DIR}/terrain_cache/soils/reference_sets.json")

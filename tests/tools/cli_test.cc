@@ -282,13 +282,13 @@ TEST(CliMission, PowerTraverseReportMatchesHandEnergy) {
   EXPECT_TRUE(j["battery_empty_at_s"].is_null());
   EXPECT_TRUE(fs::exists(out / "energy.png"));
   EXPECT_TRUE(fs::exists(out / "soc.png"));
-  // Beside it, the LER's drive motors (vehicle/models/ler.yaml: R 0.3 ohm,
+  // Beside it, the LER's drive motors (vehicle/models/ler.yaml: R 0.2 ohm,
   // Kt = Ke 0.08, b 2e-5, N 80, eta 0.9, wheel radius 0.45 m), by hand at
   // 1 m/s on flat ground: 40.625 N per wheel, 18.28 N m at the axle,
-  // motor at 177.8 rad/s with 0.2539 N m -> i = 3.218 A, V = 15.19 V,
-  // 48.87 W per motor, 293.2 W for six (against 243.75 W of wheel work).
+  // motor at 177.8 rad/s with 0.2539 N m -> i = 3.218 A, V = 14.87 V,
+  // 47.84 W per motor, 287.1 W for six (against 243.75 W of wheel work).
   const double w_m = 1.0 / 0.45 * 80, tau = 40.625 * 0.45 / (80 * 0.9);
-  const double i = (tau + 2e-5 * w_m) / 0.08, v = 0.3 * i + 0.08 * w_m;
+  const double i = (tau + 2e-5 * w_m) / 0.08, v = 0.2 * i + 0.08 * w_m;
   const double motors_Wh = 6 * v * i * distance / 3600;
   EXPECT_NEAR(j["drive_motor_energy_Wh"].get<double>() / motors_Wh, 1.0, 0.001);
   EXPECT_NEAR(j["drive_wheel_work_Wh"].get<double>() / (243.75 * distance / 3600), 1.0, 0.001);
@@ -395,9 +395,35 @@ TEST(CliBench, RoverReportsItsRealTimeFactor) {
   ASSERT_EQ(r.code, 0) << r.output;
   const auto j = nlohmann::json::parse(r.output);
   EXPECT_EQ(j["vehicle"], "ler");
-  EXPECT_GT(j["real_time_factor_median"].get<double>(), 0.0);
-  EXPECT_GT(j["sim_time_s"].get<double>(), 4.0);  // 5 m at about 1 m/s
+  // both contacts, each at its own validated step
+  for (const char* c : {"rigid", "soil"}) {
+    EXPECT_GT(j[c]["real_time_factor_median"].get<double>(), 0.0) << c;
+    EXPECT_GT(j[c]["sim_time_s"].get<double>(), 4.0) << c;  // 5 m at about 1 m/s
+  }
+  EXPECT_DOUBLE_EQ(j["rigid"]["step_s"].get<double>(), 5e-4);
+  EXPECT_DOUBLE_EQ(j["soil"]["step_s"].get<double>(), 4e-3);
   EXPECT_EQ(Selene("bench rover --distance 0").code, 1);
+  const Result bad = Selene("bench rover --contact sand");
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.output.find("--contact 'sand': expected rigid, soil or both"), std::string::npos) << bad.output;
+}
+
+// The soil benchmark's figures: per wheel-step cost beside the rigid
+// contact, rolling resistance and the stall grade of each lunar set.
+TEST(CliBench, SoilReportsCostRollingResistanceAndGrades) {
+  const Result r = Selene("bench soil --repeats 1", true);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.output);
+  EXPECT_GT(j["wheel_step_ns"]["soil_median"].get<double>(), 0.0);
+  EXPECT_GT(j["wheel_step_ns"]["rigid_median"].get<double>(), 0.0);
+  const double rr = j["rolling_resistance"]["fraction_of_weight"].get<double>();
+  EXPECT_GT(rr, 0.05);
+  EXPECT_LT(rr, 0.4);
+  ASSERT_EQ(j["gradeability"].size(), 3u);
+  for (const auto& g : j["gradeability"]) {
+    EXPECT_GT(g["stall_grade_deg_low"].get<double>(), 5.0) << g["soil"];
+    EXPECT_LT(g["stall_grade_deg_high"].get<double>(), 35.0) << g["soil"];
+  }
 }
 
 }  // namespace
@@ -420,6 +446,9 @@ TEST(CliMission, MultibodyRoverDrivesTheWaypoints) {
   ASSERT_EQ(r.code, 0) << r.output;
   const auto j = ReadJson(dir / "out/report.json");
   EXPECT_EQ(j["rover_model"], "multibody");
+  EXPECT_EQ(j["rover_contact"], "soil");  // the default: lunar_classic everywhere
+  EXPECT_GT(j["wheel_sinkage_max_m"].get<double>(), 0.005);
+  EXPECT_GT(j["wheel_slip_mean"].get<double>(), 0.0);
   EXPECT_EQ(j["waypoints_reached"], 2);
   EXPECT_TRUE(j["traverse_complete"].get<bool>());
   // 30 m, a turn, then 20 m; each leg ends within the 3 m capture radius
@@ -430,6 +459,23 @@ TEST(CliMission, MultibodyRoverDrivesTheWaypoints) {
                             (dir / "o2").string());
   EXPECT_EQ(bad.code, 1);
   EXPECT_NE(bad.output.find("'rover.vehicle_file' names no vehicle file"), std::string::npos) << bad.output;
+  const Result mud = Selene("run " + (dir / "s.yaml").string() + " --set soil.class=mud --out " +
+                            (dir / "o3").string());
+  EXPECT_EQ(mud.code, 1);
+  EXPECT_NE(mud.output.find("key 'soil.class' (--set): no soil class 'mud' (there are: lunar_classic, grc1, grc3, "
+                            "earth_dry_sand)"),
+            std::string::npos)
+      << mud.output;
+  // the rigid contact and a perturbed soil run too
+  const Result rigid = Selene("run " + (dir / "s.yaml").string() + " --set rover.contact=rigid --out " +
+                              (dir / "o4").string());
+  ASSERT_EQ(rigid.code, 0) << rigid.output;
+  EXPECT_EQ(ReadJson(dir / "o4/report.json")["rover_contact"], "rigid");
+  const Result perturbed = Selene("run " + (dir / "s.yaml").string() + " --set soil.perturb=true --set seed=5 --out " +
+                                  (dir / "o5").string());
+  ASSERT_EQ(perturbed.code, 0) << perturbed.output;
+  EXPECT_NE(ReadJson(dir / "o5/report.json")["rover_drive_energy_Wh"].get<double>(),
+            j["rover_drive_energy_Wh"].get<double>());
 }
 
 }  // namespace

@@ -29,7 +29,7 @@ TEST(MultibodyRover, StaticWheelLoadsCarryTheWeight) {
     MultibodyRoverOptions o;
     o.gravity = g;
     MultibodyRover rover(v, o, FlatContacts());
-    for (int k = 0; k < static_cast<int>(8.0 / o.step_s); ++k) rover.Step({});
+    for (int k = 0; k < static_cast<int>(8.0 / rover.step_s()); ++k) rover.Step({});
     double sum = 0;
     for (double f : rover.state().normal_force) sum += f;
     const double weight = v.total_mass_kg() * g;
@@ -52,12 +52,13 @@ Drive DriveFor(double v_cmd, double w_cmd, double seconds) {
   MultibodyRover rover(v, o, FlatContacts());
   const VelocityControllerParams cp = ControllerParamsFor(rover);
   VelocityControllerState cs;
-  const int steps = static_cast<int>(seconds / o.step_s);
+  const int steps = static_cast<int>(seconds / rover.step_s());
   Drive d;
   int n = 0;
   for (int k = 0; k < steps; ++k) {
     VelocityControllerOutput out;
-    StepVelocityController(cp, {k * o.step_s < 2 ? 0.0 : v_cmd, k * o.step_s < 2 ? 0.0 : w_cmd}, o.step_s, &cs, &out);
+    const bool go = k * rover.step_s() >= 2;
+    StepVelocityController(cp, {go ? v_cmd : 0.0, go ? w_cmd : 0.0}, rover.step_s(), &cs, &out);
     RoverCommand c;
     c.steer = out.steer;
     c.wheel_speed = out.wheel_speed;
@@ -91,7 +92,7 @@ TEST(MultibodyRover, ImuAndEncodersReadTheMotion) {
   const VehicleDescription v = LoadVehicle(kLer);
   MultibodyRoverOptions o;
   MultibodyRover rover(v, o, FlatContacts());
-  for (int k = 0; k < static_cast<int>(5.0 / o.step_s); ++k) rover.Step({});
+  for (int k = 0; k < static_cast<int>(5.0 / rover.step_s()); ++k) rover.Step({});
   const RoverState& st = rover.state();
   EXPECT_NEAR(st.imu_samples, 500, 1);  // 100 Hz for 5 s
   EXPECT_NEAR(st.imu_accel[2], 1.625, 0.01);
@@ -99,7 +100,7 @@ TEST(MultibodyRover, ImuAndEncodersReadTheMotion) {
   EXPECT_NEAR(st.imu_gyro[2], 0.0, 0.01);
   RoverCommand c;
   for (auto& w : c.wheel_speed) w = 2.0;  // rad/s
-  for (int k = 0; k < static_cast<int>(10.0 / o.step_s); ++k) rover.Step(c);
+  for (int k = 0; k < static_cast<int>(10.0 / rover.step_s()); ++k) rover.Step(c);
   for (int w = 0; w < 6; ++w) {
     // ~2 rad/s for ~10 s (less the spin-up): counts = angle * 4096 / 2 pi
     const double angle = 2.0 * std::numbers::pi * static_cast<double>(rover.state().encoder_count[w]) / 4096;
@@ -118,12 +119,12 @@ TEST(MultibodyRover, PointTurnStaysInPlace) {
   // settle, let the wheels steer for the turn, then turn one full revolution
   Eigen::Vector3d start = Eigen::Vector3d::Zero();
   for (int k = 0;; ++k) {
-    const double t = k * o.step_s;
+    const double t = k * rover.step_s();
     VelocityControllerOutput out;
-    StepVelocityController(cp, {0.0, t < 1 ? 0.0 : 0.2}, o.step_s, &cs, &out);
+    StepVelocityController(cp, {0.0, t < 1 ? 0.0 : 0.2}, rover.step_s(), &cs, &out);
     rover.Step({out.steer, out.wheel_speed, -1});
     if (k == 999) start = rover.state().position;
-    if (t >= 1) yaw_turned += rover.state().angular_velocity.z() * o.step_s;
+    if (t >= 1) yaw_turned += rover.state().angular_velocity.z() * rover.step_s();
     if (yaw_turned >= 2 * M_PI || t > 120) break;
   }
   const double drift = (rover.state().position - start).head<2>().norm();
@@ -137,12 +138,12 @@ TEST(MultibodyRover, RideHeightIsReached) {
   const VehicleDescription v = LoadVehicle(kLer);
   MultibodyRoverOptions o;
   MultibodyRover rover(v, o, FlatContacts());
-  for (int k = 0; k < static_cast<int>(5.0 / o.step_s); ++k) rover.Step({});
+  for (int k = 0; k < static_cast<int>(5.0 / rover.step_s()); ++k) rover.Step({});
   const double nominal_z = rover.state().position.z();
   for (const double ride : {v.ride_height_max_m, v.ride_height_min_m}) {
     RoverCommand c;
     c.ride_height = ride;
-    for (int k = 0; k < static_cast<int>(8.0 / o.step_s); ++k) rover.Step(c);
+    for (int k = 0; k < static_cast<int>(8.0 / rover.step_s()); ++k) rover.Step(c);
     const double change = rover.state().position.z() - nominal_z;
     std::printf("ride height %.2f m: chassis moved %.4f m (commanded %.4f)\n", ride, change,
                 ride - v.ride_height_nominal_m);
@@ -154,46 +155,61 @@ TEST(MultibodyRover, RideHeightIsReached) {
 }  // namespace selene::vehicle
 
 #include <filesystem>
+#include <string>
 
 #include "selene/terrain/synthetic.h"
 #include "selene/terrain/terrain_query.h"
 #include "selene/terrain/tile_cache.h"
 #include "selene/vehicle/navigator.h"
+#include "selene/vehicle/soil_contact.h"
 
 namespace selene::vehicle {
 namespace {
 
+// The contacts a rover test runs on: the rigid one, and the soil model on
+// the classic lunar soil.
+std::array<std::unique_ptr<WheelContact>, 6> ContactsFor(const std::string& kind, const GroundFn& ground) {
+  if (kind == "rigid") return RigidContacts(ground);
+  static const terrain::SoilClass lunar =
+      terrain::FindSoilClass(terrain::LoadSoilClasses(ReferenceSoilSets()), "lunar_classic");
+  return SoilContacts(ground, [](double, double) { return &lunar; });
+}
+
 // A 20 cm step under the front-left wheel's track: the body's response is
-// bounded and damped out.
+// bounded and damped out, at each contact's validated step.
 TEST(MultibodyRover, StepUnderOneWheelIsDampedAndBounded) {
   const VehicleDescription v = LoadVehicle(kLer);
-  MultibodyRoverOptions o;
-  MultibodyRover rover(v, o, RigidContacts([](double x, double y, double* z, Eigen::Vector3d* n) {
-    *z = (x > 5.0 && y > 0.5) ? 0.2 : 0.0;  // the step, on the left side only
-    *n = Eigen::Vector3d::UnitZ();
-    return true;
-  }));
-  const VelocityControllerParams cp = ControllerParamsFor(rover);
-  VelocityControllerState cs;
-  double max_roll = 0, max_susp = 0;
-  std::vector<double> roll_tail;
-  const int steps = static_cast<int>(30.0 / o.step_s), tail = static_cast<int>(25.0 / o.step_s);
-  for (int k = 0; k < steps; ++k) {
-    VelocityControllerOutput out;
-    // drive until the front-left wheel is up the step, then stop
-    const bool drive = rover.state().position.x() < 5.0 + 0.5 * v.wheelbase_m + 0.6;
-    StepVelocityController(cp, {drive ? 0.5 : 0.0, 0.0}, o.step_s, &cs, &out);
-    rover.Step({out.steer, out.wheel_speed, -1});
-    max_roll = std::max(max_roll, std::abs(rover.state().roll));
-    for (double s : rover.state().suspension) max_susp = std::max(max_susp, std::abs(s));
-    if (k >= tail) roll_tail.push_back(rover.state().roll);
+  for (const std::string kind : {"rigid", "soil"}) {
+    MultibodyRoverOptions o;
+    MultibodyRover rover(v, o, ContactsFor(kind, [](double x, double y, double* z, Eigen::Vector3d* n) {
+      *z = (x > 5.0 && y > 0.5) ? 0.2 : 0.0;  // the step, on the left side only
+      *n = Eigen::Vector3d::UnitZ();
+      return true;
+    }));
+    const VelocityControllerParams cp = ControllerParamsFor(rover);
+    VelocityControllerState cs;
+    double max_roll = 0, max_susp = 0;
+    std::vector<double> roll_tail;
+    const int steps = static_cast<int>(30.0 / rover.step_s()), tail = static_cast<int>(25.0 / rover.step_s());
+    for (int k = 0; k < steps; ++k) {
+      VelocityControllerOutput out;
+      // drive until the front-left wheel is up the step, then stop
+      const bool drive = rover.state().position.x() < 5.0 + 0.5 * v.wheelbase_m + 0.6;
+      StepVelocityController(cp, {drive ? 0.5 : 0.0, 0.0}, rover.step_s(), &cs, &out);
+      rover.Step({out.steer, out.wheel_speed, -1});
+      max_roll = std::max(max_roll, std::abs(rover.state().roll));
+      for (double s : rover.state().suspension) max_susp = std::max(max_susp, std::abs(s));
+      if (k >= tail) roll_tail.push_back(rover.state().roll);
+    }
+    const auto [lo, hi] = std::minmax_element(roll_tail.begin(), roll_tail.end());
+    std::printf("%s, %.1f ms: 20 cm step: max roll %.4f rad, max suspension travel %.3f m, roll swing in the last 5 s "
+                "%.2e rad\n",
+                kind.c_str(), rover.step_s() * 1e3, max_roll, max_susp, *hi - *lo);
+    EXPECT_LT(max_roll, 0.2) << kind;         // bounded: no tip-over, no wild motion
+    EXPECT_LT(max_susp, 0.3 + 0.15) << kind;  // inside the bump stops
+    EXPECT_LT(*hi - *lo, 1e-3) << kind;       // damped: at rest again
+    EXPECT_GT(rover.state().position.x(), 5.0 + 0.5 * v.wheelbase_m) << kind << ": did not climb the step";
   }
-  const auto [lo, hi] = std::minmax_element(roll_tail.begin(), roll_tail.end());
-  std::printf("20 cm step: max roll %.4f rad, max suspension travel %.3f m, roll swing in the last 5 s %.2e rad\n",
-              max_roll, max_susp, *hi - *lo);
-  EXPECT_LT(max_roll, 0.2);                // bounded: no tip-over, no wild motion
-  EXPECT_LT(max_susp, 0.3 + 0.15);         // inside the bump stops
-  EXPECT_LT(*hi - *lo, 1e-3);              // damped: at rest again
 }
 
 // The navigator drives the multibody rover through its points, each within 3 m.
@@ -214,12 +230,12 @@ TEST(MultibodyRover, NavigatorReachesEveryPoint) {
     const RoverState& st = rover.state();
     NavigatorOutput nav;
     const size_t before = ns.next;
-    StepNavigator(np, {st.position.x(), st.position.y(), st.yaw}, o.step_s, &ns, &nav);
+    StepNavigator(np, {st.position.x(), st.position.y(), st.yaw}, rover.step_s(), &ns, &nav);
     if (before < np.points.size())
       closest[before] =
           std::min(closest[before], std::hypot(np.points[before].x - st.position.x(), np.points[before].y - st.position.y()));
     VelocityControllerOutput out;
-    StepVelocityController(cp, {nav.v, nav.w}, o.step_s, &cs, &out);
+    StepVelocityController(cp, {nav.v, nav.w}, rover.step_s(), &cs, &out);
     rover.Step({out.steer, out.wheel_speed, -1});
   }
   EXPECT_TRUE(ns.done);
@@ -245,7 +261,7 @@ TEST(MultibodyRover, HalvingTheStepChangesA100mDriveByLessThan1Percent) {
   sp.fbm_rms_m = 0.3;
   sp.crater_density_c = 0.01;
   sp.crater_max_diameter_m = 10;
-  sp.rocks = false;  // rocks become collision shapes with the soil model; not in a rigid-contact test
+  sp.rocks = false;  // rocks are not collision shapes yet
   const terrain::SyntheticTerrain t = terrain::GenerateSynthetic(sp);
   const fs::path dir = fs::path(::testing::TempDir()) / "selene_multibody_rough";
   terrain::WriteCache(t.grid, terrain::CacheIndex{}, dir, 64);
@@ -253,42 +269,44 @@ TEST(MultibodyRover, HalvingTheStepChangesA100mDriveByLessThan1Percent) {
   terrain::TerrainQuery q(&cache);
   const GroundFn ground = TerrainGround(&q);
   const VehicleDescription v = LoadVehicle(kLer);
-  const auto drive = [&](double step, double* wall_s) {
-    MultibodyRoverOptions o;
-    o.step_s = step;
-    o.start = {20, 75, *q.Height(20, 75)};
-    MultibodyRover rover(v, o, RigidContacts(ground));
-    const VelocityControllerParams cp = ControllerParamsFor(rover);
-    VelocityControllerState cs;
-    const auto t0 = std::chrono::steady_clock::now();
-    for (int k = 0; rover.state().position.x() < 120 && k * step < 400; ++k) {
-      VelocityControllerOutput out;
-      StepVelocityController(cp, {k * step < 1 ? 0.0 : 1.0, 0.0}, step, &cs, &out);
-      rover.Step({out.steer, out.wheel_speed, -1});
-    }
-    *wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    // energy bookkeeping over the run: electrical in = wheel work + losses
-    const RoverState& st = rover.state();
-    const double out = st.wheel_work_J + st.copper_loss_J + st.motor_damping_loss_J + st.gear_loss_J;
-    std::printf("  step %.2f ms: electrical %.1f J = wheel work %.1f + copper %.1f + damping %.1f + gear %.1f J "
-                "(%.3f %%)\n",
-                step * 1e3, st.electrical_energy_J, st.wheel_work_J, st.copper_loss_J, st.motor_damping_loss_J,
-                st.gear_loss_J, 100 * (out - st.electrical_energy_J) / st.electrical_energy_J);
-    EXPECT_NEAR(out / st.electrical_energy_J, 1.0, 0.01);
-    return std::tuple{st.position, st.time_s, st.electrical_energy_J};
-  };
-  const double step = MultibodyRoverOptions{}.step_s;  // the default, validated here
-  double wall1 = 0, wall2 = 0;
-  const auto [p1, t1, e1] = drive(step, &wall1);
-  const auto [p2, t2, e2] = drive(step / 2, &wall2);
-  const double diff = (p1 - p2).head<2>().norm();
-  std::printf("100 m over rough terrain: end points %.3f m apart (%.3f %%), times %.2f / %.2f s, drive energy "
-              "%.1f / %.1f kJ (%.3f %%); real-time factor %.0fx at %.1f ms, %.0fx at %.2f ms\n",
-              diff, diff, t1, t2, e1 / 1e3, e2 / 1e3, 100 * std::abs(e1 - e2) / e2, t1 / wall1, step * 1e3,
-              t2 / wall2, step * 500);
-  EXPECT_LT(diff, 1.0);  // 1 % of 100 m
-  EXPECT_NEAR(t1, t2, 0.01 * t1);
-  EXPECT_NEAR(e1 / e2, 1.0, 0.01);
+  for (const std::string kind : {"rigid", "soil"}) {
+    const auto drive = [&](double step, double* wall_s) {
+      MultibodyRoverOptions o;
+      o.step_s = step;
+      o.start = {20, 75, *q.Height(20, 75)};
+      MultibodyRover rover(v, o, ContactsFor(kind, ground));
+      const VelocityControllerParams cp = ControllerParamsFor(rover);
+      VelocityControllerState cs;
+      const auto t0 = std::chrono::steady_clock::now();
+      for (int k = 0; rover.state().position.x() < 120 && k * step < 400; ++k) {
+        VelocityControllerOutput out;
+        StepVelocityController(cp, {k * step < 1 ? 0.0 : 1.0, 0.0}, step, &cs, &out);
+        rover.Step({out.steer, out.wheel_speed, -1});
+      }
+      *wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      // energy bookkeeping over the run: electrical in = wheel work + losses
+      const RoverState& st = rover.state();
+      const double out = st.wheel_work_J + st.copper_loss_J + st.motor_damping_loss_J + st.gear_loss_J;
+      std::printf("  %s, step %.2f ms: electrical %.1f J = wheel work %.1f + copper %.1f + damping %.1f + gear %.1f "
+                  "J (%.3f %%)\n",
+                  kind.c_str(), step * 1e3, st.electrical_energy_J, st.wheel_work_J, st.copper_loss_J,
+                  st.motor_damping_loss_J, st.gear_loss_J, 100 * (out - st.electrical_energy_J) / st.electrical_energy_J);
+      EXPECT_NEAR(out / st.electrical_energy_J, 1.0, 0.01) << kind;
+      return std::tuple{st.position, st.time_s, st.electrical_energy_J};
+    };
+    const double step = ContactsFor(kind, ground)[0]->ValidatedStep();  // the default, validated here
+    double wall1 = 0, wall2 = 0;
+    const auto [p1, t1, e1] = drive(step, &wall1);
+    const auto [p2, t2, e2] = drive(step / 2, &wall2);
+    const double diff = (p1 - p2).head<2>().norm();
+    std::printf("%s: 100 m over rough terrain: end points %.3f m apart (%.3f %%), times %.2f / %.2f s, drive energy "
+                "%.1f / %.1f kJ (%.3f %%); real-time factor %.0fx at %.1f ms, %.0fx at %.2f ms\n",
+                kind.c_str(), diff, diff, t1, t2, e1 / 1e3, e2 / 1e3, 100 * std::abs(e1 - e2) / e2, t1 / wall1,
+                step * 1e3, t2 / wall2, step * 500);
+    EXPECT_LT(diff, 1.0) << kind;  // 1 % of 100 m
+    EXPECT_NEAR(t1, t2, 0.01 * t1) << kind;
+    EXPECT_NEAR(e1 / e2, 1.0, 0.01) << kind;
+  }
 }
 
 }  // namespace

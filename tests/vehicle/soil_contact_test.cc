@@ -379,12 +379,12 @@ Climb DriveUphill(const SoilClass& soil, double angle, double speed, double seco
   const VelocityControllerParams cp = ControllerParamsFor(rover);
   VelocityControllerState cs;
   Climb c;
-  const int steps = static_cast<int>(seconds / o.step_s), settle = static_cast<int>(2.0 / o.step_s);
+  const int steps = static_cast<int>(seconds / rover.step_s()), settle = static_cast<int>(2.0 / rover.step_s());
   double x0 = 0;
   int n = 0;
   for (int k = 0; k < steps; ++k) {
     VelocityControllerOutput out;
-    StepVelocityController(cp, {k < settle ? 0.0 : speed, 0.0}, o.step_s, &cs, &out);
+    StepVelocityController(cp, {k < settle ? 0.0 : speed, 0.0}, rover.step_s(), &cs, &out);
     rover.Step({out.steer, out.wheel_speed, -1});
     if (k == steps / 2) x0 = rover.state().position.x();
     if (k > steps / 2) {
@@ -445,9 +445,9 @@ TEST(SoilRover, NoCreepAtRestOnASlope) {
     o.gravity = GravityFor(s);
     o.start_pitch = angle;
     MultibodyRover rover(v, o, SoilContacts(Incline(angle), [&s](double, double) { return &s; }));
-    for (int k = 0; k < static_cast<int>(6.0 / o.step_s); ++k) rover.Step({});
+    for (int k = 0; k < static_cast<int>(6.0 / rover.step_s()); ++k) rover.Step({});
     const Eigen::Vector3d p0 = rover.state().position;
-    for (int k = 0; k < static_cast<int>(10.0 / o.step_s); ++k) rover.Step({});
+    for (int k = 0; k < static_cast<int>(10.0 / rover.step_s()); ++k) rover.Step({});
     const double drift = (rover.state().position - p0).norm();
     std::printf("%-15s parked on 10 deg: drift %.3f mm in 10 s, sinkage %.1f mm\n", s.name.c_str(), 1e3 * drift,
                 1e3 * rover.state().sinkage[2]);
@@ -480,7 +480,7 @@ TEST(SoilRover, SameSeedSameTrajectory) {
     VelocityControllerState cs;
     for (int k = 0; k < 8000; ++k) {
       VelocityControllerOutput out;
-      StepVelocityController(cp, {1.0, 0.05}, o.step_s, &cs, &out);
+      StepVelocityController(cp, {1.0, 0.05}, rover.step_s(), &cs, &out);
       rover.Step({out.steer, out.wheel_speed, -1});
     }
     return rover.state().position;

@@ -1,5 +1,11 @@
 // `selene bench rover`: batch real-time factor of one multibody rover
-// driving straight over rough synthetic terrain, one thread.
+// driving straight over rough synthetic terrain, one thread, with the rigid
+// contact and the wheel-soil model (lunar_classic) side by side.
+//
+// `selene bench soil`: the soil model's own figures -- cost per wheel-step
+// beside the rigid contact's, rolling resistance of the LER on flat soil at
+// 1 m/s as a fraction of its weight (the LSOS consumer's parameter), and
+// the grade at which the LER stalls on each lunar set.
 #pragma once
 
 #include <string>
@@ -8,6 +14,10 @@
 
 namespace selene::cli {
 
-nlohmann::json BenchRover(const std::string& vehicle_file, double step_s, double distance_m, int repeats);
+// contact: "rigid", "soil" or "both".
+nlohmann::json BenchRover(const std::string& vehicle_file, double step_s, double distance_m, int repeats,
+                          const std::string& contact);
+
+nlohmann::json BenchSoil(const std::string& vehicle_file, int repeats);
 
 }  // namespace selene::cli

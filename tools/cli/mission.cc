@@ -7,6 +7,7 @@
 #include "selene/runtime/check.h"
 #include "selene/runtime/ephemeris.h"
 #include "selene/vehicle/drive_power.h"
+#include "selene/vehicle/soil_contact.h"
 #include "selene/vehicle/sight.h"
 
 namespace selene::cli {
@@ -27,14 +28,27 @@ Mission::Mission(const vehicle::MissionParams& params, const SimClock& clock, in
   if (p_.power && !p_.vehicle_file.empty()) vehicle_ = vehicle::LoadVehicle(p_.vehicle_file);
   if (p_.multibody) {
     const vehicle::VehicleDescription v = vehicle::LoadVehicle(p_.rover_vehicle_file);
-    // physics substeps of at most the validated step
+    const vehicle::GroundFn ground = vehicle::TerrainGround(terrain_.get());
+    std::array<std::unique_ptr<vehicle::WheelContact>, 6> contacts;
+    if (p_.soil_contact) {
+      terrain::SoilMap map =
+          p_.soil_map_file.empty()
+              ? terrain::SoilMap::Uniform(terrain::FindSoilClass(p_.soil_classes, p_.soil_class))
+              : terrain::LoadSoilMap(p_.soil_map_file, p_.soil_classes);
+      soil_ = std::make_unique<terrain::SoilMap>(p_.soil_perturb ? map.Perturbed(p_.soil_seed) : std::move(map));
+      contacts = vehicle::SoilContacts(ground, vehicle::MapSoil(soil_.get()));
+    } else {
+      contacts = vehicle::RigidContacts(ground);
+    }
+    // physics substeps of at most the contacts' validated step
+    double validated = contacts[0]->ValidatedStep();
+    for (const auto& c : contacts) validated = std::min(validated, c->ValidatedStep());
     vehicle::MultibodyRoverOptions o;
-    substeps_ = std::max(1, static_cast<int>(std::ceil(clock.dt_s() / o.step_s - 1e-9)));
+    substeps_ = std::max(1, static_cast<int>(std::ceil(clock.dt_s() / validated - 1e-9)));
     o.step_s = clock.dt_s() / substeps_;
     o.gravity = p_.rover_gravity_m_s2;
     o.start = {traverse_.x, traverse_.y, traverse_.z};
-    rover_ = std::make_unique<vehicle::MultibodyRover>(
-        v, o, vehicle::RigidContacts(vehicle::TerrainGround(terrain_.get())));
+    rover_ = std::make_unique<vehicle::MultibodyRover>(v, o, std::move(contacts));
     nav_params_.points = p_.traverse_params.waypoints;
     nav_params_.capture_radius = p_.traverse_params.capture_radius_m;
     nav_params_.max_speed = std::min(p_.traverse_params.speed_m_s, v.max_speed_m_s);
@@ -85,6 +99,11 @@ void Mission::StepMultibody(vehicle::TraverseOutput* motion) {
     vehicle::StepVelocityController(ctl_params_, {nav.v, nav.w}, h, &ctl_, &out);
     rover_->Step({out.steer, out.wheel_speed, -1});
   }
+  for (int w = 0; w < 6; ++w) {
+    max_sinkage_m_ = std::max(max_sinkage_m_, rover_->state().sinkage[w]);
+    slip_sum_ += std::abs(rover_->state().slip[w]);
+  }
+  ++slip_samples_;
   const Eigen::Vector3d after = rover_->state().position;
   const Eigen::Vector3d d = after - before;
   motion->horizontal_speed_m_s = d.head<2>().norm() / clock_.dt_s();
@@ -173,6 +192,9 @@ void Mission::AddReportFields(nlohmann::json* r) const {
     if (rover_) {
       (*r)["rover_vehicle"] = rover_->vehicle().name;
       (*r)["rover_drive_energy_Wh"] = rover_->state().electrical_energy_J / 3600.0;
+      (*r)["rover_contact"] = p_.soil_contact ? "soil" : "rigid";
+      (*r)["wheel_sinkage_max_m"] = max_sinkage_m_;
+      (*r)["wheel_slip_mean"] = slip_samples_ ? slip_sum_ / (6.0 * static_cast<double>(slip_samples_)) : 0.0;
     }
   }
   if (p_.power) {

@@ -53,7 +53,10 @@ class Mission {
   double motor_Wh_ = 0, wheel_work_Wh_ = 0, over_limit_s_ = 0;
   int64_t ticks_run_ = 0;
   // the multibody rover (rover.model multibody), stepped in substeps
+  std::unique_ptr<terrain::SoilMap> soil_;  // outlives the rover's contacts
   std::unique_ptr<vehicle::MultibodyRover> rover_;
+  double max_sinkage_m_ = 0, slip_sum_ = 0;
+  int64_t slip_samples_ = 0;
   vehicle::NavigatorParams nav_params_;
   vehicle::NavigatorState nav_;
   vehicle::VelocityControllerParams ctl_params_;

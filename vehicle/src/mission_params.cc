@@ -1,6 +1,7 @@
 #include "selene/vehicle/mission_params.h"
 
 #include "selene/runtime/check.h"
+#include "selene/vehicle/soil_contact.h"
 
 namespace selene::vehicle {
 
@@ -20,6 +21,15 @@ void AddMissionSchema(Schema* s) {
              "driven by the navigator and the velocity-mode controller");
   s->AddString("rover.vehicle_file", "", "vehicle file for rover.model multibody (vehicle/models/*.yaml)");
   s->AddDouble("rover.gravity_m_s2", 1.625, 0.01, 30, "m/s^2", "gravity for the multibody rover");
+  s->AddEnum("rover.contact", "soil", {"soil", "rigid"},
+             "soil: the wheel-soil terramechanics model on soil.*; rigid: a stiff penalty contact on rigid ground");
+  s->AddString("soil.classes_file", "",
+               "soil class table (JSON); empty: the reference sets shipped with Selene "
+               "(terrain_cache/soils/reference_sets.json)");
+  s->AddString("soil.class", "lunar_classic", "the soil class everywhere, unless soil.map_file maps classes");
+  s->AddString("soil.map_file", "", "raster of soil class ids in the terrain frame (any GDAL format); empty: none");
+  s->AddBool("soil.perturb", false,
+             "draw every soil parameter once from its class's spread, seeded by the run's seed (Monte Carlo runs)");
   s->AddBool("power.enabled", false, "run the power assembly (panel, battery, consumer)");
   s->AddDouble("power.panel.max_power_w", 2000, 0, 1e6, "W", "panel output at 1 AU, normal incidence");
   s->AddDouble("power.panel.incidence_exponent", 1.0, 0.1, 10, "", "k in cos(incidence)^k (1: cosine law)");
@@ -31,8 +41,10 @@ void AddMissionSchema(Schema* s) {
   s->AddDouble("power.battery.initial_soc", 1.0, 0.0, 1.0, "", "state of charge at the start");
   s->AddDouble("power.consumer.mass_kg", 3000, 1, 1e6, "kg", "vehicle mass (LER: about 3000 kg)");
   s->AddDouble("power.consumer.gravity_m_s2", 1.625, 0.01, 30, "m/s^2", "surface gravity (Moon 1.625, Earth 9.81)");
-  s->AddDouble("power.consumer.rolling_resistance_fraction", 0.05, 0, 0.99, "",
-               "rolling resistance as a fraction of weight");
+  // The default is the wheel-soil model's: the LER on flat lunar_classic at
+  // 1 m/s needs 0.19 of its weight (`selene bench soil`, rolling_resistance).
+  s->AddDouble("power.consumer.rolling_resistance_fraction", 0.19, 0, 0.99, "",
+               "rolling resistance as a fraction of weight (default: the soil model's LER on lunar soil at 1 m/s)");
   s->AddDouble("power.consumer.hotel_load_w", 300, 0, 1e6, "W", "standing-still power (hotel load)");
   s->AddString("power.vehicle_file", "",
                "vehicle file (vehicle/models/*.yaml) whose drive motors give the motor-model power beside the "
@@ -82,6 +94,27 @@ MissionParams MissionParamsFromConfig(const Config& c) {
   SELENE_THROW_UNLESS(!m.multibody || m.traverse,
                       "{}: key 'rover.model' is multibody but 'traverse.waypoints_file' gives it nowhere to drive",
                       c.source());
+  m.soil_contact = c.GetString("rover.contact") == "soil";
+  if (m.multibody && m.soil_contact) {
+    std::filesystem::path table = path("soil.classes_file");
+    if (table.empty()) table = ReferenceSoilSets();
+    try {
+      m.soil_classes = terrain::LoadSoilClasses(table);
+    } catch (const Error& e) {
+      throw Error(fmt::format("key 'soil.classes_file' ({}): {}", c.Origin("soil.classes_file"), e.what()));
+    }
+    m.soil_class = c.GetString("soil.class");
+    m.soil_map_file = path("soil.map_file");
+    if (m.soil_map_file.empty()) {
+      try {
+        terrain::FindSoilClass(m.soil_classes, m.soil_class);
+      } catch (const Error& e) {
+        throw Error(fmt::format("key 'soil.class' ({}): {}", c.Origin("soil.class"), e.what()));
+      }
+    }
+    m.soil_perturb = c.GetBool("soil.perturb");
+    m.soil_seed = static_cast<uint64_t>(c.GetInt("seed"));
+  }
   m.power = c.GetBool("power.enabled");
   m.panel.max_power_w = c.GetDouble("power.panel.max_power_w");
   m.panel.incidence_exponent = c.GetDouble("power.panel.incidence_exponent");

@@ -50,12 +50,17 @@ struct MultibodyRover::Impl {
 MultibodyRover::MultibodyRover(const VehicleDescription& v, const MultibodyRoverOptions& o,
                                std::array<std::unique_ptr<WheelContact>, 6> contacts)
     : impl_(std::make_unique<Impl>()), vehicle_(v) {
-  SELENE_THROW_UNLESS(o.step_s > 0 && o.step_s <= 0.01, "multibody step {} s must lie in (0, 0.01]", o.step_s);
+  SELENE_THROW_UNLESS(o.step_s >= 0 && o.step_s <= 0.01, "multibody step {} s must lie in (0, 0.01] (0: the "
+                      "contacts' validated step)", o.step_s);
   SELENE_THROW_UNLESS(std::abs(o.start_pitch) < 1.2, "start pitch {} rad must lie within +-1.2", o.start_pitch);
   SELENE_THROW_UNLESS(o.gravity > 0 && o.gravity < 30, "gravity {} m/s^2 must lie in (0, 30)", o.gravity);
   for (const auto& c : contacts) SELENE_THROW_UNLESS(c != nullptr, "every wheel needs a WheelContact");
   Impl& m = *impl_;
   m.opt = o;
+  if (m.opt.step_s == 0) {
+    m.opt.step_s = contacts[0]->ValidatedStep();
+    for (const auto& c : contacts) m.opt.step_s = std::min(m.opt.step_s, c->ValidatedStep());
+  }
   m.contacts = std::move(contacts);
   const double r = v.wheel_radius_m, h = v.cg_height_m;
   const double xs[3] = {0.5 * v.wheelbase_m, 0.0, -0.5 * v.wheelbase_m};
@@ -108,6 +113,8 @@ MultibodyRover::MultibodyRover(const VehicleDescription& v, const MultibodyRover
 MultibodyRover::~MultibodyRover() {
   impl_->world.removeMultiBody(impl_->body.get());
 }
+
+double MultibodyRover::step_s() const { return impl_->opt.step_s; }
 
 std::array<double, 6> MultibodyRover::wheel_x() const { return impl_->wx; }
 std::array<double, 6> MultibodyRover::wheel_y() const { return impl_->wy; }

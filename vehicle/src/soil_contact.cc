@@ -93,48 +93,55 @@ SoilWheelForces SoilStresses(const terrain::SoilClass& soil, const SoilModelPara
   const double qy = st.tan_slip_angle * (i >= 0 ? 1.0 : q);  // v_y / (r w)
   const double inv_kx = 1 / soil.shear_modulus, inv_ky = inv_kx / p.lateral_shear_modulus_ratio;
   const double sigma_scale = k * lambda;
-  const auto sigma_front = [&](double theta) {
-    const double d = std::cos(theta) - cos_tf;
-    if (d <= 0) return 0.0;
-    return sigma_scale * (linear ? d : std::pow(d, soil.n));
-  };
   double sx = 0, sz = 0, tx_sin = 0, tx_cos = 0, ty = 0, tx = 0;
   const GaussTable& g = Gauss();
   const int n = p.quadrature_points;
-  const auto segment = [&](double lo, double hi, bool rear) {
-    if (hi <= lo) return;
-    const double half = 0.5 * (hi - lo), mid = 0.5 * (hi + lo);
-    for (int kq = 0; kq < n; ++kq) {
-      const double theta = mid + half * g.x[n][kq], w = half * g.w[n][kq];
-      // Wong-Reece: the rear part mirrors the front onto [theta_r, theta_m]
-      const double sigma =
-          rear ? sigma_front(tf - (theta - tr) / (tm - tr) * (tf - tm)) : sigma_front(theta);
-      const double c = std::cos(theta), s = std::sin(theta);
-      // rolling: soil that entered at theta_f and slipped since; standing:
-      // the whole patch displaced alike (symmetric, so the same seen from
-      // either side)
-      const double jx = (1 - rho) * ((rs - q * r) * (tf - theta) + q * r * ((tf - theta) - (sin_tf - s))) +
-                        rho * (rs - q * r) * tf;
-      const double jy = r * qy * (tf - theta);
+  // The Wong-Reece map takes the rear segment's Gauss nodes onto the front
+  // segment's in reverse order (the nodes are symmetric), so the rear
+  // stresses are the front ones read backwards.
+  double sigma_at[kMaxPoints];
+  const auto node = [&](double theta, double w, double sigma, double c, double s) {
+    // rolling: soil that entered at theta_f and slipped since; standing:
+    // the whole patch displaced alike (symmetric, so the same seen from
+    // either side)
+    const double jx = (1 - rho) * ((rs - q * r) * (tf - theta) + q * r * ((tf - theta) - (sin_tf - s))) +
+                      rho * (rs - q * r) * tf;
+    const double jy = r * qy * (tf - theta);
+    double tau_x = 0, tau_y = 0;
+    if (jy == 0) {
+      if (jx != 0) tau_x = std::copysign((cohesion + sigma * tan_phi) * -std::expm1(-std::abs(jx) * inv_kx), jx);
+    } else {
       const double ex = jx * inv_kx, ey = jy * inv_ky;
-      const double e = std::hypot(ex, ey);
-      double tau_x = 0, tau_y = 0;
-      if (e > 0) {
-        const double tau = (cohesion + sigma * tan_phi) * -std::expm1(-e);
-        const double jn = std::hypot(jx, jy);
-        tau_x = tau * jx / jn;
-        tau_y = tau * jy / jn;
-      }
-      sx += w * sigma * s;
-      sz += w * sigma * c;
-      tx_cos += w * tau_x * c;
-      tx_sin += w * tau_x * s;
-      tx += w * tau_x;
-      ty += w * tau_y;
+      const double jn = std::sqrt(jx * jx + jy * jy);
+      const double tau = (cohesion + sigma * tan_phi) * -std::expm1(-std::sqrt(ex * ex + ey * ey));
+      tau_x = tau * jx / jn;
+      tau_y = tau * jy / jn;
     }
+    sx += w * sigma * s;
+    sz += w * sigma * c;
+    tx_cos += w * tau_x * c;
+    tx_sin += w * tau_x * s;
+    tx += w * tau_x;
+    ty += w * tau_y;
   };
-  segment(tr, tm, true);
-  segment(tm, tf, false);
+  {
+    const double half = 0.5 * (tf - tm), mid = 0.5 * (tf + tm);
+    for (int kq = 0; kq < n; ++kq) {
+      const double theta = mid + half * g.x[n][kq];
+      const double c = std::cos(theta), s = std::sin(theta);
+      const double d = c - cos_tf;
+      const double sigma = d <= 0 ? 0.0 : sigma_scale * (linear ? d : std::pow(d, soil.n));
+      sigma_at[kq] = sigma;
+      node(theta, half * g.w[n][kq], sigma, c, s);
+    }
+  }
+  if (tm > tr) {
+    const double half = 0.5 * (tm - tr), mid = 0.5 * (tm + tr);
+    for (int kq = 0; kq < n; ++kq) {
+      const double theta = mid + half * g.x[n][kq];
+      node(theta, half * g.w[n][kq], sigma_at[n - 1 - kq], std::cos(theta), std::sin(theta));
+    }
+  }
   f.drawbar_pull = b * (rs * tx_cos - r * sx);
   f.vertical = b * (r * sz + rs * tx_sin);
   f.lateral = -b * rs * ty;
@@ -162,6 +169,8 @@ double SoilSinkageForLoad(const terrain::SoilClass& soil, const SoilModelParams&
   }
   return 0.5 * (lo + hi);
 }
+
+std::filesystem::path ReferenceSoilSets() { return SELENE_REFERENCE_SOILS; }
 
 SoilFn MapSoil(const terrain::SoilMap* map) {
   return [map](double x, double y) { return &map->At(x, y); };

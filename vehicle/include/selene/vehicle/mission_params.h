@@ -4,7 +4,8 @@
 //   terrain.cache, terrain.budget_mb
 //   traverse.waypoints_file, traverse.speed_m_s, traverse.capture_radius_m,
 //   traverse.start_x_m, traverse.start_y_m
-//   rover.model, rover.vehicle_file, rover.gravity_m_s2
+//   rover.model, rover.vehicle_file, rover.gravity_m_s2, rover.contact
+//   soil.classes_file, soil.class, soil.map_file, soil.perturb
 //   power.enabled, power.panel.*, power.battery.*, power.consumer.*,
 //   power.vehicle_file
 //   comms.enabled, comms.base_x_m, comms.base_y_m, comms.base_antenna_height_m,
@@ -14,8 +15,10 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "selene/runtime/config.h"
+#include "selene/terrain/soil_map.h"
 #include "selene/vehicle/power.h"
 #include "selene/vehicle/traverse.h"
 
@@ -31,6 +34,13 @@ struct MissionParams {
   bool multibody = false;
   std::filesystem::path rover_vehicle_file;
   double rover_gravity_m_s2 = 1.625;
+  // rover.contact: the wheel-soil model on soil.* (else the rigid contact)
+  bool soil_contact = true;
+  std::vector<terrain::SoilClass> soil_classes;  // loaded from soil.classes_file
+  std::string soil_class;                        // everywhere, unless a map is given
+  std::filesystem::path soil_map_file;           // raster of class ids; empty: none
+  bool soil_perturb = false;                     // draw each class from its spreads
+  uint64_t soil_seed = 1;                        // the run's seed
   bool power = false;
   SolarPanelParams panel;
   BatteryParams battery;

@@ -32,7 +32,7 @@ namespace selene::vehicle {
 
 struct MultibodyRoverOptions {
   double gravity = 1.625;  // m/s^2, down
-  double step_s = 5e-4;  // the step the step-halving test validates
+  double step_s = 0;  // 0: the contacts' validated step (the smallest of the six)
   Eigen::Vector3d start{0, 0, 0};  // ground point under the chassis
   double start_yaw = 0;            // rad from +x
   double start_pitch = 0;          // rad, nose up: start aligned with a grade
@@ -83,6 +83,7 @@ class MultibodyRover {
   void Step(const RoverCommand& command);
   const RoverState& state() const { return state_; }
   const VehicleDescription& vehicle() const { return vehicle_; }
+  double step_s() const;  // the physics step in use
   // Wheel contact points in the body frame (x, y), for the controller.
   std::array<double, 6> wheel_x() const;
   std::array<double, 6> wheel_y() const;

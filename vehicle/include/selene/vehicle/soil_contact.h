@@ -50,6 +50,7 @@
 
 #include <array>
 #include <cmath>
+#include <filesystem>
 #include <functional>
 #include <memory>
 
@@ -107,6 +108,11 @@ SoilWheelForces SoilStresses(const terrain::SoilClass& soil, const SoilModelPara
 double SoilSinkageForLoad(const terrain::SoilClass& soil, const SoilModelParams& params, double radius, double width,
                           double load_N, double slip, double standing);
 
+// The reference soil sets shipped with the sources
+// (terrain_cache/soils/reference_sets.json): lunar_classic, grc1, grc3,
+// earth_dry_sand.
+std::filesystem::path ReferenceSoilSets();
+
 // The soil under a point; never null. The function must be cheap: it is
 // called once per wheel and step.
 using SoilFn = std::function<const terrain::SoilClass*(double x, double y)>;
@@ -117,6 +123,8 @@ class SoilWheelContact final : public WheelContact {
  public:
   SoilWheelContact(GroundFn ground, SoilFn soil, const SoilModelParams& params);
   void Compute(const WheelContactInput& in, WheelContactOutput* out) override;
+  // soil is far softer than the rigid penalty spring (soil_contact_test)
+  double ValidatedStep() const override { return 4e-3; }
 
   // Internal states, for telemetry and tests.
   double plastic_sinkage() const { return z_plastic_; }

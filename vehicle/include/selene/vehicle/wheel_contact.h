@@ -46,6 +46,10 @@ class WheelContact {
  public:
   virtual ~WheelContact() = default;
   virtual void Compute(const WheelContactInput& in, WheelContactOutput* out) = 0;
+  // The largest physics step (s) at which the rover with this contact
+  // passes its step-halving check (end position and energy of a 100 m
+  // drive over rough terrain within 1 %).
+  virtual double ValidatedStep() const = 0;
 };
 
 // The ground as the contact sees it: height and upward unit normal at
@@ -63,6 +67,8 @@ class RigidWheelContact final : public WheelContact {
  public:
   RigidWheelContact(GroundFn ground, const RigidContactParams& params) : ground_(std::move(ground)), p_(params) {}
   void Compute(const WheelContactInput& in, WheelContactOutput* out) override;
+  // the stiff penalty spring needs a short step (multibody_rover_test)
+  double ValidatedStep() const override { return 5e-4; }
 
  private:
   GroundFn ground_;
