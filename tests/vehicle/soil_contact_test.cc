@@ -294,6 +294,49 @@ TEST(SoilModel, DynamicContactSettlesOnTheSteadyStateIntegrals) {
   }
 }
 
+// Grousers shear the soil at r + h: more pull and more torque at the same
+// slip and sinkage.
+TEST(SoilModel, GrousersAddPull) {
+  const SoilClass s = terrain::FindSoilClass(Sets(), "lunar_classic");
+  SoilModelParams grousers;
+  grousers.grouser_height_m = 0.02;
+  SoilWheelState st;
+  st.sinkage_m = 0.03;
+  st.slip = 0.2;
+  const SoilWheelForces plain = SoilStresses(s, {}, 0.45, 0.3, st), with = SoilStresses(s, grousers, 0.45, 0.3, st);
+  EXPECT_GT(with.drawbar_pull, plain.drawbar_pull * 1.05);
+  EXPECT_GT(with.torque, plain.torque * 1.05);
+}
+
+// The soil follows the map: a wheel rolling from lunar soil onto GRC-1
+// settles to each soil's own sinkage (the reference's, at slip 0.1).
+TEST(SoilModel, SoilChangesAlongTheMap) {
+  const auto sets = Sets();
+  terrain::GridGeometry g;
+  g.width = 2;
+  g.height = 1;
+  g.spacing_x = g.spacing_y = 10;
+  g.origin_x = 5;  // cells centred at x = 5 and 15: the border at x = 10
+  const terrain::SoilMap map(g, {sets[0], sets[1]}, {0, 1});
+  Rig rig;
+  rig.load = 3000 * kMoonG / 6;
+  rig.z = rig.r;
+  SoilWheelContact c(Flat(), MapSoil(&map), {});
+  double sink_lunar = 0;
+  for (int k = 0; k < 40000 && rig.x < 18; ++k) {
+    StepRig(c, rig, 1.0, 1.0 / (rig.r * 0.9), 5e-4);
+    if (rig.x < 9.9) sink_lunar = rig.r - rig.z;
+  }
+  const double sink_grc1 = rig.r - rig.z;
+  const double expect_lunar = ReferenceSinkage(sets[0], rig.r, rig.b, rig.load, 0.1);
+  const double expect_grc1 = ReferenceSinkage(sets[1], rig.r, rig.b, rig.load, 0.1);
+  std::printf("sinkage on lunar %.2f mm (reference %.2f), on GRC-1 %.2f mm (reference %.2f)\n", 1e3 * sink_lunar,
+              1e3 * expect_lunar, 1e3 * sink_grc1, 1e3 * expect_grc1);
+  EXPECT_NEAR(sink_lunar, expect_lunar, 0.03 * expect_lunar);
+  EXPECT_NEAR(sink_grc1, expect_grc1, 0.03 * expect_grc1);
+  EXPECT_NEAR(rig.out.normal_force / rig.load, 1.0, 0.02);
+}
+
 // Touch-down from 5 cm and lift-off: the force grows and falls with the
 // sinkage, never in a jump. Dropped from h, the wheel's peak sinkage z1 and
 // force follow from energy with Bekker's standing-wheel law W = C z^(n+1/2):
