@@ -449,6 +449,7 @@ TEST(CliMission, MultibodyRoverDrivesTheWaypoints) {
   EXPECT_EQ(j["rover_contact"], "soil");  // the default: lunar_classic everywhere
   EXPECT_GT(j["wheel_sinkage_max_m"].get<double>(), 0.005);
   EXPECT_GT(j["wheel_slip_mean"].get<double>(), 0.0);
+  EXPECT_EQ(j["body_contact_s"].get<double>(), 0.0);  // flat ground never touches the body
   EXPECT_EQ(j["waypoints_reached"], 2);
   EXPECT_TRUE(j["traverse_complete"].get<bool>());
   // 30 m, a turn, then 20 m; each leg ends within the 3 m capture radius

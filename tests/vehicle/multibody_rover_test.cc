@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include "selene/runtime/check.h"
 #include "selene/vehicle/velocity_controller.h"
 
 namespace selene::vehicle {
@@ -261,7 +262,9 @@ TEST(MultibodyRover, HalvingTheStepChangesA100mDriveByLessThan1Percent) {
   sp.fbm_rms_m = 0.3;
   sp.crater_density_c = 0.01;
   sp.crater_max_diameter_m = 10;
-  sp.rocks = false;  // rocks are not collision shapes yet
+  // no rocks: their contacts are events that make trajectories diverge
+  // (a wheel meets a rock or just misses it); the rock tests check them
+  sp.rocks = false;
   const terrain::SyntheticTerrain t = terrain::GenerateSynthetic(sp);
   const fs::path dir = fs::path(::testing::TempDir()) / "selene_multibody_rough";
   terrain::WriteCache(t.grid, terrain::CacheIndex{}, dir, 64);
@@ -274,6 +277,7 @@ TEST(MultibodyRover, HalvingTheStepChangesA100mDriveByLessThan1Percent) {
       MultibodyRoverOptions o;
       o.step_s = step;
       o.start = {20, 75, *q.Height(20, 75)};
+      o.collision.ground = ground;  // the body against the heightfield window
       MultibodyRover rover(v, o, ContactsFor(kind, ground));
       const VelocityControllerParams cp = ControllerParamsFor(rover);
       VelocityControllerState cs;
@@ -307,6 +311,101 @@ TEST(MultibodyRover, HalvingTheStepChangesA100mDriveByLessThan1Percent) {
     EXPECT_NEAR(t1, t2, 0.01 * t1) << kind;
     EXPECT_NEAR(e1 / e2, 1.0, 0.01) << kind;
   }
+}
+
+}  // namespace
+}  // namespace selene::vehicle
+
+namespace selene::vehicle {
+namespace {
+
+struct Pass {
+  double max_x = 0, max_contact_force = 0, max_susp_front_left = 0;
+  int max_rock_contacts = 0, max_active_rocks = 0;
+  int64_t window_moves = 0;
+};
+
+// Drives straight at 1 m/s for the given time on ground `wheels` (what the
+// wheel contacts stand on) with body collisions against `body` (null:
+// none) and the given rocks.
+Pass DriveThrough(const GroundFn& wheels, const GroundFn& body, std::vector<terrain::Rock> rocks, double seconds) {
+  const VehicleDescription v = LoadVehicle(kLer);
+  MultibodyRoverOptions o;
+  o.collision.ground = body;
+  o.collision.rocks = std::move(rocks);
+  o.collision.window_m = 16;
+  MultibodyRover rover(v, o, ContactsFor("soil", wheels));
+  const VelocityControllerParams cp = ControllerParamsFor(rover);
+  VelocityControllerState cs;
+  Pass p;
+  for (int k = 0; k < static_cast<int>(seconds / rover.step_s()); ++k) {
+    VelocityControllerOutput out;
+    StepVelocityController(cp, {1.0, 0.0}, rover.step_s(), &cs, &out);
+    rover.Step({out.steer, out.wheel_speed, -1});
+    p.max_x = std::max(p.max_x, rover.state().position.x());
+    p.max_contact_force = std::max(p.max_contact_force, rover.state().body_contact_force);
+    p.max_rock_contacts = std::max(p.max_rock_contacts, rover.state().rock_contacts);
+    p.max_active_rocks = std::max(p.max_active_rocks, rover.state().active_rocks);
+    p.max_susp_front_left = std::max(p.max_susp_front_left, rover.state().suspension[0]);
+  }
+  p.window_moves = rover.state().collision_window_moves;
+  return p;
+}
+
+// A ridge 0.8 m high between the wheel tracks: the wheels pass beside it,
+// the body (0.5 m of clearance) does not -- it stops against it, through
+// the heightfield window; without body collisions it would drive through.
+TEST(MultibodyRover, BodyMeetsTheTerrainThroughTheHeightfieldWindow) {
+  const GroundFn flat = TerrainGround(nullptr);
+  const GroundFn ridge = [](double x, double y, double* z, Eigen::Vector3d* n) {
+    *z = (std::abs(y) < 0.8 && x > 8 && x < 10) ? 0.8 : 0.0;
+    *n = Eigen::Vector3d::UnitZ();
+    return true;
+  };
+  const VehicleDescription v = LoadVehicle(kLer);
+  const Pass blocked = DriveThrough(flat, ridge, {}, 20);
+  const Pass ghost = DriveThrough(flat, nullptr, {}, 20);
+  std::printf("ridge: with body collisions the centre stops at x %.2f m (contact force up to %.0f N); without, "
+              "it reaches %.2f m\n",
+              blocked.max_x, blocked.max_contact_force, ghost.max_x);
+  EXPECT_LT(blocked.max_x, 8.0 - 0.5 * v.body_length_m + 0.6);
+  EXPECT_GT(blocked.max_contact_force, 100.0);
+  EXPECT_GT(ghost.max_x, 15.0);
+  // the window follows the rover: 16 m wide, re-centred every 4 m
+  const Pass long_drive = DriveThrough(flat, flat, {}, 30);
+  EXPECT_GE(long_drive.window_moves, 6);
+  EXPECT_LT(long_drive.max_contact_force, 1.0);  // flat ground never touches the body
+}
+
+// A rock smaller than the grid resolves (0.3 m across, 0.2 m high) in the
+// left wheels' track: each wheel climbs it in turn, and the suspension
+// shows it. A rock 100 m away never enters the world.
+TEST(MultibodyRover, WheelsClimbRocksTheGridDoesNotResolve) {
+  const GroundFn flat = TerrainGround(nullptr);
+  const VehicleDescription v = LoadVehicle(kLer);
+  const std::vector<terrain::Rock> rocks = {{6.0, 0.5 * v.track_m, 0.3, 0.2}, {100.0, 0.0, 1.0, 0.5}};
+  const Pass with = DriveThrough(flat, flat, rocks, 16);
+  const Pass without = DriveThrough(flat, flat, {}, 16);
+  std::printf("rock: front-left suspension up to %.3f m with it (%d contacts), %.3f m without; %.2f / %.2f m "
+              "driven\n",
+              with.max_susp_front_left, with.max_rock_contacts, without.max_susp_front_left, with.max_x,
+              without.max_x);
+  EXPECT_GT(with.max_rock_contacts, 0);
+  EXPECT_GT(with.max_susp_front_left, without.max_susp_front_left + 0.06);
+  EXPECT_GT(with.max_x, 6.0 + v.wheelbase_m);  // the rear wheel over it too
+  EXPECT_LT(with.max_x, without.max_x);        // climbing costs time
+  EXPECT_EQ(with.max_active_rocks, 1);
+}
+
+TEST(MultibodyRover, BadCollisionOptionsAreRejected) {
+  const VehicleDescription v = LoadVehicle(kLer);
+  MultibodyRoverOptions o;
+  o.collision.ground = TerrainGround(nullptr);
+  o.collision.spacing_m = 0.001;
+  EXPECT_THROW(MultibodyRover(v, o, RigidContacts(TerrainGround(nullptr))), Error);
+  o.collision.spacing_m = 0.5;
+  o.collision.rocks = {{1, 1, 0, 0.2}};
+  EXPECT_THROW(MultibodyRover(v, o, RigidContacts(TerrainGround(nullptr))), Error);
 }
 
 }  // namespace

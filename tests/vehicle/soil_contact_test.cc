@@ -232,7 +232,7 @@ TEST(SoilModel, StaticSinkageMatchesBekkersClosedForm) {
     // almost where it was
     rig.load *= 0.2;
     rig.ramp_s = 0;
-    for (int k = 0; k < 4000; ++k) StepRig(c, rig, 0, 0, 5e-4);
+    for (int step = 0; step < 4000; ++step) StepRig(c, rig, 0, 0, 5e-4);
     EXPECT_GT(rig.r - rig.z, 0.85 * sinkage) << s.name;
     EXPECT_NEAR(c.plastic_sinkage(), sinkage, 0.01 * sinkage) << s.name;
   }
@@ -261,8 +261,12 @@ TEST(SoilModel, DrawbarPullAndTorqueMatchTheWongReeceIntegrals) {
       // slip; the pull grows until slip sinkage's compaction overtakes the
       // saturating shear (soft, high-n soils at high slip)
       EXPECT_GT(f.torque, last_t) << s.name << " i " << i;
-      if (ref.drawbar > last_ref_dp + 0.002 * load) EXPECT_GT(f.drawbar_pull, last_dp) << s.name << " i " << i;
-      if (ref.drawbar < last_ref_dp - 0.002 * load) EXPECT_LT(f.drawbar_pull, last_dp) << s.name << " i " << i;
+      if (ref.drawbar > last_ref_dp + 0.002 * load) {
+        EXPECT_GT(f.drawbar_pull, last_dp) << s.name << " i " << i;
+      }
+      if (ref.drawbar < last_ref_dp - 0.002 * load) {
+        EXPECT_LT(f.drawbar_pull, last_dp) << s.name << " i " << i;
+      }
       last_dp = f.drawbar_pull;
       last_t = f.torque;
       last_ref_dp = ref.drawbar;

@@ -74,7 +74,11 @@ TEST(VehicleFiles, BadFilesGiveClearErrors) {
   EXPECT_EQ(ErrorOf(std::regex_replace(ler, std::regex("suspension: double_wishbone"), "suspension: macpherson")),
             "v.yaml:9: key 'templates.suspension': unknown suspension template 'macpherson'; known: double_wishbone");
   EXPECT_EQ(ErrorOf(std::regex_replace(ler, std::regex("  wheel_radius_m:"), "  wheel_radius:")),
-            "v.yaml:23:3: unknown key 'geometry.wheel_radius'; did you mean 'geometry.wheel_radius_m'?");
+            "v.yaml:27:3: unknown key 'geometry.wheel_radius'; did you mean 'geometry.wheel_radius_m'?");
+  EXPECT_EQ(ErrorOf(std::regex_replace(ler, std::regex("  width_m: 2.2 "), "  width_m: 2.8 ")),
+            "v.yaml:19: key 'chassis.width_m': a collision box 2.8 m wide does not fit between wheels 0.3 m wide on a 2.8 m track");
+  EXPECT_EQ(ErrorOf(std::regex_replace(ler, std::regex("  belly_clearance_m: 0.5 "), "  belly_clearance_m: 1.4 ")),
+            "v.yaml:21: key 'chassis.belly_clearance_m': the centre of mass (1.3 m up) must lie inside the collision box (1.4 .. 3.9 m up)");
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include "selene/terrain/terrain_query.h"
 #include "selene/terrain/tile_cache.h"
 #include "selene/vehicle/multibody_rover.h"
+#include "selene/vehicle/navigator.h"
 #include "selene/vehicle/soil_contact.h"
 #include "selene/vehicle/velocity_controller.h"
 
@@ -76,7 +77,8 @@ nlohmann::json BenchRover(const std::string& vehicle_file, double step_s, double
   SELENE_THROW_UNLESS(repeats >= 1 && repeats <= 99, "--repeats {}: expected 1..99", repeats);
   SELENE_THROW_UNLESS(contact == "rigid" || contact == "soil" || contact == "both",
                       "--contact '{}': expected rigid, soil or both", contact);
-  // rough ground: fBm and small craters (no rocks)
+  // rough ground: fBm, small craters and Surveyor 3 rocks; the rocks the
+  // 0.5 m grid cannot show are collision shapes
   terrain::SyntheticParams sp;
   sp.size = static_cast<int>(std::min(8192.0, (distance_m + 60) / 0.5));
   sp.spacing_m = 0.5;
@@ -84,8 +86,16 @@ nlohmann::json BenchRover(const std::string& vehicle_file, double step_s, double
   sp.fbm_rms_m = 0.3;
   sp.crater_density_c = 0.01;
   sp.crater_max_diameter_m = 10;
-  sp.rocks = false;
+  // a rock field the rover can cross on a straight line, without a path
+  // planner: a fifth of the Surveyor 3 density, and flat rocks (the small
+  // ones at most 0.25 m high, well under the 0.5 m belly clearance)
+  sp.rock_max_height_m = 0.6;
+  sp.rock_density_scale = 0.2;
+  sp.rock_diameter_to_height = 4;
   const terrain::SyntheticTerrain t = terrain::GenerateSynthetic(sp);
+  std::vector<terrain::Rock> small_rocks;
+  for (const terrain::Rock& r : t.rocks)
+    if (r.diameter < 2 * sp.spacing_m) small_rocks.push_back(r);
   const auto dir = std::filesystem::temp_directory_path() / "selene_bench_rover";
   terrain::WriteCache(t.grid, terrain::CacheIndex{}, dir, 64);
   terrain::TileCache cache(dir, 256LL << 20);
@@ -93,7 +103,10 @@ nlohmann::json BenchRover(const std::string& vehicle_file, double step_s, double
   const vehicle::VehicleDescription v = vehicle::LoadVehicle(vehicle_file);
   const terrain::SoilClass soil = terrain::FindSoilClass(terrain::LoadSoilClasses(vehicle::ReferenceSoilSets()), "lunar_classic");
   const double y0 = 0.5 * t.grid.geometry().size_y();
-  nlohmann::json result = {{"vehicle", v.name}, {"distance_m", distance_m}, {"repeats", repeats}};
+  nlohmann::json result = {{"vehicle", v.name},
+                            {"distance_m", distance_m},
+                            {"repeats", repeats},
+                            {"collision_rocks", small_rocks.size()}};
   // the two contacts alternate run by run, so that both see the same machine
   std::vector<std::string> kinds;
   if (contact != "soil") kinds.push_back("rigid");
@@ -106,16 +119,27 @@ nlohmann::json BenchRover(const std::string& vehicle_file, double step_s, double
       if (step_s > 0) o.step_s = step_s;
       o.start = {20, y0, *q.Height(20, y0)};
       const vehicle::GroundFn ground = vehicle::TerrainGround(&q);
+      o.collision.ground = ground;
+      o.collision.rocks = small_rocks;
       vehicle::MultibodyRover rover(v, o,
                                     kinds[c] == "rigid"
                                         ? vehicle::RigidContacts(ground)
                                         : vehicle::SoilContacts(ground, [&soil](double, double) { return &soil; }));
       const vehicle::VelocityControllerParams cp = vehicle::ControllerParamsFor(rover);
       vehicle::VelocityControllerState cs;
+      // the navigator holds the line to a point straight ahead, beyond the
+      // end so that it never slows down for it
+      vehicle::NavigatorParams np;
+      np.points = {{20 + distance_m + 20, y0, 0}};
+      np.max_speed = 1.0;
+      vehicle::NavigatorState ns;
       const auto t0 = Clock::now();
       for (int k = 0; rover.state().position.x() < 20 + distance_m && k * rover.step_s() < 10 * distance_m; ++k) {
+        const vehicle::RoverState& st = rover.state();
+        vehicle::NavigatorOutput nav;
+        vehicle::StepNavigator(np, {st.position.x(), st.position.y(), st.yaw}, rover.step_s(), &ns, &nav);
         vehicle::VelocityControllerOutput out;
-        vehicle::StepVelocityController(cp, {1.0, 0.0}, rover.step_s(), &cs, &out);
+        vehicle::StepVelocityController(cp, {nav.v, nav.w}, rover.step_s(), &cs, &out);
         rover.Step({out.steer, out.wheel_speed, -1});
       }
       const double wall = Seconds(t0);

@@ -1,6 +1,8 @@
 // `selene bench rover`: batch real-time factor of one multibody rover
-// driving straight over rough synthetic terrain, one thread, with the rigid
-// contact and the wheel-soil model (lunar_classic) side by side.
+// driving straight over rough synthetic terrain with rocks, one thread, the
+// complete model (body collisions with the terrain window and the small
+// rocks), with the rigid contact and the wheel-soil model (lunar_classic)
+// side by side.
 //
 // `selene bench soil`: the soil model's own figures -- cost per wheel-step
 // beside the rigid contact's, rolling resistance of the LER on flat soil at

@@ -48,6 +48,7 @@ Mission::Mission(const vehicle::MissionParams& params, const SimClock& clock, in
     o.step_s = clock.dt_s() / substeps_;
     o.gravity = p_.rover_gravity_m_s2;
     o.start = {traverse_.x, traverse_.y, traverse_.z};
+    o.collision.ground = ground;  // the body against the terrain, in a window streamed around it
     rover_ = std::make_unique<vehicle::MultibodyRover>(v, o, std::move(contacts));
     nav_params_.points = p_.traverse_params.waypoints;
     nav_params_.capture_radius = p_.traverse_params.capture_radius_m;
@@ -99,6 +100,7 @@ void Mission::StepMultibody(vehicle::TraverseOutput* motion) {
     vehicle::StepVelocityController(ctl_params_, {nav.v, nav.w}, h, &ctl_, &out);
     rover_->Step({out.steer, out.wheel_speed, -1});
   }
+  if (rover_->state().body_contact_force > 0) body_contact_s_ += clock_.dt_s();
   for (int w = 0; w < 6; ++w) {
     max_sinkage_m_ = std::max(max_sinkage_m_, rover_->state().sinkage[w]);
     slip_sum_ += std::abs(rover_->state().slip[w]);
@@ -195,6 +197,7 @@ void Mission::AddReportFields(nlohmann::json* r) const {
       (*r)["rover_contact"] = p_.soil_contact ? "soil" : "rigid";
       (*r)["wheel_sinkage_max_m"] = max_sinkage_m_;
       (*r)["wheel_slip_mean"] = slip_samples_ ? slip_sum_ / (6.0 * static_cast<double>(slip_samples_)) : 0.0;
+      (*r)["body_contact_s"] = body_contact_s_;
     }
   }
   if (p_.power) {

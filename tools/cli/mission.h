@@ -55,7 +55,7 @@ class Mission {
   // the multibody rover (rover.model multibody), stepped in substeps
   std::unique_ptr<terrain::SoilMap> soil_;  // outlives the rover's contacts
   std::unique_ptr<vehicle::MultibodyRover> rover_;
-  double max_sinkage_m_ = 0, slip_sum_ = 0;
+  double max_sinkage_m_ = 0, slip_sum_ = 0, body_contact_s_ = 0;
   int64_t slip_samples_ = 0;
   vehicle::NavigatorParams nav_params_;
   vehicle::NavigatorState nav_;

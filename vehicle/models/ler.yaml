@@ -15,6 +15,10 @@ chassis:
   inertia_yy_kg_m2: 4300   # [assumed] pitch
   inertia_zz_kg_m2: 5200   # [assumed] yaw
   cg_height_m: 1.3         # [assumed]
+  length_m: 4.5            # [assumed] collision box of chassis and cabin
+  width_m: 2.2             # [assumed] between the wheels (track 2.8 m less a wheel width and margin)
+  height_m: 2.5            # [assumed]
+  belly_clearance_m: 0.5   # [assumed] at nominal ride height
 cabin:
   mass_kg: 1400            # [assumed] so that the vehicle totals 3000 kg [sourced: NASA LER fact sheet, about 6600 lb]
 geometry:

@@ -15,6 +15,10 @@ chassis:
   inertia_yy_kg_m2: 2300   # [assumed] pitch
   inertia_zz_kg_m2: 3200   # [assumed] yaw
   cg_height_m: 0.9         # [assumed]
+  length_m: 4.5            # [assumed] collision box of the open chassis
+  width_m: 2.2             # [assumed] between the wheels
+  height_m: 1.0            # [assumed]
+  belly_clearance_m: 0.5   # [assumed] at nominal ride height
 cabin:
   mass_kg: 0               # [sourced] no cabin: seed 000 section III, the UPR is the LER chassis alone
 geometry:

@@ -1,12 +1,16 @@
 #include "selene/vehicle/multibody_rover.h"
 
+#include <BulletCollision/CollisionShapes/btHeightfieldTerrainShape.h>
 #include <BulletDynamics/Featherstone/btMultiBody.h>
 #include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
+#include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
 #include <btBulletDynamicsCommon.h>
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
+#include <unordered_map>
 
 #include <Eigen/Geometry>
 
@@ -24,6 +28,35 @@ constexpr double kSpeedKp = 2.0, kSpeedKi = 20.0;
 
 Eigen::Vector3d E(const btVector3& v) { return {v.x(), v.y(), v.z()}; }
 btVector3 B(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+// collision groups: the body meets terrain and rocks, the wheels only rocks
+constexpr int kGroupBody = 1, kGroupWheel = 2, kGroupTerrain = 4, kGroupRock = 8;
+
+// A half-ellipsoid dome of footprint diameter d and height h as a convex
+// hull: rings at 0, 30 and 60 degrees of elevation and the top, its base a
+// little below the ground so that it sits on slopes without a gap.
+std::unique_ptr<btConvexHullShape> DomeShape(double d, double h) {
+  auto shape = std::make_unique<btConvexHullShape>();
+  const double sink = 0.1 * h;
+  for (const double elev : {0.0, std::numbers::pi / 6, std::numbers::pi / 3}) {
+    for (int k = 0; k < 12; ++k) {
+      const double az = 2 * std::numbers::pi * k / 12;
+      shape->addPoint(btVector3(0.5 * d * std::cos(elev) * std::cos(az), 0.5 * d * std::cos(elev) * std::sin(az),
+                                h * std::sin(elev)),
+                      false);
+      if (elev == 0.0) shape->addPoint(btVector3(0.5 * d * std::cos(az), 0.5 * d * std::sin(az), -sink), false);
+    }
+  }
+  shape->addPoint(btVector3(0, 0, h), true);
+  return shape;
+}
+
+// Terrain and rocks never move: static and asleep, so that the world does
+// not recompute their bounds every step (with setForceUpdateAllAabbs off).
+void MakeStatic(btCollisionObject* o) {
+  o->setCollisionFlags(o->getCollisionFlags() | btCollisionObject::CF_STATIC_OBJECT);
+  o->setActivationState(ISLAND_SLEEPING);
+}
 
 }  // namespace
 
@@ -45,7 +78,101 @@ struct MultibodyRover::Impl {
   ImuState imu;
   std::array<EncoderState, 6> encoders{};
   std::array<double, 6> wheel_angle{};
+  // body collisions
+  std::unique_ptr<btCompoundShape> body_shape;
+  std::unique_ptr<btBoxShape> body_box;
+  std::unique_ptr<btMultiBodyLinkCollider> body_collider;
+  std::unique_ptr<btCylinderShape> wheel_shape;
+  std::array<std::unique_ptr<btMultiBodyLinkCollider>, 6> wheel_colliders;
+  std::vector<double> window_heights;
+  std::unique_ptr<btHeightfieldTerrainShape> window_shape;
+  std::unique_ptr<btCollisionObject> window_object;
+  double window_x = 0, window_y = 0;
+  double rocks_x = 1e300, rocks_y = 1e300;  // where the rock set was last updated
+  struct ActiveRock {
+    std::unique_ptr<btConvexHullShape> shape;
+    std::unique_ptr<btCollisionObject> object;
+  };
+  std::unordered_map<size_t, ActiveRock> rocks;
+
+  void MoveWindow(double x, double y);
+  void UpdateRocks(double x, double y);
 };
+
+void MultibodyRover::Impl::MoveWindow(double cx, double cy) {
+  const BodyCollision& c = opt.collision;
+  const int n = static_cast<int>(std::lround(c.window_m / c.spacing_m)) + 1;
+  const double half = 0.5 * (n - 1) * c.spacing_m;
+  window_heights.assign(static_cast<size_t>(n) * n, 0.0);
+  std::vector<char> valid(window_heights.size(), 0);
+  double lo = 1e300, hi = -1e300;
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i < n; ++i) {
+      double z = 0;
+      Eigen::Vector3d normal;
+      const size_t k = static_cast<size_t>(j) * n + i;
+      if (c.ground(cx - half + i * c.spacing_m, cy - half + j * c.spacing_m, &z, &normal)) {
+        window_heights[k] = z;
+        valid[k] = 1;
+        lo = std::min(lo, z);
+        hi = std::max(hi, z);
+      }
+    }
+  }
+  if (lo > hi) lo = hi = 0;  // no data at all: a flat sheet far below nothing
+  // posts without data: as low as the lowest, so that they never lift the body
+  for (size_t k = 0; k < valid.size(); ++k)
+    if (!valid[k]) window_heights[k] = lo;
+  if (window_object) world.removeCollisionObject(window_object.get());
+  window_shape = std::make_unique<btHeightfieldTerrainShape>(n, n, window_heights.data(), lo, hi, 2, false);
+  window_shape->setLocalScaling(btVector3(c.spacing_m, c.spacing_m, 1));
+  window_object = std::make_unique<btCollisionObject>();
+  window_object->setCollisionShape(window_shape.get());
+  btTransform t;
+  t.setIdentity();
+  t.setOrigin(btVector3(cx, cy, 0.5 * (lo + hi)));  // Bullet centres the heightfield on its bounds
+  window_object->setWorldTransform(t);
+  window_object->setFriction(c.friction);
+  MakeStatic(window_object.get());
+  world.addCollisionObject(window_object.get(), kGroupTerrain, kGroupBody);
+  window_x = cx;
+  window_y = cy;
+}
+
+void MultibodyRover::Impl::UpdateRocks(double x, double y) {
+  const BodyCollision& c = opt.collision;
+  const double r2 = c.rock_radius_m * c.rock_radius_m;
+  for (auto it = rocks.begin(); it != rocks.end();) {
+    const terrain::Rock& k = c.rocks[it->first];
+    if ((k.x - x) * (k.x - x) + (k.y - y) * (k.y - y) > 1.2 * 1.2 * r2) {
+      world.removeCollisionObject(it->second.object.get());
+      it = rocks.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  for (size_t i = 0; i < c.rocks.size(); ++i) {
+    const terrain::Rock& k = c.rocks[i];
+    if ((k.x - x) * (k.x - x) + (k.y - y) * (k.y - y) > r2 || rocks.count(i)) continue;
+    double z = 0;
+    Eigen::Vector3d normal;
+    if (!c.ground(k.x, k.y, &z, &normal)) continue;
+    ActiveRock a;
+    a.shape = DomeShape(k.diameter, k.height);
+    a.object = std::make_unique<btCollisionObject>();
+    a.object->setCollisionShape(a.shape.get());
+    btTransform t;
+    t.setIdentity();
+    t.setOrigin(btVector3(k.x, k.y, z));
+    a.object->setWorldTransform(t);
+    a.object->setFriction(c.friction);
+    MakeStatic(a.object.get());
+    world.addCollisionObject(a.object.get(), kGroupRock, kGroupBody | kGroupWheel);
+    rocks.emplace(i, std::move(a));
+  }
+  rocks_x = x;
+  rocks_y = y;
+}
 
 MultibodyRover::MultibodyRover(const VehicleDescription& v, const MultibodyRoverOptions& o,
                                std::array<std::unique_ptr<WheelContact>, 6> contacts)
@@ -99,7 +226,47 @@ MultibodyRover::MultibodyRover(const VehicleDescription& v, const MultibodyRover
   m.body->setWorldToBaseRot(world_to_base);
   m.body->setBasePos(B(o.start) + quatRotate(world_to_base.inverse(), btVector3(0, 0, h)));
   m.world.setGravity(btVector3(0, 0, -o.gravity));
+  m.world.setForceUpdateAllAabbs(false);
+  m.world.getSolverInfo().m_numIterations = 5;  // contacts with rocks and terrain only; the joints are exact
   m.world.addMultiBody(m.body.get());
+  if (o.collision.ground) {
+    const BodyCollision& c = o.collision;
+    SELENE_THROW_UNLESS(c.window_m >= 4 * c.spacing_m && c.spacing_m > 0 && c.window_m / c.spacing_m <= 1024,
+                        "collision window {} m at {} m spacing: expected 4 to 1024 posts a side", c.window_m,
+                        c.spacing_m);
+    SELENE_THROW_UNLESS(c.rock_radius_m > 0 && c.friction >= 0, "collision: rock radius and friction must be >= 0");
+    for (const terrain::Rock& k : c.rocks)
+      SELENE_THROW_UNLESS(k.diameter > 0 && k.height > 0, "collision: a rock at ({}, {}) has no size", k.x, k.y);
+    // the body box, its centre above the centre of mass by what the
+    // clearance and the box height put there
+    m.body_box = std::make_unique<btBoxShape>(
+        btVector3(0.5 * v.body_length_m, 0.5 * v.body_width_m, 0.5 * v.body_height_m));
+    m.body_shape = std::make_unique<btCompoundShape>();
+    btTransform offset;
+    offset.setIdentity();
+    offset.setOrigin(btVector3(0, 0, v.belly_clearance_m + 0.5 * v.body_height_m - h));
+    m.body_shape->addChildShape(offset, m.body_box.get());
+    m.body_collider = std::make_unique<btMultiBodyLinkCollider>(m.body.get(), -1);
+    m.body_collider->setCollisionShape(m.body_shape.get());
+    m.body_collider->setFriction(c.friction);
+    m.world.addCollisionObject(m.body_collider.get(), kGroupBody, kGroupTerrain | kGroupRock);
+    m.body->setBaseCollider(m.body_collider.get());
+    m.wheel_shape = std::make_unique<btCylinderShape>(btVector3(r, 0.5 * v.wheel_width_m, r));  // along y
+    for (int k = 0; k < 6; ++k) {
+      auto& w = m.wheel_colliders[k];
+      w = std::make_unique<btMultiBodyLinkCollider>(m.body.get(), k * kPerWheel + 2);
+      w->setCollisionShape(m.wheel_shape.get());
+      w->setFriction(c.friction);
+      m.world.addCollisionObject(w.get(), kGroupWheel, kGroupRock);
+      m.body->getLink(k * kPerWheel + 2).m_collider = w.get();
+    }
+    btAlignedObjectArray<btQuaternion> rot;
+    btAlignedObjectArray<btVector3> pos;
+    m.body->forwardKinematics(rot, pos);
+    m.body->updateCollisionObjectWorldTransforms(rot, pos);
+    m.MoveWindow(o.start.x(), o.start.y());
+    m.UpdateRocks(o.start.x(), o.start.y());
+  }
   // each spring carries a sixth of the chassis at nominal ride height
   m.preload = base_mass * o.gravity / 6.0;
   m.travel = std::max(v.ride_height_max_m - v.ride_height_nominal_m, v.ride_height_nominal_m - v.ride_height_min_m) +
@@ -111,7 +278,13 @@ MultibodyRover::MultibodyRover(const VehicleDescription& v, const MultibodyRover
 }
 
 MultibodyRover::~MultibodyRover() {
-  impl_->world.removeMultiBody(impl_->body.get());
+  Impl& m = *impl_;
+  for (auto& [i, rock] : m.rocks) m.world.removeCollisionObject(rock.object.get());
+  if (m.window_object) m.world.removeCollisionObject(m.window_object.get());
+  for (auto& w : m.wheel_colliders)
+    if (w) m.world.removeCollisionObject(w.get());
+  if (m.body_collider) m.world.removeCollisionObject(m.body_collider.get());
+  m.world.removeMultiBody(m.body.get());
 }
 
 double MultibodyRover::step_s() const { return impl_->opt.step_s; }
@@ -188,7 +361,34 @@ void MultibodyRover::Step(const RoverCommand& cmd) {
     }
   }
   const Eigen::Vector3d velocity_before = E(b.getBaseVel());
+  if (m.body_collider) {
+    const btVector3 p = b.getBasePos();
+    if (std::max(std::abs(p.x() - m.window_x), std::abs(p.y() - m.window_y)) > 0.25 * m.opt.collision.window_m) {
+      m.MoveWindow(p.x(), p.y());
+      ++state_.collision_window_moves;
+    }
+    if (std::hypot(p.x() - m.rocks_x, p.y() - m.rocks_y) > 0.1 * m.opt.collision.rock_radius_m) m.UpdateRocks(p.x(), p.y());
+  }
   m.world.stepSimulation(dt, 0, dt);
+  if (m.body_collider) {
+    // what the collisions did over the step: impulses over the step length
+    state_.body_contact_force = 0;
+    state_.rock_contacts = 0;
+    state_.active_rocks = static_cast<int>(m.rocks.size());
+    btDispatcher* d = m.world.getDispatcher();
+    for (int i = 0; i < d->getNumManifolds(); ++i) {
+      const btPersistentManifold* mf = d->getManifoldByIndexInternal(i);
+      const bool body = mf->getBody0() == m.body_collider.get() || mf->getBody1() == m.body_collider.get();
+      const bool rock = mf->getBody0()->getBroadphaseHandle()->m_collisionFilterGroup == kGroupRock ||
+                        mf->getBody1()->getBroadphaseHandle()->m_collisionFilterGroup == kGroupRock;
+      for (int c = 0; c < mf->getNumContacts(); ++c) {
+        const btManifoldPoint& pt = mf->getContactPoint(c);
+        if (pt.getDistance() > 0.01) continue;
+        if (body) state_.body_contact_force += pt.getAppliedImpulse() / dt;
+        if (rock) ++state_.rock_contacts;
+      }
+    }
+  }
 
   state_.time_s += dt;
   state_.position = E(b.getBasePos());

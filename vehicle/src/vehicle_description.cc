@@ -49,6 +49,11 @@ const Schema& VehicleSchema() {
     s.AddDouble("chassis.inertia_yy_kg_m2", 1000, 0.01, 1e7, "kg m^2", "pitch inertia, chassis with cabin");
     s.AddDouble("chassis.inertia_zz_kg_m2", 1200, 0.01, 1e7, "kg m^2", "yaw inertia, chassis with cabin");
     s.AddDouble("chassis.cg_height_m", 1.0, 0.05, 10, "m", "centre of mass above the ground at nominal ride height");
+    s.AddDouble("chassis.length_m", 4.0, 0.2, 30, "m", "collision box of the body (chassis with cabin), along x");
+    s.AddDouble("chassis.width_m", 2.0, 0.2, 20, "m", "collision box width; fits between the wheels");
+    s.AddDouble("chassis.height_m", 1.5, 0.1, 20, "m", "collision box height");
+    s.AddDouble("chassis.belly_clearance_m", 0.5, 0.01, 5, "m",
+                "ground to the underside of the collision box at nominal ride height");
     s.AddDouble("cabin.mass_kg", 0, 0, 1e5, "kg", "cabin rigidly attached to the chassis (LER); 0 for none");
     s.AddDouble("geometry.wheelbase_m", 3.0, 0.2, 20, "m", "front axle to rear axle");
     s.AddDouble("geometry.track_m", 2.0, 0.2, 10, "m", "left wheel centre to right");
@@ -140,6 +145,14 @@ VehicleDescription LoadVehicle(const std::filesystem::path& file) {
                       "{}: inertias {}, {}, {} kg m^2 violate the triangle inequality of a rigid body", src,
                       v.inertia_xx, v.inertia_yy, v.inertia_zz);
   v.cg_height_m = c.GetDouble("chassis.cg_height_m");
+  v.body_length_m = c.GetDouble("chassis.length_m");
+  v.body_width_m = c.GetDouble("chassis.width_m");
+  v.body_height_m = c.GetDouble("chassis.height_m");
+  v.belly_clearance_m = c.GetDouble("chassis.belly_clearance_m");
+  SELENE_THROW_UNLESS(v.belly_clearance_m < v.cg_height_m && v.cg_height_m < v.belly_clearance_m + v.body_height_m,
+                      "{}: the centre of mass ({} m up) must lie inside the collision box ({} .. {} m up)",
+                      where("chassis.belly_clearance_m"), v.cg_height_m, v.belly_clearance_m,
+                      v.belly_clearance_m + v.body_height_m);
   v.wheelbase_m = c.GetDouble("geometry.wheelbase_m");
   v.track_m = c.GetDouble("geometry.track_m");
   v.wheel_radius_m = c.GetDouble("geometry.wheel_radius_m");
@@ -147,6 +160,9 @@ VehicleDescription LoadVehicle(const std::filesystem::path& file) {
   v.wheel_mass_kg = c.GetDouble("geometry.wheel_mass_kg");
   SELENE_THROW_UNLESS(v.wheel_width_m < v.track_m, "{}: wheels {} m wide do not fit a {} m track",
                       where("geometry.wheel_width_m"), v.wheel_width_m, v.track_m);
+  SELENE_THROW_UNLESS(v.body_width_m <= v.track_m - v.wheel_width_m,
+                      "{}: a collision box {} m wide does not fit between wheels {} m wide on a {} m track",
+                      where("chassis.width_m"), v.body_width_m, v.wheel_width_m, v.track_m);
   v.four_bar = {c.GetDouble("suspension.ground_link_m"), c.GetDouble("suspension.lower_link_m"),
                 c.GetDouble("suspension.upright_m"), c.GetDouble("suspension.upper_link_m")};
   {

@@ -19,9 +19,11 @@
 
 #include <array>
 #include <memory>
+#include <vector>
 
 #include <Eigen/Core>
 
+#include "selene/terrain/synthetic.h"
 #include "selene/vehicle/dc_motor.h"
 #include "selene/vehicle/sensors.h"
 #include "selene/vehicle/vehicle_description.h"
@@ -29,6 +31,23 @@
 #include "selene/vehicle/wheel_contact.h"
 
 namespace selene::vehicle {
+
+// Collisions of the body with the world beyond the wheel contacts: the
+// body's box (VehicleDescription body_*) against a heightfield window of
+// the ground streamed around the rover -- a belly on a ridge or a crater
+// rim -- and the body and the wheels against rocks near the rover, as
+// convex domes. The wheels meet the ground itself through their
+// WheelContacts, so the window collides with the body only; the rocks to
+// give here are those the terrain grid does not resolve (smaller than
+// about two posts), which the wheel contacts cannot see.
+struct BodyCollision {
+  GroundFn ground;                   // null: no body collisions
+  double window_m = 24;              // side of the square heightfield window
+  double spacing_m = 0.5;            // its post spacing
+  std::vector<terrain::Rock> rocks;  // x, y, footprint diameter, height above the ground under it
+  double rock_radius_m = 15;         // rocks within this distance of the rover are in the world
+  double friction = 0.6;
+};
 
 struct MultibodyRoverOptions {
   double gravity = 1.625;  // m/s^2, down
@@ -40,6 +59,7 @@ struct MultibodyRoverOptions {
   double steer_damping = 5e2;      // N m s / rad
   ImuParams imu;                   // at the chassis centre of mass, body axes
   EncoderParams encoder;           // on each wheel's spin joint
+  BodyCollision collision;
 };
 
 struct RoverCommand {
@@ -68,6 +88,12 @@ struct RoverState {
   // where it went: work of the wheel joints on the rover (torque x joint
   // speed over the step, from Bullet's motion) and the motors' losses
   double wheel_work_J = 0, copper_loss_J = 0, motor_damping_loss_J = 0, gear_loss_J = 0;
+  // body collisions over the last step: force on the body box (N) and the
+  // number of rock contacts on body and wheels; window re-centrings so far
+  double body_contact_force = 0;
+  int rock_contacts = 0;
+  int64_t collision_window_moves = 0;
+  int active_rocks = 0;
   double time_s = 0;
 };
 

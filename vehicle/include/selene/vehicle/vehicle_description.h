@@ -44,6 +44,9 @@ struct VehicleDescription {
   double chassis_mass_kg = 0, cabin_mass_kg = 0;
   double inertia_xx = 0, inertia_yy = 0, inertia_zz = 0;  // chassis with cabin, kg m^2
   double cg_height_m = 0;
+  // the body's collision box (chassis with cabin): size, and the ground
+  // clearance of its underside at nominal ride height
+  double body_length_m = 0, body_width_m = 0, body_height_m = 0, belly_clearance_m = 0;
   double wheelbase_m = 0, track_m = 0;
   double wheel_radius_m = 0, wheel_width_m = 0, wheel_mass_kg = 0;
   FourBar four_bar;
