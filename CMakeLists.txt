@@ -25,8 +25,8 @@ option(SELENE_WERROR "Treat warnings as errors" OFF)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 add_library(selene_warnings INTERFACE)
-target_compile_options(selene_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
-  -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Woverloaded-virtual)
+target_compile_options(selene_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wcast-align
+  $<$<COMPILE_LANGUAGE:CXX>:-Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual>)
 if(SELENE_WERROR)
   target_compile_options(selene_warnings INTERFACE -Werror)
 endif()

@@ -31,7 +31,7 @@ selene_add_test(architecture_test
 
 selene_add_test(tools_test
   SOURCES tools/cli_test.cc
-  LIBS selene_cli nlohmann_json::nlohmann_json)
+  LIBS selene_cli selene_io_msgs nlohmann_json::nlohmann_json)
 add_dependencies(tools_test selene)
 target_compile_definitions(tools_test PRIVATE SELENE_BINARY="$<TARGET_FILE:selene>")
 
@@ -57,3 +57,7 @@ selene_add_test(vehicle_test
     vehicle/sight_test.cc
     vehicle/soil_contact_test.cc
   LIBS selene::vehicle)
+
+selene_add_test(io_test
+  SOURCES io/dds_test.cc
+  LIBS selene::io selene_io_msgs)

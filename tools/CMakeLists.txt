@@ -13,7 +13,7 @@ add_library(selene_cli STATIC
 )
 target_include_directories(selene_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(selene_cli
-  PUBLIC selene::runtime selene::terrain selene::vehicle nlohmann_json::nlohmann_json
+  PUBLIC selene::runtime selene::terrain selene::vehicle selene::io nlohmann_json::nlohmann_json
   PRIVATE opencv_core opencv_imgproc opencv_imgcodecs selene_warnings)
 target_include_directories(selene_cli SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 

@@ -480,3 +480,92 @@ TEST(CliMission, MultibodyRoverDrivesTheWaypoints) {
 }
 
 }  // namespace
+
+#include <dds/dds.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <future>
+#include <thread>
+
+#include "ros2.h"
+#include "selene/io/dds.h"
+
+namespace {
+
+// Teleoperation over DDS end to end: a ROS 2-style peer (its own Cyclone
+// participant, on loopback through the shipped configuration) publishes
+// geometry_msgs/Twist on rt/<ns>/cmd_vel at 20 Hz to a real-time run of the
+// multibody rover and reads nav_msgs/Odometry back from rt/<ns>/odom. The
+// rover drives as commanded; when the peer falls silent, the watchdog stops it.
+TEST(CliDds, TwistDrivesTheRoverAndOdometryComesBack) {
+  const fs::path dir = TempDir("dds_run");
+  fs::create_directories(dir);
+  const int domain = 1 + getpid() % 200;
+  const std::string ns = "cli" + std::to_string(getpid());
+  std::ofstream(dir / "s.yaml") << "time: {step_s: 0.01, duration_s: 6}\nloop: {mode: realtime}\n"
+                                   "rover: {model: multibody, command: external, vehicle_file: " +
+                                       std::string(SELENE_SOURCE_DIR) + "/vehicle/models/ler.yaml}\n"
+                                   "io: {dds: {enabled: true, domain_id: " +
+                                       std::to_string(domain) + ", namespace: " + ns + "}}\n";
+  selene::io::DdsConfig c;
+  c.domain_id = static_cast<uint32_t>(domain);
+  c.ns = ns;
+  selene::io::DdsParticipant peer(c);
+  const dds_entity_t cmd_topic = dds_create_topic(peer.handle(), &geometry_msgs_msg_dds__Twist__desc,
+                                                  selene::io::RosTopic(ns, "cmd_vel").c_str(), nullptr, nullptr);
+  const dds_entity_t odom_topic = dds_create_topic(peer.handle(), &nav_msgs_msg_dds__Odometry__desc,
+                                                   selene::io::RosTopic(ns, "odom").c_str(), nullptr, nullptr);
+  dds_qos_t* q = dds_create_qos();
+  dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 10);
+  const dds_entity_t writer = dds_create_writer(peer.handle(), cmd_topic, q, nullptr);
+  const dds_entity_t reader = dds_create_reader(peer.handle(), odom_topic, q, nullptr);
+  dds_delete_qos(q);
+
+  auto run = std::async(std::launch::async, [&] {
+    return Selene("run " + (dir / "s.yaml").string() + " --out " + (dir / "out").string());
+  });
+  // 1 m/s for 3.5 s of wall time, then silence
+  const auto start = std::chrono::steady_clock::now();
+  double last_x = -1e9, max_x = -1e9;
+  int odoms = 0;
+  while (std::chrono::steady_clock::now() - start < std::chrono::milliseconds(7000)) {
+    if (std::chrono::steady_clock::now() - start < std::chrono::milliseconds(3500)) {
+      geometry_msgs_msg_dds__Twist_ m{};
+      m.linear.x = 1.0;
+      dds_write(writer, &m);
+    }
+    void* samples[8] = {nullptr};
+    dds_sample_info_t infos[8];
+    const int n = dds_take(reader, samples, infos, 8, 8);
+    for (int k = 0; k < n; ++k) {
+      if (!infos[k].valid_data) continue;
+      const auto* o = static_cast<const nav_msgs_msg_dds__Odometry_*>(samples[k]);
+      last_x = o->pose.pose.position.x;
+      max_x = std::max(max_x, last_x);
+      ++odoms;
+    }
+    if (n > 0) dds_return_loan(reader, samples, n);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    if (run.wait_for(std::chrono::seconds(0)) == std::future_status::ready) break;
+  }
+  const Result r = run.get();
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = ReadJson(dir / "out/report.json");
+  std::printf("DDS run: %d odometry messages, x up to %.2f m; report distance %.2f m, %d commands, %d watchdog stops\n",
+              odoms, max_x, j["distance_m"].get<double>(), j["dds"]["commands_received"].get<int>(),
+              j["dds"]["watchdog_stops"].get<int>());
+  EXPECT_GT(odoms, 50);  // 20 Hz over about 6 s
+  EXPECT_GT(j["dds"]["commands_received"].get<int>(), 30);
+  EXPECT_EQ(j["dds"]["commands_rejected"].get<int>(), 0);
+  EXPECT_EQ(j["dds"]["watchdog_stops"].get<int>(), 1);
+  EXPECT_EQ(j["dds"]["telemetry_dropped"].get<int>(), 0);
+  // about 3.5 s of driving at up to 1 m/s (with the controller's acceleration
+  // limit), then a stop: the odometry read back agrees with the report
+  EXPECT_GT(j["distance_m"].get<double>(), 1.5);
+  EXPECT_LT(j["distance_m"].get<double>(), 4.0);
+  EXPECT_NEAR(max_x, j["final_position_m"][0].get<double>(), 0.1);
+}
+
+}  // namespace

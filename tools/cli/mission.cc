@@ -53,7 +53,7 @@ Mission::Mission(const vehicle::MissionParams& params, const SimClock& clock, in
     nav_params_.points = p_.traverse_params.waypoints;
     nav_params_.capture_radius = p_.traverse_params.capture_radius_m;
     nav_params_.max_speed = std::min(p_.traverse_params.speed_m_s, v.max_speed_m_s);
-    vehicle::ValidateNavigatorParams(nav_params_);
+    if (!p_.external_command) vehicle::ValidateNavigatorParams(nav_params_);
     ctl_params_ = vehicle::ControllerParamsFor(*rover_);
     vehicle::ValidateVelocityControllerParams(ctl_params_);
   }
@@ -92,10 +92,18 @@ void Mission::StepMultibody(vehicle::TraverseOutput* motion) {
   const bool can_drive = !(p_.power && battery_.empty);
   const double h = clock_.dt_s() / substeps_;
   const Eigen::Vector3d before = rover_->state().position;
+  // an external command is latched once per tick, for all substeps
+  std::pair<double, double> external{0.0, 0.0};
+  if (p_.external_command && external_ && can_drive) external = external_();
   for (int k = 0; k < substeps_; ++k) {
     const vehicle::RoverState& st = rover_->state();
     vehicle::NavigatorOutput nav;
-    if (can_drive) vehicle::StepNavigator(nav_params_, {st.position.x(), st.position.y(), st.yaw}, h, &nav_, &nav);
+    if (p_.external_command) {
+      nav.v = external.first;
+      nav.w = external.second;
+    } else if (can_drive) {
+      vehicle::StepNavigator(nav_params_, {st.position.x(), st.position.y(), st.yaw}, h, &nav_, &nav);
+    }
     vehicle::VelocityControllerOutput out;
     vehicle::StepVelocityController(ctl_params_, {nav.v, nav.w}, h, &ctl_, &out);
     rover_->Step({out.steer, out.wheel_speed, -1});
@@ -184,7 +192,7 @@ void Mission::Step(int64_t tick) {
 }
 
 void Mission::AddReportFields(nlohmann::json* r) const {
-  if (p_.traverse) {
+  if (p_.traverse || rover_) {
     (*r)["distance_m"] = traverse_.distance_m;
     (*r)["waypoints_reached"] = traverse_.reached;
     (*r)["waypoints_total"] = p_.traverse_params.waypoints.size();

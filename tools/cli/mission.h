@@ -6,6 +6,8 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
+#include <utility>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -29,7 +31,13 @@ class Mission {
   // start is off the terrain.
   Mission(const vehicle::MissionParams& params, const SimClock& clock, int64_t total_ticks);
 
-  bool active() const { return p_.traverse || p_.power || p_.comms; }
+  bool active() const { return p_.traverse || p_.power || p_.comms || rover_ != nullptr; }
+  // rover.command external: called once per tick for the chassis (v, w)
+  // the multibody rover is to drive at (the io command source's latch).
+  void SetExternalCommand(std::function<std::pair<double, double>()> command) { external_ = std::move(command); }
+  // The multibody rover's state, or null without one.
+  const vehicle::RoverState* rover_state() const { return rover_ ? &rover_->state() : nullptr; }
+  double battery_soc() const { return soc_; }
   void Step(int64_t tick);
 
   // report.json fields of the models that ran (absent otherwise).
@@ -55,6 +63,7 @@ class Mission {
   // the multibody rover (rover.model multibody), stepped in substeps
   std::unique_ptr<terrain::SoilMap> soil_;  // outlives the rover's contacts
   std::unique_ptr<vehicle::MultibodyRover> rover_;
+  std::function<std::pair<double, double>()> external_;
   double max_sinkage_m_ = 0, slip_sum_ = 0, body_contact_s_ = 0;
   int64_t slip_samples_ = 0;
   vehicle::NavigatorParams nav_params_;

@@ -15,6 +15,8 @@
 #include "cli/loop_summary.h"
 #include "cli/mission.h"
 #include "cli/scenario_schema.h"
+#include "selene/io/dds.h"
+#include "selene/io/io_params.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/fixed_rate_loop.h"
 #include "selene/runtime/handoff.h"
@@ -95,6 +97,7 @@ int RunScenario(const RunOptions& options) {
   const Config config = LoadConfig(ScenarioSchema(), options.scenario, EffectiveOverrides(options));
   const RuntimeParams rp = RuntimeParamsFromConfig(config);
   const vehicle::MissionParams mp = vehicle::MissionParamsFromConfig(config);
+  const io::IoParams iop = io::IoParamsFromConfig(config);
   log::SetLevel(rp.log_level);
   PrepareOutDir(options.out_dir);
 
@@ -116,6 +119,30 @@ int RunScenario(const RunOptions& options) {
                         config.source(), FormatUtcIso8601(first), FormatUtcIso8601(last));
   }
   Mission mission(mp, sim_clock, total_ticks);
+  // DDS: commands in (when the rover takes external commands), telemetry out
+  std::unique_ptr<io::DdsParticipant> dds;
+  std::unique_ptr<io::DdsCommandSource> commands;
+  std::unique_ptr<io::DdsTelemetrySink> telemetry;
+  io::LatchedCommand latched;
+  if (iop.dds) {
+    dds = std::make_unique<io::DdsParticipant>(iop.dds_config);
+    telemetry = std::make_unique<io::DdsTelemetrySink>(*dds);
+    if (mp.external_command) {
+      const std::string topic = io::RosTopic(iop.dds_config.ns, iop.cmd_topic);
+      commands = std::make_unique<io::DdsCommandSource>(*dds, topic, iop.limits, iop.watchdog_s);
+      mission.SetExternalCommand([&] {
+        latched = commands->Latch(io::CommandClockSeconds());
+        return std::pair{latched.v, latched.w};
+      });
+      log::Info("DDS: commands on {} (domain {}), watchdog {} ms", topic, iop.dds_config.domain_id,
+                iop.watchdog_s * 1e3);
+    }
+  } else {
+    SELENE_THROW_UNLESS(!mp.external_command,
+                        "{}: key 'rover.command' is external but no command input is enabled (io.dds.enabled)",
+                        config.source());
+  }
+  const int64_t telemetry_every = std::max<int64_t>(1, sim_clock.TicksIn(1.0 / iop.telemetry_rate_hz));
   MonotonicClock wall_clock(realtime ? rp.spin_ns : 0, rp.nap_ns);
   FixedRateLoop loop({.period_ns = rp.step_ns, .mode = rp.mode, .real_time_factor = rp.real_time_factor},
                      &wall_clock);
@@ -136,6 +163,45 @@ int RunScenario(const RunOptions& options) {
         // advance the configured models, then publish: never blocks; a
         // reader holding the box just misses one tick
         if (mission.active()) mission.Step(tick);
+        if (telemetry && tick % telemetry_every == 0) {
+          io::TelemetrySample t;
+          t.stamp_s = sim_clock.ElapsedS(tick + 1);
+          if (const vehicle::RoverState* r = mission.rover_state()) {
+            t.x = r->position.x();
+            t.y = r->position.y();
+            t.z = r->position.z();
+            t.yaw = r->yaw;
+            t.pitch = r->pitch;
+            t.roll = r->roll;
+            t.vx = r->velocity.x();
+            t.vy = r->velocity.y();
+            t.vz = r->velocity.z();
+            t.wx = r->angular_velocity.x();
+            t.wy = r->angular_velocity.y();
+            t.wz = r->angular_velocity.z();
+            for (int k = 0; k < 3; ++k) {
+              t.gyro[k] = r->imu_gyro[k];
+              t.accel[k] = r->imu_accel[k];
+            }
+            for (int k = 0; k < 6; ++k) {
+              t.steer[k] = r->steer[k];
+              t.wheel_speed[k] = r->wheel_speed[k];
+              t.wheel_angle[k] = r->wheel_angle[k];
+            }
+          }
+          if (mp.power) {
+            t.battery = true;
+            t.battery_soc = mission.battery_soc();
+          }
+          if (commands) {
+            const io::CommandSourceStats cs = commands->stats();
+            t.command_fresh = latched.fresh;
+            t.command_age_s = latched.age_s;
+            t.commands_received = cs.received;
+            t.commands_rejected = cs.rejected;
+          }
+          telemetry->Push(t);  // a full queue drops and counts; never waits
+        }
         published.TrySet({tick, loop.stats().missed_cycles});
       }, stop);
     } catch (...) {
@@ -210,6 +276,20 @@ int RunScenario(const RunOptions& options) {
   };
   // Fields of models that did not run are absent rather than zero.
   mission.AddReportFields(&report);
+  if (telemetry) {
+    const io::TelemetryStats ts = telemetry->stats();
+    report["dds"] = {{"domain_id", iop.dds_config.domain_id},
+                     {"namespace", iop.dds_config.ns},
+                     {"telemetry_queued", ts.queued},
+                     {"telemetry_dropped", ts.dropped}};
+    if (commands) {
+      const io::CommandSourceStats cs = commands->stats();
+      report["dds"]["commands_received"] = cs.received;
+      report["dds"]["commands_rejected"] = cs.rejected;
+      report["dds"]["watchdog_stops"] = cs.watchdog_stops;
+      if (cs.rejected > 0) log::Warn("DDS: {} commands rejected; the last: {}", cs.rejected, commands->last_rejection());
+    }
+  }
   mission.WritePlots(options.out_dir);
   const auto report_path = options.out_dir / "report.json";
   WriteJsonAtomically(report_path, report);

@@ -1,5 +1,6 @@
 #include "cli/scenario_schema.h"
 
+#include "selene/io/io_params.h"
 #include "selene/runtime/runtime_params.h"
 #include "selene/vehicle/mission_params.h"
 
@@ -10,6 +11,7 @@ const Schema& ScenarioSchema() {
     Schema s;
     AddRuntimeSchema(&s);
     vehicle::AddMissionSchema(&s);
+    io::AddIoSchema(&s);
     return s;
   }();
   return schema;

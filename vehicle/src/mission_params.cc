@@ -19,6 +19,9 @@ void AddMissionSchema(Schema* s) {
   s->AddEnum("rover.model", "kinematic", {"kinematic", "multibody"},
              "kinematic: a point that drives the legs; multibody: the Bullet rover of rover.vehicle_file, "
              "driven by the navigator and the velocity-mode controller");
+  s->AddEnum("rover.command", "navigator", {"navigator", "external"},
+             "navigator: drive the traverse's points; external: velocity commands from io (io.dds.*), "
+             "stopping when none come");
   s->AddString("rover.vehicle_file", "", "vehicle file for rover.model multibody (vehicle/models/*.yaml)");
   s->AddDouble("rover.gravity_m_s2", 1.625, 0.01, 30, "m/s^2", "gravity for the multibody rover");
   s->AddEnum("rover.contact", "soil", {"soil", "rigid"},
@@ -91,8 +94,12 @@ MissionParams MissionParamsFromConfig(const Config& c) {
   m.rover_gravity_m_s2 = c.GetDouble("rover.gravity_m_s2");
   SELENE_THROW_UNLESS(!m.multibody || !m.rover_vehicle_file.empty(),
                       "{}: key 'rover.model' is multibody but 'rover.vehicle_file' names no vehicle file", c.source());
-  SELENE_THROW_UNLESS(!m.multibody || m.traverse,
-                      "{}: key 'rover.model' is multibody but 'traverse.waypoints_file' gives it nowhere to drive",
+  m.external_command = c.GetString("rover.command") == "external";
+  SELENE_THROW_UNLESS(!m.external_command || m.multibody,
+                      "{}: key 'rover.command' is external, which needs rover.model multibody", c.source());
+  SELENE_THROW_UNLESS(!m.multibody || m.traverse || m.external_command,
+                      "{}: key 'rover.model' is multibody but 'traverse.waypoints_file' gives it nowhere to drive (or set "
+                      "rover.command: external)",
                       c.source());
   m.soil_contact = c.GetString("rover.contact") == "soil";
   if (m.multibody && m.soil_contact) {

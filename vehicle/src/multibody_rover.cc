@@ -420,6 +420,7 @@ void MultibodyRover::Step(const RoverCommand& cmd) {
     state_.steer[k] = b.getJointPos(k * kPerWheel + 1);
     state_.wheel_speed[k] = b.getJointVel(k * kPerWheel + 2);
     m.wheel_angle[k] = b.getJointPos(k * kPerWheel + 2);
+    state_.wheel_angle[k] = m.wheel_angle[k];
     EncoderOutput enc;
     StepEncoder(m.opt.encoder, m.wheel_angle[k], dt, &m.encoders[k], &enc);
     state_.encoder_count[k] = enc.count;

@@ -4,7 +4,7 @@
 //   terrain.cache, terrain.budget_mb
 //   traverse.waypoints_file, traverse.speed_m_s, traverse.capture_radius_m,
 //   traverse.start_x_m, traverse.start_y_m
-//   rover.model, rover.vehicle_file, rover.gravity_m_s2, rover.contact
+//   rover.model, rover.command, rover.vehicle_file, rover.gravity_m_s2, rover.contact
 //   soil.classes_file, soil.class, soil.map_file, soil.perturb
 //   power.enabled, power.panel.*, power.battery.*, power.consumer.*,
 //   power.vehicle_file
@@ -34,6 +34,7 @@ struct MissionParams {
   bool multibody = false;
   std::filesystem::path rover_vehicle_file;
   double rover_gravity_m_s2 = 1.625;
+  bool external_command = false;  // rover.command: velocity commands from io instead of the navigator
   // rover.contact: the wheel-soil model on soil.* (else the rigid contact)
   bool soil_contact = true;
   std::vector<terrain::SoilClass> soil_classes;  // loaded from soil.classes_file

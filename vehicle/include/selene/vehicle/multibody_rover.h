@@ -74,6 +74,7 @@ struct RoverState {
   Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();
   double yaw = 0, pitch = 0, roll = 0;
   std::array<double, 6> steer{}, wheel_speed{}, suspension{};  // joint positions/rates
+  std::array<double, 6> wheel_angle{};                         // spin joint positions, rad
   std::array<double, 6> normal_force{}, motor_current{}, motor_voltage{};
   // from the wheel contacts: sinkage (m), slip ratio, slip angle (rad) and
   // the ground's torque about each wheel axle (N m, + along the axle)

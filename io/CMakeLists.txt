@@ -1,0 +1,21 @@
+find_package(CycloneDDS REQUIRED)
+
+# The message types, compiled once by Cyclone's idlc into C (ros2.h,
+# selene.h); tests that play a DDS peer link them too.
+idlc_generate(TARGET selene_io_idl FILES idl/ros2.idl idl/selene.idl)
+add_library(selene_io_msgs STATIC)
+target_link_libraries(selene_io_msgs PRIVATE selene_io_idl PUBLIC CycloneDDS::ddsc)
+target_include_directories(selene_io_msgs PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+
+add_library(selene_io
+  src/dds.cc
+  src/io_params.cc
+)
+add_library(selene::io ALIAS selene_io)
+target_include_directories(selene_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# Cyclone stays private: no DDS type in a public header.
+target_link_libraries(selene_io
+  PUBLIC selene::runtime selene::vehicle
+  PRIVATE selene_io_msgs selene_warnings)
+target_compile_definitions(selene_io PRIVATE
+  SELENE_DDS_LOOPBACK_CONFIG="${CMAKE_CURRENT_SOURCE_DIR}/config/cyclonedds-loopback.xml")

@@ -1,0 +1,27 @@
+// The io module's part of a scenario. Keys (see `selene scenario schema`):
+//   io.dds.enabled, io.dds.domain_id, io.dds.namespace, io.dds.config_file,
+//   io.dds.cmd_topic, io.dds.watchdog_ms, io.dds.telemetry_rate_hz,
+//   io.dds.max_linear_m_s, io.dds.max_angular_rad_s
+// Paths are relative to the scenario file's folder.
+#pragma once
+
+#include <string>
+
+#include "selene/io/dds.h"
+#include "selene/runtime/config.h"
+
+namespace selene::io {
+
+struct IoParams {
+  bool dds = false;
+  DdsConfig dds_config;
+  std::string cmd_topic = "cmd_vel";  // under the namespace, with ROS 2's rt/ prefix
+  double watchdog_s = 0.25;
+  double telemetry_rate_hz = 20;
+  CommandLimits limits;
+};
+
+void AddIoSchema(Schema* schema);
+IoParams IoParamsFromConfig(const Config& config);
+
+}  // namespace selene::io

@@ -1,0 +1,325 @@
+#include "selene/io/dds.h"
+
+#include <dds/dds.h>
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "ros2.h"
+#include "selene.h"
+#include "selene/runtime/check.h"
+#include "selene/runtime/handoff.h"
+
+namespace selene::io {
+namespace {
+
+double SteadySeconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+std::string DdsError(dds_return_t rc) { return dds_strretcode(rc); }
+
+// ROS 2's default QoS for topics: reliable, keep-last 10, volatile.
+dds_qos_t* RosQos() {
+  dds_qos_t* q = dds_create_qos();
+  dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 10);
+  dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+  return q;
+}
+
+dds_entity_t MakeTopic(dds_entity_t participant, const dds_topic_descriptor_t* desc, const std::string& name) {
+  const dds_entity_t t = dds_create_topic(participant, desc, name.c_str(), nullptr, nullptr);
+  SELENE_THROW_UNLESS(t > 0, "DDS topic '{}' ({}): {}", name, desc->m_typename, DdsError(t));
+  return t;
+}
+
+void Stamp(builtin_interfaces_msg_dds__Time_* t, double seconds) {
+  const double s = std::floor(seconds);
+  t->sec = static_cast<int32_t>(s);
+  t->nanosec = static_cast<uint32_t>(std::lround((seconds - s) * 1e9) % 1000000000L);
+}
+
+// yaw-pitch-roll (z-y-x) to a quaternion
+void Quaternion(double yaw, double pitch, double roll, geometry_msgs_msg_dds__Quaternion_* q) {
+  const double cy = std::cos(0.5 * yaw), sy = std::sin(0.5 * yaw), cp = std::cos(0.5 * pitch),
+               sp = std::sin(0.5 * pitch), cr = std::cos(0.5 * roll), sr = std::sin(0.5 * roll);
+  q->w = cr * cp * cy + sr * sp * sy;
+  q->x = sr * cp * cy - cr * sp * sy;
+  q->y = cr * sp * cy + sr * cp * sy;
+  q->z = cr * cp * sy - sr * sp * cy;
+}
+
+}  // namespace
+
+std::filesystem::path LoopbackConfigFile() { return SELENE_DDS_LOOPBACK_CONFIG; }
+
+std::string RosTopic(const std::string& ns, const std::string& name) {
+  return ns.empty() ? "rt/" + name : "rt/" + ns + "/" + name;
+}
+
+DdsParticipant::DdsParticipant(const DdsConfig& config) : config_(config) {
+  SELENE_THROW_UNLESS(config.domain_id <= 230, "DDS domain id {} out of range [0, 230]", config.domain_id);
+  SELENE_THROW_UNLESS(config.ns.empty() || (config.ns.front() != '/' && config.ns.back() != '/'),
+                      "DDS namespace '{}': no slash at either end", config.ns);
+  const std::filesystem::path file = config.config_file.empty() ? LoopbackConfigFile() : config.config_file;
+  std::ifstream in(file);
+  SELENE_THROW_UNLESS(static_cast<bool>(in), "{}: Cyclone DDS configuration not found", file.string());
+  std::stringstream xml;
+  xml << in.rdbuf();
+  // An explicitly configured domain; if this process made it already (a
+  // second participant on it), the participant joins the existing one.
+  const dds_entity_t d = dds_create_domain(config.domain_id, xml.str().c_str());
+  SELENE_THROW_UNLESS(d > 0 || d == DDS_RETCODE_PRECONDITION_NOT_MET, "{}: Cyclone DDS domain {}: {}", file.string(),
+                      config.domain_id, DdsError(d));
+  domain_ = d > 0 ? d : 0;
+  participant_ = dds_create_participant(config.domain_id, nullptr, nullptr);
+  SELENE_THROW_UNLESS(participant_ > 0, "DDS participant on domain {}: {}", config.domain_id,
+                      DdsError(participant_));
+}
+
+DdsParticipant::~DdsParticipant() {
+  // The domain stays for the process (deleting it would take down every
+  // other participant on it); the participant takes its readers, writers
+  // and topics with it.
+  dds_delete(participant_);
+}
+
+// ---- command source --------------------------------------------------------
+
+struct DdsCommandSource::Impl {
+  struct Valid {
+    double v = 0, w = 0, arrival_s = -1;
+  };
+  CommandLimits limits;
+  double watchdog_s = 0.25;
+  dds_entity_t topic = 0, reader = 0;
+  dds_listener_t* listener = nullptr;
+  TryLockBox<Valid> newest;
+  std::atomic<uint64_t> received{0}, rejected{0};
+  uint64_t watchdog_stops = 0;
+  bool was_fresh = false;
+  mutable std::mutex reason_mutex;
+  std::string reason;
+
+  // On Cyclone's listener thread.
+  void OnData() {
+    void* samples[16] = {nullptr};
+    dds_sample_info_t infos[16];
+    for (;;) {
+      const dds_return_t n = dds_take(reader, samples, infos, 16, 16);
+      if (n <= 0) break;
+      for (int k = 0; k < n; ++k) {
+        if (!infos[k].valid_data) continue;
+        ++received;
+        const auto* t = static_cast<const geometry_msgs_msg_dds__Twist_*>(samples[k]);
+        const double f[6] = {t->linear.x, t->linear.y, t->linear.z, t->angular.x, t->angular.y, t->angular.z};
+        static const char* kNames[6] = {"linear.x", "linear.y", "linear.z", "angular.x", "angular.y", "angular.z"};
+        std::string why;
+        for (int i = 0; i < 6 && why.empty(); ++i)
+          if (!std::isfinite(f[i])) why = fmt::format("{} = {}", kNames[i], f[i]);
+        if (why.empty() && std::abs(t->linear.x) > limits.max_linear_m_s)
+          why = fmt::format("linear.x = {} m/s beyond +-{}", t->linear.x, limits.max_linear_m_s);
+        if (why.empty() && std::abs(t->linear.y) > limits.max_linear_m_s)
+          why = fmt::format("linear.y = {} m/s beyond +-{}", t->linear.y, limits.max_linear_m_s);
+        if (why.empty() && std::abs(t->angular.z) > limits.max_angular_rad_s)
+          why = fmt::format("angular.z = {} rad/s beyond +-{}", t->angular.z, limits.max_angular_rad_s);
+        if (!why.empty()) {
+          ++rejected;
+          std::lock_guard<std::mutex> lock(reason_mutex);
+          reason = std::move(why);
+          continue;
+        }
+        newest.Set({t->linear.x, t->angular.z, SteadySeconds()});
+      }
+      dds_return_loan(reader, samples, n);
+    }
+  }
+  static void OnDataAvailable(dds_entity_t, void* arg) { static_cast<Impl*>(arg)->OnData(); }
+};
+
+DdsCommandSource::DdsCommandSource(DdsParticipant& p, const std::string& topic, const CommandLimits& limits,
+                                   double watchdog_s)
+    : impl_(std::make_unique<Impl>()) {
+  SELENE_THROW_UNLESS(watchdog_s > 0 && watchdog_s <= 60, "command watchdog {} s must lie in (0, 60]", watchdog_s);
+  SELENE_THROW_UNLESS(limits.max_linear_m_s > 0 && limits.max_angular_rad_s > 0, "command limits must be > 0");
+  Impl& m = *impl_;
+  m.limits = limits;
+  m.watchdog_s = watchdog_s;
+  m.topic = MakeTopic(p.handle(), &geometry_msgs_msg_dds__Twist__desc, topic);
+  m.listener = dds_create_listener(&m);
+  dds_lset_data_available(m.listener, &Impl::OnDataAvailable);
+  dds_qos_t* q = RosQos();
+  m.reader = dds_create_reader(p.handle(), m.topic, q, m.listener);
+  dds_delete_qos(q);
+  SELENE_THROW_UNLESS(m.reader > 0, "DDS reader on '{}': {}", topic, DdsError(m.reader));
+}
+
+DdsCommandSource::~DdsCommandSource() {
+  dds_delete(impl_->reader);  // waits for a running listener call to end
+  dds_delete_listener(impl_->listener);
+}
+
+LatchedCommand DdsCommandSource::Latch(double now_s) {
+  Impl& m = *impl_;
+  Impl::Valid v;
+  LatchedCommand c;
+  if (!m.newest.TryGet(&v)) v = m.newest.Get();  // the listener holds it only for a copy
+  c.age_s = v.arrival_s < 0 ? -1 : now_s - v.arrival_s;
+  c.fresh = v.arrival_s >= 0 && c.age_s <= m.watchdog_s;
+  if (c.fresh) {
+    c.v = v.v;
+    c.w = v.w;
+  }
+  if (m.was_fresh && !c.fresh) ++m.watchdog_stops;
+  m.was_fresh = c.fresh;
+  return c;
+}
+
+CommandSourceStats DdsCommandSource::stats() const {
+  return {impl_->received.load(), impl_->rejected.load(), impl_->watchdog_stops};
+}
+
+std::string DdsCommandSource::last_rejection() const {
+  std::lock_guard<std::mutex> lock(impl_->reason_mutex);
+  return impl_->reason;
+}
+
+double CommandClockSeconds() { return SteadySeconds(); }
+
+// ---- telemetry sink --------------------------------------------------------
+
+struct DdsTelemetrySink::Impl {
+  explicit Impl(size_t capacity) : queue(capacity) {}
+  SpscQueue<TelemetrySample> queue;
+  std::atomic<uint64_t> queued{0}, published{0}, dropped{0};
+  std::atomic<bool> stop{false};
+  dds_entity_t odom = 0, imu = 0, joints = 0, battery = 0, link = 0;
+  std::thread thread;
+
+  void Publish(const TelemetrySample& s) {
+    {
+      nav_msgs_msg_dds__Odometry_ o{};
+      Stamp(&o.header.stamp, s.stamp_s);
+      o.header.frame_id = const_cast<char*>("map");
+      o.child_frame_id = const_cast<char*>("base_link");
+      o.pose.pose.position = {s.x, s.y, s.z};
+      Quaternion(s.yaw, s.pitch, s.roll, &o.pose.pose.orientation);
+      // ROS: the twist is in the child (body) frame
+      const double c = std::cos(s.yaw), sn = std::sin(s.yaw);
+      o.twist.twist.linear = {c * s.vx + sn * s.vy, -sn * s.vx + c * s.vy, s.vz};
+      o.twist.twist.angular = {s.wx, s.wy, s.wz};
+      dds_write(odom, &o);
+    }
+    {
+      sensor_msgs_msg_dds__Imu_ m{};
+      Stamp(&m.header.stamp, s.stamp_s);
+      m.header.frame_id = const_cast<char*>("base_link");
+      Quaternion(s.yaw, s.pitch, s.roll, &m.orientation);
+      m.angular_velocity = {s.gyro[0], s.gyro[1], s.gyro[2]};
+      m.linear_acceleration = {s.accel[0], s.accel[1], s.accel[2]};
+      dds_write(imu, &m);
+    }
+    {
+      static char* kNames[18] = {
+          const_cast<char*>("steer_fl"), const_cast<char*>("steer_fr"), const_cast<char*>("steer_ml"),
+          const_cast<char*>("steer_mr"), const_cast<char*>("steer_rl"), const_cast<char*>("steer_rr"),
+          const_cast<char*>("wheel_fl"), const_cast<char*>("wheel_fr"), const_cast<char*>("wheel_ml"),
+          const_cast<char*>("wheel_mr"), const_cast<char*>("wheel_rl"), const_cast<char*>("wheel_rr")};
+      double pos[12], vel[12];
+      for (int k = 0; k < 6; ++k) {
+        pos[k] = s.steer[k];
+        vel[k] = 0;
+        pos[6 + k] = s.wheel_angle[k];
+        vel[6 + k] = s.wheel_speed[k];
+      }
+      sensor_msgs_msg_dds__JointState_ j{};
+      Stamp(&j.header.stamp, s.stamp_s);
+      j.header.frame_id = const_cast<char*>("");
+      j.name = {12, 12, kNames, false};
+      j.position = {12, 12, pos, false};
+      j.velocity = {12, 12, vel, false};
+      dds_write(joints, &j);
+    }
+    if (s.battery) {
+      sensor_msgs_msg_dds__BatteryState_ b{};
+      Stamp(&b.header.stamp, s.stamp_s);
+      b.header.frame_id = const_cast<char*>("");
+      b.voltage = static_cast<float>(s.battery_voltage);
+      b.current = static_cast<float>(s.battery_current);
+      b.percentage = static_cast<float>(s.battery_soc);
+      b.temperature = b.charge = b.capacity = b.design_capacity = std::nanf("");
+      b.present = true;
+      b.location = const_cast<char*>("");
+      b.serial_number = const_cast<char*>("");
+      dds_write(battery, &b);
+    }
+    {
+      selene_msgs_msg_dds__LinkStatus_ l{};
+      Stamp(&l.header.stamp, s.stamp_s);
+      l.header.frame_id = const_cast<char*>("");
+      l.command_fresh = s.command_fresh;
+      l.command_age_s = s.command_age_s;
+      l.commands_received = s.commands_received;
+      l.commands_rejected = s.commands_rejected;
+      l.telemetry_dropped = dropped.load();
+      dds_write(link, &l);
+    }
+    ++published;
+  }
+
+  void Run() {
+    TelemetrySample s;
+    while (!stop.load(std::memory_order_acquire)) {
+      bool any = false;
+      while (queue.TryPop(&s)) {
+        Publish(s);
+        any = true;
+      }
+      if (!any) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    while (queue.TryPop(&s)) Publish(s);
+  }
+};
+
+DdsTelemetrySink::DdsTelemetrySink(DdsParticipant& p, size_t capacity) : impl_(std::make_unique<Impl>(capacity)) {
+  Impl& m = *impl_;
+  const std::string& ns = p.config().ns;
+  dds_qos_t* q = RosQos();
+  const auto writer = [&](const dds_topic_descriptor_t* desc, const std::string& name) {
+    const dds_entity_t w = dds_create_writer(p.handle(), MakeTopic(p.handle(), desc, RosTopic(ns, name)), q, nullptr);
+    SELENE_THROW_UNLESS(w > 0, "DDS writer on '{}': {}", RosTopic(ns, name), DdsError(w));
+    return w;
+  };
+  m.odom = writer(&nav_msgs_msg_dds__Odometry__desc, "odom");
+  m.imu = writer(&sensor_msgs_msg_dds__Imu__desc, "imu");
+  m.joints = writer(&sensor_msgs_msg_dds__JointState__desc, "joint_states");
+  m.battery = writer(&sensor_msgs_msg_dds__BatteryState__desc, "battery_state");
+  m.link = writer(&selene_msgs_msg_dds__LinkStatus__desc, "selene/link_status");
+  dds_delete_qos(q);
+  m.thread = std::thread([&m] { m.Run(); });
+}
+
+DdsTelemetrySink::~DdsTelemetrySink() {
+  impl_->stop.store(true, std::memory_order_release);
+  impl_->thread.join();
+}
+
+bool DdsTelemetrySink::Push(const TelemetrySample& s) {
+  if (!impl_->queue.TryPush(s)) {
+    ++impl_->dropped;
+    return false;
+  }
+  ++impl_->queued;
+  return true;
+}
+
+TelemetryStats DdsTelemetrySink::stats() const {
+  return {impl_->queued.load(), impl_->published.load(), impl_->dropped.load()};
+}
+
+}  // namespace selene::io

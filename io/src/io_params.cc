@@ -1,0 +1,43 @@
+#include "selene/io/io_params.h"
+
+#include "selene/runtime/check.h"
+
+namespace selene::io {
+
+void AddIoSchema(Schema* s) {
+  s->AddBool("io.dds.enabled", false, "DDS command input and telemetry (Cyclone DDS, ROS 2 names and types)");
+  s->AddInt("io.dds.domain_id", 0, 0, 230, "", "DDS domain (ROS_DOMAIN_ID)");
+  s->AddString("io.dds.namespace", "", "ROS 2 namespace of the topics, e.g. rover1; empty: none");
+  s->AddString("io.dds.config_file", "",
+               "Cyclone DDS XML configuration; empty: io/config/cyclonedds-loopback.xml (loopback only)");
+  s->AddString("io.dds.cmd_topic", "cmd_vel", "geometry_msgs/Twist command topic (rt/<namespace>/<topic>)");
+  s->AddDouble("io.dds.watchdog_ms", 250, 1, 60000, "ms", "no valid command for this long brings a controlled stop");
+  s->AddDouble("io.dds.telemetry_rate_hz", 20, 0.1, 1000, "Hz", "odometry, IMU, joint states, battery, link status");
+  s->AddDouble("io.dds.max_linear_m_s", 3.0, 0.01, 100, "m/s", "commands beyond this linear speed are rejected");
+  s->AddDouble("io.dds.max_angular_rad_s", 1.0, 0.01, 100, "rad/s", "commands beyond this yaw rate are rejected");
+}
+
+IoParams IoParamsFromConfig(const Config& c) {
+  IoParams p;
+  p.dds = c.GetBool("io.dds.enabled");
+  p.dds_config.domain_id = static_cast<uint32_t>(c.GetInt("io.dds.domain_id"));
+  p.dds_config.ns = c.GetString("io.dds.namespace");
+  SELENE_THROW_UNLESS(p.dds_config.ns.empty() || (p.dds_config.ns.front() != '/' && p.dds_config.ns.back() != '/'),
+                      "key 'io.dds.namespace' ({}): '{}' must not start or end with a slash",
+                      c.Origin("io.dds.namespace"), p.dds_config.ns);
+  const std::string& file = c.GetString("io.dds.config_file");
+  if (!file.empty()) {
+    const std::filesystem::path f(file);
+    p.dds_config.config_file = f.is_absolute() ? f : std::filesystem::path(c.source()).parent_path() / f;
+  }
+  p.cmd_topic = c.GetString("io.dds.cmd_topic");
+  SELENE_THROW_UNLESS(!p.cmd_topic.empty(), "key 'io.dds.cmd_topic' ({}) must name a topic",
+                      c.Origin("io.dds.cmd_topic"));
+  p.watchdog_s = c.GetDouble("io.dds.watchdog_ms") * 1e-3;
+  p.telemetry_rate_hz = c.GetDouble("io.dds.telemetry_rate_hz");
+  p.limits.max_linear_m_s = c.GetDouble("io.dds.max_linear_m_s");
+  p.limits.max_angular_rad_s = c.GetDouble("io.dds.max_angular_rad_s");
+  return p;
+}
+
+}  // namespace selene::io
