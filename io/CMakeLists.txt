@@ -1,4 +1,8 @@
 find_package(CycloneDDS REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
+find_package(ZLIB REQUIRED)
 
 # The message types, compiled once by Cyclone's idlc into C (ros2.h,
 # selene.h); tests that play a DDS peer link them too.
@@ -10,12 +14,13 @@ target_include_directories(selene_io_msgs PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 add_library(selene_io
   src/dds.cc
   src/io_params.cc
+  src/mcap.cc
 )
 add_library(selene::io ALIAS selene_io)
 target_include_directories(selene_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # Cyclone stays private: no DDS type in a public header.
 target_link_libraries(selene_io
   PUBLIC selene::runtime selene::vehicle
-  PRIVATE selene_io_msgs selene_warnings)
+  PRIVATE selene_io_msgs PkgConfig::ZSTD PkgConfig::LZ4 ZLIB::ZLIB selene_warnings)
 target_compile_definitions(selene_io PRIVATE
   SELENE_DDS_LOOPBACK_CONFIG="${CMAKE_CURRENT_SOURCE_DIR}/config/cyclonedds-loopback.xml")

@@ -74,6 +74,14 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--out", out_dir, "output directory for report.json")->capture_default_str();
   run_cmd->add_option("--seed", seed, "random seed (overrides seed)");
   run_cmd->add_option("--set", run.overrides, "override a scenario key: --set key=value (repeatable)");
+  auto* replay_cmd = app.add_subcommand(
+      "replay", "run a scenario with the velocity commands of a recording (MCAP) at their recorded times");
+  replay_cmd->add_option("recording", run.replay_file, "MCAP file (io.dds.record writes OUT/dds.mcap)")->required();
+  replay_cmd->add_option("--scenario", run.scenario, "scenario file (YAML) with rover.command: external")->required();
+  replay_cmd->add_option("--out", out_dir, "output directory for report.json")->capture_default_str();
+  replay_cmd->add_option("--duration", duration, "simulated seconds (overrides time.duration_s)");
+  replay_cmd->add_option("--set", run.overrides, "override a scenario key: --set key=value (repeatable)");
+  replay_cmd->add_flag("--batch", batch, "run without sleeping, as fast as possible");
 
   // bench loop
   auto* bench_cmd = app.add_subcommand("bench", "benchmarks");
@@ -207,10 +215,10 @@ int main(int argc, char** argv) {
 
   try {
     log::SetLevel(log::ParseLevel(log_level));
-    if (*run_cmd) {
+    if (*run_cmd || *replay_cmd) {
       if (batch) run.batch = true;
       if (realtime) run.batch = false;
-      if (duration >= 0 || run_cmd->count("--duration")) run.duration_s = duration;
+      if (duration >= 0 || run_cmd->count("--duration") || replay_cmd->count("--duration")) run.duration_s = duration;
       if (run_cmd->count("--seed")) run.seed = seed;
       run.out_dir = out_dir;
       // an explicit --log-level wins over the scenario's log.level

@@ -1,15 +1,19 @@
 #include "selene/io/dds.h"
 
 #include <dds/dds.h>
+#include <dds/ddsi/ddsi_serdata.h>
 
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <mutex>
 #include <sstream>
 #include <thread>
 
 #include "ros2.h"
+#include "ros2_schemas.h"
+#include "selene/io/mcap.h"
 #include "selene.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/handoff.h"
@@ -320,6 +324,112 @@ bool DdsTelemetrySink::Push(const TelemetrySample& s) {
 
 TelemetryStats DdsTelemetrySink::stats() const {
   return {impl_->queued.load(), impl_->published.load(), impl_->dropped.load()};
+}
+
+// ---- recorder --------------------------------------------------------------
+
+struct DdsRecorder::Impl {
+  struct Stream {
+    Impl* owner = nullptr;
+    dds_entity_t reader = 0;
+    uint16_t channel = 0;
+  };
+  McapWriter* writer = nullptr;
+  std::mutex mutex;  // listeners of different readers may run at once
+  std::vector<std::unique_ptr<Stream>> streams;
+  std::vector<dds_listener_t*> listeners;
+  std::atomic<uint64_t> recorded{0};
+
+  static void OnData(dds_entity_t, void* arg) {
+    Stream* s = static_cast<Stream*>(arg);
+    struct ddsi_serdata* data[16];
+    dds_sample_info_t infos[16];
+    for (;;) {
+      const dds_return_t n = dds_takecdr(s->reader, data, 16, infos, 0);
+      if (n <= 0) break;
+      const uint64_t now = static_cast<uint64_t>(
+          std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+              .count());
+      std::vector<uint8_t> bytes;
+      for (int k = 0; k < n; ++k) {
+        if (infos[k].valid_data) {
+          bytes.resize(ddsi_serdata_size(data[k]));
+          ddsi_serdata_to_ser(data[k], 0, bytes.size(), bytes.data());
+          const auto published = infos[k].source_timestamp > 0 ? static_cast<uint64_t>(infos[k].source_timestamp) : now;
+          std::lock_guard<std::mutex> lock(s->owner->mutex);
+          try {
+            s->owner->writer->Write(s->channel, now, published, bytes.data(), bytes.size());
+            ++s->owner->recorded;
+          } catch (const Error&) {
+            // a failing disk: the run goes on; the missing count shows it
+          }
+        }
+        ddsi_serdata_unref(data[k]);
+      }
+    }
+  }
+};
+
+DdsRecorder::DdsRecorder(DdsParticipant& p, McapWriter* writer, const std::string& cmd_topic)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.writer = writer;
+  const std::string& ns = p.config().ns;
+  struct Entry {
+    const dds_topic_descriptor_t* desc;
+    std::string topic, type, schema;
+  };
+  const std::vector<Entry> entries = {
+      {&geometry_msgs_msg_dds__Twist__desc, cmd_topic, "geometry_msgs/msg/Twist", schemas::kTwist},
+      {&nav_msgs_msg_dds__Odometry__desc, RosTopic(ns, "odom"), "nav_msgs/msg/Odometry", schemas::kOdometry},
+      {&sensor_msgs_msg_dds__Imu__desc, RosTopic(ns, "imu"), "sensor_msgs/msg/Imu", schemas::kImu},
+      {&sensor_msgs_msg_dds__JointState__desc, RosTopic(ns, "joint_states"), "sensor_msgs/msg/JointState",
+       schemas::kJointState},
+      {&sensor_msgs_msg_dds__BatteryState__desc, RosTopic(ns, "battery_state"), "sensor_msgs/msg/BatteryState",
+       schemas::kBatteryState},
+      {&selene_msgs_msg_dds__LinkStatus__desc, RosTopic(ns, "selene/link_status"), "selene_msgs/msg/LinkStatus",
+       schemas::kLinkStatus},
+  };
+  dds_qos_t* q = dds_create_qos();
+  dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 100);
+  for (const Entry& e : entries) {
+    auto s = std::make_unique<Impl::Stream>();
+    s->owner = &m;
+    const uint16_t schema = writer->AddSchema(e.type, "ros2msg", e.schema);
+    // ROS 2 names the topic without the rt/ prefix, with a leading slash
+    const std::string ros_topic = e.topic.substr(2);  // "rt/x" -> "/x"
+    s->channel = writer->AddChannel(schema, ros_topic, "cdr", {{"dds_topic", e.topic}});
+    dds_listener_t* l = dds_create_listener(s.get());
+    dds_lset_data_available(l, &Impl::OnData);
+    m.listeners.push_back(l);
+    s->reader = dds_create_reader(p.handle(), MakeTopic(p.handle(), e.desc, e.topic), q, l);
+    SELENE_THROW_UNLESS(s->reader > 0, "DDS recorder reader on '{}': {}", e.topic, DdsError(s->reader));
+    m.streams.push_back(std::move(s));
+  }
+  dds_delete_qos(q);
+}
+
+DdsRecorder::~DdsRecorder() {
+  for (auto& s : impl_->streams) dds_delete(s->reader);
+  for (dds_listener_t* l : impl_->listeners) dds_delete_listener(l);
+}
+
+uint64_t DdsRecorder::recorded() const { return impl_->recorded.load(); }
+
+void DecodeTwistCdr(const std::vector<uint8_t>& b, double* linear_x, double* angular_z) {
+  SELENE_THROW_UNLESS(b.size() >= 4 + 48, "a Twist needs 52 CDR bytes, not {}", b.size());
+  SELENE_THROW_UNLESS(b[0] == 0 && (b[1] == 0 || b[1] == 1), "not a CDR encapsulation (0x{:02x}{:02x})", b[0], b[1]);
+  const bool little = b[1] == 1;
+  const auto f64 = [&](size_t at) {
+    uint64_t u = 0;
+    for (int k = 0; k < 8; ++k) u |= static_cast<uint64_t>(b[at + (little ? k : 7 - k)]) << (8 * k);
+    double d;
+    std::memcpy(&d, &u, 8);
+    return d;
+  };
+  *linear_x = f64(4);
+  *angular_z = f64(4 + 40);
 }
 
 }  // namespace selene::io

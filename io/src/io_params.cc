@@ -13,6 +13,8 @@ void AddIoSchema(Schema* s) {
   s->AddString("io.dds.cmd_topic", "cmd_vel", "geometry_msgs/Twist command topic (rt/<namespace>/<topic>)");
   s->AddDouble("io.dds.watchdog_ms", 250, 1, 60000, "ms", "no valid command for this long brings a controlled stop");
   s->AddDouble("io.dds.telemetry_rate_hz", 20, 0.1, 1000, "Hz", "odometry, IMU, joint states, battery, link status");
+  s->AddBool("io.dds.record", false,
+             "record every command received and every telemetry message to OUT/dds.mcap (MCAP, ros2 profile)");
   s->AddDouble("io.dds.max_linear_m_s", 3.0, 0.01, 100, "m/s", "commands beyond this linear speed are rejected");
   s->AddDouble("io.dds.max_angular_rad_s", 1.0, 0.01, 100, "rad/s", "commands beyond this yaw rate are rejected");
 }
@@ -34,6 +36,7 @@ IoParams IoParamsFromConfig(const Config& c) {
   SELENE_THROW_UNLESS(!p.cmd_topic.empty(), "key 'io.dds.cmd_topic' ({}) must name a topic",
                       c.Origin("io.dds.cmd_topic"));
   p.watchdog_s = c.GetDouble("io.dds.watchdog_ms") * 1e-3;
+  p.record = c.GetBool("io.dds.record");
   p.telemetry_rate_hz = c.GetDouble("io.dds.telemetry_rate_hz");
   p.limits.max_linear_m_s = c.GetDouble("io.dds.max_linear_m_s");
   p.limits.max_angular_rad_s = c.GetDouble("io.dds.max_angular_rad_s");

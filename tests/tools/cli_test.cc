@@ -506,7 +506,7 @@ TEST(CliDds, TwistDrivesTheRoverAndOdometryComesBack) {
   std::ofstream(dir / "s.yaml") << "time: {step_s: 0.01, duration_s: 6}\nloop: {mode: realtime}\n"
                                    "rover: {model: multibody, command: external, vehicle_file: " +
                                        std::string(SELENE_SOURCE_DIR) + "/vehicle/models/ler.yaml}\n"
-                                   "io: {dds: {enabled: true, domain_id: " +
+                                   "io: {dds: {enabled: true, record: true, domain_id: " +
                                        std::to_string(domain) + ", namespace: " + ns + "}}\n";
   selene::io::DdsConfig c;
   c.domain_id = static_cast<uint32_t>(domain);
@@ -566,6 +566,26 @@ TEST(CliDds, TwistDrivesTheRoverAndOdometryComesBack) {
   EXPECT_GT(j["distance_m"].get<double>(), 1.5);
   EXPECT_LT(j["distance_m"].get<double>(), 4.0);
   EXPECT_NEAR(max_x, j["final_position_m"][0].get<double>(), 0.1);
+
+  // the recording holds the commands and the telemetry; replayed in batch
+  // (faster than real time), the commands drive the rover the same way
+  ASSERT_TRUE(j.contains("recording")) << j.dump();
+  EXPECT_GT(j["recording"]["messages"].get<int>(), j["dds"]["commands_received"].get<int>());
+  std::ofstream(dir / "replay.yaml") << "time: {step_s: 0.01, duration_s: 6}\nloop: {mode: batch}\n"
+                                        "rover: {model: multibody, command: external, vehicle_file: " +
+                                            std::string(SELENE_SOURCE_DIR) + "/vehicle/models/ler.yaml}\n";
+  const Result rr = Selene("replay " + (dir / "out/dds.mcap").string() + " --scenario " +
+                           (dir / "replay.yaml").string() + " --out " + (dir / "replayed").string());
+  ASSERT_EQ(rr.code, 0) << rr.output;
+  const auto jr = ReadJson(dir / "replayed/report.json");
+  std::printf("replay: %d commands, distance %.2f m (live run %.2f m)\n", jr["replay"]["commands"].get<int>(),
+              jr["distance_m"].get<double>(), j["distance_m"].get<double>());
+  EXPECT_EQ(jr["replay"]["commands"], j["dds"]["commands_received"]);
+  EXPECT_NEAR(jr["distance_m"].get<double>(), j["distance_m"].get<double>(), 0.15 * j["distance_m"].get<double>());
+  const Result none = Selene("replay " + (dir / "nothing.mcap").string() + " --scenario " +
+                             (dir / "replay.yaml").string() + " --out " + (dir / "r2").string());
+  EXPECT_EQ(none.code, 1);
+  EXPECT_NE(none.output.find("nothing.mcap: recording not found"), std::string::npos) << none.output;
 }
 
 }  // namespace

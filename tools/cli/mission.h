@@ -38,6 +38,7 @@ class Mission {
   // The multibody rover's state, or null without one.
   const vehicle::RoverState* rover_state() const { return rover_ ? &rover_->state() : nullptr; }
   double battery_soc() const { return soc_; }
+  int64_t current_tick() const { return ticks_run_ - 1; }  // the tick being stepped
   void Step(int64_t tick);
 
   // report.json fields of the models that ran (absent otherwise).

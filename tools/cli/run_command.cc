@@ -17,6 +17,7 @@
 #include "cli/scenario_schema.h"
 #include "selene/io/dds.h"
 #include "selene/io/io_params.h"
+#include "selene/io/mcap.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/fixed_rate_loop.h"
 #include "selene/runtime/handoff.h"
@@ -123,11 +124,60 @@ int RunScenario(const RunOptions& options) {
   std::unique_ptr<io::DdsParticipant> dds;
   std::unique_ptr<io::DdsCommandSource> commands;
   std::unique_ptr<io::DdsTelemetrySink> telemetry;
+  std::unique_ptr<io::McapWriter> recording;
+  std::unique_ptr<io::DdsRecorder> recorder;
   io::LatchedCommand latched;
+  // a replay: the recorded commands at their times, by the simulated clock
+  struct Replayed {
+    double t, v, w;
+  };
+  std::vector<Replayed> replayed;
+  size_t replay_next = 0;
+  if (!options.replay_file.empty()) {
+    SELENE_THROW_UNLESS(mp.external_command, "{}: a replay needs rover.command: external", config.source());
+    const io::McapContents rec = io::ReadMcap(options.replay_file);
+    for (const auto& m : rec.messages) {
+      if (rec.channels.at(m.channel_id).schema_name != "geometry_msgs/msg/Twist") continue;
+      Replayed r{static_cast<double>(m.log_time_ns) * 1e-9, 0, 0};
+      try {
+        io::DecodeTwistCdr(m.data, &r.v, &r.w);
+      } catch (const Error& e) {
+        throw Error(fmt::format("{}: message {} on {}: {}", options.replay_file.string(), m.sequence,
+                                rec.channels.at(m.channel_id).topic, e.what()));
+      }
+      replayed.push_back(r);
+    }
+    SELENE_THROW_UNLESS(!replayed.empty(), "{}: no geometry_msgs/msg/Twist commands to replay",
+                        options.replay_file.string());
+    const double t0 = replayed.front().t;
+    for (auto& r : replayed) r.t -= t0;
+    log::Info("replay: {} commands over {:.2f} s from {}", replayed.size(), replayed.back().t,
+              options.replay_file.string());
+    mission.SetExternalCommand([&, watchdog = iop.watchdog_s] {
+      // the simulated time of this tick
+      const double now = sim_clock.ElapsedS(mission.current_tick());
+      while (replay_next < replayed.size() && replayed[replay_next].t <= now) ++replay_next;
+      latched = {};
+      if (replay_next > 0) {
+        const Replayed& r = replayed[replay_next - 1];
+        latched.age_s = now - r.t;
+        latched.fresh = latched.age_s <= watchdog;
+        if (latched.fresh) {
+          latched.v = r.v;
+          latched.w = r.w;
+        }
+      }
+      return std::pair{latched.v, latched.w};
+    });
+  }
   if (iop.dds) {
     dds = std::make_unique<io::DdsParticipant>(iop.dds_config);
     telemetry = std::make_unique<io::DdsTelemetrySink>(*dds);
-    if (mp.external_command) {
+    if (iop.record) {
+      recording = std::make_unique<io::McapWriter>(options.out_dir / "dds.mcap", "ros2");
+      recorder = std::make_unique<io::DdsRecorder>(*dds, recording.get(), io::RosTopic(iop.dds_config.ns, iop.cmd_topic));
+    }
+    if (mp.external_command && replayed.empty()) {
       const std::string topic = io::RosTopic(iop.dds_config.ns, iop.cmd_topic);
       commands = std::make_unique<io::DdsCommandSource>(*dds, topic, iop.limits, iop.watchdog_s);
       mission.SetExternalCommand([&] {
@@ -137,7 +187,7 @@ int RunScenario(const RunOptions& options) {
       log::Info("DDS: commands on {} (domain {}), watchdog {} ms", topic, iop.dds_config.domain_id,
                 iop.watchdog_s * 1e3);
     }
-  } else {
+  } else if (replayed.empty()) {
     SELENE_THROW_UNLESS(!mp.external_command,
                         "{}: key 'rover.command' is external but no command input is enabled (io.dds.enabled)",
                         config.source());
@@ -276,8 +326,20 @@ int RunScenario(const RunOptions& options) {
   };
   // Fields of models that did not run are absent rather than zero.
   mission.AddReportFields(&report);
+  io::TelemetryStats ts;
   if (telemetry) {
-    const io::TelemetryStats ts = telemetry->stats();
+    // let the last telemetry reach the recorder, then close the recording
+    ts = telemetry->stats();
+    telemetry.reset();
+    if (recorder) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      report["recording"] = {{"file", (options.out_dir / "dds.mcap").string()}, {"messages", recorder->recorded()}};
+      recorder.reset();
+      recording->Close();
+    }
+  }
+  if (!replayed.empty()) report["replay"] = {{"file", options.replay_file.string()}, {"commands", replayed.size()}};
+  if (dds) {
     report["dds"] = {{"domain_id", iop.dds_config.domain_id},
                      {"namespace", iop.dds_config.ns},
                      {"telemetry_queued", ts.queued},

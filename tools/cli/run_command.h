@@ -18,6 +18,10 @@ struct RunOptions {
   std::optional<int64_t> seed;         // --seed
   std::vector<std::string> overrides;  // --set key=value, in order
   std::filesystem::path out_dir = "selene-out";
+  // `selene replay`: the velocity commands of this recording (its
+  // geometry_msgs/Twist channel) drive the rover at their recorded times,
+  // counted from the first, instead of a live command input
+  std::filesystem::path replay_file;
   const std::atomic<bool>* stop = nullptr;  // set by SIGINT/SIGTERM
 };
 

@@ -128,4 +128,31 @@ class DdsTelemetrySink {
   std::unique_ptr<Impl> impl_;
 };
 
+class McapWriter;
+
+// Records DDS traffic into an MCAP file (ros2 profile, cdr messages,
+// ros2msg schemas): every command on the command topic and every telemetry
+// message, as the CDR bytes that crossed the wire, with their arrival (log
+// time) and source timestamps (publish time), in ns since the Unix epoch.
+// It is a subscriber of its own on the participant, as `ros2 bag record`
+// is; Cyclone's listener threads write, never the loop.
+class DdsRecorder {
+ public:
+  // The writer must outlive the recorder.
+  DdsRecorder(DdsParticipant& participant, McapWriter* writer, const std::string& cmd_topic);
+  ~DdsRecorder();
+  DdsRecorder(const DdsRecorder&) = delete;
+  DdsRecorder& operator=(const DdsRecorder&) = delete;
+  uint64_t recorded() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// A geometry_msgs/Twist from its CDR bytes (with the 4-byte encapsulation
+// header): linear.x and angular.z. Throws selene::Error on a short or
+// non-CDR buffer.
+void DecodeTwistCdr(const std::vector<uint8_t>& bytes, double* linear_x, double* angular_z);
+
 }  // namespace selene::io

@@ -1,7 +1,7 @@
 // The io module's part of a scenario. Keys (see `selene scenario schema`):
 //   io.dds.enabled, io.dds.domain_id, io.dds.namespace, io.dds.config_file,
 //   io.dds.cmd_topic, io.dds.watchdog_ms, io.dds.telemetry_rate_hz,
-//   io.dds.max_linear_m_s, io.dds.max_angular_rad_s
+//   io.dds.record, io.dds.max_linear_m_s, io.dds.max_angular_rad_s
 // Paths are relative to the scenario file's folder.
 #pragma once
 
@@ -18,6 +18,7 @@ struct IoParams {
   std::string cmd_topic = "cmd_vel";  // under the namespace, with ROS 2's rt/ prefix
   double watchdog_s = 0.25;
   double telemetry_rate_hz = 20;
+  bool record = false;  // OUT/dds.mcap
   CommandLimits limits;
 };
 

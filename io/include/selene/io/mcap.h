@@ -1,0 +1,93 @@
+// MCAP recording files (https://mcap.dev/spec), written and read here:
+// magic, header, chunked data (zstd, lz4 or none) with a message index per
+// channel after each chunk, then a summary section (schemas, channels,
+// chunk indexes, statistics) with summary offsets and the footer, so that
+// Foxglove and ROS 2 tools open the file and seek in it. With the "ros2"
+// profile, schemas are "ros2msg" definitions and messages "cdr" bytes.
+#pragma once
+
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace selene::io {
+
+enum class McapCompression { kNone, kZstd, kLz4 };
+
+class McapWriter {
+ public:
+  // Throws selene::Error naming the file when it cannot be created.
+  McapWriter(const std::filesystem::path& file, const std::string& profile,
+             McapCompression compression = McapCompression::kZstd, size_t chunk_bytes = 1 << 20);
+  ~McapWriter();  // closes if still open
+  McapWriter(const McapWriter&) = delete;
+  McapWriter& operator=(const McapWriter&) = delete;
+
+  uint16_t AddSchema(const std::string& name, const std::string& encoding, const std::string& data);
+  uint16_t AddChannel(uint16_t schema_id, const std::string& topic, const std::string& message_encoding,
+                      const std::map<std::string, std::string>& metadata = {});
+  void Write(uint16_t channel_id, uint64_t log_time_ns, uint64_t publish_time_ns, const void* data, size_t size);
+  // Flushes the last chunk and writes the summary and the footer.
+  void Close();
+  uint64_t message_count() const { return message_count_; }
+
+ private:
+  void FlushChunk();
+  void Put(const std::string& bytes);
+
+  std::filesystem::path path_;
+  FILE* file_ = nullptr;
+  uint64_t offset_ = 0;
+  McapCompression compression_;
+  size_t chunk_bytes_;
+  struct Schema {
+    uint16_t id;
+    std::string name, encoding, data;
+  };
+  struct Channel {
+    uint16_t id, schema_id;
+    std::string topic, encoding;
+    std::map<std::string, std::string> metadata;
+  };
+  std::vector<Schema> schemas_;
+  std::vector<Channel> channels_;
+  std::vector<bool> schema_in_chunk_, channel_in_chunk_;
+  // the open chunk
+  std::string chunk_;
+  uint64_t chunk_start_ = 0, chunk_end_ = 0;
+  std::map<uint16_t, std::vector<std::pair<uint64_t, uint64_t>>> chunk_index_;  // channel -> (log time, offset)
+  std::vector<std::string> chunk_indexes_;  // ChunkIndex records for the summary
+  std::map<uint16_t, uint64_t> channel_counts_;
+  std::map<uint16_t, uint32_t> sequence_;
+  uint64_t message_count_ = 0, first_time_ = UINT64_MAX, last_time_ = 0;
+  uint32_t chunk_count_ = 0;
+  uint32_t data_crc_ = 0;
+  bool closed_ = false;
+};
+
+struct McapChannelInfo {
+  uint16_t id = 0;
+  std::string topic, message_encoding, schema_name, schema_encoding, schema_data;
+};
+
+struct McapMessage {
+  uint16_t channel_id = 0;
+  uint32_t sequence = 0;
+  uint64_t log_time_ns = 0, publish_time_ns = 0;
+  std::vector<uint8_t> data;
+};
+
+struct McapContents {
+  std::string profile;
+  std::map<uint16_t, McapChannelInfo> channels;
+  std::vector<McapMessage> messages;  // in file order
+};
+
+// Reads the whole data section (chunks decompressed, CRCs checked). Throws
+// selene::Error naming the file, the byte offset and what is wrong.
+McapContents ReadMcap(const std::filesystem::path& file);
+
+}  // namespace selene::io

@@ -1,0 +1,214 @@
+// MCAP recordings: Selene's writer against its reader, against corrupt
+// input, and against an independent reader (@mcap/core, through node), and
+// the DDS recorder on real traffic.
+#include "selene/io/mcap.h"
+
+#include <dds/dds.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "ros2.h"
+#include "selene/io/dds.h"
+#include "selene/runtime/check.h"
+
+namespace selene::io {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path Temp(const std::string& name) {
+  const fs::path d = fs::path(::testing::TempDir()) / ("selene_mcap_" + std::to_string(getpid()));
+  fs::create_directories(d);
+  return d / name;
+}
+
+// Writes 3 channels x n messages at 1 ms steps, small chunks so that there
+// are several.
+void WriteSample(const fs::path& file, McapCompression c, int n) {
+  McapWriter w(file, "ros2", c, 4096);
+  const uint16_t s = w.AddSchema("geometry_msgs/msg/Twist", "ros2msg", "Vector3 linear\nVector3 angular\n");
+  const uint16_t a = w.AddChannel(s, "/cmd_vel", "cdr", {{"k", "v"}});
+  const uint16_t b = w.AddChannel(s, "/other", "cdr");
+  const uint16_t z = w.AddChannel(0, "/raw", "json");
+  for (int k = 0; k < n; ++k) {
+    std::vector<uint8_t> data(52, static_cast<uint8_t>(k));
+    data[0] = 0;
+    data[1] = 1;
+    w.Write(a, 1'000'000'000ULL + k * 1'000'000ULL, 999'000'000ULL + k * 1'000'000ULL, data.data(), data.size());
+    if (k % 2 == 0) w.Write(b, 1'000'000'000ULL + k * 1'000'000ULL, 0, data.data(), 10);
+    if (k % 5 == 0) w.Write(z, 1'000'000'000ULL + k * 1'000'000ULL, 0, "{}", 2);
+  }
+  w.Close();
+}
+
+TEST(Mcap, WriterAndReaderAgreeForEveryCompression) {
+  for (const auto c : {McapCompression::kZstd, McapCompression::kLz4, McapCompression::kNone}) {
+    const fs::path f = Temp("roundtrip.mcap");
+    WriteSample(f, c, 300);
+    const McapContents m = ReadMcap(f);
+    EXPECT_EQ(m.profile, "ros2");
+    ASSERT_EQ(m.channels.size(), 3u);
+    EXPECT_EQ(m.channels.at(0).topic, "/cmd_vel");
+    EXPECT_EQ(m.channels.at(0).schema_name, "geometry_msgs/msg/Twist");
+    EXPECT_EQ(m.channels.at(0).schema_encoding, "ros2msg");
+    EXPECT_EQ(m.channels.at(2).schema_name, "");
+    ASSERT_EQ(m.messages.size(), 300u + 150u + 60u);
+    EXPECT_EQ(m.messages[0].log_time_ns, 1'000'000'000ULL);
+    EXPECT_EQ(m.messages[0].publish_time_ns, 999'000'000ULL);
+    EXPECT_EQ(m.messages[0].data.size(), 52u);
+    uint32_t seq = 0;
+    for (const auto& msg : m.messages) {
+      if (msg.channel_id == 0) {
+        EXPECT_EQ(msg.sequence, seq++);
+      }
+    }
+  }
+}
+
+TEST(Mcap, CorruptFilesNameTheOffset) {
+  const fs::path f = Temp("corrupt.mcap");
+  WriteSample(f, McapCompression::kZstd, 100);
+  std::string bytes;
+  {
+    std::ifstream in(f, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  // cut in the middle of the data section
+  std::ofstream(f, std::ios::binary | std::ios::trunc) << bytes.substr(0, bytes.size() / 2);
+  try {
+    ReadMcap(f);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(f.string() + ": offset "), std::string::npos) << e.what();
+  }
+  std::ofstream(f, std::ios::binary | std::ios::trunc) << "not an mcap file";
+  EXPECT_THROW(ReadMcap(f), Error);
+  EXPECT_THROW(ReadMcap(Temp("missing.mcap")), Error);
+  EXPECT_THROW(McapWriter("/nonexistent/dir/x.mcap", "ros2"), Error);
+}
+
+// The independent reader: @mcap/core's indexed reader (summary, chunk and
+// message indexes) and its stream reader must both find what was written.
+nlohmann::json ReadWithMcapCore(const fs::path& file) {
+  const std::string cmd = "node " + std::string(SELENE_SOURCE_DIR) + "/tests/io/mcap_check/check.mjs " +
+                          file.string() + " 2>&1";
+  std::string out;
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) return {};
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.append(buf, n);
+  const int rc = pclose(pipe);
+  EXPECT_EQ(rc, 0) << out;
+  try {
+    return nlohmann::json::parse(out);
+  } catch (const std::exception&) {
+    ADD_FAILURE() << "not JSON: " << out;
+    return {};
+  }
+}
+
+TEST(Mcap, AnIndependentReaderAgrees) {
+  for (const auto c : {McapCompression::kZstd, McapCompression::kLz4}) {
+    const fs::path f = Temp("independent.mcap");
+    WriteSample(f, c, 300);
+    const nlohmann::json j = ReadWithMcapCore(f);
+    ASSERT_FALSE(j.is_null());
+    EXPECT_EQ(j["profile"], "ros2");
+    EXPECT_EQ(j["library"], "selene");
+    ASSERT_EQ(j["schemas"].size(), 1u);
+    EXPECT_EQ(j["schemas"][0]["name"], "geometry_msgs/msg/Twist");
+    EXPECT_EQ(j["schemas"][0]["encoding"], "ros2msg");
+    ASSERT_EQ(j["channels"].size(), 3u);
+    EXPECT_EQ(j["statistics"]["messageCount"], 510);
+    EXPECT_GT(j["statistics"]["chunkCount"].get<int>(), 1);
+    EXPECT_EQ(j["chunkIndexes"], j["statistics"]["chunkCount"]);
+    EXPECT_EQ(j["statistics"]["messageStartTime"], "1000000000");
+    EXPECT_EQ(j["statistics"]["messageEndTime"], "1299000000");
+    EXPECT_EQ(j["topics"]["/cmd_vel"]["count"], 300);
+    EXPECT_EQ(j["topics"]["/other"]["count"], 150);
+    EXPECT_EQ(j["topics"]["/raw"]["count"], 60);
+    EXPECT_EQ(j["topics"]["/cmd_vel"]["first"], "1000000000");
+    EXPECT_EQ(j["topics"]["/cmd_vel"]["last"], "1299000000");
+    EXPECT_EQ(j["streamedMessages"], 510);
+    EXPECT_TRUE(j["streamDone"].get<bool>());
+  }
+}
+
+// The recorder on real DDS traffic: commands from a peer and the sink's
+// telemetry, as CDR, in a file both readers open.
+TEST(Mcap, DdsRecorderWritesCommandsAndTelemetryAsCdr) {
+  DdsConfig c;
+  c.domain_id = 1 + static_cast<uint32_t>(getpid() % 200);
+  c.ns = "rec" + std::to_string(getpid());
+  const fs::path f = Temp("dds.mcap");
+  {
+    DdsParticipant sim(c), peer(c);
+    McapWriter w(f, "ros2");
+    DdsRecorder recorder(sim, &w, RosTopic(c.ns, "cmd_vel"));
+    DdsTelemetrySink sink(sim);
+    const dds_entity_t topic = dds_create_topic(peer.handle(), &geometry_msgs_msg_dds__Twist__desc,
+                                                RosTopic(c.ns, "cmd_vel").c_str(), nullptr, nullptr);
+    dds_qos_t* q = dds_create_qos();
+    dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+    const dds_entity_t writer = dds_create_writer(peer.handle(), topic, q, nullptr);
+    dds_delete_qos(q);
+    for (int k = 0; k < 200 && recorder.recorded() == 0; ++k) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      dds_publication_matched_status_t st;
+      if (dds_get_publication_matched_status(writer, &st) == 0 && st.current_count >= 1) break;
+    }
+    for (int k = 0; k < 10; ++k) {
+      geometry_msgs_msg_dds__Twist_ m{};
+      m.linear.x = 0.1 * k;
+      m.angular.z = -0.05 * k;
+      dds_write(writer, &m);
+      TelemetrySample s;
+      s.stamp_s = k;
+      s.x = k;
+      sink.Push(s);
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    for (int k = 0; k < 300 && recorder.recorded() < 10 + 10 * 4; ++k)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  const McapContents m = ReadMcap(f);
+  std::map<std::string, int> counts;
+  std::vector<std::pair<double, double>> twists;
+  for (const auto& msg : m.messages) {
+    const McapChannelInfo& ch = m.channels.at(msg.channel_id);
+    ++counts[ch.topic];
+    EXPECT_EQ(ch.message_encoding, "cdr");
+    ASSERT_GE(msg.data.size(), 4u);
+    EXPECT_EQ(msg.data[0], 0);  // CDR encapsulation: little-endian CDR
+    EXPECT_EQ(msg.data[1], 1);
+    if (ch.schema_name == "geometry_msgs/msg/Twist") {
+      double v = 0, w = 0;
+      DecodeTwistCdr(msg.data, &v, &w);
+      twists.push_back({v, w});
+    }
+  }
+  const std::string cmd = "/" + c.ns + "/cmd_vel";
+  EXPECT_EQ(counts[cmd], 10);
+  EXPECT_EQ(counts["/" + c.ns + "/odom"], 10);
+  EXPECT_EQ(counts["/" + c.ns + "/imu"], 10);
+  EXPECT_EQ(counts["/" + c.ns + "/joint_states"], 10);
+  EXPECT_EQ(counts["/" + c.ns + "/selene/link_status"], 10);
+  ASSERT_EQ(twists.size(), 10u);
+  EXPECT_DOUBLE_EQ(twists[7].first, 0.7000000000000001);
+  EXPECT_DOUBLE_EQ(twists[7].second, -0.35000000000000003);
+  const nlohmann::json j = ReadWithMcapCore(f);
+  EXPECT_EQ(j["topics"][cmd]["count"], 10);
+  EXPECT_EQ(j["statistics"]["messageCount"], static_cast<int>(m.messages.size()));
+  for (const auto& s : j["schemas"]) EXPECT_EQ(s["encoding"], "ros2msg");
+}
+
+}  // namespace
+}  // namespace selene::io
