@@ -20,7 +20,7 @@ add_library(selene::io ALIAS selene_io)
 target_include_directories(selene_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # Cyclone stays private: no DDS type in a public header.
 target_link_libraries(selene_io
-  PUBLIC selene::runtime selene::vehicle
+  PUBLIC selene::runtime
   PRIVATE selene_io_msgs PkgConfig::ZSTD PkgConfig::LZ4 ZLIB::ZLIB selene_warnings)
 target_compile_definitions(selene_io PRIVATE
   SELENE_DDS_LOOPBACK_CONFIG="${CMAKE_CURRENT_SOURCE_DIR}/config/cyclonedds-loopback.xml")

@@ -206,7 +206,8 @@ struct DdsTelemetrySink::Impl {
   std::thread thread;
 
   void Publish(const TelemetrySample& s) {
-    {
+    const auto on = [&s](TelemetryTopic t) { return (s.topics >> t) & 1u; };
+    if (on(kOdom)) {
       nav_msgs_msg_dds__Odometry_ o{};
       Stamp(&o.header.stamp, s.stamp_s);
       o.header.frame_id = const_cast<char*>("map");
@@ -219,7 +220,7 @@ struct DdsTelemetrySink::Impl {
       o.twist.twist.angular = {s.wx, s.wy, s.wz};
       dds_write(odom, &o);
     }
-    {
+    if (on(kImu)) {
       sensor_msgs_msg_dds__Imu_ m{};
       Stamp(&m.header.stamp, s.stamp_s);
       m.header.frame_id = const_cast<char*>("base_link");
@@ -228,7 +229,7 @@ struct DdsTelemetrySink::Impl {
       m.linear_acceleration = {s.accel[0], s.accel[1], s.accel[2]};
       dds_write(imu, &m);
     }
-    {
+    if (on(kJointStates)) {
       static char* kNames[18] = {
           const_cast<char*>("steer_fl"), const_cast<char*>("steer_fr"), const_cast<char*>("steer_ml"),
           const_cast<char*>("steer_mr"), const_cast<char*>("steer_rl"), const_cast<char*>("steer_rr"),
@@ -249,7 +250,7 @@ struct DdsTelemetrySink::Impl {
       j.velocity = {12, 12, vel, false};
       dds_write(joints, &j);
     }
-    if (s.battery) {
+    if (s.battery && on(kBattery)) {
       sensor_msgs_msg_dds__BatteryState_ b{};
       Stamp(&b.header.stamp, s.stamp_s);
       b.header.frame_id = const_cast<char*>("");
@@ -262,7 +263,7 @@ struct DdsTelemetrySink::Impl {
       b.serial_number = const_cast<char*>("");
       dds_write(battery, &b);
     }
-    {
+    if (on(kLinkStatus)) {
       selene_msgs_msg_dds__LinkStatus_ l{};
       Stamp(&l.header.stamp, s.stamp_s);
       l.header.frame_id = const_cast<char*>("");

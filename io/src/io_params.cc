@@ -12,7 +12,11 @@ void AddIoSchema(Schema* s) {
                "Cyclone DDS XML configuration; empty: io/config/cyclonedds-loopback.xml (loopback only)");
   s->AddString("io.dds.cmd_topic", "cmd_vel", "geometry_msgs/Twist command topic (rt/<namespace>/<topic>)");
   s->AddDouble("io.dds.watchdog_ms", 250, 1, 60000, "ms", "no valid command for this long brings a controlled stop");
-  s->AddDouble("io.dds.telemetry_rate_hz", 20, 0.1, 1000, "Hz", "odometry, IMU, joint states, battery, link status");
+  s->AddDouble("io.dds.odom_rate_hz", 20, 0, 1000, "Hz", "nav_msgs/Odometry on odom (0: off)");
+  s->AddDouble("io.dds.imu_rate_hz", 50, 0, 1000, "Hz", "sensor_msgs/Imu on imu (0: off)");
+  s->AddDouble("io.dds.joint_states_rate_hz", 20, 0, 1000, "Hz", "sensor_msgs/JointState on joint_states (0: off)");
+  s->AddDouble("io.dds.battery_rate_hz", 1, 0, 1000, "Hz", "sensor_msgs/BatteryState on battery_state (0: off)");
+  s->AddDouble("io.dds.link_status_rate_hz", 5, 0, 1000, "Hz", "selene_msgs/LinkStatus on selene/link_status (0: off)");
   s->AddBool("io.dds.record", false,
              "record every command received and every telemetry message to OUT/dds.mcap (MCAP, ros2 profile)");
   s->AddDouble("io.dds.max_linear_m_s", 3.0, 0.01, 100, "m/s", "commands beyond this linear speed are rejected");
@@ -37,7 +41,9 @@ IoParams IoParamsFromConfig(const Config& c) {
                       c.Origin("io.dds.cmd_topic"));
   p.watchdog_s = c.GetDouble("io.dds.watchdog_ms") * 1e-3;
   p.record = c.GetBool("io.dds.record");
-  p.telemetry_rate_hz = c.GetDouble("io.dds.telemetry_rate_hz");
+  p.rates_hz = {c.GetDouble("io.dds.odom_rate_hz"), c.GetDouble("io.dds.imu_rate_hz"),
+                c.GetDouble("io.dds.joint_states_rate_hz"), c.GetDouble("io.dds.battery_rate_hz"),
+                c.GetDouble("io.dds.link_status_rate_hz")};
   p.limits.max_linear_m_s = c.GetDouble("io.dds.max_linear_m_s");
   p.limits.max_angular_rad_s = c.GetDouble("io.dds.max_angular_rad_s");
   return p;

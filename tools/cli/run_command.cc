@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -192,7 +193,10 @@ int RunScenario(const RunOptions& options) {
                         "{}: key 'rover.command' is external but no command input is enabled (io.dds.enabled)",
                         config.source());
   }
-  const int64_t telemetry_every = std::max<int64_t>(1, sim_clock.TicksIn(1.0 / iop.telemetry_rate_hz));
+  // each telemetry topic every so many ticks (0: never)
+  std::array<int64_t, io::kTelemetryTopics> telemetry_every{};
+  for (int k = 0; k < io::kTelemetryTopics; ++k)
+    telemetry_every[k] = iop.rates_hz[k] > 0 ? std::max<int64_t>(1, sim_clock.TicksIn(1.0 / iop.rates_hz[k])) : 0;
   MonotonicClock wall_clock(realtime ? rp.spin_ns : 0, rp.nap_ns);
   FixedRateLoop loop({.period_ns = rp.step_ns, .mode = rp.mode, .real_time_factor = rp.real_time_factor},
                      &wall_clock);
@@ -213,8 +217,12 @@ int RunScenario(const RunOptions& options) {
         // advance the configured models, then publish: never blocks; a
         // reader holding the box just misses one tick
         if (mission.active()) mission.Step(tick);
-        if (telemetry && tick % telemetry_every == 0) {
+        uint32_t due = 0;
+        for (int k = 0; k < io::kTelemetryTopics; ++k)
+          if (telemetry_every[k] > 0 && tick % telemetry_every[k] == 0) due |= 1u << k;
+        if (telemetry && due != 0) {
           io::TelemetrySample t;
+          t.topics = due;
           t.stamp_s = sim_clock.ElapsedS(tick + 1);
           if (const vehicle::RoverState* r = mission.rover_state()) {
             t.x = r->position.x();

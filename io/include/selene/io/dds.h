@@ -92,8 +92,12 @@ class DdsCommandSource {
   std::unique_ptr<Impl> impl_;
 };
 
+// The telemetry topics, each with its own rate.
+enum TelemetryTopic { kOdom, kImu, kJointStates, kBattery, kLinkStatus, kTelemetryTopics };
+
 // Plain telemetry, in SI units and the world frame (x east, y north, z up).
 struct TelemetrySample {
+  uint32_t topics = ~0u;  // bit k: publish TelemetryTopic k from this sample
   double stamp_s = 0;  // simulation time
   double x = 0, y = 0, z = 0, yaw = 0, pitch = 0, roll = 0;
   double vx = 0, vy = 0, vz = 0, wx = 0, wy = 0, wz = 0;       // world frame

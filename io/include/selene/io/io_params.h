@@ -1,10 +1,11 @@
 // The io module's part of a scenario. Keys (see `selene scenario schema`):
 //   io.dds.enabled, io.dds.domain_id, io.dds.namespace, io.dds.config_file,
-//   io.dds.cmd_topic, io.dds.watchdog_ms, io.dds.telemetry_rate_hz,
+//   io.dds.cmd_topic, io.dds.watchdog_ms, io.dds.{odom,imu,joint_states,battery,link_status}_rate_hz,
 //   io.dds.record, io.dds.max_linear_m_s, io.dds.max_angular_rad_s
 // Paths are relative to the scenario file's folder.
 #pragma once
 
+#include <array>
 #include <string>
 
 #include "selene/io/dds.h"
@@ -17,7 +18,8 @@ struct IoParams {
   DdsConfig dds_config;
   std::string cmd_topic = "cmd_vel";  // under the namespace, with ROS 2's rt/ prefix
   double watchdog_s = 0.25;
-  double telemetry_rate_hz = 20;
+  // per telemetry topic, in TelemetryTopic order; 0: not published
+  std::array<double, kTelemetryTopics> rates_hz{20, 50, 20, 1, 5};
   bool record = false;  // OUT/dds.mcap
   CommandLimits limits;
 };
