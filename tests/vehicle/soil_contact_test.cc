@@ -245,7 +245,7 @@ TEST(SoilModel, DrawbarPullAndTorqueMatchTheWongReeceIntegrals) {
   const double r = 0.45, b = 0.30;
   for (const SoilClass& s : Sets()) {
     const double load = 3000 * GravityFor(s) / 6;
-    double last_dp = -1e300, last_t = -1e300, last_ref_dp = -1e300;
+    double last_dp = -1e300, last_t = -1e300, last_ref_dp = -1e300, worst_dp = 0, worst_t = 0;
     for (double i = 0; i <= 0.9001; i += 0.1) {
       const Reference ref = WongReece(s, r, b, ReferenceSinkage(s, r, b, load, i), i);
       SoilWheelState st;
@@ -257,6 +257,8 @@ TEST(SoilModel, DrawbarPullAndTorqueMatchTheWongReeceIntegrals) {
       EXPECT_NEAR(f.drawbar_pull, ref.drawbar, std::max(0.05 * std::abs(ref.drawbar), 0.005 * load))
           << s.name << " i " << i;
       EXPECT_NEAR(f.torque, ref.torque, 0.05 * std::abs(ref.torque)) << s.name << " i " << i;
+      worst_dp = std::max(worst_dp, std::abs(f.drawbar_pull - ref.drawbar) / std::max(std::abs(ref.drawbar), 0.1 * load));
+      worst_t = std::max(worst_t, std::abs(f.torque - ref.torque) / std::abs(ref.torque));
       // monotonic where the reference is: the torque always grows with
       // slip; the pull grows until slip sinkage's compaction overtakes the
       // saturating shear (soft, high-n soils at high slip)
@@ -271,6 +273,9 @@ TEST(SoilModel, DrawbarPullAndTorqueMatchTheWongReeceIntegrals) {
       last_t = f.torque;
       last_ref_dp = ref.drawbar;
     }
+    std::printf("%-15s slip 0..0.9: pull within %.4f %% (of the larger of the pull and 10 %% of the load), torque "
+                "within %.4f %% of the reference quadrature\n",
+                s.name.c_str(), 100 * worst_dp, 100 * worst_t);
   }
 }
 
