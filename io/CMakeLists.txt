@@ -15,6 +15,8 @@ add_library(selene_io
   src/dds.cc
   src/io_params.cc
   src/mcap.cc
+  src/can.cc
+  src/command_validation.cc
 )
 add_library(selene::io ALIAS selene_io)
 target_include_directories(selene_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -59,7 +59,7 @@ selene_add_test(vehicle_test
   LIBS selene::vehicle)
 
 selene_add_test(io_test
-  SOURCES io/dds_test.cc io/mcap_test.cc
+  SOURCES io/can_test.cc io/dds_test.cc io/mcap_test.cc
   LIBS selene::io selene_io_msgs nlohmann_json::nlohmann_json)
 
 # Interop with Fast DDS (ROS 2 Humble's default middleware): its types are

@@ -10,8 +10,10 @@ add_library(selene_cli STATIC
   cli/run_command.cc
   cli/scenario_schema.cc
   cli/terrain_command.cc
+  cli/validate_command.cc
 )
 target_include_directories(selene_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(selene_cli PRIVATE SELENE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(selene_cli
   PUBLIC selene::runtime selene::terrain selene::vehicle selene::io nlohmann_json::nlohmann_json
   PRIVATE opencv_core opencv_imgproc opencv_imgcodecs selene_warnings)

@@ -11,6 +11,7 @@
 
 #include "cli/bench_command.h"
 #include "cli/bench_rover.h"
+#include "cli/validate_command.h"
 #include "cli/bench_terrain.h"
 #include "cli/run_command.h"
 #include "cli/scenario_schema.h"
@@ -129,6 +130,17 @@ int main(int argc, char** argv) {
       "soil", "wheel-soil model: ns per wheel-step, rolling resistance, stall grade of the vehicle");
   bench_soil->add_option("--vehicle", br_vehicle, "vehicle file")->capture_default_str();
   bench_soil->add_option("--repeats", br_repeats, "timing runs; the median is reported")->capture_default_str();
+
+  // validate, bench can
+  std::string val_log, val_rules, val_out = "selene-out";
+  auto* validate_cmd = app.add_subcommand("validate", "check the commands of a CAN log (candump -l) against the rules");
+  validate_cmd->add_option("log", val_log, "candump -l log")->required();
+  validate_cmd->add_option("--rules", val_rules, "rules file (YAML; default io/can/rules.yaml)");
+  validate_cmd->add_option("--out", val_out, "output directory for validation.json")->capture_default_str();
+  int bc_frames = 2'000'000, bc_repeats = 5;
+  auto* bench_can = bench_cmd->add_subcommand("can", "frames per second of the CAN decoder and validator, one core");
+  bench_can->add_option("--frames", bc_frames, "frames per run")->capture_default_str();
+  bench_can->add_option("--repeats", bc_repeats, "runs; the median is reported")->capture_default_str();
 
   // ephemeris
   std::string eph_utc, eph_site;
@@ -291,6 +303,11 @@ int main(int argc, char** argv) {
     }
     if (*bench_rover) {
       std::cout << cli::BenchRover(br_vehicle, br_step, br_distance, br_repeats, br_contact).dump(2) << "\n";
+      return 0;
+    }
+    if (*validate_cmd) return cli::ValidateCommand(val_log, val_rules, val_out);
+    if (*bench_can) {
+      std::cout << cli::BenchCan(bc_frames, bc_repeats).dump(2) << "\n";
       return 0;
     }
     if (*bench_soil) {

@@ -589,3 +589,40 @@ TEST(CliDds, TwistDrivesTheRoverAndOdometryComesBack) {
 }
 
 }  // namespace
+
+namespace {
+
+// `selene validate` on a candump log: a clean one exits 0, a faulty one 3
+// with the violations by rule in validation.json.
+TEST(CliValidate, CandumpLogsAreCheckedAgainstTheRules) {
+  const fs::path dir = TempDir("validate");
+  fs::create_directories(dir);
+  // heartbeat, arm at standstill, two commands 20 ms apart; then one with a
+  // bad checksum and a truncated line
+  std::ofstream(dir / "clean.log") << "(100.000000) vcan0 710#05\n"
+                                      "(100.001000) vcan0 101#0100000000000057\n";
+  const Result clean = Selene("validate " + (dir / "clean.log").string() + " --out " + (dir / "o1").string(), true);
+  EXPECT_EQ(clean.code, 0) << clean.output;
+  EXPECT_NE(clean.output.find("0 violations"), std::string::npos) << clean.output;
+  std::ofstream(dir / "bad.log") << "(100.000000) vcan0 710#05\n"
+                                    "(100.020000) vcan0 100#E803000000110012\n"
+                                    "(100.040000) vcan0 100#E8\n"
+                                    "(100.060000) vcan0 100#E80300\n";
+  const Result bad = Selene("validate " + (dir / "bad.log").string() + " --out " + (dir / "o2").string(), true);
+  EXPECT_EQ(bad.code, 3) << bad.output;
+  const auto j = ReadJson(dir / "o2/validation.json");
+  EXPECT_EQ(j["frames"], 4);
+  EXPECT_EQ(j["by_rule"]["checksum"], 1);
+  EXPECT_EQ(j["by_rule"]["dlc"], 2);
+  EXPECT_EQ(j["violations"], 3);
+  EXPECT_EQ(Selene("validate " + (dir / "none.log").string()).code, 1);
+}
+
+TEST(CliBench, CanReportsFramesPerSecond) {
+  const Result r = Selene("bench can --frames 100000 --repeats 1", true);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.output);
+  EXPECT_GT(j["frames_per_s_median"].get<double>(), 0.0);
+}
+
+}  // namespace

@@ -1,0 +1,221 @@
+#include "selene/io/command_validation.h"
+
+#include <cmath>
+#include <fstream>
+
+#include <fmt/format.h>
+
+#include "selene/runtime/check.h"
+#include "selene/runtime/config.h"
+
+namespace selene::io {
+
+const char* RuleName(ValidationRule r) {
+  static const char* kNames[] = {"malformed", "error_frame", "unknown_id",   "dlc",  "checksum",
+                                 "range",     "stale",       "future",       "counter", "period",
+                                 "acceleration", "jerk",     "arming",       "heartbeat"};
+  return kNames[static_cast<int>(r)];
+}
+
+ValidationRules LoadValidationRules(const std::filesystem::path& file) {
+  Schema s;
+  ValidationRules d;
+  s.AddDouble("validation.cmd_period_s", d.cmd_period_s, 1e-4, 10, "s", "expected CMD_VEL period");
+  s.AddDouble("validation.period_jitter_s", d.period_jitter_s, 0, 10, "s", "allowed deviation from the period");
+  s.AddDouble("validation.max_accel_m_s2", d.max_accel_m_s2, 0, 100, "m/s^2", "linear acceleration limit");
+  s.AddDouble("validation.max_jerk_m_s3", d.max_jerk_m_s3, 0, 10000, "m/s^3", "linear jerk limit");
+  s.AddDouble("validation.max_yaw_accel_rad_s2", d.max_yaw_accel_rad_s2, 0, 100, "rad/s^2", "yaw acceleration limit");
+  s.AddDouble("validation.heartbeat_timeout_s", d.heartbeat_timeout_s, 1e-3, 60, "s", "heartbeat silence -> safe stop");
+  s.AddDouble("validation.max_age_s", d.max_age_s, 0, 60, "s", "frames older than this are stale");
+  s.AddDouble("validation.max_future_s", d.max_future_s, 0, 60, "s", "frames ahead of the clock by more are future");
+  s.AddBool("validation.require_armed", d.require_armed, "velocity commands need the armed state");
+  const Config c = LoadConfig(s, file, {});
+  ValidationRules r;
+  r.cmd_period_s = c.GetDouble("validation.cmd_period_s");
+  r.period_jitter_s = c.GetDouble("validation.period_jitter_s");
+  r.max_accel_m_s2 = c.GetDouble("validation.max_accel_m_s2");
+  r.max_jerk_m_s3 = c.GetDouble("validation.max_jerk_m_s3");
+  r.max_yaw_accel_rad_s2 = c.GetDouble("validation.max_yaw_accel_rad_s2");
+  r.heartbeat_timeout_s = c.GetDouble("validation.heartbeat_timeout_s");
+  r.max_age_s = c.GetDouble("validation.max_age_s");
+  r.max_future_s = c.GetDouble("validation.max_future_s");
+  r.require_armed = c.GetBool("validation.require_armed");
+  return r;
+}
+
+CommandValidator::CommandValidator(const ValidationRules& rules, size_t max_kept) : r_(rules), max_kept_(max_kept) {
+  kept_.reserve(std::min<size_t>(max_kept, 1024));
+}
+
+void CommandValidator::Flag(ValidationRule r, const CanFrame& f, double t, std::string detail) {
+  ++counts_[static_cast<int>(r)];
+  ++total_;
+  last_rule_ = r;
+  if (kept_.size() < max_kept_) kept_.push_back({t, r, f.id, FormatCandumpLine(f, "can"), std::move(detail)});
+}
+
+void CommandValidator::OnMalformed(double t, const std::string& what) {
+  CanFrame none;
+  ++counts_[static_cast<int>(ValidationRule::kMalformed)];
+  ++total_;
+  last_rule_ = ValidationRule::kMalformed;
+  if (kept_.size() < max_kept_) kept_.push_back({t, ValidationRule::kMalformed, 0, "", what});
+}
+
+void CommandValidator::OnFrame(const CanFrame& f, double now) {
+  ++frames_;
+  const double t = f.timestamp_s;
+  if (f.error) return Flag(ValidationRule::kErrorFrame, f, t, "error frame");
+  const CanMessageSpec* spec = f.extended || f.remote ? nullptr : FindCanMessage(f.id);
+  if (!spec) return Flag(ValidationRule::kUnknownId, f, t, fmt::format("id 0x{:X} is not in selene.dbc", f.id));
+  if (f.dlc != spec->dlc)
+    return Flag(ValidationRule::kDlc, f, t, fmt::format("{}: DLC {}, expected {}", spec->name, f.dlc, spec->dlc));
+  if (now - t > r_.max_age_s)
+    return Flag(ValidationRule::kStale, f, t, fmt::format("received {:.6f} s before now", now - t));
+  if (t - now > r_.max_future_s)
+    return Flag(ValidationRule::kFuture, f, t, fmt::format("stamped {:.6f} s in the future", t - now));
+  if (f.id == kCanHeartbeat) {
+    last_heartbeat_t_ = t;
+    heartbeat_ok_ = f.data[0] == 0x05;
+    heartbeat_late_ = false;
+    if (!heartbeat_ok_) {
+      Flag(ValidationRule::kHeartbeat, f, t, fmt::format("controller state 0x{:02X}, not operational", f.data[0]));
+      command_.safe_stop = true;
+    }
+    return;
+  }
+  if (f.id == kCanCmdVel || f.id == kCanArm) {
+    const uint8_t crc = Crc8SaeJ1850(f.data.data(), 7);
+    if (crc != f.data[7])
+      return Flag(ValidationRule::kChecksum, f, t, fmt::format("checksum 0x{:02X}, computed 0x{:02X}", f.data[7], crc));
+    const int slot = f.id == kCanCmdVel ? 0 : 1;
+    const int counter = static_cast<int>(GetRawSignal(f.data.data(), 44, 4));
+    if (last_counter_[slot] >= 0 && counter != ((last_counter_[slot] + 1) & 15))
+      Flag(ValidationRule::kCounter, f, t, fmt::format("counter {} after {}", counter, last_counter_[slot]));
+    last_counter_[slot] = counter;
+    if (f.id == kCanCmdVel) {
+      OnCmdVel(f, now);
+    } else {
+      OnArm(f, now);
+    }
+  }
+  // the simulator's own telemetry ids: known, nothing to check
+}
+
+void CommandValidator::OnCmdVel(const CanFrame& f, double) {
+  const double t = f.timestamp_s;
+  const CanMessageSpec& m = *FindCanMessage(kCanCmdVel);
+  // ranges in physical units (a raw value can exceed the DBC's range)
+  for (const CanSignal& s : m.signals) {
+    if (std::string(s.name) == "counter" || std::string(s.name) == "checksum") continue;
+    const double v = DecodeSignal(s, f.data.data());
+    if (v < s.min - 1e-9 || v > s.max + 1e-9)
+      return Flag(ValidationRule::kRange, f, t, fmt::format("{} = {} {} outside [{}, {}]", s.name, v, s.unit, s.min, s.max));
+  }
+  const CmdVel c = DecodeCmdVel(f);
+  if (last_cmd_t_ >= 0) {
+    const double dt = t - last_cmd_t_;
+    if (std::abs(dt - r_.cmd_period_s) > r_.period_jitter_s)
+      Flag(ValidationRule::kPeriod, f, t,
+           fmt::format("{:.2f} ms since the last, expected {:.2f} +- {:.2f} ms", dt * 1e3, r_.cmd_period_s * 1e3,
+                       r_.period_jitter_s * 1e3));
+    if (dt > 0) {
+      const double a = (c.linear_velocity - last_cmd_v_) / dt, ay = (c.yaw_rate - last_cmd_w_) / dt;
+      if (std::abs(a) > r_.max_accel_m_s2 + 1e-9)
+        Flag(ValidationRule::kAcceleration, f, t, fmt::format("{:.3f} m/s^2 beyond {}", a, r_.max_accel_m_s2));
+      if (std::abs(ay) > r_.max_yaw_accel_rad_s2 + 1e-9)
+        Flag(ValidationRule::kAcceleration, f, t, fmt::format("yaw {:.3f} rad/s^2 beyond {}", ay, r_.max_yaw_accel_rad_s2));
+      if (have_accel_ && std::abs(a - last_accel_) / dt > r_.max_jerk_m_s3 + 1e-9)
+        Flag(ValidationRule::kJerk, f, t, fmt::format("{:.3f} m/s^3 beyond {}", (a - last_accel_) / dt, r_.max_jerk_m_s3));
+      last_accel_ = a;
+      have_accel_ = true;
+    }
+  }
+  last_cmd_t_ = t;
+  last_cmd_v_ = c.linear_velocity;
+  last_cmd_w_ = c.yaw_rate;
+  const bool moving = c.mode == 1 && (std::abs(c.linear_velocity) > 1e-9 || std::abs(c.yaw_rate) > 1e-9);
+  if (r_.require_armed && moving && (!command_.armed || command_.estop)) {
+    Flag(ValidationRule::kArming, f, t, command_.estop ? "velocity command during an emergency stop"
+                                                       : "velocity command while disarmed");
+    command_.fresh = false;
+    command_.linear_velocity = command_.yaw_rate = 0;
+    return;
+  }
+  command_.fresh = true;
+  command_.linear_velocity = c.mode == 1 ? c.linear_velocity : 0;
+  command_.yaw_rate = c.mode == 1 ? c.yaw_rate : 0;
+  command_.ride_height = c.ride_height;
+  if (!heartbeat_ok_) {
+    command_.linear_velocity = command_.yaw_rate = 0;  // safe stop until the heartbeat is good
+  }
+}
+
+void CommandValidator::OnArm(const CanFrame& f, double) {
+  const double t = f.timestamp_s;
+  const auto req = static_cast<int>(GetRawSignal(f.data.data(), 0, 2));
+  if (req > 2) return Flag(ValidationRule::kRange, f, t, fmt::format("arm_request = {} outside [0, 2]", req));
+  if (req == static_cast<int>(ArmRequest::kEstop)) {
+    command_.estop = true;
+    command_.armed = false;
+    command_.linear_velocity = command_.yaw_rate = 0;
+    return;
+  }
+  if (req == static_cast<int>(ArmRequest::kDisarm)) {
+    command_.armed = false;
+    command_.estop = false;
+    return;
+  }
+  // arm: only from disarmed, at standstill, never out of an emergency stop
+  if (command_.estop) return Flag(ValidationRule::kArming, f, t, "arm during an emergency stop (disarm first)");
+  if (std::abs(last_cmd_v_) > 1e-9 || std::abs(last_cmd_w_) > 1e-9)
+    return Flag(ValidationRule::kArming, f, t, fmt::format("arm while commanding {} m/s", last_cmd_v_));
+  command_.armed = true;
+}
+
+void CommandValidator::Tick(double now) {
+  const bool late = last_heartbeat_t_ < 0 || now - last_heartbeat_t_ > r_.heartbeat_timeout_s;
+  if (late && !heartbeat_late_ && last_heartbeat_t_ >= 0) {
+    CanFrame none;
+    none.id = kCanHeartbeat;
+    Flag(ValidationRule::kHeartbeat, none, now,
+         fmt::format("no heartbeat for {:.3f} s (timeout {} s): safe stop", now - last_heartbeat_t_,
+                     r_.heartbeat_timeout_s));
+  }
+  heartbeat_late_ = late;
+  command_.safe_stop = late || !heartbeat_ok_ || command_.estop;
+  if (command_.safe_stop) command_.linear_velocity = command_.yaw_rate = 0;
+  // commands that stopped coming: stop too (three periods)
+  if (last_cmd_t_ < 0 || now - last_cmd_t_ > 3 * r_.cmd_period_s + r_.period_jitter_s) {
+    command_.fresh = false;
+    command_.linear_velocity = command_.yaw_rate = 0;
+  }
+}
+
+ValidationReport ValidateCandumpLog(const std::filesystem::path& log, const ValidationRules& rules) {
+  std::ifstream in(log);
+  SELENE_THROW_UNLESS(static_cast<bool>(in), "{}: CAN log not found", log.string());
+  CommandValidator v(rules);
+  ValidationReport rep;
+  std::string line, error;
+  double now = -1e300;
+  while (std::getline(in, line)) {
+    ++rep.lines;
+    if (line.empty() || line[0] == '#') continue;
+    const auto f = ParseCandumpLine(line, &error);
+    if (!f) {
+      v.OnMalformed(now, fmt::format("{}:{}: {}", log.string(), rep.lines, error));
+      continue;
+    }
+    now = std::max(now, f->timestamp_s);  // the log's own clock
+    v.Tick(now);
+    v.OnFrame(*f, now);
+  }
+  rep.frames = v.frames();
+  rep.violations = v.total();
+  for (int k = 0; k < static_cast<int>(ValidationRule::kCount); ++k) rep.counts[k] = v.count(static_cast<ValidationRule>(k));
+  rep.kept = v.violations();
+  return rep;
+}
+
+}  // namespace selene::io

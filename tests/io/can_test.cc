@@ -1,0 +1,382 @@
+// Selene's CAN protocol: the codec against the DBC (parsed here), the
+// checksum against its published check value, the candump log format, and
+// the command validator: a clean log, and one crafted log per rule.
+#include "selene/io/can.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <regex>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "selene/io/command_validation.h"
+#include "selene/runtime/check.h"
+
+namespace selene::io {
+namespace {
+
+namespace fs = std::filesystem;
+const fs::path kDbc = fs::path(SELENE_SOURCE_DIR) / "io/can/selene.dbc";
+const fs::path kRules = fs::path(SELENE_SOURCE_DIR) / "io/can/rules.yaml";
+
+// ---- a small DBC parser: BO_, SG_ and the GenMsgCycleTime attribute ----
+struct DbcSignal {
+  int start = 0, length = 0;
+  bool intel = true, is_signed = false;
+  double factor = 1, offset = 0, min = 0, max = 0;
+  std::string unit;
+};
+struct DbcMessage {
+  std::string name;
+  int dlc = 0, cycle_ms = 0;
+  std::map<std::string, DbcSignal> signals;
+};
+
+std::map<uint32_t, DbcMessage> ParseDbc(const fs::path& file) {
+  std::ifstream in(file);
+  EXPECT_TRUE(static_cast<bool>(in)) << file;
+  std::map<uint32_t, DbcMessage> out;
+  const std::regex bo(R"(^BO_ (\d+) (\w+): (\d+) \w+)");
+  const std::regex sg(
+      R"re(^ SG_ (\w+) : (\d+)\|(\d+)@([01])([+-]) \(([-\d.eE]+),([-\d.eE]+)\) \[([-\d.eE]+)\|([-\d.eE]+)\] "([^"]*)")re");
+  const std::regex cycle(R"(^BA_ "GenMsgCycleTime" BO_ (\d+) (\d+);)");
+  std::string line;
+  uint32_t current = 0;
+  std::smatch m;
+  while (std::getline(in, line)) {
+    if (std::regex_search(line, m, bo)) {
+      current = static_cast<uint32_t>(std::stoul(m[1]));
+      out[current].name = m[2];
+      out[current].dlc = std::stoi(m[3]);
+    } else if (std::regex_search(line, m, sg)) {
+      DbcSignal s;
+      s.start = std::stoi(m[2]);
+      s.length = std::stoi(m[3]);
+      s.intel = m[4] == "1";
+      s.is_signed = m[5] == "-";
+      s.factor = std::stod(m[6]);
+      s.offset = std::stod(m[7]);
+      s.min = std::stod(m[8]);
+      s.max = std::stod(m[9]);
+      s.unit = m[10];
+      out[current].signals[m[1]] = s;
+    } else if (std::regex_search(line, m, cycle)) {
+      out[static_cast<uint32_t>(std::stoul(m[1]))].cycle_ms = std::stoi(m[2]);
+    }
+  }
+  return out;
+}
+
+TEST(CanCodec, TheCodecAndTheDbcAgreeSignalBySignal) {
+  const auto dbc = ParseDbc(kDbc);
+  ASSERT_EQ(dbc.size(), SeleneCanMessages().size());
+  for (const CanMessageSpec& m : SeleneCanMessages()) {
+    ASSERT_TRUE(dbc.count(m.id)) << m.name;
+    const DbcMessage& d = dbc.at(m.id);
+    EXPECT_EQ(d.name, m.name);
+    EXPECT_EQ(d.dlc, m.dlc) << m.name;
+    EXPECT_EQ(d.cycle_ms, m.cycle_ms) << m.name;
+    ASSERT_EQ(d.signals.size(), m.signals.size()) << m.name;
+    for (const CanSignal& s : m.signals) {
+      ASSERT_TRUE(d.signals.count(s.name)) << m.name << "." << s.name;
+      const DbcSignal& ds = d.signals.at(s.name);
+      EXPECT_EQ(ds.start, s.start_bit) << s.name;
+      EXPECT_EQ(ds.length, s.length) << s.name;
+      EXPECT_TRUE(ds.intel) << s.name;  // the codec packs little-endian only
+      EXPECT_EQ(ds.is_signed, s.is_signed) << s.name;
+      EXPECT_DOUBLE_EQ(ds.factor, s.factor) << s.name;
+      EXPECT_DOUBLE_EQ(ds.offset, s.offset) << s.name;
+      EXPECT_DOUBLE_EQ(ds.min, s.min) << s.name;
+      EXPECT_DOUBLE_EQ(ds.max, s.max) << s.name;
+      EXPECT_EQ(ds.unit, s.unit) << s.name;
+      EXPECT_LE(s.start_bit + s.length, 8 * m.dlc) << s.name;
+    }
+  }
+}
+
+TEST(CanCodec, ChecksumSignalsAndLogLines) {
+  const std::string check = "123456789";
+  EXPECT_EQ(Crc8SaeJ1850(reinterpret_cast<const uint8_t*>(check.data()), check.size()), 0x4B);
+  CmdVel c;
+  c.linear_velocity = -1.234;
+  c.yaw_rate = 0.4321;
+  c.ride_height = 0.55;
+  c.mode = 1;
+  c.counter = 9;
+  const CanFrame f = EncodeCmdVel(c);
+  const CmdVel d = DecodeCmdVel(f);
+  EXPECT_NEAR(d.linear_velocity, -1.234, 5e-4);
+  EXPECT_NEAR(d.yaw_rate, 0.4321, 5e-5);
+  EXPECT_NEAR(d.ride_height, 0.55, 2.5e-3);
+  EXPECT_EQ(d.mode, 1);
+  EXPECT_EQ(d.counter, 9);
+  EXPECT_EQ(f.data[7], Crc8SaeJ1850(f.data.data(), 7));
+  // encode clamps to the range
+  c.linear_velocity = 99;
+  EXPECT_NEAR(DecodeCmdVel(EncodeCmdVel(c)).linear_velocity, 5.0, 1e-9);
+  // candump -l lines round-trip
+  CanFrame g = f;
+  g.timestamp_s = 1700000000.123456;
+  std::string err;
+  const auto back = ParseCandumpLine(FormatCandumpLine(g, "vcan0"), &err);
+  ASSERT_TRUE(back) << err;
+  EXPECT_EQ(back->id, f.id);
+  EXPECT_EQ(back->dlc, 8);
+  EXPECT_EQ(back->data, f.data);
+  EXPECT_NEAR(back->timestamp_s, g.timestamp_s, 1e-6);
+  const auto e = ParseCandumpLine("(1.000000) vcan0 20000080#0000000000000000", &err);
+  ASSERT_TRUE(e);
+  EXPECT_TRUE(e->error);
+  for (const char* bad : {"vcan0 100#00", "(x) vcan0 100#00", "(1.0) vcan0 1000#00", "(1.0) vcan0 100#0",
+                          "(1.0) vcan0 100#GG", "(1.0) vcan0 100#001122334455667788"}) {
+    EXPECT_FALSE(ParseCandumpLine(bad, &err)) << bad;
+    EXPECT_FALSE(err.empty());
+  }
+}
+
+// ---- validation ------------------------------------------------------------
+
+// A clean session: heartbeats at 10 Hz, arm at standstill, then CMD_VEL at
+// 50 Hz taking the speed smoothly (3 s^2 - 2 s^3 over 2 s: at most
+// 0.75 m/s^2 and 1.5 m/s^3) to 1 m/s.
+std::vector<CanFrame> CleanSession(double seconds = 3) {
+  std::vector<CanFrame> out;
+  int counter = 0;
+  for (int k = 0; k * 0.01 < seconds; ++k) {
+    const double t = 100.0 + k * 0.01;
+    if (k % 10 == 0) {
+      CanFrame h = EncodeHeartbeat(0x05);
+      h.timestamp_s = t;
+      out.push_back(h);
+    }
+    if (k == 5) {
+      CanFrame a = EncodeArm(ArmRequest::kArm, 0);
+      a.timestamp_s = t + 0.001;
+      out.push_back(a);
+    }
+    if (k % 2 == 1) {
+      CmdVel c;
+      c.mode = 1;
+      c.counter = counter++;
+      const double u = std::clamp((t - 100.1) / 2.0, 0.0, 1.0);
+      c.linear_velocity = u * u * (3 - 2 * u);
+      CanFrame f = EncodeCmdVel(c);
+      f.timestamp_s = t + 0.002;
+      out.push_back(f);
+    }
+  }
+  return out;
+}
+
+ValidationReport Validate(const std::vector<CanFrame>& frames, const std::string& extra_lines = "") {
+  const fs::path p = fs::path(::testing::TempDir()) / ("selene_can_" + std::to_string(getpid()) + ".log");
+  {
+    std::ofstream out(p);
+    for (const CanFrame& f : frames) out << FormatCandumpLine(f, "vcan0") << "\n";
+    out << extra_lines;
+  }
+  return ValidateCandumpLog(p, LoadValidationRules(kRules));
+}
+
+uint64_t Count(const ValidationReport& r, ValidationRule rule) { return r.counts[static_cast<int>(rule)]; }
+
+TEST(CanValidation, ACleanLogHasNoViolations) {
+  const ValidationReport r = Validate(CleanSession());
+  EXPECT_GT(r.frames, 150u);
+  EXPECT_EQ(r.violations, 0u) << (r.kept.empty() ? "" : r.kept[0].detail);
+}
+
+// Each rule: the clean session with one crafted fault, which that rule and
+// only that rule reports.
+void ExpectOnly(ValidationRule rule, const std::function<void(std::vector<CanFrame>*)>& fault, uint64_t n = 1,
+                const std::string& extra = "") {
+  std::vector<CanFrame> frames = CleanSession();
+  fault(&frames);
+  const ValidationReport r = Validate(frames, extra);
+  EXPECT_EQ(Count(r, rule), n) << RuleName(rule);
+  std::string all;
+  for (const Violation& v : r.kept) all += std::string(RuleName(v.rule)) + ": " + v.detail + "; ";
+  EXPECT_EQ(r.violations, n) << RuleName(rule) << ": " << all;
+  if (!r.kept.empty()) {
+    EXPECT_EQ(r.kept[0].rule, rule) << r.kept[0].detail;
+  }
+}
+
+size_t NthCmd(const std::vector<CanFrame>& f, int n) {
+  for (size_t k = 0; k < f.size(); ++k)
+    if (f[k].id == kCanCmdVel && n-- == 0) return k;
+  return 0;
+}
+
+TEST(CanValidation, EachRuleCatchesItsFault) {
+  ExpectOnly(ValidationRule::kErrorFrame, [](auto* f) {
+    CanFrame e;
+    e.error = true;
+    e.id = 0x80;
+    e.dlc = 8;
+    e.timestamp_s = 100.5;
+    f->insert(f->begin() + 40, e);
+  });
+  ExpectOnly(ValidationRule::kUnknownId, [](auto* f) {
+    CanFrame u;
+    u.id = 0x123;
+    u.dlc = 2;
+    u.timestamp_s = (*f)[40].timestamp_s;
+    f->insert(f->begin() + 40, u);
+  });
+  ExpectOnly(ValidationRule::kDlc, [](auto* f) {
+    CanFrame h = EncodeHeartbeat(5);
+    h.dlc = 3;
+    h.timestamp_s = (*f)[40].timestamp_s;
+    f->insert(f->begin() + 40, h);
+  });
+  // a flipped bit: the checksum catches it (and the dropped frame then
+  // leaves a gap in the counter and the period)
+  {
+    std::vector<CanFrame> frames = CleanSession();
+    frames[NthCmd(frames, 50)].data[0] ^= 0x04;
+    const ValidationReport r = Validate(frames);
+    EXPECT_EQ(Count(r, ValidationRule::kChecksum), 1u);
+    EXPECT_EQ(Count(r, ValidationRule::kCounter), 1u);
+    EXPECT_EQ(Count(r, ValidationRule::kPeriod), 1u);
+  }
+  // 6 m/s in the raw bits, resealed: beyond the DBC's 5 m/s (the frame is
+  // dropped, which leaves a gap in the period)
+  {
+    std::vector<CanFrame> frames = CleanSession();
+    CanFrame& c = frames[NthCmd(frames, 80)];
+    const CanSignal& s = FindCanSignal(*FindCanMessage(kCanCmdVel), "linear_velocity");
+    SetRawSignal(c.data.data(), s.start_bit, s.length, 6000);
+    c.data[7] = Crc8SaeJ1850(c.data.data(), 7);
+    const ValidationReport r = Validate(frames);
+    EXPECT_EQ(Count(r, ValidationRule::kRange), 1u);
+    EXPECT_EQ(Count(r, ValidationRule::kPeriod), 1u);
+    EXPECT_EQ(r.violations, 2u);
+  }
+  ExpectOnly(ValidationRule::kStale, [](auto* f) {
+    CanFrame h = EncodeHeartbeat(5);
+    h.timestamp_s = (*f)[100].timestamp_s - 0.5;  // late by 0.5 s
+    f->insert(f->begin() + 100, h);
+  });
+  ExpectOnly(ValidationRule::kCounter, [](auto* f) {
+    CanFrame& c = (*f)[NthCmd(*f, 60)];
+    SetRawSignal(c.data.data(), 44, 4, (GetRawSignal(c.data.data(), 44, 4) + 5) & 15);
+    c.data[7] = Crc8SaeJ1850(c.data.data(), 7);
+  }, 2);  // the jump, and the step back into sequence
+  // one 32 ms gap: the period, and the acceleration computed over the gap
+  // changes faster than the jerk limit allows
+  {
+    std::vector<CanFrame> frames = CleanSession();
+    for (size_t k = NthCmd(frames, 70); k < frames.size(); ++k) frames[k].timestamp_s += 0.012;
+    const ValidationReport r = Validate(frames);
+    EXPECT_EQ(Count(r, ValidationRule::kPeriod), 1u);
+    EXPECT_EQ(Count(r, ValidationRule::kJerk), 1u);
+    EXPECT_EQ(r.violations, 2u);
+    ASSERT_FALSE(r.kept.empty());
+    EXPECT_EQ(r.kept[0].rule, ValidationRule::kPeriod);
+  }
+  // the speed jumps by 0.1 m/s in 20 ms (5 m/s^2) and stays: one
+  // acceleration violation, and the jerk of going into and out of it
+  {
+    std::vector<CanFrame> frames = CleanSession();
+    for (size_t k = NthCmd(frames, 40); k < frames.size(); ++k) {
+      if (frames[k].id != kCanCmdVel) continue;
+      CmdVel c = DecodeCmdVel(frames[k]);
+      const double t = frames[k].timestamp_s;
+      c.linear_velocity = std::min(1.0, c.linear_velocity + 0.1);
+      frames[k] = EncodeCmdVel(c);
+      frames[k].timestamp_s = t;
+    }
+    const ValidationReport r = Validate(frames);
+    EXPECT_EQ(Count(r, ValidationRule::kAcceleration), 1u);
+    EXPECT_GE(Count(r, ValidationRule::kJerk), 2u);
+    EXPECT_EQ(r.violations, Count(r, ValidationRule::kAcceleration) + Count(r, ValidationRule::kJerk));
+    ASSERT_FALSE(r.kept.empty());
+    EXPECT_EQ(r.kept[0].rule, ValidationRule::kAcceleration);
+  }
+  {
+    // no arm frame: every moving command is refused
+    std::vector<CanFrame> frames = CleanSession();
+    std::erase_if(frames, [](const CanFrame& f) { return f.id == kCanArm; });
+    uint64_t moving = 0;
+    for (const CanFrame& f : frames) moving += f.id == kCanCmdVel && DecodeCmdVel(f).linear_velocity != 0;
+    const ValidationReport r = Validate(frames);
+    EXPECT_EQ(Count(r, ValidationRule::kArming), moving);
+    EXPECT_EQ(r.violations, moving);
+    EXPECT_GT(moving, 100u);
+  }
+  // heartbeats stop for good after 1.5 s: one timeout, a safe stop
+  ExpectOnly(ValidationRule::kHeartbeat, [](auto* f) {
+    for (size_t k = f->size(); k-- > 0;)
+      if ((*f)[k].id == kCanHeartbeat && (*f)[k].timestamp_s > 101.5) f->erase(f->begin() + static_cast<long>(k));
+  });
+  ExpectOnly(ValidationRule::kMalformed, [](auto*) {}, 1, "(100.5) vcan0 100#00112\n");
+}
+
+TEST(CanValidation, JerkFutureAndTheSafeStop) {
+  ValidationRules rules = LoadValidationRules(kRules);
+  CommandValidator v(rules);
+  const auto feed = [&](const CanFrame& f, double now) {
+    v.Tick(now);
+    v.OnFrame(f, now);
+  };
+  double t = 10;
+  CanFrame h = EncodeHeartbeat(5);
+  h.timestamp_s = t;
+  feed(h, t);
+  CanFrame a = EncodeArm(ArmRequest::kArm, 0);
+  a.timestamp_s = t;
+  feed(a, t);
+  // within the acceleration limit but the acceleration flips sign at once:
+  // +0.9 then -0.9 m/s^2 -> 90 m/s^3
+  const double vs[] = {0, 0.018, 0.036, 0.018};
+  for (int k = 0; k < 4; ++k) {
+    CmdVel c;
+    c.mode = 1;
+    c.counter = k;
+    c.linear_velocity = vs[k];
+    CanFrame f = EncodeCmdVel(c);
+    t += 0.02;
+    f.timestamp_s = t;
+    feed(f, t);
+  }
+  EXPECT_EQ(v.count(ValidationRule::kJerk), 1u);
+  EXPECT_EQ(v.count(ValidationRule::kAcceleration), 0u);
+  EXPECT_TRUE(v.command().fresh);
+  EXPECT_NEAR(v.command().linear_velocity, 0.018, 1e-3);
+  // a frame stamped 50 ms ahead of the application clock
+  CanFrame h2 = EncodeHeartbeat(5);
+  h2.timestamp_s = t + 0.05;
+  feed(h2, t);
+  EXPECT_EQ(v.count(ValidationRule::kFuture), 1u);
+  // the heartbeat falls silent: a safe stop
+  v.Tick(t + 1.0);
+  EXPECT_TRUE(v.command().safe_stop);
+  EXPECT_EQ(v.command().linear_velocity, 0.0);
+  EXPECT_EQ(v.count(ValidationRule::kHeartbeat), 1u);
+  // the emergency stop latches until a disarm
+  CanFrame e = EncodeArm(ArmRequest::kEstop, 1);
+  e.timestamp_s = t + 1.0;
+  feed(e, t + 1.0);
+  EXPECT_TRUE(v.command().estop);
+}
+
+TEST(CanValidation, BadRuleFilesNameTheKey) {
+  const fs::path p = fs::path(::testing::TempDir()) / ("selene_rules_" + std::to_string(getpid()) + ".yaml");
+  std::ofstream(p) << "validation:\n  cmd_period: 0.02\n";
+  try {
+    LoadValidationRules(p);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown key 'validation.cmd_period'"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace selene::io

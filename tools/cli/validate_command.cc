@@ -1,0 +1,96 @@
+#include "cli/validate_command.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "selene/io/command_validation.h"
+#include "selene/runtime/check.h"
+
+namespace selene::cli {
+
+int ValidateCommand(const std::filesystem::path& log, const std::filesystem::path& rules_file,
+                    const std::filesystem::path& out_dir) {
+  const io::ValidationRules rules =
+      io::LoadValidationRules(rules_file.empty() ? std::filesystem::path(SELENE_SOURCE_DIR) / "io/can/rules.yaml"
+                                                 : rules_file);
+  const io::ValidationReport r = io::ValidateCandumpLog(log, rules);
+  nlohmann::json j = {{"log", log.string()}, {"lines", r.lines}, {"frames", r.frames}, {"violations", r.violations}};
+  nlohmann::json counts = nlohmann::json::object();
+  for (int k = 0; k < static_cast<int>(io::ValidationRule::kCount); ++k)
+    counts[io::RuleName(static_cast<io::ValidationRule>(k))] = r.counts[k];
+  j["by_rule"] = counts;
+  nlohmann::json list = nlohmann::json::array();
+  for (const io::Violation& v : r.kept)
+    list.push_back({{"time_s", v.time_s}, {"rule", io::RuleName(v.rule)}, {"frame_id", v.frame_id},
+                    {"frame", v.frame}, {"detail", v.detail}});
+  j["first_violations"] = list;
+  std::filesystem::create_directories(out_dir);
+  std::ofstream(out_dir / "validation.json") << j.dump(2) << "\n";
+  std::printf("%s: %llu frames, %llu violations\n", log.string().c_str(), static_cast<unsigned long long>(r.frames),
+              static_cast<unsigned long long>(r.violations));
+  for (int k = 0; k < static_cast<int>(io::ValidationRule::kCount); ++k)
+    if (r.counts[k] > 0)
+      std::printf("  %-13s %llu\n", io::RuleName(static_cast<io::ValidationRule>(k)),
+                  static_cast<unsigned long long>(r.counts[k]));
+  for (size_t k = 0; k < std::min<size_t>(r.kept.size(), 10); ++k)
+    std::printf("  %.6f %-13s %s  %s\n", r.kept[k].time_s, io::RuleName(r.kept[k].rule), r.kept[k].frame.c_str(),
+                r.kept[k].detail.c_str());
+  return r.violations == 0 ? 0 : 3;
+}
+
+nlohmann::json BenchCan(int frames, int repeats) {
+  SELENE_THROW_UNLESS(frames >= 1000 && frames <= 100'000'000, "--frames {}: expected 1000..1e8", frames);
+  SELENE_THROW_UNLESS(repeats >= 1 && repeats <= 99, "--repeats {}: expected 1..99", repeats);
+  // a realistic stream: CMD_VEL at 50 Hz with heartbeats, the simulator's
+  // own telemetry and now and then an unknown id, prepared before timing
+  std::vector<io::CanFrame> stream;
+  stream.reserve(static_cast<size_t>(frames));
+  int counter = 0;
+  for (int k = 0; static_cast<int>(stream.size()) < frames; ++k) {
+    const double t = 1000.0 + k * 0.002;
+    io::CanFrame f;
+    if (k == 1) {
+      f = io::EncodeArm(io::ArmRequest::kArm, 0);
+    } else if (k % 50 == 0) {
+      f = io::EncodeHeartbeat(5);
+    } else if (k % 10 == 0) {
+      io::CmdVel c;
+      c.mode = 1;
+      c.counter = counter++;
+      c.linear_velocity = 0.5 + 0.3 * std::sin(k * 1e-4);
+      f = io::EncodeCmdVel(c);
+    } else if (k % 97 == 0) {
+      f.id = 0x3FF;
+      f.dlc = 8;
+    } else {
+      f.id = io::kCanMotion;
+      f.dlc = 8;
+    }
+    f.timestamp_s = t;
+    stream.push_back(f);
+  }
+  std::vector<double> rates;
+  uint64_t violations = 0;
+  for (int r = 0; r < repeats; ++r) {
+    io::CommandValidator v(io::ValidationRules{}, 1000);
+    const auto t0 = std::chrono::steady_clock::now();
+    for (const io::CanFrame& f : stream) v.OnFrame(f, f.timestamp_s);
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    rates.push_back(frames / wall);
+    violations = v.total();
+  }
+  std::sort(rates.begin(), rates.end());
+  return {{"frames", frames},
+          {"repeats", repeats},
+          {"frames_per_s_median", rates[rates.size() / 2]},
+          {"ns_per_frame_median", 1e9 / rates[rates.size() / 2]},
+          {"violations_seen", violations}};
+}
+
+}  // namespace selene::cli

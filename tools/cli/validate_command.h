@@ -1,0 +1,20 @@
+// `selene validate LOG [--rules FILE] [--out DIR]`: checks the commands of a
+// candump -l log against the validation rules, writes DIR/validation.json
+// and prints a readable summary. `selene bench can`: frames per second the
+// decoder and validator take on one core.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace selene::cli {
+
+// Returns the exit code: 0 when the log is clean, 3 when it has violations.
+int ValidateCommand(const std::filesystem::path& log, const std::filesystem::path& rules,
+                    const std::filesystem::path& out_dir);
+
+nlohmann::json BenchCan(int frames, int repeats);
+
+}  // namespace selene::cli
