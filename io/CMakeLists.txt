@@ -17,6 +17,7 @@ add_library(selene_io
   src/mcap.cc
   src/can.cc
   src/command_validation.cc
+  src/socketcan.cc
 )
 add_library(selene::io ALIAS selene_io)
 target_include_directories(selene_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -25,4 +26,5 @@ target_link_libraries(selene_io
   PUBLIC selene::runtime
   PRIVATE selene_io_msgs PkgConfig::ZSTD PkgConfig::LZ4 ZLIB::ZLIB selene_warnings)
 target_compile_definitions(selene_io PRIVATE
-  SELENE_DDS_LOOPBACK_CONFIG="${CMAKE_CURRENT_SOURCE_DIR}/config/cyclonedds-loopback.xml")
+  SELENE_DDS_LOOPBACK_CONFIG="${CMAKE_CURRENT_SOURCE_DIR}/config/cyclonedds-loopback.xml"
+  SELENE_CAN_RULES="${CMAKE_CURRENT_SOURCE_DIR}/can/rules.yaml")

@@ -83,3 +83,11 @@ target_compile_definitions(fastdds_interop_test PRIVATE
   SELENE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SELENE_BINARY="$<TARGET_FILE:selene>")
 add_dependencies(fastdds_interop_test selene)
 gtest_discover_tests(fastdds_interop_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+# SocketCAN end to end inside a user-mode-linux guest with vcan0
+add_executable(vcan_test interop/vcan_test.cc)
+target_link_libraries(vcan_test PRIVATE selene::io GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
+target_compile_definitions(vcan_test PRIVATE
+  SELENE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SELENE_BINARY="$<TARGET_FILE:selene>")
+add_dependencies(vcan_test selene)
+gtest_discover_tests(vcan_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 240)

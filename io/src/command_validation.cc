@@ -192,6 +192,15 @@ void CommandValidator::Tick(double now) {
   }
 }
 
+ValidationReport CommandValidator::Report() const {
+  ValidationReport rep;
+  rep.frames = frames_;
+  rep.violations = total_;
+  rep.counts = counts_;
+  rep.kept = kept_;
+  return rep;
+}
+
 ValidationReport ValidateCandumpLog(const std::filesystem::path& log, const ValidationRules& rules) {
   std::ifstream in(log);
   SELENE_THROW_UNLESS(static_cast<bool>(in), "{}: CAN log not found", log.string());
@@ -211,10 +220,9 @@ ValidationReport ValidateCandumpLog(const std::filesystem::path& log, const Vali
     v.Tick(now);
     v.OnFrame(*f, now);
   }
-  rep.frames = v.frames();
-  rep.violations = v.total();
-  for (int k = 0; k < static_cast<int>(ValidationRule::kCount); ++k) rep.counts[k] = v.count(static_cast<ValidationRule>(k));
-  rep.kept = v.violations();
+  const uint64_t lines = rep.lines;
+  rep = v.Report();
+  rep.lines = lines;
   return rep;
 }
 

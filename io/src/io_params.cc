@@ -5,6 +5,9 @@
 namespace selene::io {
 
 void AddIoSchema(Schema* s) {
+  s->AddBool("io.can.enabled", false, "SocketCAN command input and telemetry (io/can/selene.dbc)");
+  s->AddString("io.can.interface", "vcan0", "CAN interface");
+  s->AddString("io.can.rules_file", "", "command validation rules (YAML); empty: io/can/rules.yaml");
   s->AddBool("io.dds.enabled", false, "DDS command input and telemetry (Cyclone DDS, ROS 2 names and types)");
   s->AddInt("io.dds.domain_id", 0, 0, 230, "", "DDS domain (ROS_DOMAIN_ID)");
   s->AddString("io.dds.namespace", "", "ROS 2 namespace of the topics, e.g. rover1; empty: none");
@@ -25,6 +28,13 @@ void AddIoSchema(Schema* s) {
 
 IoParams IoParamsFromConfig(const Config& c) {
   IoParams p;
+  p.can = c.GetBool("io.can.enabled");
+  p.can_interface = c.GetString("io.can.interface");
+  const std::string& rules = c.GetString("io.can.rules_file");
+  p.can_rules_file = rules.empty() ? std::filesystem::path(SELENE_CAN_RULES)
+                     : std::filesystem::path(rules).is_absolute()
+                         ? std::filesystem::path(rules)
+                         : std::filesystem::path(c.source()).parent_path() / rules;
   p.dds = c.GetBool("io.dds.enabled");
   p.dds_config.domain_id = static_cast<uint32_t>(c.GetInt("io.dds.domain_id"));
   p.dds_config.ns = c.GetString("io.dds.namespace");

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cmath>
+#include <numbers>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -19,6 +21,8 @@
 #include "selene/io/dds.h"
 #include "selene/io/io_params.h"
 #include "selene/io/mcap.h"
+#include "selene/io/socketcan.h"
+#include "cli/validate_command.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/fixed_rate_loop.h"
 #include "selene/runtime/handoff.h"
@@ -171,6 +175,29 @@ int RunScenario(const RunOptions& options) {
       return std::pair{latched.v, latched.w};
     });
   }
+  // CAN: validated commands in, telemetry frames out at their cycle times
+  std::unique_ptr<io::SocketCan> can;
+  std::unique_ptr<io::CommandValidator> validator;
+  if (iop.can) {
+    can = std::make_unique<io::SocketCan>(iop.can_interface);
+    validator = std::make_unique<io::CommandValidator>(io::LoadValidationRules(iop.can_rules_file));
+    log::Info("CAN: {} with the rules of {}", iop.can_interface, iop.can_rules_file.string());
+    if (mp.external_command && replayed.empty()) {
+      mission.SetExternalCommand([&] {
+        // the kernel stamps frames with the real-time clock: validate against it
+        const double now = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+        io::CanFrame f;
+        for (int k = 0; k < 4096 && can->Receive(&f); ++k) validator->OnFrame(f, now);
+        can->Recover();
+        validator->Tick(now);
+        const io::ValidatedCommand& c = validator->command();
+        latched.fresh = c.fresh && !c.safe_stop;
+        latched.v = latched.fresh ? c.linear_velocity : 0.0;
+        latched.w = latched.fresh ? c.yaw_rate : 0.0;
+        return std::pair{latched.v, latched.w};
+      });
+    }
+  }
   if (iop.dds) {
     dds = std::make_unique<io::DdsParticipant>(iop.dds_config);
     telemetry = std::make_unique<io::DdsTelemetrySink>(*dds);
@@ -178,7 +205,7 @@ int RunScenario(const RunOptions& options) {
       recording = std::make_unique<io::McapWriter>(options.out_dir / "dds.mcap", "ros2");
       recorder = std::make_unique<io::DdsRecorder>(*dds, recording.get(), io::RosTopic(iop.dds_config.ns, iop.cmd_topic));
     }
-    if (mp.external_command && replayed.empty()) {
+    if (mp.external_command && replayed.empty() && !can) {
       const std::string topic = io::RosTopic(iop.dds_config.ns, iop.cmd_topic);
       commands = std::make_unique<io::DdsCommandSource>(*dds, topic, iop.limits, iop.watchdog_s);
       mission.SetExternalCommand([&] {
@@ -188,11 +215,15 @@ int RunScenario(const RunOptions& options) {
       log::Info("DDS: commands on {} (domain {}), watchdog {} ms", topic, iop.dds_config.domain_id,
                 iop.watchdog_s * 1e3);
     }
-  } else if (replayed.empty()) {
+  } else if (replayed.empty() && !can) {
     SELENE_THROW_UNLESS(!mp.external_command,
-                        "{}: key 'rover.command' is external but no command input is enabled (io.dds.enabled)",
+                        "{}: key 'rover.command' is external but no command input is enabled (io.dds.enabled, "
+                        "io.can.enabled)",
                         config.source());
   }
+  int can_counter = 0;
+  std::array<double, 3> can_last_pose{};
+  if (const vehicle::RoverState* r = mission.rover_state()) can_last_pose = {r->position.x(), r->position.y(), r->yaw};
   // each telemetry topic every so many ticks (0: never)
   std::array<int64_t, io::kTelemetryTopics> telemetry_every{};
   for (int k = 0; k < io::kTelemetryTopics; ++k)
@@ -217,6 +248,49 @@ int RunScenario(const RunOptions& options) {
         // advance the configured models, then publish: never blocks; a
         // reader holding the box just misses one tick
         if (mission.active()) mission.Step(tick);
+        if (can) {
+          // MOTION and POSE_INCREMENT every 20 ms, BATTERY and VALIDATION_STATUS every 100 ms
+          const vehicle::RoverState* r = mission.rover_state();
+          const int64_t t20 = std::max<int64_t>(1, sim_clock.TicksIn(0.02)), t100 = std::max<int64_t>(1, sim_clock.TicksIn(0.1));
+          if (r && tick % t20 == 0) {
+            const double c = std::cos(r->yaw), sn = std::sin(r->yaw);
+            io::CanFrame m;
+            m.id = io::kCanMotion;
+            m.dlc = 8;
+            const io::CanMessageSpec& ms = *io::FindCanMessage(io::kCanMotion);
+            io::EncodeSignal(io::FindCanSignal(ms, "speed"), c * r->velocity.x() + sn * r->velocity.y(), m.data.data());
+            io::EncodeSignal(io::FindCanSignal(ms, "yaw_rate"), r->angular_velocity.z(), m.data.data());
+            io::EncodeSignal(io::FindCanSignal(ms, "counter"), static_cast<double>(can_counter++ & 15), m.data.data());
+            can->Send(m);
+            io::CanFrame p;
+            p.id = io::kCanPoseIncrement;
+            p.dlc = 8;
+            const io::CanMessageSpec& ps = *io::FindCanMessage(io::kCanPoseIncrement);
+            io::EncodeSignal(io::FindCanSignal(ps, "dx"), r->position.x() - can_last_pose[0], p.data.data());
+            io::EncodeSignal(io::FindCanSignal(ps, "dy"), r->position.y() - can_last_pose[1], p.data.data());
+            io::EncodeSignal(io::FindCanSignal(ps, "dyaw"), std::remainder(r->yaw - can_last_pose[2], 2 * std::numbers::pi), p.data.data());
+            can_last_pose = {r->position.x(), r->position.y(), r->yaw};
+            can->Send(p);
+          }
+          if (tick % t100 == 0) {
+            io::CanFrame b;
+            b.id = io::kCanBattery;
+            b.dlc = 8;
+            io::EncodeSignal(io::FindCanSignal(*io::FindCanMessage(io::kCanBattery), "state_of_charge"),
+                             100 * mission.battery_soc(), b.data.data());
+            can->Send(b);
+            io::CanFrame v;
+            v.id = io::kCanValidationStatus;
+            v.dlc = 8;
+            const io::CanMessageSpec& vs = *io::FindCanMessage(io::kCanValidationStatus);
+            io::EncodeSignal(io::FindCanSignal(vs, "violations"), static_cast<double>(std::min<uint64_t>(validator->total(), 65535)), v.data.data());
+            io::EncodeSignal(io::FindCanSignal(vs, "last_rule"), static_cast<double>(validator->last_rule()), v.data.data());
+            const io::ValidatedCommand& cmd = validator->command();
+            io::EncodeSignal(io::FindCanSignal(vs, "armed"), cmd.estop ? 2.0 : cmd.armed ? 1.0 : 0.0, v.data.data());
+            io::EncodeSignal(io::FindCanSignal(vs, "safe_stop"), cmd.safe_stop ? 1.0 : 0.0, v.data.data());
+            can->Send(v);
+          }
+        }
         uint32_t due = 0;
         for (int k = 0; k < io::kTelemetryTopics; ++k)
           if (telemetry_every[k] > 0 && tick % telemetry_every[k] == 0) due |= 1u << k;
@@ -345,6 +419,18 @@ int RunScenario(const RunOptions& options) {
       recorder.reset();
       recording->Close();
     }
+  }
+  if (can) {
+    const io::ValidationReport vr = validator->Report();
+    nlohmann::json vj = ValidationJson(vr);
+    vj["source"] = "can:" + iop.can_interface;
+    std::ofstream(options.out_dir / "validation.json") << vj.dump(2) << "\n";
+    std::fputs(ValidationSummary(vr, "can:" + iop.can_interface).c_str(), stderr);
+    const io::SocketCanStats& cs = can->stats();
+    report["can"] = {{"interface", iop.can_interface}, {"frames_received", cs.received},
+                     {"error_frames", cs.error_frames}, {"bus_off", cs.bus_off}, {"sent", cs.sent},
+                     {"send_failed", cs.send_failed}, {"reopened", cs.reopened}, {"violations", vr.violations},
+                     {"by_rule", vj["by_rule"]}};
   }
   if (!replayed.empty()) report["replay"] = {{"file", options.replay_file.string()}, {"commands", replayed.size()}};
   if (dds) {

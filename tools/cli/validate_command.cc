@@ -14,13 +14,8 @@
 
 namespace selene::cli {
 
-int ValidateCommand(const std::filesystem::path& log, const std::filesystem::path& rules_file,
-                    const std::filesystem::path& out_dir) {
-  const io::ValidationRules rules =
-      io::LoadValidationRules(rules_file.empty() ? std::filesystem::path(SELENE_SOURCE_DIR) / "io/can/rules.yaml"
-                                                 : rules_file);
-  const io::ValidationReport r = io::ValidateCandumpLog(log, rules);
-  nlohmann::json j = {{"log", log.string()}, {"lines", r.lines}, {"frames", r.frames}, {"violations", r.violations}};
+nlohmann::json ValidationJson(const io::ValidationReport& r) {
+  nlohmann::json j = {{"lines", r.lines}, {"frames", r.frames}, {"violations", r.violations}};
   nlohmann::json counts = nlohmann::json::object();
   for (int k = 0; k < static_cast<int>(io::ValidationRule::kCount); ++k)
     counts[io::RuleName(static_cast<io::ValidationRule>(k))] = r.counts[k];
@@ -30,17 +25,30 @@ int ValidateCommand(const std::filesystem::path& log, const std::filesystem::pat
     list.push_back({{"time_s", v.time_s}, {"rule", io::RuleName(v.rule)}, {"frame_id", v.frame_id},
                     {"frame", v.frame}, {"detail", v.detail}});
   j["first_violations"] = list;
+  return j;
+}
+
+std::string ValidationSummary(const io::ValidationReport& r, const std::string& source) {
+  std::string s = fmt::format("{}: {} frames, {} violations\n", source, r.frames, r.violations);
+  for (int k = 0; k < static_cast<int>(io::ValidationRule::kCount); ++k)
+    if (r.counts[k] > 0) s += fmt::format("  {:<13} {}\n", io::RuleName(static_cast<io::ValidationRule>(k)), r.counts[k]);
+  for (size_t k = 0; k < std::min<size_t>(r.kept.size(), 10); ++k)
+    s += fmt::format("  {:.6f} {:<13} {}  {}\n", r.kept[k].time_s, io::RuleName(r.kept[k].rule), r.kept[k].frame,
+                     r.kept[k].detail);
+  return s;
+}
+
+int ValidateCommand(const std::filesystem::path& log, const std::filesystem::path& rules_file,
+                    const std::filesystem::path& out_dir) {
+  const io::ValidationRules rules =
+      io::LoadValidationRules(rules_file.empty() ? std::filesystem::path(SELENE_SOURCE_DIR) / "io/can/rules.yaml"
+                                                 : rules_file);
+  const io::ValidationReport r = io::ValidateCandumpLog(log, rules);
+  nlohmann::json j = ValidationJson(r);
+  j["log"] = log.string();
   std::filesystem::create_directories(out_dir);
   std::ofstream(out_dir / "validation.json") << j.dump(2) << "\n";
-  std::printf("%s: %llu frames, %llu violations\n", log.string().c_str(), static_cast<unsigned long long>(r.frames),
-              static_cast<unsigned long long>(r.violations));
-  for (int k = 0; k < static_cast<int>(io::ValidationRule::kCount); ++k)
-    if (r.counts[k] > 0)
-      std::printf("  %-13s %llu\n", io::RuleName(static_cast<io::ValidationRule>(k)),
-                  static_cast<unsigned long long>(r.counts[k]));
-  for (size_t k = 0; k < std::min<size_t>(r.kept.size(), 10); ++k)
-    std::printf("  %.6f %-13s %s  %s\n", r.kept[k].time_s, io::RuleName(r.kept[k].rule), r.kept[k].frame.c_str(),
-                r.kept[k].detail.c_str());
+  std::fputs(ValidationSummary(r, log.string()).c_str(), stdout);
   return r.violations == 0 ? 0 : 3;
 }
 

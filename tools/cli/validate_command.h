@@ -9,7 +9,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include "selene/io/command_validation.h"
+
 namespace selene::cli {
+
+// The validation report as JSON (validation.json), and its readable summary.
+nlohmann::json ValidationJson(const io::ValidationReport& report);
+std::string ValidationSummary(const io::ValidationReport& report, const std::string& source);
 
 // Returns the exit code: 0 when the log is clean, 3 when it has violations.
 int ValidateCommand(const std::filesystem::path& log, const std::filesystem::path& rules,

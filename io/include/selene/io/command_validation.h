@@ -69,6 +69,8 @@ struct ValidatedCommand {
   bool fresh = false;  // a valid velocity command is being applied
 };
 
+struct ValidationReport;
+
 class CommandValidator {
  public:
   explicit CommandValidator(const ValidationRules& rules, size_t max_kept = 10000);
@@ -86,6 +88,7 @@ class CommandValidator {
   uint64_t frames() const { return frames_; }
   const std::vector<Violation>& violations() const { return kept_; }  // the first max_kept
   ValidationRule last_rule() const { return last_rule_; }
+  ValidationReport Report() const;
 
  private:
   void Flag(ValidationRule r, const CanFrame& f, double t, std::string detail);
