@@ -82,7 +82,11 @@ target_link_libraries(fastdds_interop_test PRIVATE fastrtps fastcdr GTest::gtest
 target_compile_definitions(fastdds_interop_test PRIVATE
   SELENE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SELENE_BINARY="$<TARGET_FILE:selene>")
 add_dependencies(fastdds_interop_test selene)
-gtest_discover_tests(fastdds_interop_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+# Debian's libfastrtps 2.9 frees its RTPSReader with a sized delete of the
+# wrong size (inside the library, on DataReader deletion); AddressSanitizer
+# would abort the peer there, so that one check is off for this test only.
+gtest_discover_tests(fastdds_interop_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120
+  ENVIRONMENT "ASAN_OPTIONS=new_delete_type_mismatch=0")
 
 # SocketCAN end to end inside a user-mode-linux guest with vcan0
 add_executable(vcan_test interop/vcan_test.cc)
