@@ -1,5 +1,6 @@
 #include "selene/io/command_validation.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 
@@ -64,6 +65,7 @@ void CommandValidator::OnMalformed(double t, const std::string& what) {
 
 void CommandValidator::OnFrame(const CanFrame& f, double now) {
   ++frames_;
+  latency_.Record(static_cast<int64_t>((now - f.timestamp_s) * 1e9));
   const double t = f.timestamp_s;
   if (f.error) return Flag(ValidationRule::kErrorFrame, f, t, "error frame");
   const CanMessageSpec* spec = f.extended || f.remote ? nullptr : FindCanMessage(f.id);
@@ -119,14 +121,18 @@ void CommandValidator::OnCmdVel(const CanFrame& f, double) {
       Flag(ValidationRule::kPeriod, f, t,
            fmt::format("{:.2f} ms since the last, expected {:.2f} +- {:.2f} ms", dt * 1e3, r_.cmd_period_s * 1e3,
                        r_.period_jitter_s * 1e3));
-    if (dt > 0) {
-      const double a = (c.linear_velocity - last_cmd_v_) / dt, ay = (c.yaw_rate - last_cmd_w_) / dt;
+    // rates over at least half a period: a burst of frames (the period rule
+    // flags it) must not read as an infinite acceleration
+    const double dt_rate = std::max(dt, 0.5 * r_.cmd_period_s);
+    {
+      const double a = (c.linear_velocity - last_cmd_v_) / dt_rate, ay = (c.yaw_rate - last_cmd_w_) / dt_rate;
       if (std::abs(a) > r_.max_accel_m_s2 + 1e-9)
         Flag(ValidationRule::kAcceleration, f, t, fmt::format("{:.3f} m/s^2 beyond {}", a, r_.max_accel_m_s2));
       if (std::abs(ay) > r_.max_yaw_accel_rad_s2 + 1e-9)
         Flag(ValidationRule::kAcceleration, f, t, fmt::format("yaw {:.3f} rad/s^2 beyond {}", ay, r_.max_yaw_accel_rad_s2));
-      if (have_accel_ && std::abs(a - last_accel_) / dt > r_.max_jerk_m_s3 + 1e-9)
-        Flag(ValidationRule::kJerk, f, t, fmt::format("{:.3f} m/s^3 beyond {}", (a - last_accel_) / dt, r_.max_jerk_m_s3));
+      if (have_accel_ && std::abs(a - last_accel_) / dt_rate > r_.max_jerk_m_s3 + 1e-9)
+        Flag(ValidationRule::kJerk, f, t,
+             fmt::format("{:.3f} m/s^3 beyond {}", (a - last_accel_) / dt_rate, r_.max_jerk_m_s3));
       last_accel_ = a;
       have_accel_ = true;
     }

@@ -40,10 +40,11 @@ TEST(Vcan, CanPlayerDrivesTheRoverAndCandumpSeesTelemetry) {
                                     "/vehicle/models/ler.yaml}\n"
                                     "io: {can: {enabled: true, interface: vcan0, rules_file: rules.yaml}}\n";
   // The guest kernel runs under ptrace and stalls for up to ~100 ms now and
-  // then, and canplayer's timing inside it with it: the timing rules are
-  // widened here (the validator's own tests hold them to the real values).
+  // then, and canplayer's timing inside it with it: the timing rules, and
+  // the rates computed over the sender's timing, are widened here (the
+  // validator's own tests hold them to the real values).
   std::ofstream(work / "rules.yaml") << "validation:\n  period_jitter_s: 0.2\n  heartbeat_timeout_s: 1.0\n"
-                                        "  max_age_s: 0.5\n  max_jerk_m_s3: 1000\n  max_accel_m_s2: 20\n";
+                                        "  max_age_s: 0.5\n  max_accel_m_s2: 20\n  max_jerk_m_s3: 10000\n";
   const std::string modules = "/usr/lib/uml/modules/$(ls /usr/lib/uml/modules | head -n 1)/kernel";
   std::ofstream(work / "init.sh")
       << "#!/bin/sh\n"
@@ -81,6 +82,9 @@ TEST(Vcan, CanPlayerDrivesTheRoverAndCandumpSeesTelemetry) {
   std::printf("vcan: %d frames in, %d violations, %d telemetry frames out; distance %.2f m\n",
               j["can"]["frames_received"].get<int>(), j["can"]["violations"].get<int>(), j["can"]["sent"].get<int>(),
               j["distance_m"].get<double>());
+  const auto& lat = j["can"]["arrival_to_application_us"];
+  std::printf("vcan: frame arrival to the tick that takes it: p50 %.0f us, p99 %.0f us, max %.0f us (tick 10 ms)\n",
+              lat["p50"].get<double>(), lat["p99"].get<double>(), lat["max"].get<double>());
   EXPECT_GT(j["can"]["frames_received"].get<int>(), 300);  // the script's 361 frames (and our own echo)
   // the one violation: the controller falls silent when the script ends,
   // before the run does, and the heartbeat timeout brings the safe stop

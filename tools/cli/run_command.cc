@@ -430,7 +430,7 @@ int RunScenario(const RunOptions& options) {
     report["can"] = {{"interface", iop.can_interface}, {"frames_received", cs.received},
                      {"error_frames", cs.error_frames}, {"bus_off", cs.bus_off}, {"sent", cs.sent},
                      {"send_failed", cs.send_failed}, {"reopened", cs.reopened}, {"violations", vr.violations},
-                     {"by_rule", vj["by_rule"]}};
+                     {"by_rule", vj["by_rule"]}, {"arrival_to_application_us", HistogramJsonUs(validator->latency())}};
   }
   if (!replayed.empty()) report["replay"] = {{"file", options.replay_file.string()}, {"commands", replayed.size()}};
   if (dds) {

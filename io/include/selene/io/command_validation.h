@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "selene/io/can.h"
+#include "selene/runtime/latency_histogram.h"
 
 namespace selene::io {
 
@@ -43,7 +44,7 @@ const char* RuleName(ValidationRule r);
 struct ValidationRules {
   double cmd_period_s = 0.02;          // CMD_VEL's GenMsgCycleTime
   double period_jitter_s = 0.005;
-  double max_accel_m_s2 = 1.0;         // |d linear_velocity / dt|
+  double max_accel_m_s2 = 1.0;         // |d linear_velocity / dt|, dt at least half a period
   double max_jerk_m_s3 = 10.0;
   double max_yaw_accel_rad_s2 = 2.0;
   double heartbeat_timeout_s = 0.3;    // three 100 ms heartbeats
@@ -89,6 +90,9 @@ class CommandValidator {
   const std::vector<Violation>& violations() const { return kept_; }  // the first max_kept
   ValidationRule last_rule() const { return last_rule_; }
   ValidationReport Report() const;
+  // From a frame's arrival (its kernel timestamp) to the application taking
+  // it (the now of OnFrame), for every frame.
+  const LatencyHistogram& latency() const { return latency_; }
 
  private:
   void Flag(ValidationRule r, const CanFrame& f, double t, std::string detail);
@@ -102,6 +106,7 @@ class CommandValidator {
   uint64_t total_ = 0, frames_ = 0;
   ValidationRule last_rule_ = ValidationRule::kMalformed;
   ValidatedCommand command_;
+  LatencyHistogram latency_;
   // per command id: last counter; CMD_VEL timing and rates
   int last_counter_[2] = {-1, -1};
   double last_cmd_t_ = -1, last_cmd_v_ = 0, last_cmd_w_ = 0, last_accel_ = 0;
