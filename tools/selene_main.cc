@@ -133,8 +133,8 @@ int main(int argc, char** argv) {
 
   // validate, bench can
   std::string val_log, val_rules, val_out = "selene-out";
-  auto* validate_cmd = app.add_subcommand("validate", "check the commands of a CAN log (candump -l) against the rules");
-  validate_cmd->add_option("log", val_log, "candump -l log")->required();
+  auto* validate_cmd = app.add_subcommand("validate", "check the commands of a CAN log (candump -l) or an MCAP recording against the rules");
+  validate_cmd->add_option("log", val_log, "candump -l log, or a .mcap recording (its Twist commands)")->required();
   validate_cmd->add_option("--rules", val_rules, "rules file (YAML; default io/can/rules.yaml)");
   validate_cmd->add_option("--out", val_out, "output directory for validation.json")->capture_default_str();
   int bc_frames = 2'000'000, bc_repeats = 5;

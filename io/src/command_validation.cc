@@ -6,6 +6,8 @@
 
 #include <fmt/format.h>
 
+#include "selene/io/dds.h"
+#include "selene/io/mcap.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/config.h"
 
@@ -115,31 +117,7 @@ void CommandValidator::OnCmdVel(const CanFrame& f, double) {
       return Flag(ValidationRule::kRange, f, t, fmt::format("{} = {} {} outside [{}, {}]", s.name, v, s.unit, s.min, s.max));
   }
   const CmdVel c = DecodeCmdVel(f);
-  if (last_cmd_t_ >= 0) {
-    const double dt = t - last_cmd_t_;
-    if (std::abs(dt - r_.cmd_period_s) > r_.period_jitter_s)
-      Flag(ValidationRule::kPeriod, f, t,
-           fmt::format("{:.2f} ms since the last, expected {:.2f} +- {:.2f} ms", dt * 1e3, r_.cmd_period_s * 1e3,
-                       r_.period_jitter_s * 1e3));
-    // rates over at least half a period: a burst of frames (the period rule
-    // flags it) must not read as an infinite acceleration
-    const double dt_rate = std::max(dt, 0.5 * r_.cmd_period_s);
-    {
-      const double a = (c.linear_velocity - last_cmd_v_) / dt_rate, ay = (c.yaw_rate - last_cmd_w_) / dt_rate;
-      if (std::abs(a) > r_.max_accel_m_s2 + 1e-9)
-        Flag(ValidationRule::kAcceleration, f, t, fmt::format("{:.3f} m/s^2 beyond {}", a, r_.max_accel_m_s2));
-      if (std::abs(ay) > r_.max_yaw_accel_rad_s2 + 1e-9)
-        Flag(ValidationRule::kAcceleration, f, t, fmt::format("yaw {:.3f} rad/s^2 beyond {}", ay, r_.max_yaw_accel_rad_s2));
-      if (have_accel_ && std::abs(a - last_accel_) / dt_rate > r_.max_jerk_m_s3 + 1e-9)
-        Flag(ValidationRule::kJerk, f, t,
-             fmt::format("{:.3f} m/s^3 beyond {}", (a - last_accel_) / dt_rate, r_.max_jerk_m_s3));
-      last_accel_ = a;
-      have_accel_ = true;
-    }
-  }
-  last_cmd_t_ = t;
-  last_cmd_v_ = c.linear_velocity;
-  last_cmd_w_ = c.yaw_rate;
+  CheckTimingAndRates(f, t, c.linear_velocity, c.yaw_rate);
   const bool moving = c.mode == 1 && (std::abs(c.linear_velocity) > 1e-9 || std::abs(c.yaw_rate) > 1e-9);
   if (r_.require_armed && moving && (!command_.armed || command_.estop)) {
     Flag(ValidationRule::kArming, f, t, command_.estop ? "velocity command during an emergency stop"
@@ -155,6 +133,47 @@ void CommandValidator::OnCmdVel(const CanFrame& f, double) {
   if (!heartbeat_ok_) {
     command_.linear_velocity = command_.yaw_rate = 0;  // safe stop until the heartbeat is good
   }
+}
+
+void CommandValidator::CheckTimingAndRates(const CanFrame& f, double t, double v, double w) {
+  if (last_cmd_t_ >= 0) {
+    const double dt = t - last_cmd_t_;
+    if (std::abs(dt - r_.cmd_period_s) > r_.period_jitter_s)
+      Flag(ValidationRule::kPeriod, f, t,
+           fmt::format("{:.2f} ms since the last, expected {:.2f} +- {:.2f} ms", dt * 1e3, r_.cmd_period_s * 1e3,
+                       r_.period_jitter_s * 1e3));
+    // rates over at least half a period: a burst of commands (the period
+    // rule flags it) must not read as an infinite acceleration
+    const double dt_rate = std::max(dt, 0.5 * r_.cmd_period_s);
+    const double a = (v - last_cmd_v_) / dt_rate, ay = (w - last_cmd_w_) / dt_rate;
+    if (std::abs(a) > r_.max_accel_m_s2 + 1e-9)
+      Flag(ValidationRule::kAcceleration, f, t, fmt::format("{:.3f} m/s^2 beyond {}", a, r_.max_accel_m_s2));
+    if (std::abs(ay) > r_.max_yaw_accel_rad_s2 + 1e-9)
+      Flag(ValidationRule::kAcceleration, f, t, fmt::format("yaw {:.3f} rad/s^2 beyond {}", ay, r_.max_yaw_accel_rad_s2));
+    if (have_accel_ && std::abs(a - last_accel_) / dt_rate > r_.max_jerk_m_s3 + 1e-9)
+      Flag(ValidationRule::kJerk, f, t, fmt::format("{:.3f} m/s^3 beyond {}", (a - last_accel_) / dt_rate, r_.max_jerk_m_s3));
+    last_accel_ = a;
+    have_accel_ = true;
+  }
+  last_cmd_t_ = t;
+  last_cmd_v_ = v;
+  last_cmd_w_ = w;
+}
+
+void CommandValidator::OnVelocityCommand(double v, double w, double stamp_s, double now_s, uint32_t source_id) {
+  ++frames_;
+  latency_.Record(static_cast<int64_t>((now_s - stamp_s) * 1e9));
+  CanFrame tag;  // the violation list names the source by id, with no frame bytes
+  tag.id = source_id;
+  tag.timestamp_s = stamp_s;
+  if (now_s - stamp_s > r_.max_age_s)
+    return Flag(ValidationRule::kStale, tag, stamp_s, fmt::format("sent {:.6f} s before now", now_s - stamp_s));
+  if (stamp_s - now_s > r_.max_future_s)
+    return Flag(ValidationRule::kFuture, tag, stamp_s, fmt::format("stamped {:.6f} s in the future", stamp_s - now_s));
+  CheckTimingAndRates(tag, stamp_s, v, w);
+  command_.fresh = true;
+  command_.linear_velocity = v;
+  command_.yaw_rate = w;
 }
 
 void CommandValidator::OnArm(const CanFrame& f, double) {
@@ -229,6 +248,32 @@ ValidationReport ValidateCandumpLog(const std::filesystem::path& log, const Vali
   const uint64_t lines = rep.lines;
   rep = v.Report();
   rep.lines = lines;
+  return rep;
+}
+
+ValidationReport ValidateMcapCommands(const std::filesystem::path& recording, const ValidationRules& rules) {
+  const McapContents rec = ReadMcap(recording);
+  ValidationRules r = rules;
+  r.require_armed = false;
+  CommandValidator v(r);
+  uint64_t messages = 0;
+  for (const McapMessage& m : rec.messages) {
+    const McapChannelInfo& ch = rec.channels.at(m.channel_id);
+    if (ch.schema_name != "geometry_msgs/msg/Twist") continue;
+    ++messages;
+    double lin = 0, yaw = 0;
+    try {
+      DecodeTwistCdr(m.data, &lin, &yaw);
+    } catch (const Error& e) {
+      v.OnMalformed(1e-9 * static_cast<double>(m.log_time_ns),
+                    fmt::format("{}: {} message {}: {}", recording.string(), ch.topic, m.sequence, e.what()));
+      continue;
+    }
+    v.OnVelocityCommand(lin, yaw, 1e-9 * static_cast<double>(m.publish_time_ns), 1e-9 * static_cast<double>(m.log_time_ns),
+                        m.channel_id);
+  }
+  ValidationReport rep = v.Report();
+  rep.lines = messages;
   return rep;
 }
 

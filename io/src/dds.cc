@@ -109,6 +109,7 @@ struct DdsCommandSource::Impl {
   bool was_fresh = false;
   mutable std::mutex reason_mutex;
   std::string reason;
+  std::unique_ptr<CommandValidator> validator;  // guarded by reason_mutex
 
   // On Cyclone's listener thread.
   void OnData() {
@@ -139,6 +140,12 @@ struct DdsCommandSource::Impl {
           continue;
         }
         newest.Set({t->linear.x, t->angular.z, SteadySeconds()});
+        if (validator) {
+          const double now = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+          const double stamp = infos[k].source_timestamp > 0 ? 1e-9 * static_cast<double>(infos[k].source_timestamp) : now;
+          std::lock_guard<std::mutex> lock(reason_mutex);
+          validator->OnVelocityCommand(t->linear.x, t->angular.z, stamp, now, 0);
+        }
       }
       dds_return_loan(reader, samples, n);
     }
@@ -147,8 +154,13 @@ struct DdsCommandSource::Impl {
 };
 
 DdsCommandSource::DdsCommandSource(DdsParticipant& p, const std::string& topic, const CommandLimits& limits,
-                                   double watchdog_s)
+                                   double watchdog_s, const ValidationRules* rules)
     : impl_(std::make_unique<Impl>()) {
+  if (rules) {
+    ValidationRules r = *rules;
+    r.require_armed = false;  // ROS 2 teleop has no arming
+    impl_->validator = std::make_unique<CommandValidator>(r);
+  }
   SELENE_THROW_UNLESS(watchdog_s > 0 && watchdog_s <= 60, "command watchdog {} s must lie in (0, 60]", watchdog_s);
   SELENE_THROW_UNLESS(limits.max_linear_m_s > 0 && limits.max_angular_rad_s > 0, "command limits must be > 0");
   Impl& m = *impl_;
@@ -186,6 +198,11 @@ LatchedCommand DdsCommandSource::Latch(double now_s) {
 
 CommandSourceStats DdsCommandSource::stats() const {
   return {impl_->received.load(), impl_->rejected.load(), impl_->watchdog_stops};
+}
+
+ValidationReport DdsCommandSource::validation() const {
+  std::lock_guard<std::mutex> lock(impl_->reason_mutex);
+  return impl_->validator ? impl_->validator->Report() : ValidationReport{};
 }
 
 std::string DdsCommandSource::last_rejection() const {

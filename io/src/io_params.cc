@@ -20,6 +20,8 @@ void AddIoSchema(Schema* s) {
   s->AddDouble("io.dds.joint_states_rate_hz", 20, 0, 1000, "Hz", "sensor_msgs/JointState on joint_states (0: off)");
   s->AddDouble("io.dds.battery_rate_hz", 1, 0, 1000, "Hz", "sensor_msgs/BatteryState on battery_state (0: off)");
   s->AddDouble("io.dds.link_status_rate_hz", 5, 0, 1000, "Hz", "selene_msgs/LinkStatus on selene/link_status (0: off)");
+  s->AddString("io.dds.rules_file", "",
+               "also check DDS commands against these validation rules (YAML, e.g. io/can/rules.yaml); empty: none");
   s->AddBool("io.dds.record", false,
              "record every command received and every telemetry message to OUT/dds.mcap (MCAP, ros2 profile)");
   s->AddDouble("io.dds.max_linear_m_s", 3.0, 0.01, 100, "m/s", "commands beyond this linear speed are rejected");
@@ -51,6 +53,11 @@ IoParams IoParamsFromConfig(const Config& c) {
                       c.Origin("io.dds.cmd_topic"));
   p.watchdog_s = c.GetDouble("io.dds.watchdog_ms") * 1e-3;
   p.record = c.GetBool("io.dds.record");
+  const std::string& dds_rules = c.GetString("io.dds.rules_file");
+  if (!dds_rules.empty()) {
+    const std::filesystem::path f(dds_rules);
+    p.dds_rules_file = f.is_absolute() ? f : std::filesystem::path(c.source()).parent_path() / f;
+  }
   p.rates_hz = {c.GetDouble("io.dds.odom_rate_hz"), c.GetDouble("io.dds.imu_rate_hz"),
                 c.GetDouble("io.dds.joint_states_rate_hz"), c.GetDouble("io.dds.battery_rate_hz"),
                 c.GetDouble("io.dds.link_status_rate_hz")};

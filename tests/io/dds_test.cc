@@ -132,6 +132,34 @@ TEST(Dds, BadCommandsAreRejectedAndCounted) {
   EXPECT_DOUBLE_EQ(l.v, 0.5);  // the last valid one stands
 }
 
+// The rules CAN commands obey apply to DDS commands too: here a speed step
+// beyond the acceleration limit (period and jerk rules opened wide, so that
+// the test's own send timing cannot trip them).
+TEST(Dds, CommandsAreCheckedAgainstTheSharedRules) {
+  const DdsConfig c = TestConfig("rules");
+  DdsParticipant sim(c), peer_participant(c);
+  const std::string topic = RosTopic(c.ns, "cmd_vel");
+  ValidationRules rules;
+  rules.period_jitter_s = 10;
+  rules.max_jerk_m_s3 = 1e9;
+  rules.max_age_s = 5;
+  DdsCommandSource source(sim, topic, {}, 0.25, &rules);
+  TwistPeer peer(peer_participant, topic);
+  ASSERT_TRUE(WaitFor([&] { return peer.Matched(); }));
+  for (const double v : {0.0, 0.01, 0.02, 2.0, 2.0}) {
+    peer.Send(v, 0.0);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_TRUE(WaitFor([&] { return source.stats().received == 5; }));
+  const ValidationReport r = source.validation();
+  EXPECT_EQ(r.frames, 5u);
+  EXPECT_EQ(r.counts[static_cast<int>(ValidationRule::kAcceleration)], 1u);
+  EXPECT_EQ(r.violations, 1u);
+  ASSERT_EQ(r.kept.size(), 1u);
+  EXPECT_EQ(r.kept[0].rule, ValidationRule::kAcceleration);
+  EXPECT_DOUBLE_EQ(source.Latch(CommandClockSeconds()).v, 2.0);  // flagged, still applied
+}
+
 TEST(Dds, TelemetryIsPublishedAndAFullQueueDropsAndCounts) {
   const DdsConfig c = TestConfig("tel");
   DdsParticipant sim(c), peer_participant(c);

@@ -582,6 +582,14 @@ TEST(CliDds, TwistDrivesTheRoverAndOdometryComesBack) {
               jr["distance_m"].get<double>(), j["distance_m"].get<double>());
   EXPECT_EQ(jr["replay"]["commands"], j["dds"]["commands_received"]);
   EXPECT_NEAR(jr["distance_m"].get<double>(), j["distance_m"].get<double>(), 0.15 * j["distance_m"].get<double>());
+  // the same recording through the validation rules: the peer's 20 Hz
+  // stream breaks the 50 Hz period rule on every command but the first
+  const Result val = Selene("validate " + (dir / "out/dds.mcap").string() + " --out " + (dir / "v").string(), true);
+  EXPECT_EQ(val.code, 3) << val.output;
+  const auto jv = ReadJson(dir / "v/validation.json");
+  EXPECT_EQ(jv["frames"], j["dds"]["commands_received"]);
+  EXPECT_GT(jv["by_rule"]["period"].get<int>(), 10);
+  EXPECT_EQ(jv["by_rule"]["checksum"], 0);
   const Result none = Selene("replay " + (dir / "nothing.mcap").string() + " --scenario " +
                              (dir / "replay.yaml").string() + " --out " + (dir / "r2").string());
   EXPECT_EQ(none.code, 1);

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <optional>
 #include <thread>
 
 #include <fmt/format.h>
@@ -207,7 +208,10 @@ int RunScenario(const RunOptions& options) {
     }
     if (mp.external_command && replayed.empty() && !can) {
       const std::string topic = io::RosTopic(iop.dds_config.ns, iop.cmd_topic);
-      commands = std::make_unique<io::DdsCommandSource>(*dds, topic, iop.limits, iop.watchdog_s);
+      std::optional<io::ValidationRules> dds_rules;
+      if (!iop.dds_rules_file.empty()) dds_rules = io::LoadValidationRules(iop.dds_rules_file);
+      commands = std::make_unique<io::DdsCommandSource>(*dds, topic, iop.limits, iop.watchdog_s,
+                                                        dds_rules ? &*dds_rules : nullptr);
       mission.SetExternalCommand([&] {
         latched = commands->Latch(io::CommandClockSeconds());
         return std::pair{latched.v, latched.w};
@@ -444,6 +448,14 @@ int RunScenario(const RunOptions& options) {
       report["dds"]["commands_rejected"] = cs.rejected;
       report["dds"]["watchdog_stops"] = cs.watchdog_stops;
       if (cs.rejected > 0) log::Warn("DDS: {} commands rejected; the last: {}", cs.rejected, commands->last_rejection());
+      if (!iop.dds_rules_file.empty()) {
+        const io::ValidationReport vr = commands->validation();
+        nlohmann::json vj = ValidationJson(vr);
+        vj["source"] = "dds:" + io::RosTopic(iop.dds_config.ns, iop.cmd_topic);
+        std::ofstream(options.out_dir / "dds_validation.json") << vj.dump(2) << "\n";
+        report["dds"]["violations"] = vr.violations;
+        report["dds"]["by_rule"] = vj["by_rule"];
+      }
     }
   }
   mission.WritePlots(options.out_dir);

@@ -43,7 +43,8 @@ int ValidateCommand(const std::filesystem::path& log, const std::filesystem::pat
   const io::ValidationRules rules =
       io::LoadValidationRules(rules_file.empty() ? std::filesystem::path(SELENE_SOURCE_DIR) / "io/can/rules.yaml"
                                                  : rules_file);
-  const io::ValidationReport r = io::ValidateCandumpLog(log, rules);
+  const bool mcap = log.extension() == ".mcap";
+  const io::ValidationReport r = mcap ? io::ValidateMcapCommands(log, rules) : io::ValidateCandumpLog(log, rules);
   nlohmann::json j = ValidationJson(r);
   j["log"] = log.string();
   std::filesystem::create_directories(out_dir);

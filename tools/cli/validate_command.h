@@ -1,5 +1,6 @@
 // `selene validate LOG [--rules FILE] [--out DIR]`: checks the commands of a
-// candump -l log against the validation rules, writes DIR/validation.json
+// candump -l log, or the Twist commands of an MCAP recording (LOG.mcap),
+// against the validation rules, writes DIR/validation.json
 // and prints a readable summary. `selene bench can`: frames per second the
 // decoder and validator take on one core.
 #pragma once

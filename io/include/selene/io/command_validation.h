@@ -78,6 +78,10 @@ class CommandValidator {
   // One frame, with the application's clock now (same clock as the frame's
   // timestamp). Never throws; never allocates once the kept list is full.
   void OnFrame(const CanFrame& frame, double now_s);
+  // A velocity command from another transport (DDS): the timing rules
+  // (stale, future, period), acceleration and jerk, with its sender's stamp
+  // and the arrival time now; source_id tags its violations.
+  void OnVelocityCommand(double linear_velocity, double yaw_rate, double stamp_s, double now_s, uint32_t source_id);
   // Timeouts: the heartbeat, and a stop when commands stop coming.
   void Tick(double now_s);
   // A line that could not be read (offline validation).
@@ -98,6 +102,7 @@ class CommandValidator {
   void Flag(ValidationRule r, const CanFrame& f, double t, std::string detail);
   void OnCmdVel(const CanFrame& f, double now);
   void OnArm(const CanFrame& f, double now);
+  void CheckTimingAndRates(const CanFrame& f, double t, double v, double w);
 
   ValidationRules r_;
   size_t max_kept_;
@@ -124,5 +129,11 @@ struct ValidationReport {
 // Validates a `candump -l` log offline (the application clock is the log's
 // own time). Throws selene::Error only when the file cannot be opened.
 ValidationReport ValidateCandumpLog(const std::filesystem::path& log, const ValidationRules& rules);
+
+// Validates the velocity commands (geometry_msgs/msg/Twist channels) of an
+// MCAP recording with the timing and rate rules: each message's publish
+// time is its sender's stamp, its log time its arrival. Arming does not
+// apply. Throws selene::Error when the file cannot be read.
+ValidationReport ValidateMcapCommands(const std::filesystem::path& recording, const ValidationRules& rules);
 
 }  // namespace selene::io

@@ -21,6 +21,8 @@
 #include <string>
 #include <vector>
 
+#include "selene/io/command_validation.h"
+
 namespace selene::io {
 
 struct DdsConfig {
@@ -73,8 +75,10 @@ double CommandClockSeconds();
 
 class DdsCommandSource {
  public:
+  // rules: also check every command against these timing and rate rules
+  // (io/can/rules.yaml; the same as for CAN, arming aside); null: none.
   DdsCommandSource(DdsParticipant& participant, const std::string& topic, const CommandLimits& limits,
-                   double watchdog_s);
+                   double watchdog_s, const ValidationRules* rules = nullptr);
   ~DdsCommandSource();
   DdsCommandSource(const DdsCommandSource&) = delete;
   DdsCommandSource& operator=(const DdsCommandSource&) = delete;
@@ -86,6 +90,8 @@ class DdsCommandSource {
   CommandSourceStats stats() const;
   // The reason of the last rejection ("linear.x = nan", ...), for logs.
   std::string last_rejection() const;
+  // The rule checks so far (empty without rules).
+  ValidationReport validation() const;
 
  private:
   struct Impl;

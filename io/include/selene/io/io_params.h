@@ -26,6 +26,7 @@ struct IoParams {
   // per telemetry topic, in TelemetryTopic order; 0: not published
   std::array<double, kTelemetryTopics> rates_hz{20, 50, 20, 1, 5};
   bool record = false;  // OUT/dds.mcap
+  std::filesystem::path dds_rules_file;  // empty: no rule checks on DDS commands
   CommandLimits limits;
 };
 
