@@ -20,7 +20,7 @@ void AddMissionSchema(Schema* s) {
              "kinematic: a point that drives the legs; multibody: the Bullet rover of rover.vehicle_file, "
              "driven by the navigator and the velocity-mode controller");
   s->AddEnum("rover.command", "navigator", {"navigator", "external"},
-             "navigator: drive the traverse's points; external: velocity commands from io (io.dds.*), "
+             "navigator: drive the traverse's points; external: velocity commands from io (io.dds.* or io.can.*), "
              "stopping when none come");
   s->AddString("rover.vehicle_file", "", "vehicle file for rover.model multibody (vehicle/models/*.yaml)");
   s->AddDouble("rover.gravity_m_s2", 1.625, 0.01, 30, "m/s^2", "gravity for the multibody rover");
