@@ -29,6 +29,10 @@ namespace fs = std::filesystem;
 bool Have(const char* tool) { return std::system((std::string("command -v ") + tool + " >/dev/null 2>&1").c_str()) == 0; }
 
 TEST(Vcan, CanPlayerDrivesTheRoverAndCandumpSeesTelemetry) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "an AddressSanitizer build of selene cannot run in the user-mode-linux guest (no room for ASan's "
+                  "shadow memory in its address space); the Release suite runs this test";
+#endif
   if (!Have("linux.uml") || !Have("canplayer") || !Have("candump") || !Have("insmod")) {
     GTEST_SKIP() << "user-mode-linux, can-utils or kmod are missing (tools/setup-deps installs them)";
   }
