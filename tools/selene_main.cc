@@ -133,10 +133,13 @@ int main(int argc, char** argv) {
 
   // validate, bench can
   std::string val_log, val_rules, val_out = "selene-out";
-  auto* validate_cmd = app.add_subcommand("validate", "check the commands of a CAN log (candump -l) or an MCAP recording against the rules");
+  auto* validate_cmd = app.add_subcommand("validate", "check the commands of a CAN log (candump -l), an MCAP recording or a plan (.csv, run on --scenario) "
+      "against the rules");
   validate_cmd->add_option("log", val_log, "candump -l log, or a .mcap recording (its Twist commands)")->required();
   validate_cmd->add_option("--rules", val_rules, "rules file (YAML; default io/can/rules.yaml)");
   validate_cmd->add_option("--out", val_out, "output directory for validation.json")->capture_default_str();
+  std::string val_scenario;
+  validate_cmd->add_option("--scenario", val_scenario, "for a plan (.csv): the scenario to run it on");
   int bc_frames = 2'000'000, bc_repeats = 5;
   auto* bench_can = bench_cmd->add_subcommand("can", "frames per second of the CAN decoder and validator, one core");
   bench_can->add_option("--frames", bc_frames, "frames per run")->capture_default_str();
@@ -305,7 +308,7 @@ int main(int argc, char** argv) {
       std::cout << cli::BenchRover(br_vehicle, br_step, br_distance, br_repeats, br_contact).dump(2) << "\n";
       return 0;
     }
-    if (*validate_cmd) return cli::ValidateCommand(val_log, val_rules, val_out);
+    if (*validate_cmd) return cli::ValidateCommand(val_log, val_rules, val_out, val_scenario);
     if (*bench_can) {
       std::cout << cli::BenchCan(bc_frames, bc_repeats).dump(2) << "\n";
       return 0;

@@ -634,3 +634,46 @@ TEST(CliBench, CanReportsFramesPerSecond) {
 }
 
 }  // namespace
+
+namespace {
+
+// A planned command sequence, run faster than real time with the full
+// vehicle: a smooth plan passes; a speed step breaks the acceleration rule.
+TEST(CliValidate, PlansRunWithTheFullVehicleAndReportHazards) {
+  const fs::path dir = TempDir("plan");
+  fs::create_directories(dir);
+  std::ofstream(dir / "s.yaml") << "time: {step_s: 0.01, duration_s: 12}\nloop: {mode: batch}\n"
+                                   "rover: {model: multibody, command: external, vehicle_file: " +
+                                       std::string(SELENE_SOURCE_DIR) + "/vehicle/models/ler.yaml}\n";
+  {
+    std::ofstream p(dir / "smooth.csv");
+    p << "t_s,linear_m_s,yaw_rate_rad_s\n";
+    for (int k = 0; k <= 500; ++k) {
+      const double t = 0.02 * k, u = std::min(1.0, t / 4.0);
+      p << t << "," << 0.8 * u * u * (3 - 2 * u) << ",0\n";
+    }
+  }
+  const Result ok = Selene("validate " + (dir / "smooth.csv").string() + " --scenario " + (dir / "s.yaml").string() +
+                           " --out " + (dir / "o1").string(), true);
+  EXPECT_EQ(ok.code, 0) << ok.output;
+  const auto j = ReadJson(dir / "o1/report.json");
+  EXPECT_EQ(j["plan_validation"]["violations"], 0);
+  EXPECT_FALSE(j["hazards"]["tip_over"].get<bool>());
+  EXPECT_FALSE(j["hazards"]["stalled"].get<bool>());
+  // flat ground: the margin is the static tip angle of the layout, about atan(1.4 / 1.3)
+  EXPECT_NEAR(j["hazards"]["tip_margin_min_deg"].get<double>(), 47.1, 2.0);
+  EXPECT_GT(j["distance_m"].get<double>(), 4.0);
+  std::ofstream(dir / "step.csv") << "0,0,0\n0.02,0,0\n0.04,0.8,0\n0.06,0.8,0\n";
+  const Result bad = Selene("validate " + (dir / "step.csv").string() + " --scenario " + (dir / "s.yaml").string() +
+                            " --out " + (dir / "o2").string(), true);
+  EXPECT_EQ(bad.code, 3) << bad.output;
+  EXPECT_GE(ReadJson(dir / "o2/validation.json")["by_rule"]["acceleration"].get<int>(), 1);
+  std::ofstream(dir / "broken.csv") << "0,0,0\n0.5,abc,0\n";
+  const Result broken = Selene("validate " + (dir / "broken.csv").string() + " --scenario " +
+                               (dir / "s.yaml").string() + " --out " + (dir / "o3").string());
+  EXPECT_EQ(broken.code, 1);
+  EXPECT_NE(broken.output.find("broken.csv:2: expected t_s,linear_m_s,yaw_rate_rad_s"), std::string::npos)
+      << broken.output;
+}
+
+}  // namespace

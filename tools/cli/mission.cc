@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "cli/plot.h"
 #include "selene/runtime/check.h"
@@ -104,11 +105,30 @@ void Mission::StepMultibody(vehicle::TraverseOutput* motion) {
     } else if (can_drive) {
       vehicle::StepNavigator(nav_params_, {st.position.x(), st.position.y(), st.yaw}, h, &nav_, &nav);
     }
+    nav_cmd_v_ = nav.v;
     vehicle::VelocityControllerOutput out;
     vehicle::StepVelocityController(ctl_params_, {nav.v, nav.w}, h, &ctl_, &out);
     rover_->Step({out.steer, out.wheel_speed, -1});
   }
   if (rover_->state().body_contact_force > 0) body_contact_s_ += clock_.dt_s();
+  {
+    // static tip-over angles of the wheel layout, against roll and pitch
+    const vehicle::VehicleDescription& v = rover_->vehicle();
+    const vehicle::RoverState& st = rover_->state();
+    const double roll_tip = std::atan2(0.5 * v.track_m, v.cg_height_m);
+    const double pitch_tip = std::atan2(0.5 * v.wheelbase_m, v.cg_height_m);
+    const double margin = std::min(roll_tip - std::abs(st.roll), pitch_tip - std::abs(st.pitch));
+    tip_margin_min_deg_ = std::min(tip_margin_min_deg_, margin * 180 / std::numbers::pi);
+    // a stall: commanded to move, moving at under a fifth of it
+    const double commanded = p_.external_command ? std::abs(external.first) : std::abs(nav_cmd_v_);
+    const double speed = st.velocity.head<2>().norm();
+    if (commanded > 0.05 && speed < 0.2 * commanded) {
+      stall_run_s_ += clock_.dt_s();
+      stall_longest_s_ = std::max(stall_longest_s_, stall_run_s_);
+    } else {
+      stall_run_s_ = 0;
+    }
+  }
   for (int w = 0; w < 6; ++w) {
     max_sinkage_m_ = std::max(max_sinkage_m_, rover_->state().sinkage[w]);
     slip_sum_ += std::abs(rover_->state().slip[w]);
@@ -206,6 +226,13 @@ void Mission::AddReportFields(nlohmann::json* r) const {
       (*r)["wheel_sinkage_max_m"] = max_sinkage_m_;
       (*r)["wheel_slip_mean"] = slip_samples_ ? slip_sum_ / (6.0 * static_cast<double>(slip_samples_)) : 0.0;
       (*r)["body_contact_s"] = body_contact_s_;
+      nlohmann::json hz = {{"tip_margin_min_deg", tip_margin_min_deg_},
+                           {"tip_over", tip_margin_min_deg_ < 0},
+                           {"stall_longest_s", stall_longest_s_},
+                           {"stalled", stall_longest_s_ > 2.0}};
+      if (p_.power) hz["battery_empty"] = battery_.empty;
+      if (p_.comms) hz["line_of_sight_lost"] = los_samples_ > los_visible_samples_;
+      (*r)["hazards"] = hz;
     }
   }
   if (p_.power) {

@@ -65,6 +65,9 @@ class Mission {
   std::unique_ptr<terrain::SoilMap> soil_;  // outlives the rover's contacts
   std::unique_ptr<vehicle::MultibodyRover> rover_;
   std::function<std::pair<double, double>()> external_;
+  // hazards of the run: least tip-over margin, longest stall
+  double nav_cmd_v_ = 0;  // the latest commanded speed
+  double tip_margin_min_deg_ = 1e9, stall_run_s_ = 0, stall_longest_s_ = 0;
   double max_sinkage_m_ = 0, slip_sum_ = 0, body_contact_s_ = 0;
   int64_t slip_samples_ = 0;
   vehicle::NavigatorParams nav_params_;

@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <optional>
+#include <sstream>
 #include <thread>
 
 #include <fmt/format.h>
@@ -59,6 +60,35 @@ std::string ProgressLine(double fraction, double sim_s, double wall_s) {
 }
 
 namespace {
+
+// A velocity command at a time (a replay or a plan).
+struct Replayed {
+  double t, v, w;
+};
+
+// A plan: "t_s,linear_m_s,yaw_rate_rad_s" lines, times non-decreasing from
+// 0; a header line and '#' comments are skipped. Errors name file:line.
+std::vector<Replayed> ReadPlan(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  SELENE_THROW_UNLESS(static_cast<bool>(in), "{}: plan not found", file.string());
+  std::vector<Replayed> out;
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (line.empty() || line[0] == '#' || (n == 1 && line.find_first_of("0123456789") != 0 && line[0] != '-')) continue;
+    Replayed r{};
+    char c1 = 0, c2 = 0;
+    std::istringstream is(line);
+    if (!(is >> r.t >> c1 >> r.v >> c2 >> r.w) || c1 != ',' || c2 != ',' || !std::isfinite(r.t) ||
+        !std::isfinite(r.v) || !std::isfinite(r.w))
+      throw Error(fmt::format("{}:{}: expected t_s,linear_m_s,yaw_rate_rad_s, got '{}'", file.string(), n, line));
+    SELENE_THROW_UNLESS(r.t >= 0 && (out.empty() || r.t >= out.back().t), "{}:{}: time {} s goes backwards",
+                        file.string(), n, r.t);
+    out.push_back(r);
+  }
+  return out;
+}
 
 std::string ErrorText(const std::exception_ptr& e) {
   try {
@@ -134,13 +164,13 @@ int RunScenario(const RunOptions& options) {
   std::unique_ptr<io::DdsRecorder> recorder;
   io::LatchedCommand latched;
   // a replay: the recorded commands at their times, by the simulated clock
-  struct Replayed {
-    double t, v, w;
-  };
   std::vector<Replayed> replayed;
   size_t replay_next = 0;
   if (!options.replay_file.empty()) {
     SELENE_THROW_UNLESS(mp.external_command, "{}: a replay needs rover.command: external", config.source());
+    if (options.replay_file.extension() == ".csv") {
+      replayed = ReadPlan(options.replay_file);
+    } else {
     const io::McapContents rec = io::ReadMcap(options.replay_file);
     for (const auto& m : rec.messages) {
       if (rec.channels.at(m.channel_id).schema_name != "geometry_msgs/msg/Twist") continue;
@@ -152,6 +182,7 @@ int RunScenario(const RunOptions& options) {
                                 rec.channels.at(m.channel_id).topic, e.what()));
       }
       replayed.push_back(r);
+    }
     }
     SELENE_THROW_UNLESS(!replayed.empty(), "{}: no geometry_msgs/msg/Twist commands to replay",
                         options.replay_file.string());
@@ -437,6 +468,17 @@ int RunScenario(const RunOptions& options) {
                      {"by_rule", vj["by_rule"]}, {"arrival_to_application_us", HistogramJsonUs(validator->latency())}};
   }
   if (!replayed.empty()) report["replay"] = {{"file", options.replay_file.string()}, {"commands", replayed.size()}};
+  if (!replayed.empty() && !options.plan_rules.empty()) {
+    // the plan's own commands through the rules, on its own clock
+    io::CommandValidator pv(io::LoadValidationRules(options.plan_rules));
+    for (const Replayed& r : replayed) pv.OnVelocityCommand(r.v, r.w, r.t, r.t, 0);
+    const io::ValidationReport vr = pv.Report();
+    nlohmann::json vj = ValidationJson(vr);
+    vj["source"] = "plan:" + options.replay_file.string();
+    std::ofstream(options.out_dir / "validation.json") << vj.dump(2) << "\n";
+    std::fputs(ValidationSummary(vr, options.replay_file.string()).c_str(), stdout);
+    report["plan_validation"] = {{"violations", vr.violations}, {"by_rule", vj["by_rule"]}};
+  }
   if (dds) {
     report["dds"] = {{"domain_id", iop.dds_config.domain_id},
                      {"namespace", iop.dds_config.ns},

@@ -21,7 +21,10 @@ struct RunOptions {
   // `selene replay`: the velocity commands of this recording (its
   // geometry_msgs/Twist channel) drive the rover at their recorded times,
   // counted from the first, instead of a live command input
-  std::filesystem::path replay_file;
+  std::filesystem::path replay_file;  // .mcap, or a plan: CSV of t_s,linear_m_s,yaw_rate_rad_s
+  // with a replay: check its commands against these validation rules too
+  // (OUT/validation.json) and report the hazards the run met
+  std::filesystem::path plan_rules;
   const std::atomic<bool>* stop = nullptr;  // set by SIGINT/SIGTERM
 };
 

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "selene/io/command_validation.h"
+#include "cli/run_command.h"
 #include "selene/runtime/check.h"
 
 namespace selene::cli {
@@ -39,10 +40,35 @@ std::string ValidationSummary(const io::ValidationReport& r, const std::string& 
 }
 
 int ValidateCommand(const std::filesystem::path& log, const std::filesystem::path& rules_file,
-                    const std::filesystem::path& out_dir) {
-  const io::ValidationRules rules =
-      io::LoadValidationRules(rules_file.empty() ? std::filesystem::path(SELENE_SOURCE_DIR) / "io/can/rules.yaml"
-                                                 : rules_file);
+                    const std::filesystem::path& out_dir, const std::filesystem::path& scenario) {
+  const std::filesystem::path rules_path =
+      rules_file.empty() ? std::filesystem::path(SELENE_SOURCE_DIR) / "io/can/rules.yaml" : rules_file;
+  if (log.extension() == ".csv") {
+    SELENE_THROW_UNLESS(!scenario.empty(), "{}: a plan needs --scenario (a scenario with rover.command: external)",
+                        log.string());
+    RunOptions run;
+    run.scenario = scenario;
+    run.replay_file = log;
+    run.plan_rules = rules_path;
+    run.batch = true;
+    run.out_dir = out_dir;
+    const int rc = RunScenario(run);
+    if (rc != 0) return rc;
+    std::ifstream in(out_dir / "report.json");
+    const nlohmann::json report = nlohmann::json::parse(in);
+    bool hazard = false;
+    std::string list;
+    for (const auto& [k, v] : report["hazards"].items()) {
+      if (v.is_boolean() && v.get<bool>()) {
+        hazard = true;
+        list += " " + k;
+      }
+    }
+    std::printf("hazards:%s; least tip-over margin %.1f deg, longest stall %.1f s\n", hazard ? list.c_str() : " none",
+                report["hazards"]["tip_margin_min_deg"].get<double>(), report["hazards"]["stall_longest_s"].get<double>());
+    return hazard || report["plan_validation"]["violations"].get<uint64_t>() > 0 ? 3 : 0;
+  }
+  const io::ValidationRules rules = io::LoadValidationRules(rules_path);
   const bool mcap = log.extension() == ".mcap";
   const io::ValidationReport r = mcap ? io::ValidateMcapCommands(log, rules) : io::ValidateCandumpLog(log, rules);
   nlohmann::json j = ValidationJson(r);

@@ -19,8 +19,12 @@ nlohmann::json ValidationJson(const io::ValidationReport& report);
 std::string ValidationSummary(const io::ValidationReport& report, const std::string& source);
 
 // Returns the exit code: 0 when the log is clean, 3 when it has violations.
+// A plan (LOG.csv of t_s,linear_m_s,yaw_rate_rad_s) is run faster than real
+// time on `scenario` (rover.command: external) with the full vehicle: rule
+// violations and the hazards the run meets (tip-over margin, stall,
+// battery, line of sight) both count.
 int ValidateCommand(const std::filesystem::path& log, const std::filesystem::path& rules,
-                    const std::filesystem::path& out_dir);
+                    const std::filesystem::path& out_dir, const std::filesystem::path& scenario = {});
 
 nlohmann::json BenchCan(int frames, int repeats);
 
