@@ -1,5 +1,6 @@
 #include "selene/io/can.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -158,6 +159,54 @@ CmdVel DecodeCmdVel(const CanFrame& f) {
   c.mode = static_cast<int>(GetRawSignal(f.data.data(), 40, 4));
   c.counter = static_cast<int>(GetRawSignal(f.data.data(), 44, 4));
   return c;
+}
+
+namespace {
+const CanSignal& Signal(uint32_t id, const char* name) { return FindCanSignal(*FindCanMessage(id), name); }
+}  // namespace
+
+CanFrame EncodeMotion(double speed, double yaw_rate, int counter, uint16_t fault_flags) {
+  static const CanSignal &s_speed = Signal(kCanMotion, "speed"), &s_yaw = Signal(kCanMotion, "yaw_rate"),
+                         &s_counter = Signal(kCanMotion, "counter"), &s_faults = Signal(kCanMotion, "fault_flags");
+  CanFrame f = Framed(kCanMotion);
+  EncodeSignal(s_speed, speed, f.data.data());
+  EncodeSignal(s_yaw, yaw_rate, f.data.data());
+  EncodeSignal(s_counter, counter & 15, f.data.data());
+  EncodeSignal(s_faults, fault_flags, f.data.data());
+  return f;
+}
+
+CanFrame EncodePoseIncrement(double dx, double dy, double dyaw) {
+  static const CanSignal &s_dx = Signal(kCanPoseIncrement, "dx"), &s_dy = Signal(kCanPoseIncrement, "dy"),
+                         &s_dyaw = Signal(kCanPoseIncrement, "dyaw");
+  CanFrame f = Framed(kCanPoseIncrement);
+  EncodeSignal(s_dx, dx, f.data.data());
+  EncodeSignal(s_dy, dy, f.data.data());
+  EncodeSignal(s_dyaw, dyaw, f.data.data());
+  return f;
+}
+
+CanFrame EncodeBattery(double soc_percent, double voltage, double current) {
+  static const CanSignal &s_soc = Signal(kCanBattery, "state_of_charge"), &s_v = Signal(kCanBattery, "voltage"),
+                         &s_i = Signal(kCanBattery, "current");
+  CanFrame f = Framed(kCanBattery);
+  EncodeSignal(s_soc, soc_percent, f.data.data());
+  EncodeSignal(s_v, voltage, f.data.data());
+  EncodeSignal(s_i, current, f.data.data());
+  return f;
+}
+
+CanFrame EncodeValidationStatus(uint64_t violations, int last_rule, int armed, bool safe_stop) {
+  static const CanSignal &s_n = Signal(kCanValidationStatus, "violations"),
+                         &s_rule = Signal(kCanValidationStatus, "last_rule"),
+                         &s_armed = Signal(kCanValidationStatus, "armed"),
+                         &s_stop = Signal(kCanValidationStatus, "safe_stop");
+  CanFrame f = Framed(kCanValidationStatus);
+  EncodeSignal(s_n, static_cast<double>(std::min<uint64_t>(violations, 65535)), f.data.data());
+  EncodeSignal(s_rule, last_rule, f.data.data());
+  EncodeSignal(s_armed, armed, f.data.data());
+  EncodeSignal(s_stop, safe_stop ? 1 : 0, f.data.data());
+  return f;
 }
 
 std::optional<CanFrame> ParseCandumpLine(const std::string& line, std::string* error) {

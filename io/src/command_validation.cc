@@ -7,7 +7,6 @@
 #include <fmt/format.h>
 
 #include "selene/io/dds.h"
-#include "selene/io/mcap.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/config.h"
 
@@ -252,28 +251,19 @@ ValidationReport ValidateCandumpLog(const std::filesystem::path& log, const Vali
 }
 
 ValidationReport ValidateMcapCommands(const std::filesystem::path& recording, const ValidationRules& rules) {
-  const McapContents rec = ReadMcap(recording);
   ValidationRules r = rules;
   r.require_armed = false;
   CommandValidator v(r);
-  uint64_t messages = 0;
-  for (const McapMessage& m : rec.messages) {
-    const McapChannelInfo& ch = rec.channels.at(m.channel_id);
-    if (ch.schema_name != "geometry_msgs/msg/Twist") continue;
-    ++messages;
-    double lin = 0, yaw = 0;
-    try {
-      DecodeTwistCdr(m.data, &lin, &yaw);
-    } catch (const Error& e) {
-      v.OnMalformed(1e-9 * static_cast<double>(m.log_time_ns),
-                    fmt::format("{}: {} message {}: {}", recording.string(), ch.topic, m.sequence, e.what()));
+  const std::vector<RecordedTwist> twists = ReadMcapTwists(recording);
+  for (const RecordedTwist& t : twists) {
+    if (!t.error.empty()) {
+      v.OnMalformed(t.log_time_s, t.error);
       continue;
     }
-    v.OnVelocityCommand(lin, yaw, 1e-9 * static_cast<double>(m.publish_time_ns), 1e-9 * static_cast<double>(m.log_time_ns),
-                        m.channel_id);
+    v.OnVelocityCommand(t.linear_x, t.angular_z, t.publish_time_s, t.log_time_s, t.channel_id);
   }
   ValidationReport rep = v.Report();
-  rep.lines = messages;
+  rep.lines = twists.size();
   return rep;
 }
 

@@ -171,18 +171,10 @@ int RunScenario(const RunOptions& options) {
     if (options.replay_file.extension() == ".csv") {
       replayed = ReadPlan(options.replay_file);
     } else {
-    const io::McapContents rec = io::ReadMcap(options.replay_file);
-    for (const auto& m : rec.messages) {
-      if (rec.channels.at(m.channel_id).schema_name != "geometry_msgs/msg/Twist") continue;
-      Replayed r{static_cast<double>(m.log_time_ns) * 1e-9, 0, 0};
-      try {
-        io::DecodeTwistCdr(m.data, &r.v, &r.w);
-      } catch (const Error& e) {
-        throw Error(fmt::format("{}: message {} on {}: {}", options.replay_file.string(), m.sequence,
-                                rec.channels.at(m.channel_id).topic, e.what()));
+      for (const io::RecordedTwist& t : io::ReadMcapTwists(options.replay_file)) {
+        SELENE_THROW_UNLESS(t.error.empty(), "{}", t.error);
+        replayed.push_back({t.log_time_s, t.linear_x, t.angular_z});
       }
-      replayed.push_back(r);
-    }
     }
     SELENE_THROW_UNLESS(!replayed.empty(), "{}: no geometry_msgs/msg/Twist commands to replay",
                         options.replay_file.string());
@@ -257,6 +249,8 @@ int RunScenario(const RunOptions& options) {
                         config.source());
   }
   int can_counter = 0;
+  const int64_t can_every_20ms = std::max<int64_t>(1, sim_clock.TicksIn(0.02));
+  const int64_t can_every_100ms = std::max<int64_t>(1, sim_clock.TicksIn(0.1));
   std::array<double, 3> can_last_pose{};
   if (const vehicle::RoverState* r = mission.rover_state()) can_last_pose = {r->position.x(), r->position.y(), r->yaw};
   // each telemetry topic every so many ticks (0: never)
@@ -286,44 +280,19 @@ int RunScenario(const RunOptions& options) {
         if (can) {
           // MOTION and POSE_INCREMENT every 20 ms, BATTERY and VALIDATION_STATUS every 100 ms
           const vehicle::RoverState* r = mission.rover_state();
-          const int64_t t20 = std::max<int64_t>(1, sim_clock.TicksIn(0.02)), t100 = std::max<int64_t>(1, sim_clock.TicksIn(0.1));
-          if (r && tick % t20 == 0) {
+          if (r && tick % can_every_20ms == 0) {
             const double c = std::cos(r->yaw), sn = std::sin(r->yaw);
-            io::CanFrame m;
-            m.id = io::kCanMotion;
-            m.dlc = 8;
-            const io::CanMessageSpec& ms = *io::FindCanMessage(io::kCanMotion);
-            io::EncodeSignal(io::FindCanSignal(ms, "speed"), c * r->velocity.x() + sn * r->velocity.y(), m.data.data());
-            io::EncodeSignal(io::FindCanSignal(ms, "yaw_rate"), r->angular_velocity.z(), m.data.data());
-            io::EncodeSignal(io::FindCanSignal(ms, "counter"), static_cast<double>(can_counter++ & 15), m.data.data());
-            can->Send(m);
-            io::CanFrame p;
-            p.id = io::kCanPoseIncrement;
-            p.dlc = 8;
-            const io::CanMessageSpec& ps = *io::FindCanMessage(io::kCanPoseIncrement);
-            io::EncodeSignal(io::FindCanSignal(ps, "dx"), r->position.x() - can_last_pose[0], p.data.data());
-            io::EncodeSignal(io::FindCanSignal(ps, "dy"), r->position.y() - can_last_pose[1], p.data.data());
-            io::EncodeSignal(io::FindCanSignal(ps, "dyaw"), std::remainder(r->yaw - can_last_pose[2], 2 * std::numbers::pi), p.data.data());
+            can->Send(io::EncodeMotion(c * r->velocity.x() + sn * r->velocity.y(), r->angular_velocity.z(),
+                                       can_counter++));
+            can->Send(io::EncodePoseIncrement(r->position.x() - can_last_pose[0], r->position.y() - can_last_pose[1],
+                                              std::remainder(r->yaw - can_last_pose[2], 2 * std::numbers::pi)));
             can_last_pose = {r->position.x(), r->position.y(), r->yaw};
-            can->Send(p);
           }
-          if (tick % t100 == 0) {
-            io::CanFrame b;
-            b.id = io::kCanBattery;
-            b.dlc = 8;
-            io::EncodeSignal(io::FindCanSignal(*io::FindCanMessage(io::kCanBattery), "state_of_charge"),
-                             100 * mission.battery_soc(), b.data.data());
-            can->Send(b);
-            io::CanFrame v;
-            v.id = io::kCanValidationStatus;
-            v.dlc = 8;
-            const io::CanMessageSpec& vs = *io::FindCanMessage(io::kCanValidationStatus);
-            io::EncodeSignal(io::FindCanSignal(vs, "violations"), static_cast<double>(std::min<uint64_t>(validator->total(), 65535)), v.data.data());
-            io::EncodeSignal(io::FindCanSignal(vs, "last_rule"), static_cast<double>(validator->last_rule()), v.data.data());
+          if (tick % can_every_100ms == 0) {
+            can->Send(io::EncodeBattery(100 * mission.battery_soc(), 0, 0));
             const io::ValidatedCommand& cmd = validator->command();
-            io::EncodeSignal(io::FindCanSignal(vs, "armed"), cmd.estop ? 2.0 : cmd.armed ? 1.0 : 0.0, v.data.data());
-            io::EncodeSignal(io::FindCanSignal(vs, "safe_stop"), cmd.safe_stop ? 1.0 : 0.0, v.data.data());
-            can->Send(v);
+            can->Send(io::EncodeValidationStatus(validator->total(), static_cast<int>(validator->last_rule()),
+                                                 cmd.estop ? 2 : cmd.armed ? 1 : 0, cmd.safe_stop));
           }
         }
         uint32_t due = 0;

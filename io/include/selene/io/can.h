@@ -67,6 +67,11 @@ CanFrame EncodeCmdVel(const CmdVel& c);
 CanFrame EncodeArm(ArmRequest r, int counter);
 CanFrame EncodeHeartbeat(uint8_t nmt_state);
 CmdVel DecodeCmdVel(const CanFrame& f);
+// The simulator's telemetry frames (signal lookups done once, not per frame).
+CanFrame EncodeMotion(double speed, double yaw_rate, int counter, uint16_t fault_flags = 0);
+CanFrame EncodePoseIncrement(double dx, double dy, double dyaw);
+CanFrame EncodeBattery(double state_of_charge_percent, double voltage, double current);
+CanFrame EncodeValidationStatus(uint64_t violations, int last_rule, int armed, bool safe_stop);
 
 // One line of `candump -l` ("(1700000000.123456) vcan0 100#0011223344"),
 // or nullopt with *error set when it cannot be read.
