@@ -97,14 +97,6 @@ void StepRig(SoilWheelContact& c, Rig& rig, double v, double spin, double dt) {
   rig.t += dt;
 }
 
-GroundFn Flat() {
-  return [](double, double, double* z, Eigen::Vector3d* n) {
-    *z = 0;
-    *n = Eigen::Vector3d::UnitZ();
-    return true;
-  };
-}
-
 TEST(SoilSets, ReferenceSetsHoldThePublishedValues) {
   const auto sets = Sets();
   ASSERT_EQ(sets.size(), 4u);
@@ -217,7 +209,7 @@ TEST(SoilModel, StaticSinkageMatchesBekkersClosedForm) {
     rig.load = 3000 * rig.g / 6;  // a sixth of the LER, put on slowly
     rig.ramp_s = 3;
     rig.z = rig.r;
-    SoilWheelContact c(Flat(), [&s](double, double) { return &s; }, {});
+    SoilWheelContact c(TerrainGround(nullptr), [&s](double, double) { return &s; }, {});
     for (int k = 0; k < 10000; ++k) StepRig(c, rig, 0, 0, 5e-4);
     const double sinkage = rig.r - rig.z;
     const double k = s.k_c / rig.b + s.k_phi, d = 2 * rig.r;
@@ -289,7 +281,7 @@ TEST(SoilModel, DynamicContactSettlesOnTheSteadyStateIntegrals) {
       rig.g = GravityFor(s);
       rig.load = 3000 * rig.g / 6;
       rig.z = rig.r;
-      SoilWheelContact c(Flat(), [&s](double, double) { return &s; }, {});
+      SoilWheelContact c(TerrainGround(nullptr), [&s](double, double) { return &s; }, {});
       const double v = 1.0, spin = v / (rig.r * (1 - i));
       for (int k = 0; k < 12000; ++k) StepRig(c, rig, v, spin, 5e-4);
       const Reference ref = WongReece(s, rig.r, rig.b, ReferenceSinkage(s, rig.r, rig.b, rig.load, i), i);
@@ -330,7 +322,7 @@ TEST(SoilModel, SoilChangesAlongTheMap) {
   Rig rig;
   rig.load = 3000 * kMoonG / 6;
   rig.z = rig.r;
-  SoilWheelContact c(Flat(), MapSoil(&map), {});
+  SoilWheelContact c(TerrainGround(nullptr), MapSoil(&map), {});
   double sink_lunar = 0;
   for (int k = 0; k < 40000 && rig.x < 18; ++k) {
     StepRig(c, rig, 1.0, 1.0 / (rig.r * 0.9), 5e-4);
@@ -357,7 +349,7 @@ TEST(SoilModel, NoForceSpikesAtTouchDownOrLiftOff) {
     rig.load = 3000 * rig.g / 6;
     const double h = 0.05;
     rig.z = rig.r + h;
-    SoilWheelContact c(Flat(), [&s](double, double) { return &s; }, {});
+    SoilWheelContact c(TerrainGround(nullptr), [&s](double, double) { return &s; }, {});
     double peak = 0, first = -1;
     for (int k = 0; k < 8000; ++k) {
       StepRig(c, rig, 0, 0, 5e-4);
@@ -409,14 +401,6 @@ TEST(SoilModel, NoForceSpikesAtTouchDownOrLiftOff) {
 
 // ---- the whole LER on soil ------------------------------------------------
 
-GroundFn Incline(double angle) {
-  return [angle](double x, double, double* z, Eigen::Vector3d* n) {
-    *z = x * std::tan(angle);
-    *n = Eigen::Vector3d(-std::sin(angle), 0, std::cos(angle));
-    return true;
-  };
-}
-
 struct Climb {
   double mean_speed = 0, mean_slip = 0, final_x = 0;
   bool finite = true;
@@ -427,7 +411,7 @@ Climb DriveUphill(const SoilClass& soil, double angle, double speed, double seco
   MultibodyRoverOptions o;
   o.gravity = g;
   o.start_pitch = angle;
-  MultibodyRover rover(v, o, SoilContacts(Incline(angle), [&soil](double, double) { return &soil; }));
+  MultibodyRover rover(v, o, SoilContacts(InclinedPlane(angle), [&soil](double, double) { return &soil; }));
   const VelocityControllerParams cp = ControllerParamsFor(rover);
   VelocityControllerState cs;
   Climb c;
@@ -496,7 +480,7 @@ TEST(SoilRover, NoCreepAtRestOnASlope) {
     MultibodyRoverOptions o;
     o.gravity = GravityFor(s);
     o.start_pitch = angle;
-    MultibodyRover rover(v, o, SoilContacts(Incline(angle), [&s](double, double) { return &s; }));
+    MultibodyRover rover(v, o, SoilContacts(InclinedPlane(angle), [&s](double, double) { return &s; }));
     for (int k = 0; k < static_cast<int>(6.0 / rover.step_s()); ++k) rover.Step({});
     const Eigen::Vector3d p0 = rover.state().position;
     for (int k = 0; k < static_cast<int>(10.0 / rover.step_s()); ++k) rover.Step({});
@@ -527,7 +511,7 @@ TEST(SoilRover, SameSeedSameTrajectory) {
     const SoilClass s = terrain::PerturbSoilClass(lunar, seed);
     const VehicleDescription v = LoadVehicle(kLer);
     MultibodyRoverOptions o;
-    MultibodyRover rover(v, o, SoilContacts(Incline(0.05), [&s](double, double) { return &s; }));
+    MultibodyRover rover(v, o, SoilContacts(InclinedPlane(0.05), [&s](double, double) { return &s; }));
     const VelocityControllerParams cp = ControllerParamsFor(rover);
     VelocityControllerState cs;
     for (int k = 0; k < 8000; ++k) {

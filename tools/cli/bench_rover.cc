@@ -28,14 +28,6 @@ double Median(std::vector<double> v) {
 using Clock = std::chrono::steady_clock;
 double Seconds(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-vehicle::GroundFn Incline(double angle) {
-  return [angle](double x, double, double* z, Eigen::Vector3d* n) {
-    *z = x * std::tan(angle);
-    *n = Eigen::Vector3d(-std::sin(angle), 0, std::cos(angle));
-    return true;
-  };
-}
-
 struct Drive {
   double mean_speed = 0, rolling_resistance = 0;
 };
@@ -47,7 +39,7 @@ Drive DriveOn(const vehicle::VehicleDescription& v, const terrain::SoilClass& so
   vehicle::MultibodyRoverOptions o;
   o.gravity = g;
   o.start_pitch = angle;
-  vehicle::MultibodyRover rover(v, o, vehicle::SoilContacts(Incline(angle), [&soil](double, double) { return &soil; }));
+  vehicle::MultibodyRover rover(v, o, vehicle::SoilContacts(vehicle::InclinedPlane(angle), [&soil](double, double) { return &soil; }));
   const vehicle::VelocityControllerParams cp = vehicle::ControllerParamsFor(rover);
   vehicle::VelocityControllerState cs;
   const int steps = static_cast<int>(seconds / rover.step_s());

@@ -56,6 +56,9 @@ Mission::Mission(const vehicle::MissionParams& params, const SimClock& clock, in
     nav_params_.max_speed = std::min(p_.traverse_params.speed_m_s, v.max_speed_m_s);
     if (!p_.external_command) vehicle::ValidateNavigatorParams(nav_params_);
     ctl_params_ = vehicle::ControllerParamsFor(*rover_);
+    // static tip-over angles of the wheel layout, against roll and pitch
+    roll_tip_ = std::atan2(0.5 * v.track_m, v.cg_height_m);
+    pitch_tip_ = std::atan2(0.5 * v.wheelbase_m, v.cg_height_m);
     vehicle::ValidateVelocityControllerParams(ctl_params_);
   }
   battery_ = vehicle::InitialBatteryState(p_.battery);
@@ -112,12 +115,8 @@ void Mission::StepMultibody(vehicle::TraverseOutput* motion) {
   }
   if (rover_->state().body_contact_force > 0) body_contact_s_ += clock_.dt_s();
   {
-    // static tip-over angles of the wheel layout, against roll and pitch
-    const vehicle::VehicleDescription& v = rover_->vehicle();
     const vehicle::RoverState& st = rover_->state();
-    const double roll_tip = std::atan2(0.5 * v.track_m, v.cg_height_m);
-    const double pitch_tip = std::atan2(0.5 * v.wheelbase_m, v.cg_height_m);
-    const double margin = std::min(roll_tip - std::abs(st.roll), pitch_tip - std::abs(st.pitch));
+    const double margin = std::min(roll_tip_ - std::abs(st.roll), pitch_tip_ - std::abs(st.pitch));
     tip_margin_min_deg_ = std::min(tip_margin_min_deg_, margin * 180 / std::numbers::pi);
     // a stall: commanded to move, moving at under a fifth of it
     const double commanded = p_.external_command ? std::abs(external.first) : std::abs(nav_cmd_v_);

@@ -67,6 +67,7 @@ class Mission {
   std::function<std::pair<double, double>()> external_;
   // hazards of the run: least tip-over margin, longest stall
   double nav_cmd_v_ = 0;  // the latest commanded speed
+  double roll_tip_ = 0, pitch_tip_ = 0;  // static tip-over angles of the wheel layout, rad
   double tip_margin_min_deg_ = 1e9, stall_run_s_ = 0, stall_longest_s_ = 0;
   double max_sinkage_m_ = 0, slip_sum_ = 0, body_contact_s_ = 0;
   int64_t slip_samples_ = 0;

@@ -57,6 +57,16 @@ GroundFn TerrainGround(terrain::TerrainQuery* q) {
   };
 }
 
+GroundFn InclinedPlane(double grade) {
+  const double t = std::tan(grade);
+  const Eigen::Vector3d n(-std::sin(grade), 0, std::cos(grade));
+  return [t, n](double x, double, double* z, Eigen::Vector3d* normal) {
+    *z = x * t;
+    *normal = n;
+    return true;
+  };
+}
+
 std::array<std::unique_ptr<WheelContact>, 6> RigidContacts(const GroundFn& ground, const RigidContactParams& params) {
   std::array<std::unique_ptr<WheelContact>, 6> c;
   for (auto& w : c) w = std::make_unique<RigidWheelContact>(ground, params);

@@ -80,6 +80,10 @@ class RigidWheelContact final : public WheelContact {
 // query must outlive the function.
 GroundFn TerrainGround(terrain::TerrainQuery* terrain);
 
+// A plane through the origin rising along +x at the grade (rad; 0: flat
+// ground at z = 0), for test rigs, benchmarks and gradeability runs.
+GroundFn InclinedPlane(double grade_rad);
+
 // Six rigid contacts on one ground, one per wheel.
 std::array<std::unique_ptr<WheelContact>, 6> RigidContacts(const GroundFn& ground,
                                                            const RigidContactParams& params = {});
