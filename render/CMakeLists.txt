@@ -1,0 +1,21 @@
+# Headless rendering: EGL (Mesa surfaceless on a CPU, or the EGL device
+# platform where a GPU exists) with desktop OpenGL 4.5 core through GLVND's
+# libOpenGL (which exports every core entry point, so no loader is needed).
+find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
+
+add_library(selene_render
+  src/gl_context.cc
+  src/gl_program.cc
+  src/photometry.cc
+  src/camera.cc
+  src/meshes.cc
+  src/terrain_mesh.cc
+  src/renderer.cc
+)
+add_library(selene::render ALIAS selene_render)
+target_include_directories(selene_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(selene_render
+  PUBLIC selene::runtime selene::terrain selene::vehicle ${OpenCV_LIBS}
+  PRIVATE OpenGL::OpenGL OpenGL::EGL nlohmann_json::nlohmann_json selene_warnings)
+target_compile_definitions(selene_render PRIVATE
+  SELENE_PHOTOMETRY_FILE="${CMAKE_CURRENT_SOURCE_DIR}/data/photometry.json")

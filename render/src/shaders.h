@@ -1,0 +1,164 @@
+// GLSL sources of the renderer (OpenGL 4.5 core). The reflectance functions
+// follow photometry.cc term by term; keep the two in step.
+#pragma once
+
+namespace selene::render::shaders {
+
+inline constexpr const char* kSceneVertex = R"(#version 450 core
+layout(location = 0) in vec3 a_pos;
+layout(location = 1) in vec3 a_nrm;
+layout(location = 2) in vec4 a_inst;    // rocks: x y z (base, relative to the origin), radius
+layout(location = 3) in float a_inst_h; // rocks: height
+uniform mat4 u_model;
+uniform mat3 u_normal;
+uniform mat4 u_clip;
+uniform int u_instanced;
+out vec3 v_pos;
+out vec3 v_nrm;
+void main() {
+  vec3 p;
+  vec3 n;
+  if (u_instanced == 1) {
+    p = vec3(a_inst.xy + a_pos.xy * a_inst.w, a_inst.z + a_pos.z * a_inst_h);
+    n = normalize(vec3(a_nrm.xy / a_inst.w, a_nrm.z / a_inst_h));
+  } else {
+    p = (u_model * vec4(a_pos, 1.0)).xyz;
+    n = normalize(u_normal * a_nrm);
+  }
+  v_pos = p;
+  v_nrm = n;
+  gl_Position = u_clip * vec4(p, 1.0);
+}
+)";
+
+inline constexpr const char* kSceneFragment = R"(#version 450 core
+in vec3 v_pos;
+in vec3 v_nrm;
+layout(location = 0) out vec4 o_radiance;  // r: radiance W/m^2/sr, g: Sun visibility
+layout(location = 1) out vec4 o_position;  // xyz relative to the origin, w = 1 (0: sky)
+layout(location = 2) out vec4 o_rgb;       // 8-bit sRGB after exposure
+uniform int u_kind;        // 0 Lambert, 1 Lunar-Lambert (McEwen), 2 Hapke
+uniform float u_albedo;
+uniform vec4 u_hapke;      // w, b, B0, h
+uniform vec3 u_sun_dir;
+uniform float u_sun_E;
+uniform vec3 u_earth_dir;
+uniform float u_earth_E;
+uniform vec3 u_eye;
+uniform float u_bounce;    // ground albedo x E_sun x max(0, sun z)
+uniform float u_ambient;
+uniform float u_exposure;  // 1 / white radiance
+uniform int u_shadows;
+uniform sampler2DShadow u_static_cmp;
+uniform sampler2D u_static_raw;
+uniform mat4 u_static_clip;
+uniform vec2 u_static_texel;   // world metres a texel, depth range (m)
+uniform sampler2DShadow u_rover_cmp;
+uniform mat4 u_rover_clip;
+uniform vec2 u_rover_texel;
+uniform int u_rover_shadow;
+uniform int u_soft;
+uniform float u_tan_sun;
+uniform int u_lights;
+uniform vec3 u_light_pos[4];
+uniform vec3 u_light_dir[4];
+uniform float u_light_I[4];
+uniform float u_light_cos[4];
+
+const float PI = 3.14159265358979;
+
+float H(float x, float w) { return (1.0 + 2.0 * x) / (1.0 + 2.0 * sqrt(1.0 - w) * x); }
+
+// bidirectional reflectance (1/sr), photometry.cc Reflectance()
+float Reflectance(vec3 n, vec3 l, vec3 v) {
+  float ci = dot(n, l), ce = dot(n, v);
+  if (ci <= 0.0 || ce <= 0.0) return 0.0;
+  float g = acos(clamp(dot(l, v), -1.0, 1.0));
+  if (u_kind == 0) return u_albedo * ci / PI;
+  if (u_kind == 1) {
+    float gd = degrees(g);
+    float L = 1.0 - 0.019 * gd + 2.42e-4 * gd * gd - 1.46e-6 * gd * gd * gd;
+    return u_albedo / PI * (2.0 * L * ci / (ci + ce) + (1.0 - L) * ci);
+  }
+  float w = u_hapke.x, b = u_hapke.y, B0 = u_hapke.z, h = u_hapke.w;
+  float p = (1.0 - b * b) / pow(1.0 + 2.0 * b * cos(g) + b * b, 1.5);
+  float B = B0 / (1.0 + tan(0.5 * g) / h);
+  return w / (4.0 * PI) * ci / (ci + ce) * ((1.0 + B) * p + H(ci, w) * H(ce, w) - 1.0);
+}
+
+const vec2 kDisc[16] = vec2[](
+  vec2(-0.942, -0.399), vec2(0.946, -0.769), vec2(-0.094, -0.929), vec2(0.345, 0.294),
+  vec2(-0.916, 0.458), vec2(-0.815, -0.879), vec2(-0.383, 0.277), vec2(0.975, 0.756),
+  vec2(0.443, -0.975), vec2(0.537, -0.474), vec2(-0.265, -0.419), vec2(0.792, 0.191),
+  vec2(-0.242, 0.997), vec2(-0.814, 0.914), vec2(0.200, 0.786), vec2(0.144, -0.141));
+
+vec3 ShadowCoord(mat4 clip, vec2 texel, vec3 p, vec3 n) {
+  vec4 s = clip * vec4(p + n * (1.5 * texel.x), 1.0);
+  return s.xyz / s.w * 0.5 + 0.5;
+}
+
+float StaticVisibility(vec3 p, vec3 n) {
+  vec3 c = ShadowCoord(u_static_clip, u_static_texel, p, n);
+  if (any(lessThan(c.xy, vec2(0.0))) || any(greaterThan(c.xy, vec2(1.0))) || c.z > 1.0) return 1.0;
+  float bias = 1.0 * u_static_texel.x / u_static_texel.y;
+  vec2 ts = 1.0 / vec2(textureSize(u_static_raw, 0));
+  if (u_soft == 0) return texture(u_static_cmp, vec3(c.xy, c.z - bias));
+  // percentage-closer soft shadows: blockers' mean depth, then a filter as
+  // wide as the Sun's disc makes the penumbra at that distance
+  float search = 8.0, sum = 0.0;
+  int n_block = 0;
+  for (int k = 0; k < 16; ++k) {
+    float d = texture(u_static_raw, c.xy + kDisc[k] * search * ts).r;
+    if (d < c.z - bias) { sum += d; ++n_block; }
+  }
+  if (n_block == 0) return 1.0;
+  float blocker_m = (c.z - sum / float(n_block)) * u_static_texel.y;
+  float radius = clamp(blocker_m * u_tan_sun / u_static_texel.x, 1.0, 24.0);
+  float lit = 0.0;
+  for (int k = 0; k < 16; ++k) lit += texture(u_static_cmp, vec3(c.xy + kDisc[k] * radius * ts, c.z - bias));
+  return lit / 16.0;
+}
+
+float RoverVisibility(vec3 p, vec3 n) {
+  if (u_rover_shadow == 0) return 1.0;
+  vec3 c = ShadowCoord(u_rover_clip, u_rover_texel, p, n);
+  if (any(lessThan(c.xy, vec2(0.0))) || any(greaterThan(c.xy, vec2(1.0))) || c.z > 1.0) return 1.0;
+  return texture(u_rover_cmp, vec3(c.xy, c.z - 1.0 * u_rover_texel.x / u_rover_texel.y));
+}
+
+float Srgb(float x) { return x <= 0.0031308 ? 12.92 * x : 1.055 * pow(x, 1.0 / 2.4) - 0.055; }
+
+void main() {
+  vec3 n = normalize(v_nrm);
+  vec3 v = normalize(u_eye - v_pos);
+  float vis = 1.0;
+  if (u_shadows == 1 && u_sun_E > 0.0) vis = min(StaticVisibility(v_pos, n), RoverVisibility(v_pos, n));
+  float L = Reflectance(n, u_sun_dir, v) * u_sun_E * vis;
+  L += Reflectance(n, u_earth_dir, v) * u_earth_E;
+  L += u_albedo / PI * u_bounce * 0.5 * (1.0 - n.z);
+  for (int k = 0; k < u_lights; ++k) {
+    vec3 d = u_light_pos[k] - v_pos;
+    float r2 = max(dot(d, d), 1e-4);
+    vec3 l = d * inversesqrt(r2);
+    float c = dot(-l, u_light_dir[k]);
+    float cone = smoothstep(u_light_cos[k], mix(u_light_cos[k], 1.0, 0.2), c);
+    L += Reflectance(n, l, v) * u_light_I[k] * cone / r2;
+  }
+  L += u_ambient;
+  o_radiance = vec4(L, vis, 0.0, 1.0);
+  o_position = vec4(v_pos, 1.0);
+  float s = Srgb(clamp(L * u_exposure, 0.0, 1.0));
+  o_rgb = vec4(s, s, s, 1.0);
+}
+)";
+
+// depth only (shadow maps) and flat colour (line of sight)
+inline constexpr const char* kFlatFragment = R"(#version 450 core
+in vec3 v_pos;
+in vec3 v_nrm;
+layout(location = 0) out vec4 o_color;
+uniform vec3 u_color;
+void main() { o_color = vec4(u_color, 1.0); }
+)";
+
+}  // namespace selene::render::shaders
