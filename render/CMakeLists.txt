@@ -11,11 +11,13 @@ add_library(selene_render
   src/meshes.cc
   src/terrain_mesh.cc
   src/renderer.cc
+  src/render_params.cc
+  src/render_thread.cc
 )
 add_library(selene::render ALIAS selene_render)
 target_include_directories(selene_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(selene_render
   PUBLIC selene::runtime selene::terrain selene::vehicle ${OpenCV_LIBS}
-  PRIVATE OpenGL::OpenGL OpenGL::EGL nlohmann_json::nlohmann_json selene_warnings)
+  PRIVATE Threads::Threads OpenGL::OpenGL OpenGL::EGL nlohmann_json::nlohmann_json selene_warnings)
 target_compile_definitions(selene_render PRIVATE
   SELENE_PHOTOMETRY_FILE="${CMAKE_CURRENT_SOURCE_DIR}/data/photometry.json")

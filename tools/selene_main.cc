@@ -10,6 +10,8 @@
 #include <fmt/format.h>
 
 #include "cli/bench_command.h"
+#include "cli/bench_render.h"
+#include "cli/render_command.h"
 #include "cli/bench_rover.h"
 #include "cli/validate_command.h"
 #include "cli/bench_terrain.h"
@@ -84,6 +86,23 @@ int main(int argc, char** argv) {
   replay_cmd->add_option("--set", run.overrides, "override a scenario key: --set key=value (repeatable)");
   replay_cmd->add_flag("--batch", batch, "run without sleeping, as fast as possible");
 
+  // render
+  cli::RenderOptions render_opt;
+  std::string render_pose, render_eye, render_target, render_size;
+  auto* render_cmd = app.add_subcommand("render", "render one frame of a scenario's camera (PNG or JPEG)");
+  render_cmd->add_option("scenario", render_opt.scenario, "scenario file (YAML)")->required();
+  render_cmd->add_option("--time", render_opt.time, "seconds after the scenario's epoch, or a UTC instant (ISO 8601)")
+      ->capture_default_str();
+  render_cmd->add_option("--pose", render_pose, "rover at X,Y (m) heading YAW (deg from east); default: the start");
+  render_cmd->add_option("--camera", render_opt.camera, "mast, chase or free (default: render.camera)");
+  render_cmd->add_option("--eye", render_eye, "free camera position X,Y,Z (m)");
+  render_cmd->add_option("--target", render_target, "free camera target X,Y,Z (m)");
+  render_cmd->add_option("--size", render_size, "image size WxH (default: render.width x render.height)");
+  render_cmd->add_option("--out", render_opt.out, "image file (.png, .jpg)")->capture_default_str();
+  render_cmd->add_option("--radiance", render_opt.radiance_out, "also write the linear radiance (W/m^2/sr, .tiff)");
+  render_cmd->add_option("--set", render_opt.overrides, "override a scenario key: --set key=value (repeatable)");
+  render_cmd->add_flag("--json", render_opt.json, "print the frame's figures as JSON");
+
   // bench loop
   auto* bench_cmd = app.add_subcommand("bench", "benchmarks");
   bench_cmd->require_subcommand(1);
@@ -141,6 +160,15 @@ int main(int argc, char** argv) {
   std::string val_scenario;
   validate_cmd->add_option("--scenario", val_scenario, "for a plan (.csv): the scenario to run it on");
   int bc_frames = 2'000'000, bc_repeats = 5;
+  std::string brn_sizes = "1280x720,640x480";
+  int brn_frames = 60, brn_los = 200;
+  bool brn_soft = false;
+  auto* bench_render = bench_cmd->add_subcommand(
+      "render", "frames per second of a mast-camera view over rough terrain with shadows, and LOS query latency");
+  bench_render->add_option("--sizes", brn_sizes, "image sizes WxH, comma-separated (side by side)")->capture_default_str();
+  bench_render->add_option("--frames", brn_frames, "timed frames per size")->capture_default_str();
+  bench_render->add_option("--los", brn_los, "line-of-sight queries")->capture_default_str();
+  bench_render->add_flag("--soft-shadows", brn_soft, "soft shadows from the Sun's disc");
   auto* bench_can = bench_cmd->add_subcommand("can", "frames per second of the CAN decoder and validator, one core");
   bench_can->add_option("--frames", bc_frames, "frames per run")->capture_default_str();
   bench_can->add_option("--repeats", bc_repeats, "runs; the median is reported")->capture_default_str();
@@ -306,6 +334,36 @@ int main(int argc, char** argv) {
     }
     if (*bench_rover) {
       std::cout << cli::BenchRover(br_vehicle, br_step, br_distance, br_repeats, br_contact).dump(2) << "\n";
+      return 0;
+    }
+    auto parse_size = [](const std::string& text, const char* what) {
+      int w = 0, h = 0;
+      char x = 0, extra = 0;
+      if (std::sscanf(text.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || x != 'x' || w < 1 || h < 1)
+        throw Error(fmt::format("{} '{}': expected WxH, e.g. 1280x720", what, text));
+      return std::pair<int, int>(w, h);
+    };
+    if (*render_cmd) {
+      if (!render_pose.empty()) {
+        const std::vector<double> v = ParseNumbers(render_pose, 2, 3, "--pose", "X,Y[,YAW_DEG]");
+        render_opt.pose = Eigen::Vector3d(v[0], v[1], v.size() > 2 ? v[2] : 0.0);
+      }
+      if (!render_eye.empty()) {
+        const std::vector<double> v = ParseNumbers(render_eye, 3, 3, "--eye", "X,Y,Z");
+        render_opt.eye = Eigen::Vector3d(v[0], v[1], v[2]);
+      }
+      if (!render_target.empty()) {
+        const std::vector<double> v = ParseNumbers(render_target, 3, 3, "--target", "X,Y,Z");
+        render_opt.target = Eigen::Vector3d(v[0], v[1], v[2]);
+      }
+      if (!render_size.empty()) render_opt.size = parse_size(render_size, "--size");
+      return cli::RenderFrame(render_opt);
+    }
+    if (*bench_render) {
+      std::vector<std::pair<int, int>> sizes;
+      std::stringstream ss(brn_sizes);
+      for (std::string part; std::getline(ss, part, ',');) sizes.push_back(parse_size(part, "--sizes"));
+      std::cout << cli::BenchRender(sizes, brn_frames, brn_los, brn_soft).dump(2) << "\n";
       return 0;
     }
     if (*validate_cmd) return cli::ValidateCommand(val_log, val_rules, val_out, val_scenario);

@@ -49,6 +49,11 @@ Eigen::Isometry3d BodyToWorld(const vehicle::RoverState& s) {
   return t;
 }
 
+Eigen::Vector3d MastHeadFor(const vehicle::VehicleDescription& v) {
+  const double top = v.belly_clearance_m - v.cg_height_m + v.body_height_m;
+  return {0.35 * v.body_length_m, 0.0, top + 0.3};
+}
+
 Eigen::Isometry3d MastCameraPose(const vehicle::RoverState& state, const MastMount& m, Eye eye) {
   // head frame (x forward, y left, z up) after pan then tilt; tilt + up is a
   // negative rotation about y

@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <functional>
+#include <map>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -68,6 +70,7 @@ void Free(GpuMesh* g) {
 
 struct Target {
   GLuint fbo = 0, radiance = 0, position = 0, rgb = 0, depth = 0;
+  GLuint fbo_rgb = 0;  // the same rgb and depth alone: an 8-bit frame writes nothing else
   int width = 0, height = 0;
 };
 
@@ -101,13 +104,15 @@ constexpr double kPi = std::numbers::pi;
 
 struct Renderer::Impl {
   GlContext* ctx = nullptr;
-  GlProgram scene, flat;
+  GlProgram flat;
+  std::map<uint32_t, GlProgram> variants;  // the scene shader by feature key
   GpuMesh box, cyl_y, cyl_z, dome, octa;
   GLuint rock_instances = 0;
   size_t rock_capacity = 0;
   // terrain
   std::unique_ptr<ChunkedTerrain> terrain;
-  GLuint terrain_vao = 0, terrain_vbo = 0, terrain_ibo = 0;
+  GLuint terrain_vao = 0, terrain_vbo = 0, terrain_ibo = 0, terrain_normals = 0;
+  Eigen::Vector4f normal_xform = Eigen::Vector4f::Zero();
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
   double spacing = 1;
   terrain::HeightGrid grid;  // for rock bases
@@ -144,6 +149,7 @@ void MakeTarget(Target* t, int w, int h, bool full) {
     glDeleteTextures(3, tex);
     glDeleteRenderbuffers(1, &t->depth);
     glDeleteFramebuffers(1, &t->fbo);
+    if (t->fbo_rgb) glDeleteFramebuffers(1, &t->fbo_rgb);
   }
   *t = {};
   t->width = w;
@@ -168,6 +174,15 @@ void MakeTarget(Target* t, int w, int h, bool full) {
   glNamedFramebufferRenderbuffer(t->fbo, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, t->depth);
   const GLenum status = glCheckNamedFramebufferStatus(t->fbo, GL_FRAMEBUFFER);
   SELENE_THROW_UNLESS(status == GL_FRAMEBUFFER_COMPLETE, "render target {}x{} incomplete (0x{:x})", w, h, status);
+  if (full) {
+    glCreateFramebuffers(1, &t->fbo_rgb);
+    glNamedFramebufferTexture(t->fbo_rgb, GL_COLOR_ATTACHMENT2, t->rgb, 0);
+    glNamedFramebufferRenderbuffer(t->fbo_rgb, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, t->depth);
+    const GLenum only[3] = {GL_NONE, GL_NONE, GL_COLOR_ATTACHMENT2};  // the shader's output 2
+    glNamedFramebufferDrawBuffers(t->fbo_rgb, 3, only);
+    const GLenum s2 = glCheckNamedFramebufferStatus(t->fbo_rgb, GL_FRAMEBUFFER);
+    SELENE_THROW_UNLESS(s2 == GL_FRAMEBUFFER_COMPLETE, "render target {}x{} (8-bit) incomplete (0x{:x})", w, h, s2);
+  }
 }
 
 void MakeShadowMap(ShadowMap* s, int size) {
@@ -184,17 +199,32 @@ void MakeShadowMap(ShadowMap* s, int size) {
 
 }  // namespace
 
+// The scene shader for a set of features, compiled on first use.
+static const GlProgram& Variant(Renderer::Impl& m, int kind, bool normal_map, bool shadows, bool soft,
+                                bool rover_shadow, bool earth, bool lights) {
+  const uint32_t key = static_cast<uint32_t>(kind) | normal_map << 2 | shadows << 3 | soft << 4 | rover_shadow << 5 |
+                       earth << 6 | lights << 7;
+  auto it = m.variants.find(key);
+  if (it != m.variants.end()) return it->second;
+  const std::string defines = fmt::format(
+      "#version 450 core\n#define KIND {}\n#define NORMAL_MAP {}\n#define SHADOWS {}\n#define SOFT {}\n"
+      "#define ROVER_SHADOW {}\n#define EARTH {}\n#define LIGHTS {}\n",
+      kind, int(normal_map), int(shadows), int(soft), int(rover_shadow), int(earth), int(lights));
+  GlProgram p(fmt::format("scene (variant {})", key), shaders::kSceneVertex, defines + shaders::kSceneFragment);
+  return m.variants.emplace(key, std::move(p)).first->second;
+}
+
 Renderer::Renderer(GlContext* ctx, const RendererOptions& o) : impl_(std::make_unique<Impl>()), o_(o) {
   o_.Validate();
   SELENE_THROW_UNLESS(ctx != nullptr, "the renderer needs a GL context");
   Impl& m = *impl_;
   m.ctx = ctx;
-  m.scene = GlProgram("scene", shaders::kSceneVertex, shaders::kSceneFragment);
+  Variant(m, 0, false, false, false, false, false, false);  // compile errors surface here
   m.flat = GlProgram("flat", shaders::kSceneVertex, shaders::kFlatFragment);
   m.box = Upload(UnitBox());
   m.cyl_y = Upload(UnitCylinderY(24));
   m.cyl_z = Upload(UnitCylinderZ(32));
-  m.dome = Upload(UnitDome(12, 5));
+  m.dome = Upload(UnitDome(10, 3));
   m.octa = Upload(UnitOctahedron());
   // rock instances: binding 1, one vec4 + one float each
   glCreateBuffers(1, &m.rock_instances);
@@ -234,8 +264,10 @@ Renderer::~Renderer() {
   if (m.terrain_vao) glDeleteVertexArrays(1, &m.terrain_vao);
   GLuint bufs[2] = {m.terrain_vbo, m.terrain_ibo};
   glDeleteBuffers(2, bufs);
+  if (m.terrain_normals) glDeleteTextures(1, &m.terrain_normals);
   for (Target* t : {&m.main, &m.sight}) {
     if (!t->fbo) continue;
+    if (t->fbo_rgb) glDeleteFramebuffers(1, &t->fbo_rgb);
     GLuint tex[3] = {t->radiance, t->position, t->rgb};
     glDeleteTextures(3, tex);
     glDeleteRenderbuffers(1, &t->depth);
@@ -277,6 +309,21 @@ void Renderer::SetTerrain(const terrain::HeightGrid& grid, const std::vector<ter
     glVertexArrayAttribFormat(m.terrain_vao, a, 3, GL_FLOAT, GL_FALSE, a * 3 * sizeof(float));
     glVertexArrayAttribBinding(m.terrain_vao, a, 0);
   }
+  // the full-resolution normals as a texture (texel centres on the posts)
+  if (m.terrain_normals) glDeleteTextures(1, &m.terrain_normals);
+  glCreateTextures(GL_TEXTURE_2D, 1, &m.terrain_normals);
+  glTextureStorage2D(m.terrain_normals, 1, GL_RG16F, grid.width(), grid.height());
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+  glTextureSubImage2D(m.terrain_normals, 0, 0, 0, grid.width(), grid.height(), GL_RG, GL_FLOAT,
+                      m.terrain->post_normals().data());
+  glTextureParameteri(m.terrain_normals, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTextureParameteri(m.terrain_normals, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTextureParameteri(m.terrain_normals, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTextureParameteri(m.terrain_normals, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  m.normal_xform = Eigen::Vector4f(static_cast<float>(1 / (grid.width() * g.spacing_x)),
+                                   static_cast<float>(1 / (grid.height() * g.spacing_y)),
+                                   static_cast<float>(g.X(0) - 0.5 * g.spacing_x - m.origin.x()),
+                                   static_cast<float>(g.Y(0) - 0.5 * g.spacing_y - m.origin.y()));
   m.rock_buckets.clear();
   for (const terrain::Rock& r : rocks) {
     if (r.diameter >= 3 * m.spacing || r.diameter <= 0 || r.height <= 0) continue;  // in the grid already
@@ -300,7 +347,10 @@ void Renderer::SetBoxes(std::vector<SceneBox> boxes) {
   impl_->static_dirty = true;
 }
 
-void Renderer::SetRover(const vehicle::VehicleDescription& v) { impl_->vehicle = v; }
+void Renderer::SetRover(const vehicle::VehicleDescription& v, const MastMount& mast) {
+  impl_->vehicle = v;
+  impl_->mast = mast;
+}
 void Renderer::SetRoverState(const vehicle::RoverState& s) { impl_->rover_state = s; }
 void Renderer::SetHeadlights(std::vector<Headlight> lights) {
   SELENE_THROW_UNLESS(lights.size() <= 4, "{} headlights: at most 4", lights.size());
@@ -322,7 +372,19 @@ struct DrawContext {
   const GlProgram* program;
   Pass pass;
   Eigen::Matrix4d clip;
+  // the colour pass: the scene shader for a material (kind, normal map),
+  // bound and with the frame's uniforms set
+  std::function<const GlProgram*(int kind, bool normal_map)> variant;
 };
+
+void BindProgram(DrawContext* dc, const GlProgram* p) {
+  if (p == dc->program) return;
+  dc->program = p;
+  glUseProgram(p->id());
+  const Eigen::Matrix4f clip = dc->clip.cast<float>();
+  glUniformMatrix4fv(p->Uniform("u_clip"), 1, GL_FALSE, clip.data());
+  glUniform1i(p->Uniform("u_instanced"), 0);
+}
 
 void SetModel(const DrawContext& dc, const Eigen::Matrix4d& model) {
   const Eigen::Matrix4f mf = F(model);
@@ -331,10 +393,10 @@ void SetModel(const DrawContext& dc, const Eigen::Matrix4d& model) {
   glUniformMatrix3fv(dc.program->Uniform("u_normal"), 1, GL_FALSE, nm.data());
 }
 
-void SetMaterial(const DrawContext& dc, int kind, double albedo) {
-  if (dc.pass != Pass::kColor) return;
-  glUniform1i(dc.program->Uniform("u_kind"), kind);
-  glUniform1f(dc.program->Uniform("u_albedo"), static_cast<float>(albedo));
+void SetMaterial(DrawContext* dc, int kind, double albedo, bool normal_map = false) {
+  if (dc->pass != Pass::kColor) return;
+  BindProgram(dc, dc->variant(kind, normal_map));
+  glUniform1f(dc->program->Uniform("u_albedo"), static_cast<float>(albedo));
 }
 
 void SetColor(const DrawContext& dc, float r, float g, float b) {
@@ -357,18 +419,19 @@ Eigen::Matrix4d Scaled(const Eigen::Isometry3d& pose, const Eigen::Vector3d& sca
 
 // Draws the scene's parts for one pass. terrain: the chunks to draw;
 // blocks: draw level 0 by blocks inside the frustum (line of sight).
-static void DrawAll(Renderer::Impl& m, const RendererOptions& o, const DrawContext& dc,
+static void DrawAll(Renderer::Impl& m, const RendererOptions& o, DrawContext dc,
                     const ChunkedTerrain::Selection& sel, bool blocks, bool statics, bool rover,
-                    const Eigen::Vector3d& eye_world, FrameStats* stats) {
-  glUseProgram(dc.program->id());
-  const Eigen::Matrix4f clip = F(dc.clip);
-  glUniformMatrix4fv(dc.program->Uniform("u_clip"), 1, GL_FALSE, clip.data());
-  glUniform1i(dc.program->Uniform("u_instanced"), 0);
+                    const Eigen::Vector3d& eye_world, double focal_px, FrameStats* stats) {
+  {
+    const GlProgram* first = dc.program;
+    dc.program = nullptr;
+    BindProgram(&dc, first);
+  }
   const int regolith = static_cast<int>(o.photometry.model);
   const double regolith_albedo = o.photometry.albedo;
   if (statics && m.terrain) {
+    SetMaterial(&dc, regolith, regolith_albedo, true);
     SetModel(dc, Eigen::Matrix4d::Identity());
-    SetMaterial(dc, regolith, regolith_albedo);
     SetColor(dc, 0, 0, 0);
     glBindVertexArray(m.terrain_vao);
     for (const auto& p : sel.picks) {
@@ -386,6 +449,8 @@ static void DrawAll(Renderer::Impl& m, const RendererOptions& o, const DrawConte
                                  reinterpret_cast<const void*>(static_cast<uintptr_t>(r.first) * 4), c.base_vertex);
       }
     }
+    SetMaterial(&dc, regolith, regolith_albedo);
+    SetModel(dc, Eigen::Matrix4d::Identity());
     // small rocks near the eye, instanced domes
     if (!m.rock_buckets.empty() && o.rock_range_m > 0) {
       m.rock_scratch.clear();
@@ -400,7 +465,8 @@ static void DrawAll(Renderer::Impl& m, const RendererOptions& o, const DrawConte
           if (it == m.rock_buckets.end()) continue;
           for (const terrain::Rock& r : it->second) {
             const double dx = r.x - eye_world.x(), dy = r.y - eye_world.y();
-            if (dx * dx + dy * dy > rr * rr) continue;
+            const double d2 = dx * dx + dy * dy;
+            if (d2 > rr * rr || r.diameter * r.diameter * focal_px * focal_px < 9 * d2) continue;  // under 3 px
             const auto z = m.grid.Sample(r.x, r.y);
             if (!z) continue;
             const double zr = *z * o.terrain.vertical_exaggeration;
@@ -431,12 +497,13 @@ static void DrawAll(Renderer::Impl& m, const RendererOptions& o, const DrawConte
       }
       if (stats) stats->rocks_drawn = static_cast<int>(n);
     }
+    SetMaterial(&dc, regolith, regolith_albedo);
     for (const SceneBox& b : m.boxes) {
       SetModel(dc, Scaled(b.pose, b.size, m.origin));
       DrawMesh(m.box);
     }
     if (m.habitat) {
-      SetMaterial(dc, 0, 0.7);
+      SetMaterial(&dc, 0, 0.7);
       Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
       base.translation() = *m.habitat;
       SetModel(dc, Scaled(base, Eigen::Vector3d(m.habitat_r, m.habitat_r, m.habitat_h), m.origin));
@@ -451,7 +518,7 @@ static void DrawAll(Renderer::Impl& m, const RendererOptions& o, const DrawConte
     const vehicle::RoverState& s = *m.rover_state;
     const Eigen::Isometry3d body = BodyToWorld(s);
     auto part = [&](const GpuMesh& mesh, const Eigen::Isometry3d& local, const Eigen::Vector3d& size, double albedo) {
-      SetMaterial(dc, 0, albedo);
+      SetMaterial(&dc, 0, albedo);
       SetModel(dc, Scaled(body * local, size, m.origin));
       DrawMesh(mesh);
     };
@@ -460,11 +527,13 @@ static void DrawAll(Renderer::Impl& m, const RendererOptions& o, const DrawConte
       t.translation() = Eigen::Vector3d(x, y, z);
       return t;
     };
+    // the body box holds chassis and cabin: the chassis its lower 40 %, the
+    // cabin the upper 60 %, shorter and set forward
     const double h = v.cg_height_m, bottom = v.belly_clearance_m - h;
-    const double top = bottom + v.body_height_m;
-    part(m.box, at(0, 0, bottom + 0.5 * v.body_height_m), {v.body_length_m, v.body_width_m, v.body_height_m}, 0.6);
-    part(m.box, at(0.1 * v.body_length_m, 0, top + 0.3 * v.body_height_m),
-         {0.45 * v.body_length_m, 0.8 * v.body_width_m, 0.6 * v.body_height_m}, 0.75);
+    const double top = bottom + v.body_height_m, split = bottom + 0.4 * v.body_height_m;
+    part(m.box, at(0, 0, 0.5 * (bottom + split)), {v.body_length_m, v.body_width_m, split - bottom}, 0.6);
+    part(m.box, at(0.15 * v.body_length_m, 0, 0.5 * (split + top)),
+         {0.6 * v.body_length_m, 0.9 * v.body_width_m, top - split}, 0.75);
     // mast and pan/tilt head
     const Eigen::Vector3d head = m.mast.head_body;
     part(m.cyl_z, at(head.x(), head.y(), top), {0.04, 0.04, std::max(head.z() - top, 0.01)}, 0.5);
@@ -472,6 +541,7 @@ static void DrawAll(Renderer::Impl& m, const RendererOptions& o, const DrawConte
     head_pose.linear() = (Eigen::AngleAxisd(m.mast.pan_rad, Eigen::Vector3d::UnitZ()) *
                           Eigen::AngleAxisd(-m.mast.tilt_rad, Eigen::Vector3d::UnitY()))
                              .toRotationMatrix();
+    head_pose.translation() -= head_pose.linear().col(0) * 0.08;  // behind the lenses
     part(m.box, head_pose, {0.12, m.mast.baseline_m + 0.1, 0.1}, 0.3);
     const double r = v.wheel_radius_m, xs[3] = {0.5 * v.wheelbase_m, 0.0, -0.5 * v.wheelbase_m};
     for (int k = 0; k < 6; ++k) {
@@ -484,7 +554,7 @@ static void DrawAll(Renderer::Impl& m, const RendererOptions& o, const DrawConte
       part(m.cyl_y, wheel, {r, v.wheel_width_m, r}, 0.35);
       // the suspension upright: from the chassis side down to the hub, inboard of the wheel
       const double strut_y = wy - side * (0.5 * v.wheel_width_m + 0.06);
-      const double z0 = std::min(wz, bottom + 0.5 * v.body_height_m), z1 = bottom + 0.5 * v.body_height_m;
+      const double z1 = 0.5 * (bottom + split), z0 = std::min(wz, z1);
       part(m.box, at(wx, strut_y, 0.5 * (z0 + z1)), {0.08, 0.08, std::max(z1 - z0, 0.05)}, 0.5);
       part(m.box, at(wx, 0.5 * (strut_y + side * 0.5 * v.body_width_m), z1),
            {0.08, std::max(std::abs(strut_y - side * 0.5 * v.body_width_m), 0.05), 0.06}, 0.5);
@@ -507,7 +577,7 @@ void RenderDepth(Renderer::Impl& m, const RendererOptions& o, ShadowMap* map, bo
   ChunkedTerrain::Selection sel;
   if (statics && m.terrain)
     m.terrain->Select(map->clip, eye_world - m.origin, focal, o.lod_tolerance_px, o.triangle_budget, true, &sel);
-  DrawAll(m, o, DrawContext{&m.flat, Pass::kDepth, map->clip}, sel, false, statics, rover, eye_world, nullptr);
+  DrawAll(m, o, DrawContext{&m.flat, Pass::kDepth, map->clip, {}}, sel, false, statics, rover, eye_world, focal, nullptr);
   glDisable(GL_POLYGON_OFFSET_FILL);
 }
 
@@ -570,83 +640,114 @@ Frame Renderer::Render(const Camera& camera, const FrameRequest& req) {
   }
   f.stats.static_shadow_refreshes = m.static_refreshes;
   // the colour pass
-  glBindFramebuffer(GL_FRAMEBUFFER, m.main.fbo);
+  const bool full = req.radiance || req.positions;
+  const GLuint fbo = full ? m.main.fbo : m.main.fbo_rgb;
+  glBindFramebuffer(GL_FRAMEBUFFER, fbo);
   glViewport(0, 0, k.width, k.height);
   const GLenum all[3] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2};
-  const GLenum rgb_only[3] = {GL_NONE, GL_NONE, GL_COLOR_ATTACHMENT2};
-  const bool full = req.radiance || req.positions;
-  glNamedFramebufferDrawBuffers(m.main.fbo, 3, full ? all : rgb_only);
+  glNamedFramebufferDrawBuffers(m.main.fbo, 3, all);
   const float zero[4] = {0, 0, 0, 0}, one = 1.0f;
   if (full) {
-    glClearNamedFramebufferfv(m.main.fbo, GL_COLOR, 0, zero);
-    glClearNamedFramebufferfv(m.main.fbo, GL_COLOR, 1, zero);
+    glClearNamedFramebufferfv(fbo, GL_COLOR, 0, zero);
+    glClearNamedFramebufferfv(fbo, GL_COLOR, 1, zero);
+    glClearNamedFramebufferfv(fbo, GL_COLOR, 2, zero);
+  } else {
+    glClearNamedFramebufferfv(fbo, GL_COLOR, 2, zero);
   }
-  glClearNamedFramebufferfv(m.main.fbo, GL_COLOR, 2, zero);
-  glClearNamedFramebufferfv(m.main.fbo, GL_DEPTH, 0, &one);
+  glClearNamedFramebufferfv(fbo, GL_DEPTH, 0, &one);
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
   glDisable(GL_CULL_FACE);
-  const GlProgram& p = m.scene;
-  glUseProgram(p.id());
-  glUniform4f(p.Uniform("u_hapke"), static_cast<float>(o_.photometry.hapke.w), static_cast<float>(o_.photometry.hapke.b),
-              static_cast<float>(o_.photometry.hapke.B0), static_cast<float>(o_.photometry.hapke.h));
-  auto vec3 = [&](const char* name, const Eigen::Vector3d& v) {
-    glUniform3f(p.Uniform(name), static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z()));
-  };
-  vec3("u_sun_dir", sun.sun_dir);
-  glUniform1f(p.Uniform("u_sun_E"), static_cast<float>(sun.sun_irradiance));
-  vec3("u_earth_dir", sun.earth_dir);
-  glUniform1f(p.Uniform("u_earth_E"), static_cast<float>(sun.earth_irradiance));
-  vec3("u_eye", eye - m.origin);
-  glUniform1f(p.Uniform("u_bounce"), o_.terrain_bounce ? static_cast<float>(o_.photometry.albedo * sun.sun_irradiance *
-                                                                           std::max(0.0, sun.sun_dir.z()))
-                                                       : 0.0f);
-  glUniform1f(p.Uniform("u_ambient"), static_cast<float>(o_.ambient_radiance));
-  const double white = o_.white_radiance > 0
-                           ? o_.white_radiance
-                           : 2 * o_.photometry.albedo / kPi *
-                                 std::max({sun.sun_irradiance, 50 * sun.earth_irradiance, 1e-3});
-  glUniform1f(p.Uniform("u_exposure"), static_cast<float>(1 / white));
-  glUniform1i(p.Uniform("u_shadows"), shadows ? 1 : 0);
-  glUniform1i(p.Uniform("u_soft"), o_.soft_shadows ? 1 : 0);
-  glUniform1f(p.Uniform("u_tan_sun"), static_cast<float>(std::tan(sun.sun_angular_radius_rad)));
-  glBindTextureUnit(1, m.static_map.depth);
-  glBindSampler(1, m.cmp_sampler);
-  glBindTextureUnit(2, m.static_map.depth);
-  glBindSampler(2, m.raw_sampler);
-  glBindTextureUnit(3, m.rover_map.depth);
-  glBindSampler(3, m.cmp_sampler);
-  glUniform1i(p.Uniform("u_static_cmp"), 1);
-  glUniform1i(p.Uniform("u_static_raw"), 2);
-  glUniform1i(p.Uniform("u_rover_cmp"), 3);
-  const Eigen::Matrix4f sc = F(m.static_map.clip), rc = F(m.rover_map.clip);
-  glUniformMatrix4fv(p.Uniform("u_static_clip"), 1, GL_FALSE, sc.data());
-  glUniformMatrix4fv(p.Uniform("u_rover_clip"), 1, GL_FALSE, rc.data());
-  glUniform2f(p.Uniform("u_static_texel"), static_cast<float>(m.static_map.texel_m),
-              static_cast<float>(m.static_map.depth_range_m));
-  glUniform2f(p.Uniform("u_rover_texel"), static_cast<float>(m.rover_map.texel_m),
-              static_cast<float>(m.rover_map.depth_range_m));
-  glUniform1i(p.Uniform("u_rover_shadow"), shadows && m.vehicle && m.rover_state ? 1 : 0);
-  const int nl = m.rover_state ? static_cast<int>(m.lights.size()) : 0;
-  glUniform1i(p.Uniform("u_lights"), nl);
-  if (nl > 0) {
-    const Eigen::Isometry3d body = BodyToWorld(*m.rover_state);
-    for (int i = 0; i < nl; ++i) {
-      const Headlight& h = m.lights[i];
-      const Eigen::Vector3d pos = body * h.position_body - m.origin, dir = (body.linear() * h.direction_body).normalized();
-      const std::string idx = "[" + std::to_string(i) + "]";
-      vec3(("u_light_pos" + idx).c_str(), pos);
-      vec3(("u_light_dir" + idx).c_str(), dir);
-      glUniform1f(p.Uniform(("u_light_I" + idx).c_str()), static_cast<float>(h.intensity_W_sr));
-      glUniform1f(p.Uniform(("u_light_cos" + idx).c_str()), static_cast<float>(std::cos(h.half_angle_rad)));
+  auto frame_uniforms = [&](const GlProgram& p, int nl) {
+    glUniform4f(p.Uniform("u_hapke"), static_cast<float>(o_.photometry.hapke.w), static_cast<float>(o_.photometry.hapke.b),
+                static_cast<float>(o_.photometry.hapke.B0), static_cast<float>(o_.photometry.hapke.h));
+    auto vec3 = [&](const char* name, const Eigen::Vector3d& v) {
+      glUniform3f(p.Uniform(name), static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z()));
+    };
+    vec3("u_sun_dir", sun.sun_dir);
+    glUniform1f(p.Uniform("u_sun_E"), static_cast<float>(sun.sun_irradiance));
+    vec3("u_earth_dir", sun.earth_dir);
+    glUniform1f(p.Uniform("u_earth_E"), static_cast<float>(sun.earth_irradiance));
+    vec3("u_eye", eye - m.origin);
+    glUniform1f(p.Uniform("u_bounce"), o_.terrain_bounce ? static_cast<float>(o_.photometry.albedo * sun.sun_irradiance *
+                                                                             std::max(0.0, sun.sun_dir.z()))
+                                                         : 0.0f);
+    glUniform1f(p.Uniform("u_ambient"), static_cast<float>(o_.ambient_radiance));
+    const double white = o_.white_radiance > 0
+                             ? o_.white_radiance
+                             : 2 * o_.photometry.albedo / kPi *
+                                   std::max({sun.sun_irradiance, 50 * sun.earth_irradiance, 1e-3});
+    glUniform1f(p.Uniform("u_exposure"), static_cast<float>(1 / white));
+    glUniform1f(p.Uniform("u_tan_sun"), static_cast<float>(std::tan(sun.sun_angular_radius_rad)));
+    glBindTextureUnit(1, m.static_map.depth);
+    glBindSampler(1, m.cmp_sampler);
+    glBindTextureUnit(2, m.static_map.depth);
+    glBindSampler(2, m.raw_sampler);
+    glBindTextureUnit(3, m.rover_map.depth);
+    glBindSampler(3, m.cmp_sampler);
+    glUniform1i(p.Uniform("u_static_cmp"), 1);
+    glUniform1i(p.Uniform("u_static_raw"), 2);
+    glUniform1i(p.Uniform("u_rover_cmp"), 3);
+    const Eigen::Matrix4f sc = F(m.static_map.clip), rc = F(m.rover_map.clip);
+    glUniformMatrix4fv(p.Uniform("u_static_clip"), 1, GL_FALSE, sc.data());
+    glUniformMatrix4fv(p.Uniform("u_rover_clip"), 1, GL_FALSE, rc.data());
+    glUniform2f(p.Uniform("u_static_texel"), static_cast<float>(m.static_map.texel_m),
+                static_cast<float>(m.static_map.depth_range_m));
+    glUniform2f(p.Uniform("u_rover_texel"), static_cast<float>(m.rover_map.texel_m),
+                static_cast<float>(m.rover_map.depth_range_m));
+    glUniform1i(p.Uniform("u_lights"), nl);
+    if (nl > 0) {
+      const Eigen::Isometry3d body = BodyToWorld(*m.rover_state);
+      for (int i = 0; i < nl; ++i) {
+        const Headlight& h = m.lights[i];
+        const Eigen::Vector3d pos = body * h.position_body - m.origin, dir = (body.linear() * h.direction_body).normalized();
+        vec3(fmt::format("u_light_pos[{}]", i).c_str(), pos);
+        vec3(fmt::format("u_light_dir[{}]", i).c_str(), dir);
+        glUniform1f(p.Uniform(fmt::format("u_light_I[{}]", i).c_str()), static_cast<float>(h.intensity_W_sr));
+        glUniform1f(p.Uniform(fmt::format("u_light_cos[{}]", i).c_str()), static_cast<float>(std::cos(h.half_angle_rad)));
+      }
     }
-  }
+    glUniform1i(p.Uniform("u_normals"), 4);
+    glUniform4fv(p.Uniform("u_normal_xform"), 1, m.normal_xform.data());
+  };
   m.terrain->Select(clip, eye - m.origin, focal, o_.lod_tolerance_px, o_.triangle_budget, true, &m.selection);
   f.stats.terrain_triangles = m.selection.triangles;
   f.stats.chunks_drawn = static_cast<int>(m.selection.picks.size());
   f.stats.chunks_culled = m.selection.culled;
   f.stats.lod_tolerance_px = m.selection.tolerance_px;
-  DrawAll(m, o_, DrawContext{&m.scene, Pass::kColor, clip}, m.selection, false, true, true, eye, &f.stats);
+  glBindTextureUnit(4, m.terrain_normals);
+  glBindSampler(4, 0);
+  const bool rover_shadow = shadows && m.vehicle && m.rover_state;
+  const bool earth = sun.earth_irradiance > 0;
+  const int nl = m.rover_state ? static_cast<int>(m.lights.size()) : 0;
+  std::vector<const GlProgram*> ready;  // frame uniforms set
+  auto variant = [&](int kind, bool normal_map) {
+    const GlProgram* v = &Variant(m, kind, normal_map, shadows, shadows && o_.soft_shadows, rover_shadow, earth, nl > 0);
+    if (std::find(ready.begin(), ready.end(), v) == ready.end()) {
+      glUseProgram(v->id());
+      frame_uniforms(*v, nl);
+      ready.push_back(v);
+    }
+    return v;
+  };
+  // depth first with the flat shader and no colour writes, then shade only
+  // the visible surface (depth equal): every pixel runs the scene shader once
+  const bool prepass = o_.depth_prepass;
+  if (prepass) {
+    glColorMaski(2, GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+    glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+    DrawAll(m, o_, DrawContext{&m.flat, Pass::kDepth, clip, {}}, m.selection, false, true, true, eye, focal, nullptr);
+    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    glDepthFunc(GL_EQUAL);
+    glDepthMask(GL_FALSE);
+  }
+  DrawContext dc{nullptr, Pass::kColor, clip, variant};
+  dc.program = variant(static_cast<int>(o_.photometry.model), true);
+  DrawAll(m, o_, dc, m.selection, false, true, true, eye, focal, &f.stats);
+  if (prepass) {
+    glDepthFunc(GL_LESS);
+    glDepthMask(GL_TRUE);
+  }
   glFinish();
   f.stats.gpu_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   // read back, flipping rows (GL's row 0 is the bottom)
@@ -654,7 +755,7 @@ Frame Renderer::Render(const Camera& camera, const FrameRequest& req) {
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
   if (req.rgb) {
     std::vector<uint8_t> rgba(static_cast<size_t>(w) * h * 4);
-    glNamedFramebufferReadBuffer(m.main.fbo, GL_COLOR_ATTACHMENT2);
+    glNamedFramebufferReadBuffer(fbo, GL_COLOR_ATTACHMENT2);
     glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
     f.rgb.resize(static_cast<size_t>(w) * h * 3);
     for (int y = 0; y < h; ++y) {
@@ -725,9 +826,9 @@ RenderedSight Renderer::SightLine(const Eigen::Vector3d& a, const Eigen::Vector3
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
   m.terrain->Select(clip, a - m.origin, k.fx, 1e9, std::numeric_limits<int64_t>::max(), true, &m.selection);
-  const DrawContext dc{&m.flat, Pass::kFlat, clip};
+  const DrawContext dc{&m.flat, Pass::kFlat, clip, {}};
   // occluders in black, drawn by level-0 blocks along the narrow view
-  DrawAll(m, o_, dc, m.selection, true, true, !exclude_rover, a, nullptr);
+  DrawAll(m, o_, dc, m.selection, true, true, !exclude_rover, a, k.fx, nullptr);
   // the ornament in the sensor colour
   SetColor(dc, 1, 0, 1);
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();

@@ -1,5 +1,10 @@
 // GLSL sources of the renderer (OpenGL 4.5 core). The reflectance functions
 // follow photometry.cc term by term; keep the two in step.
+//
+// The scene fragment shader is compiled in variants (the renderer prepends
+// #defines: KIND 0/1/2, NORMAL_MAP, SHADOWS, SOFT, ROVER_SHADOW, EARTH,
+// LIGHTS): a software rasterizer runs both sides of every branch under a
+// mask, so features that are off must not be in the code at all.
 #pragma once
 
 namespace selene::render::shaders {
@@ -31,13 +36,12 @@ void main() {
 }
 )";
 
-inline constexpr const char* kSceneFragment = R"(#version 450 core
+inline constexpr const char* kSceneFragment = R"(
 in vec3 v_pos;
 in vec3 v_nrm;
 layout(location = 0) out vec4 o_radiance;  // r: radiance W/m^2/sr, g: Sun visibility
 layout(location = 1) out vec4 o_position;  // xyz relative to the origin, w = 1 (0: sky)
 layout(location = 2) out vec4 o_rgb;       // 8-bit sRGB after exposure
-uniform int u_kind;        // 0 Lambert, 1 Lunar-Lambert (McEwen), 2 Hapke
 uniform float u_albedo;
 uniform vec4 u_hapke;      // w, b, B0, h
 uniform vec3 u_sun_dir;
@@ -48,7 +52,6 @@ uniform vec3 u_eye;
 uniform float u_bounce;    // ground albedo x E_sun x max(0, sun z)
 uniform float u_ambient;
 uniform float u_exposure;  // 1 / white radiance
-uniform int u_shadows;
 uniform sampler2DShadow u_static_cmp;
 uniform sampler2D u_static_raw;
 uniform mat4 u_static_clip;
@@ -56,9 +59,9 @@ uniform vec2 u_static_texel;   // world metres a texel, depth range (m)
 uniform sampler2DShadow u_rover_cmp;
 uniform mat4 u_rover_clip;
 uniform vec2 u_rover_texel;
-uniform int u_rover_shadow;
-uniform int u_soft;
 uniform float u_tan_sun;
+uniform sampler2D u_normals;      // xy of the unit normal (z >= 0 follows)
+uniform vec4 u_normal_xform;      // uv = (xy - zw) * xy scale
 uniform int u_lights;
 uniform vec3 u_light_pos[4];
 uniform vec3 u_light_dir[4];
@@ -69,21 +72,25 @@ const float PI = 3.14159265358979;
 
 float H(float x, float w) { return (1.0 + 2.0 * x) / (1.0 + 2.0 * sqrt(1.0 - w) * x); }
 
-// bidirectional reflectance (1/sr), photometry.cc Reflectance()
+// bidirectional reflectance (1/sr), photometry.cc Reflectance(); the phase
+// angle enters through cos g (and tan(g/2) = sqrt((1 - cos g) / (1 + cos g)))
 float Reflectance(vec3 n, vec3 l, vec3 v) {
   float ci = dot(n, l), ce = dot(n, v);
   if (ci <= 0.0 || ce <= 0.0) return 0.0;
-  float g = acos(clamp(dot(l, v), -1.0, 1.0));
-  if (u_kind == 0) return u_albedo * ci / PI;
-  if (u_kind == 1) {
-    float gd = degrees(g);
-    float L = 1.0 - 0.019 * gd + 2.42e-4 * gd * gd - 1.46e-6 * gd * gd * gd;
-    return u_albedo / PI * (2.0 * L * ci / (ci + ce) + (1.0 - L) * ci);
-  }
+  float cg = clamp(dot(l, v), -1.0, 1.0);
+#if KIND == 0
+  return u_albedo * ci / PI;
+#elif KIND == 1
+  float gd = degrees(acos(cg));
+  float L = 1.0 - 0.019 * gd + 2.42e-4 * gd * gd - 1.46e-6 * gd * gd * gd;
+  return u_albedo / PI * (2.0 * L * ci / (ci + ce) + (1.0 - L) * ci);
+#else
   float w = u_hapke.x, b = u_hapke.y, B0 = u_hapke.z, h = u_hapke.w;
-  float p = (1.0 - b * b) / pow(1.0 + 2.0 * b * cos(g) + b * b, 1.5);
-  float B = B0 / (1.0 + tan(0.5 * g) / h);
+  float q = 1.0 + 2.0 * b * cg + b * b;
+  float p = (1.0 - b * b) / (q * sqrt(q));
+  float B = B0 / (1.0 + sqrt(max(1.0 - cg, 0.0) / (1.0 + cg + 1e-7)) / h);
   return w / (4.0 * PI) * ci / (ci + ce) * ((1.0 + B) * p + H(ci, w) * H(ce, w) - 1.0);
+#endif
 }
 
 const vec2 kDisc[16] = vec2[](
@@ -102,7 +109,9 @@ float StaticVisibility(vec3 p, vec3 n) {
   if (any(lessThan(c.xy, vec2(0.0))) || any(greaterThan(c.xy, vec2(1.0))) || c.z > 1.0) return 1.0;
   float bias = 1.0 * u_static_texel.x / u_static_texel.y;
   vec2 ts = 1.0 / vec2(textureSize(u_static_raw, 0));
-  if (u_soft == 0) return texture(u_static_cmp, vec3(c.xy, c.z - bias));
+#if !SOFT
+  return texture(u_static_cmp, vec3(c.xy, c.z - bias));
+#else
   // percentage-closer soft shadows: blockers' mean depth, then a filter as
   // wide as the Sun's disc makes the penumbra at that distance
   float search = 8.0, sum = 0.0;
@@ -117,25 +126,40 @@ float StaticVisibility(vec3 p, vec3 n) {
   float lit = 0.0;
   for (int k = 0; k < 16; ++k) lit += texture(u_static_cmp, vec3(c.xy + kDisc[k] * radius * ts, c.z - bias));
   return lit / 16.0;
+#endif
 }
 
 float RoverVisibility(vec3 p, vec3 n) {
-  if (u_rover_shadow == 0) return 1.0;
+#if !ROVER_SHADOW
+  return 1.0;
+#else
   vec3 c = ShadowCoord(u_rover_clip, u_rover_texel, p, n);
   if (any(lessThan(c.xy, vec2(0.0))) || any(greaterThan(c.xy, vec2(1.0))) || c.z > 1.0) return 1.0;
   return texture(u_rover_cmp, vec3(c.xy, c.z - 1.0 * u_rover_texel.x / u_rover_texel.y));
+#endif
 }
 
 float Srgb(float x) { return x <= 0.0031308 ? 12.92 * x : 1.055 * pow(x, 1.0 / 2.4) - 0.055; }
 
 void main() {
+#if NORMAL_MAP
+  vec2 nxy = texture(u_normals, (v_pos.xy - u_normal_xform.zw) * u_normal_xform.xy).xy;
+  vec3 n = vec3(nxy, sqrt(max(1.0 - dot(nxy, nxy), 0.0)));
+#else
   vec3 n = normalize(v_nrm);
+#endif
   vec3 v = normalize(u_eye - v_pos);
+#if SHADOWS
+  float vis = min(StaticVisibility(v_pos, n), RoverVisibility(v_pos, n));
+#else
   float vis = 1.0;
-  if (u_shadows == 1 && u_sun_E > 0.0) vis = min(StaticVisibility(v_pos, n), RoverVisibility(v_pos, n));
+#endif
   float L = Reflectance(n, u_sun_dir, v) * u_sun_E * vis;
+#if EARTH
   L += Reflectance(n, u_earth_dir, v) * u_earth_E;
+#endif
   L += u_albedo / PI * u_bounce * 0.5 * (1.0 - n.z);
+#if LIGHTS
   for (int k = 0; k < u_lights; ++k) {
     vec3 d = u_light_pos[k] - v_pos;
     float r2 = max(dot(d, d), 1e-4);
@@ -144,6 +168,7 @@ void main() {
     float cone = smoothstep(u_light_cos[k], mix(u_light_cos[k], 1.0, 0.2), c);
     L += Reflectance(n, l, v) * u_light_I[k] * cone / r2;
   }
+#endif
   L += u_ambient;
   o_radiance = vec4(L, vis, 0.0, 1.0);
   o_position = vec4(v_pos, 1.0);

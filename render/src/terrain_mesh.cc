@@ -51,6 +51,17 @@ ChunkedTerrain::ChunkedTerrain(const terrain::HeightGrid& grid, const TerrainMes
   levels_ = 1;
   while (levels_ < kMaxLevels && (N >> levels_) >= 2) ++levels_;  // coarsest: 2 cells a side
   const int blocks = N / kBlockQuads;
+  grid_w_ = W;
+  grid_h_ = H;
+  geometry_ = g;
+  post_normals_.resize(static_cast<size_t>(W) * H * 2);
+  for (int j = 0; j < H; ++j) {
+    for (int i = 0; i < W; ++i) {
+      const Eigen::Vector3d n = src.Valid(i, j) ? src.Normal(i, j) : Eigen::Vector3d::Zero();
+      post_normals_[2 * (static_cast<size_t>(j) * W + i)] = static_cast<float>(n.x());
+      post_normals_[2 * (static_cast<size_t>(j) * W + i) + 1] = static_cast<float>(n.y());
+    }
+  }
 
   auto skirt_index = [&](int edge, int k) { return static_cast<uint32_t>(V * V + edge * V + k); };
   // chunk-local post (a, b) -> global (i0 + a, j0 + b)
@@ -237,13 +248,14 @@ void ChunkedTerrain::Select(const Eigen::Matrix4d& clip, const Eigen::Vector3d& 
       const double d = std::max(c.box.exteriorDistance(eye), 1e-3);
       int level = 0;
       while (level + 1 < levels_ && c.error[level + 1] * focal_px / d <= tol) ++level;
-      out->picks.push_back({k, level});
+      out->picks.push_back({k, level, d});
       out->triangles += Triangles(c, level);
     }
     out->tolerance_px = tol;
-    if (out->triangles <= budget) return;
+    if (out->triangles <= budget) break;
     tol *= 1.5;
   }
+  std::sort(out->picks.begin(), out->picks.end(), [](const Pick& a, const Pick& b) { return a.distance < b.distance; });
 }
 
 }  // namespace selene::render

@@ -9,8 +9,22 @@
 #include "selene/render/gl_context.h"
 #include "selene/render/gl_program.h"
 #include "selene/render/photometry.h"
+#include "selene/render/render_thread.h"
 #include "selene/render/renderer.h"
+#include "selene/render/terrain_mesh.h"
+#include "selene/vehicle/vehicle_description.h"
+
+#include <atomic>
+#include <chrono>
+#include <thread>
 #include "selene/runtime/check.h"
+#include "selene/runtime/random.h"
+#include "selene/terrain/synthetic.h"
+#include "selene/terrain/terrain_query.h"
+#include "selene/terrain/tile_cache.h"
+
+#include <filesystem>
+#include <unistd.h>
 
 namespace selene::render {
 namespace {
@@ -86,6 +100,302 @@ TEST(Renderer, LambertPlaneFollowsCosineOfIncidence) {
       EXPECT_NEAR(got, expected, 0.02 * expected) << "incidence " << inc_deg << " pixel " << px;
     }
   }
+}
+
+// Seed 000 section IV.B's box-and-plane scene with the Hapke model: the
+// opposition highlight at the zero-phase point. The brightness there over
+// that of a point 10 deg of phase away must be within +-10 % of the model's
+// analytic ratio for the same two points; and every sunlit plane pixel
+// within 2 % of the CPU model (the shader and photometry.cc agree).
+TEST(Renderer, OppositionHighlightAtZeroPhase) {
+  RendererOptions o;
+  o.photometry = LoadPhotometry(DefaultPhotometryFile());
+  o.photometry.model = ReflectanceModel::kHapke;
+  o.terrain_bounce = false;
+  Renderer r(&Context(), o);
+  r.SetTerrain(FlatGrid(161, 0.25));  // 40 m square
+  SceneBox box;
+  box.pose.translation() = Eigen::Vector3d(0, 0, 1.0);
+  box.size = Eigen::Vector3d(0.6, 0.6, 2.0);  // an astronaut-sized block
+  r.SetBoxes({box});
+  Illumination light;
+  const double elev = 40 * kPi / 180;
+  light.sun_dir = Eigen::Vector3d(std::cos(elev), 0, std::sin(elev));
+  light.sun_irradiance = 1361;
+  r.SetIllumination(light);
+  // the viewpoint above the box, as in the paper, so its shadow does not hide the highlight
+  const Eigen::Vector3d eye(0, 0, 5);
+  const Eigen::Vector3d p0 = eye - light.sun_dir * (eye.z() / light.sun_dir.z());  // zero phase on the plane
+  Camera cam;
+  cam.intrinsics = Intrinsics::FromHorizontalFov(256, 256, 50);
+  cam.camera_to_world = LookAt(eye, p0);
+  const Frame f = r.Render(cam, FrameRequest{true, true, true});
+  // the point 10 deg of phase away: the view ray turned 10 deg sideways
+  const Eigen::Vector3d side = light.sun_dir.cross(Eigen::Vector3d::UnitZ()).cross(light.sun_dir).normalized();
+  const Eigen::Vector3d ray1 = Eigen::AngleAxisd(10 * kPi / 180, side) * (-light.sun_dir);
+  const Eigen::Vector3d p1 = eye + ray1 * (eye.z() / -ray1.z());
+  auto pixel_of = [&](const Eigen::Vector3d& p) {
+    const Eigen::Vector3d c = cam.camera_to_world.inverse() * p;
+    const int u = static_cast<int>(std::floor(cam.intrinsics.fx * c.x() / c.z() + cam.intrinsics.cx));
+    const int v = static_cast<int>(std::floor(cam.intrinsics.fy * c.y() / c.z() + cam.intrinsics.cy));
+    return static_cast<size_t>(v) * 256 + u;
+  };
+  auto model_at = [&](size_t px) {
+    const Eigen::Vector3d p(f.position[3 * px], f.position[3 * px + 1], f.position[3 * px + 2]);
+    const Eigen::Vector3d v = (eye - p).normalized();
+    const double g = std::acos(std::clamp(v.dot(light.sun_dir), -1.0, 1.0));
+    return Reflectance(o.photometry, light.sun_dir.z(), v.z(), g) * light.sun_irradiance;
+  };
+  const size_t a = pixel_of(p0), b = pixel_of(p1);
+  ASSERT_EQ(f.sun_visibility[a], 1.0f);
+  ASSERT_EQ(f.sun_visibility[b], 1.0f);
+  const double measured = f.radiance[a] / f.radiance[b], analytic = model_at(a) / model_at(b);
+  std::printf("opposition: L(0 deg) / L(10 deg) rendered %.4f, model %.4f (%.2f %%)\n", measured, analytic,
+              100 * (measured / analytic - 1));
+  EXPECT_NEAR(measured / analytic, 1.0, 0.10);
+  EXPECT_GT(analytic, 1.3);  // the surge is there to be seen
+  // the brightest sunlit plane pixel is at the zero-phase point (within 2 px)
+  size_t brightest = 0;
+  double worst = 0;
+  std::vector<double> errors;
+  for (size_t px = 0; px < f.radiance.size(); ++px) {
+    if (std::isnan(f.position[3 * px]) || f.position[3 * px + 2] > 0.01 || f.sun_visibility[px] < 1) continue;
+    if (f.radiance[px] > f.radiance[brightest]) brightest = px;
+    const double want = model_at(px);
+    errors.push_back(std::abs(f.radiance[px] - want) / want);
+    worst = std::max(worst, errors.back());
+  }
+  std::sort(errors.begin(), errors.end());
+  std::printf("opposition scene: %zu sunlit plane pixels, relative error p50 %.2e p99 %.2e max %.2e\n", errors.size(),
+              errors[errors.size() / 2], errors[errors.size() * 99 / 100], worst);
+  EXPECT_LT(errors[errors.size() * 99 / 100], 0.02);
+  EXPECT_LE(std::abs(static_cast<int>(brightest % 256) - static_cast<int>(a % 256)), 2);
+  EXPECT_LE(std::abs(static_cast<int>(brightest / 256) - static_cast<int>(a / 256)), 2);
+  // and the box casts its shadow: the plane point behind it, away from the Sun, is dark
+  const Eigen::Vector3d behind(-1.5, 0, 0);
+  const Eigen::Vector3d cb = cam.camera_to_world.inverse() * behind;
+  if (cb.z() > 0) {
+    const size_t pb = pixel_of(behind);
+    if (f.position[3 * pb + 2] < 0.01) {
+      EXPECT_LT(f.sun_visibility[pb], 0.5);
+    }
+  }
+}
+
+// The analytic crater of seed 000 with 4x vertical exaggeration under a low
+// Sun: the pixels the renderer shades as shadowed match a CPU ray cast of
+// the same (triangulated, exaggerated) heightfield within 2 % of pixels.
+TEST(Renderer, CraterShadowsMatchARayCast) {
+  const int n = 257;
+  const double spacing = 0.5, R = 40, depth = 6, rim = 1.5, exaggeration = 4;
+  terrain::HeightGrid g(terrain::GridGeometry{n, n, spacing, spacing, -64, -64});
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i < n; ++i) {
+      const double rr = std::hypot(g.geometry().X(i), g.geometry().Y(j)) / R;
+      const double z = rr < 1 ? (depth + rim) * rr * rr - depth : rim * std::pow(rr, -3.0);
+      g.Set(i, j, static_cast<float>(z));
+    }
+  }
+  RendererOptions o;
+  o.terrain.vertical_exaggeration = exaggeration;
+  o.lod_tolerance_px = 1e-9;  // every chunk at full resolution: the ray cast sees the same surface
+  o.triangle_budget = 1 << 30;
+  Renderer r(&Context(), o);
+  r.SetTerrain(g);
+  Illumination light;
+  const double elev = 30 * kPi / 180, az = 20 * kPi / 180;
+  light.sun_dir = Eigen::Vector3d(std::cos(elev) * std::cos(az), std::cos(elev) * std::sin(az), std::sin(elev));
+  r.SetIllumination(light);
+  Camera cam;
+  cam.intrinsics = Intrinsics::FromHorizontalFov(320, 320, 30);
+  cam.camera_to_world = LookAt({0, 0, 400}, {0, 0, 0}, Eigen::Vector3d::UnitY());
+  const Frame f = r.Render(cam, FrameRequest{true, true, true});
+  // the triangulated surface as drawn (diagonal from post (i, j) to (i+1, j+1))
+  auto height = [&](double x, double y) {
+    const double fi = g.geometry().I(x), fj = g.geometry().J(y);
+    const int i = static_cast<int>(std::floor(fi)), j = static_cast<int>(std::floor(fj));
+    if (i < 0 || j < 0 || i >= n - 1 || j >= n - 1) return -1e9;
+    const double u = fi - i, v = fj - j;
+    const double z00 = g.z(i, j), z10 = g.z(i + 1, j), z01 = g.z(i, j + 1), z11 = g.z(i + 1, j + 1);
+    const double z = u >= v ? z00 + u * (z10 - z00) + v * (z11 - z10) : z00 + v * (z01 - z00) + u * (z11 - z01);
+    return z * exaggeration;
+  };
+  const double top = (rim + 0.1) * exaggeration;
+  int terrain_px = 0, shadowed = 0, mismatched = 0;
+  for (size_t px = 0; px < f.radiance.size(); ++px) {
+    if (std::isnan(f.position[3 * px])) continue;
+    const Eigen::Vector3d p(f.position[3 * px], f.position[3 * px + 1], f.position[3 * px + 2]);
+    bool in_shadow = false;
+    for (double t = 0.05; ; t += 0.05) {
+      const Eigen::Vector3d q = p + light.sun_dir * t;
+      if (q.z() > top) break;
+      if (height(q.x(), q.y()) > q.z()) {
+        in_shadow = true;
+        break;
+      }
+    }
+    const bool rendered = f.sun_visibility[px] < 0.5;
+    ++terrain_px;
+    shadowed += in_shadow;
+    mismatched += rendered != in_shadow;
+  }
+  const double fraction = static_cast<double>(mismatched) / terrain_px;
+  std::printf("crater x4: %d terrain pixels, %d shadowed by the ray cast, %d classified differently (%.3f %%)\n",
+              terrain_px, shadowed, mismatched, 100 * fraction);
+  EXPECT_GT(shadowed, terrain_px / 50);  // the scene has shadows to compare
+  EXPECT_LT(fraction, 0.02);
+}
+
+// The LSOS render-based line of sight against the terrain ray on random
+// sensor pairs over synthetic terrain (report the agreement; > 99 %).
+TEST(Renderer, RenderedLineOfSightAgreesWithTheTerrainRay) {
+  terrain::SyntheticParams sp;
+  sp.size = 513;
+  sp.spacing_m = 1.0;
+  sp.seed = 11;
+  sp.fbm_rms_m = 2.0;
+  sp.rock_density_scale = 0.2;
+  const terrain::SyntheticTerrain t = terrain::GenerateSynthetic(sp);
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("selene_render_los_" + std::to_string(getpid()));
+  terrain::WriteCache(t.grid, terrain::CacheIndex{}, dir, 64);
+  terrain::TileCache cache(dir, 256 << 20);
+  terrain::TerrainQuery query(&cache);
+  Renderer r(&Context(), RendererOptions{});
+  r.SetTerrain(t.grid);  // rocks are in the grid; the small ones are not drawn here
+  Random rng(5);
+  int agree = 0, both_visible = 0, render_only = 0, ray_only = 0, pairs = 0;
+  for (int k = 0; k < 1000; ++k) {
+    auto sensor = [&](double height) {
+      const double x = rng.Uniform(20, 492), y = rng.Uniform(20, 492);
+      return Eigen::Vector3d(x, y, *t.grid.Sample(x, y) + height);
+    };
+    const Eigen::Vector3d a = sensor(rng.Uniform(1.0, 3.0)), b = sensor(rng.Uniform(1.0, 3.0));
+    if ((a - b).norm() < 5) continue;
+    ++pairs;
+    const bool ray = query.LineOfSight(a, b).visibility == terrain::Visibility::kVisible;
+    const bool rendered = r.SightLine(a, b).visible;
+    agree += ray == rendered;
+    both_visible += ray && rendered;
+    render_only += rendered && !ray;
+    ray_only += ray && !rendered;
+  }
+  std::printf("line of sight: %d pairs, agreement %.1f %% (%d visible to both, %d only to the render, %d only to the "
+              "ray)\n", pairs, 100.0 * agree / pairs, both_visible, render_only, ray_only);
+  EXPECT_GT(both_visible, pairs / 10);
+  EXPECT_LT(both_visible, pairs * 9 / 10);
+  EXPECT_GT(static_cast<double>(agree) / pairs, 0.99);
+  terrain::RemoveCacheFiles(dir);
+  std::filesystem::remove_all(dir);
+}
+
+terrain::SyntheticTerrain RoughTerrain(int size, uint64_t seed) {
+  terrain::SyntheticParams sp;
+  sp.size = size;
+  sp.spacing_m = 0.5;
+  sp.seed = seed;
+  sp.fbm_rms_m = 1.5;
+  return terrain::GenerateSynthetic(sp);
+}
+
+// LOD: the triangle budget holds, chunks behind the camera are culled, and
+// a looser tolerance never draws more.
+TEST(ChunkedTerrain, SelectionKeepsTheBudgetAndCulls) {
+  const terrain::SyntheticTerrain t = RoughTerrain(513, 2);
+  ChunkedTerrain mesh(t.grid, TerrainMeshOptions{}, Eigen::Vector3d(128, 128, 0));
+  ASSERT_EQ(mesh.chunks().size(), 64u);
+  Camera cam;
+  cam.intrinsics = Intrinsics::FromHorizontalFov(1280, 720, 70);
+  cam.camera_to_world = LookAt({0, 0, 5}, {60, 0, 0});  // relative to the origin, looking east
+  const Eigen::Matrix4d clip = GlProjection(cam.intrinsics) * GlView(cam.camera_to_world, Eigen::Vector3d::Zero());
+  ChunkedTerrain::Selection fine, coarse, tight;
+  mesh.Select(clip, {0, 0, 5}, cam.intrinsics.fx, 1.0, 1 << 30, true, &fine);
+  mesh.Select(clip, {0, 0, 5}, cam.intrinsics.fx, 4.0, 1 << 30, true, &coarse);
+  mesh.Select(clip, {0, 0, 5}, cam.intrinsics.fx, 1.0, 50000, true, &tight);
+  EXPECT_GT(fine.culled, 20);  // the western half is behind the camera
+  EXPECT_LT(coarse.triangles, fine.triangles);
+  EXPECT_LE(tight.triangles, 50000);
+  EXPECT_GT(tight.tolerance_px, 1.0);
+  EXPECT_LT(fine.triangles, mesh.full_triangles());
+  for (size_t k = 1; k < fine.picks.size(); ++k) EXPECT_LE(fine.picks[k - 1].distance, fine.picks[k].distance);
+  // every chunk's error grows with its level, and level 0 is exact
+  for (const auto& c : mesh.chunks()) {
+    EXPECT_EQ(c.error[0], 0.0);
+    for (int l = 1; l < mesh.levels(); ++l) EXPECT_GE(c.error[l], c.error[l - 1]);
+  }
+}
+
+// The same scene and camera twice give the same bytes (batch runs are
+// reproducible); a different rover pose gives a different image.
+TEST(Renderer, FramesAreReproducibleAndFollowTheRover) {
+  const terrain::SyntheticTerrain t = RoughTerrain(257, 4);
+  const vehicle::VehicleDescription ler = vehicle::LoadVehicle(SELENE_SOURCE_DIR "/vehicle/models/ler.yaml");
+  Illumination light;
+  light.sun_dir = Eigen::Vector3d(0.5, 0.3, 0.4).normalized();
+  light.earth_irradiance = 0.1;
+  auto render = [&](double x) {
+    Renderer r(&Context(), RendererOptions{});
+    r.SetTerrain(t.grid, t.rocks);
+    MastMount mast;
+    mast.head_body = MastHeadFor(ler);
+    r.SetRover(ler, mast);
+    vehicle::RoverState s;
+    s.position = Eigen::Vector3d(x, 64, *t.grid.Sample(x, 64) + ler.cg_height_m);
+    r.SetRoverState(s);
+    r.SetIllumination(light);
+    Camera cam;
+    cam.intrinsics = Intrinsics::FromHorizontalFov(160, 120, 60);
+    cam.camera_to_world = LookAt({x - 10, 60, s.position.z() + 5}, s.position);
+    return r.Render(cam).rgb;
+  };
+  const auto a = render(60), b = render(60), c = render(62);
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+}
+
+// Real time: the render thread takes the newest snapshot at its rate and
+// hands frames to the sink; errors stop it with a message, never the caller.
+TEST(RenderThread, RendersTheNewestSnapshotAndReportsErrors) {
+  const terrain::SyntheticTerrain t = RoughTerrain(129, 6);
+  std::atomic<int64_t> frames{0}, last_tick{-1};
+  std::atomic<int> width{0};
+  RendererOptions o;
+  o.shadow_map_size = 1024;
+  {
+    RenderThread rt(
+        o, 20, [&](Renderer* r) { r->SetTerrain(t.grid); },
+        [](const RenderSnapshot& s) {
+          Camera cam;
+          cam.intrinsics = Intrinsics::FromHorizontalFov(96, 64, 60);
+          cam.camera_to_world = LookAt(s.state.position + Eigen::Vector3d(-5, 0, 3), s.state.position);
+          return cam;
+        },
+        [&](const RenderSnapshot& s, const Frame& f) {
+          ++frames;
+          last_tick = s.tick;
+          width = f.width;
+        });
+    for (int k = 0; k < 40; ++k) {
+      RenderSnapshot s;
+      s.tick = k;
+      s.state.position = Eigen::Vector3d(20 + 0.1 * k, 32, 2);
+      s.light.sun_dir = Eigen::Vector3d(0.3, 0.2, 0.9).normalized();
+      rt.Publish(s);
+      std::this_thread::sleep_for(std::chrono::milliseconds(25));
+    }
+    for (int k = 0; k < 100 && last_tick.load() != 39; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    rt.Stop();
+    EXPECT_TRUE(rt.error().empty()) << rt.error();
+    EXPECT_GT(frames.load(), 3);
+    EXPECT_LE(rt.stats().frames, 40);  // never more frames than snapshots
+    EXPECT_EQ(last_tick.load(), 39);   // the newest one reached the sink
+    EXPECT_EQ(width.load(), 96);
+  }
+  RenderThread broken(o, 20, [](Renderer*) { throw Error("no terrain cache at /nowhere"); },
+                      [](const RenderSnapshot&) { return Camera{}; }, [](const RenderSnapshot&, const Frame&) {});
+  for (int k = 0; k < 200 && broken.running(); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_FALSE(broken.running());
+  EXPECT_NE(broken.error().find("/nowhere"), std::string::npos);
 }
 
 }  // namespace

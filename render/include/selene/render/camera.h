@@ -46,6 +46,10 @@ struct MastMount {
   double baseline_m = 0.3;  // stereo pair, centred on the head
 };
 
+// The mast of a vehicle as Selene draws it: at the front of the cabin
+// (body box's upper part), its head 0.3 m above the body's top.
+Eigen::Vector3d MastHeadFor(const vehicle::VehicleDescription& vehicle);
+
 enum class Eye { kCentre, kLeft, kRight };
 
 // Pose of a mast camera on a rover in a state.

@@ -55,6 +55,7 @@ struct RendererOptions {
   double rock_range_m = 80;          // rocks drawn within this distance of the camera
   double white_radiance = 0;         // W/m^2/sr shown as white; 0: twice a sunlit Lambert surface's
   bool terrain_bounce = true;        // light reflected from the surrounding terrain
+  bool depth_prepass = true;         // lay depth first, then shade each pixel once
   double ambient_radiance = 0;       // W/m^2/sr added everywhere (0: physical, black shadows)
 
   void Validate() const;  // throws selene::Error naming the bad value
@@ -120,7 +121,9 @@ class Renderer {
   void SetTerrain(const terrain::HeightGrid& grid, const std::vector<terrain::Rock>& rocks = {});
   void SetHabitat(const Eigen::Vector3d& ground_point, double radius_m = 2.5, double height_m = 3.5);
   void SetBoxes(std::vector<SceneBox> boxes);
-  void SetRover(const vehicle::VehicleDescription& vehicle);
+  // The rover as drawn: its vehicle file's body, wheels and layout, and the
+  // mast (the head sits just behind the mount's optical centre).
+  void SetRover(const vehicle::VehicleDescription& vehicle, const MastMount& mast = {});
   void SetRoverState(const vehicle::RoverState& state);
   void SetHeadlights(std::vector<Headlight> lights);
   void SetIllumination(const Illumination& light);

@@ -59,9 +59,17 @@ class ChunkedTerrain {
   const Eigen::Vector3d& origin() const { return origin_; }
   const Eigen::AlignedBox3d& bounds() const { return bounds_; }  // relative to the origin
   int64_t full_triangles() const;  // every chunk at level 0
+  // The unit normal's x and y at every post of the grid (row-major, x
+  // fastest; z = sqrt(1 - x^2 - y^2)), for shading detail beyond the level
+  // drawn; 0, 0 at missing posts.
+  const std::vector<float>& post_normals() const { return post_normals_; }
+  int grid_width() const { return grid_w_; }
+  int grid_height() const { return grid_h_; }
+  const terrain::GridGeometry& grid_geometry() const { return geometry_; }
 
   struct Pick {
     int chunk = 0, level = 0;
+    double distance = 0;  // eye to the chunk's box
   };
   struct Selection {
     std::vector<Pick> picks;
@@ -84,6 +92,9 @@ class ChunkedTerrain {
   std::vector<float> vertices_;
   std::vector<uint32_t> indices_;
   std::vector<Chunk> chunks_;
+  std::vector<float> post_normals_;
+  int grid_w_ = 0, grid_h_ = 0;
+  terrain::GridGeometry geometry_;
   int levels_ = 1;
   Eigen::Vector3d origin_;
   Eigen::AlignedBox3d bounds_;

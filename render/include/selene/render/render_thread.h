@@ -1,0 +1,73 @@
+// The renderer in real time: its own thread owns the GL context (created
+// there), takes the newest published snapshot at the camera rate (wall
+// clock) and hands each frame to a sink. The sim thread only publishes
+// (a try-lock box: it never waits on the renderer); a slow renderer skips
+// snapshots, it never delays the loop.
+//
+// In batch runs there is no thread: the sim thread calls Renderer::Render
+// itself at the camera rate in simulation time (see `selene run`), so the
+// images of a seeded run are reproducible.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "selene/render/gl_context.h"
+#include "selene/render/renderer.h"
+#include "selene/runtime/handoff.h"
+#include "selene/vehicle/multibody_rover.h"
+
+namespace selene::render {
+
+struct RenderSnapshot {
+  int64_t tick = -1;  // < 0: nothing published yet
+  double sim_time_s = 0;
+  vehicle::RoverState state;
+  Illumination light;
+};
+
+struct RenderThreadStats {
+  int64_t frames = 0;          // rendered
+  int64_t repeats_skipped = 0; // camera periods with no newer snapshot
+  int64_t late = 0;            // frames that took longer than the camera period
+  double last_ms = 0, max_ms = 0, total_ms = 0;
+};
+
+class RenderThread {
+ public:
+  // setup runs once on the render thread with the new renderer (terrain,
+  // rover, habitat); camera gives the view of a snapshot; sink receives
+  // every frame, on the render thread. An error in setup, camera or sink
+  // stops the thread; error() then says what it was.
+  using Setup = std::function<void(Renderer*)>;
+  using CameraOf = std::function<Camera(const RenderSnapshot&)>;
+  using Sink = std::function<void(const RenderSnapshot&, const Frame&)>;
+  RenderThread(const RendererOptions& options, double rate_hz, Setup setup, CameraOf camera, Sink sink);
+  ~RenderThread();  // stops and joins
+  RenderThread(const RenderThread&) = delete;
+  RenderThread& operator=(const RenderThread&) = delete;
+
+  // Sim thread: never blocks (a busy box drops this snapshot; the next wins).
+  void Publish(const RenderSnapshot& s) { box_.TrySet(s); }
+  void Stop();
+  bool running() const { return running_.load(); }
+  // Empty while healthy.
+  std::string error() const;
+  RenderThreadStats stats() const;
+  std::string renderer_name() const;
+
+ private:
+  void Run(RendererOptions options, double rate_hz, Setup setup, CameraOf camera, Sink sink);
+  TryLockBox<RenderSnapshot> box_;
+  std::atomic<bool> stop_{false}, running_{true};
+  mutable std::mutex mutex_;  // error_, stats_, renderer_
+  std::string error_, renderer_;
+  RenderThreadStats stats_;
+  std::thread thread_;
+};
+
+}  // namespace selene::render
