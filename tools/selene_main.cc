@@ -161,14 +161,20 @@ int main(int argc, char** argv) {
   validate_cmd->add_option("--scenario", val_scenario, "for a plan (.csv): the scenario to run it on");
   int bc_frames = 2'000'000, bc_repeats = 5;
   std::string brn_sizes = "1280x720,640x480";
-  int brn_frames = 60, brn_los = 200;
-  bool brn_soft = false;
+  cli::BenchRenderOptions brn;
+  bool brn_no_shadows = false, brn_no_prepass = false;
   auto* bench_render = bench_cmd->add_subcommand(
       "render", "frames per second of a mast-camera view over rough terrain with shadows, and LOS query latency");
   bench_render->add_option("--sizes", brn_sizes, "image sizes WxH, comma-separated (side by side)")->capture_default_str();
-  bench_render->add_option("--frames", brn_frames, "timed frames per size")->capture_default_str();
-  bench_render->add_option("--los", brn_los, "line-of-sight queries")->capture_default_str();
-  bench_render->add_flag("--soft-shadows", brn_soft, "soft shadows from the Sun's disc");
+  bench_render->add_option("--frames", brn.frames, "timed frames per size")->capture_default_str();
+  bench_render->add_option("--los", brn.los_queries, "line-of-sight queries")->capture_default_str();
+  bench_render->add_flag("--soft-shadows", brn.soft_shadows, "soft shadows from the Sun's disc");
+  bench_render->add_flag("--no-shadows", brn_no_shadows, "no Sun shadows");
+  bench_render->add_flag("--no-prepass", brn_no_prepass, "shade without the depth pre-pass");
+  bench_render->add_option("--lod-tolerance", brn.lod_tolerance_px, "screen-space error allowed (px)");
+  bench_render->add_option("--budget", brn.triangle_budget, "terrain triangles per view");
+  bench_render->add_option("--rock-range", brn.rock_range_m, "rocks drawn within (m)");
+  bench_render->add_option("--reflectance", brn.reflectance, "lambert, lunar_lambert or hapke")->capture_default_str();
   auto* bench_can = bench_cmd->add_subcommand("can", "frames per second of the CAN decoder and validator, one core");
   bench_can->add_option("--frames", bc_frames, "frames per run")->capture_default_str();
   bench_can->add_option("--repeats", bc_repeats, "runs; the median is reported")->capture_default_str();
@@ -360,10 +366,12 @@ int main(int argc, char** argv) {
       return cli::RenderFrame(render_opt);
     }
     if (*bench_render) {
-      std::vector<std::pair<int, int>> sizes;
+      brn.sizes.clear();
       std::stringstream ss(brn_sizes);
-      for (std::string part; std::getline(ss, part, ',');) sizes.push_back(parse_size(part, "--sizes"));
-      std::cout << cli::BenchRender(sizes, brn_frames, brn_los, brn_soft).dump(2) << "\n";
+      for (std::string part; std::getline(ss, part, ',');) brn.sizes.push_back(parse_size(part, "--sizes"));
+      brn.shadows = !brn_no_shadows;
+      brn.depth_prepass = !brn_no_prepass;
+      std::cout << cli::BenchRender(brn).dump(2) << "\n";
       return 0;
     }
     if (*validate_cmd) return cli::ValidateCommand(val_log, val_rules, val_out, val_scenario);

@@ -104,7 +104,9 @@ constexpr double kPi = std::numbers::pi;
 
 struct Renderer::Impl {
   GlContext* ctx = nullptr;
-  GlProgram flat;
+  GlProgram flat, overlay;
+  GLuint line_vao = 0, line_vbo = 0;
+  std::optional<Renderer::SightOverlay> sight_overlay;
   std::map<uint32_t, GlProgram> variants;  // the scene shader by feature key
   GpuMesh box, cyl_y, cyl_z, dome, octa;
   GLuint rock_instances = 0;
@@ -221,6 +223,14 @@ Renderer::Renderer(GlContext* ctx, const RendererOptions& o) : impl_(std::make_u
   m.ctx = ctx;
   Variant(m, 0, false, false, false, false, false, false);  // compile errors surface here
   m.flat = GlProgram("flat", shaders::kSceneVertex, shaders::kFlatFragment);
+  m.overlay = GlProgram("overlay", shaders::kSceneVertex, shaders::kOverlayFragment);
+  glCreateVertexArrays(1, &m.line_vao);
+  glCreateBuffers(1, &m.line_vbo);
+  glNamedBufferStorage(m.line_vbo, 6 * sizeof(float), nullptr, GL_DYNAMIC_STORAGE_BIT);
+  glVertexArrayVertexBuffer(m.line_vao, 0, m.line_vbo, 0, 3 * sizeof(float));
+  glEnableVertexArrayAttrib(m.line_vao, 0);
+  glVertexArrayAttribFormat(m.line_vao, 0, 3, GL_FLOAT, GL_FALSE, 0);
+  glVertexArrayAttribBinding(m.line_vao, 0, 0);
   m.box = Upload(UnitBox());
   m.cyl_y = Upload(UnitCylinderY(24));
   m.cyl_z = Upload(UnitCylinderZ(32));
@@ -261,6 +271,8 @@ Renderer::~Renderer() {
   Impl& m = *impl_;
   for (GpuMesh* g : {&m.box, &m.cyl_y, &m.cyl_z, &m.dome, &m.octa}) Free(g);
   glDeleteBuffers(1, &m.rock_instances);
+  glDeleteVertexArrays(1, &m.line_vao);
+  glDeleteBuffers(1, &m.line_vbo);
   if (m.terrain_vao) glDeleteVertexArrays(1, &m.terrain_vao);
   GLuint bufs[2] = {m.terrain_vbo, m.terrain_ibo};
   glDeleteBuffers(2, bufs);
@@ -351,6 +363,8 @@ void Renderer::SetRover(const vehicle::VehicleDescription& v, const MastMount& m
   impl_->vehicle = v;
   impl_->mast = mast;
 }
+void Renderer::SetSightOverlay(std::optional<SightOverlay> line) { impl_->sight_overlay = line; }
+
 void Renderer::SetRoverState(const vehicle::RoverState& s) { impl_->rover_state = s; }
 void Renderer::SetHeadlights(std::vector<Headlight> lights) {
   SELENE_THROW_UNLESS(lights.size() <= 4, "{} headlights: at most 4", lights.size());
@@ -744,10 +758,28 @@ Frame Renderer::Render(const Camera& camera, const FrameRequest& req) {
   DrawContext dc{nullptr, Pass::kColor, clip, variant};
   dc.program = variant(static_cast<int>(o_.photometry.model), true);
   DrawAll(m, o_, dc, m.selection, false, true, true, eye, focal, &f.stats);
-  if (prepass) {
-    glDepthFunc(GL_LESS);
-    glDepthMask(GL_TRUE);
+  if (m.sight_overlay) {
+    const Eigen::Vector3f a = (m.sight_overlay->a - m.origin).cast<float>(), b = (m.sight_overlay->b - m.origin).cast<float>();
+    const float pts[6] = {a.x(), a.y(), a.z(), b.x(), b.y(), b.z()};
+    glNamedBufferSubData(m.line_vbo, 0, sizeof(pts), pts);
+    glUseProgram(m.overlay.id());
+    const Eigen::Matrix4f cf = F(clip);
+    glUniformMatrix4fv(m.overlay.Uniform("u_clip"), 1, GL_FALSE, cf.data());
+    const Eigen::Matrix4f id = Eigen::Matrix4f::Identity();
+    glUniformMatrix4fv(m.overlay.Uniform("u_model"), 1, GL_FALSE, id.data());
+    glUniform1i(m.overlay.Uniform("u_instanced"), 0);
+    glUniform3f(m.overlay.Uniform("u_color"), m.sight_overlay->visible ? 0.0f : 1.0f, m.sight_overlay->visible ? 1.0f : 0.0f,
+                0.0f);
+    glDepthFunc(GL_LEQUAL);
+    glDepthMask(GL_FALSE);
+    const GLenum rgb_only[3] = {GL_NONE, GL_NONE, GL_COLOR_ATTACHMENT2};  // unwritten outputs are undefined
+    glNamedFramebufferDrawBuffers(fbo, 3, rgb_only);
+    glBindVertexArray(m.line_vao);
+    glDrawArrays(GL_LINES, 0, 2);
+    if (full) glNamedFramebufferDrawBuffers(fbo, 3, all);
   }
+  glDepthFunc(GL_LESS);
+  glDepthMask(GL_TRUE);
   glFinish();
   f.stats.gpu_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   // read back, flipping rows (GL's row 0 is the bottom)

@@ -186,4 +186,13 @@ uniform vec3 u_color;
 void main() { o_color = vec4(u_color, 1.0); }
 )";
 
+// overlays on the 8-bit image only (output 2), never on the radiance
+inline constexpr const char* kOverlayFragment = R"(#version 450 core
+in vec3 v_pos;
+in vec3 v_nrm;
+layout(location = 2) out vec4 o_rgb;
+uniform vec3 u_color;
+void main() { o_rgb = vec4(u_color, 1.0); }
+)";
+
 }  // namespace selene::render::shaders

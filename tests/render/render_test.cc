@@ -398,5 +398,32 @@ TEST(RenderThread, RendersTheNewestSnapshotAndReportsErrors) {
   EXPECT_NE(broken.error().find("/nowhere"), std::string::npos);
 }
 
+// The LSOS debug line is drawn on the 8-bit image in green or red, and
+// leaves the linear radiance alone.
+TEST(Renderer, SightOverlayColoursTheImageOnly) {
+  Renderer r(&Context(), RendererOptions{});
+  r.SetTerrain(FlatGrid(65, 1.0));
+  Illumination light;
+  light.sun_dir = Eigen::Vector3d(0.3, 0.1, 0.9).normalized();
+  r.SetIllumination(light);
+  Camera cam;
+  cam.intrinsics = Intrinsics::FromHorizontalFov(128, 96, 60);
+  cam.camera_to_world = LookAt({0, -20, 10}, {0, 0, 0});
+  const Frame plain = r.Render(cam, FrameRequest{true, true, false});
+  auto count = [](const Frame& f, uint8_t red, uint8_t green) {
+    int n = 0;
+    for (size_t k = 0; k < f.rgb.size(); k += 3) n += f.rgb[k] == red && f.rgb[k + 1] == green && f.rgb[k + 2] == 0;
+    return n;
+  };
+  for (bool visible : {true, false}) {
+    r.SetSightOverlay(Renderer::SightOverlay{{-10, 0, 2}, {10, 0, 2}, visible});
+    const Frame f = r.Render(cam, FrameRequest{true, true, false});
+    EXPECT_GT(count(f, visible ? 0 : 255, visible ? 255 : 0), 40) << "visible " << visible;
+    EXPECT_EQ(f.radiance, plain.radiance);
+  }
+  r.SetSightOverlay(std::nullopt);
+  EXPECT_EQ(r.Render(cam).rgb, plain.rgb);
+}
+
 }  // namespace
 }  // namespace selene::render

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdlib>
 #include <cmath>
 #include <numbers>
 
@@ -25,8 +24,9 @@ double Percentile(std::vector<double> v, double q) {
 
 }  // namespace
 
-nlohmann::json BenchRender(const std::vector<std::pair<int, int>>& sizes, int frames, int los_queries,
-                           bool soft_shadows) {
+nlohmann::json BenchRender(const BenchRenderOptions& b) {
+  const auto& sizes = b.sizes;
+  const int frames = b.frames, los_queries = b.los_queries;
   SELENE_THROW_UNLESS(frames >= 1 && los_queries >= 1, "bench render: --frames and --los must be >= 1");
   using Clock = std::chrono::steady_clock;
   // rough synthetic terrain: 512 m at 0.5 m, fBm, craters and rocks
@@ -35,21 +35,16 @@ nlohmann::json BenchRender(const std::vector<std::pair<int, int>>& sizes, int fr
   sp.spacing_m = 0.5;
   sp.seed = 3;
   sp.fbm_rms_m = 1.5;
-  terrain::SyntheticTerrain t = terrain::GenerateSynthetic(sp);
-  if (std::getenv("SELENE_BENCH_FLAT")) {
-    for (int j = 0; j < t.grid.height(); ++j)
-      for (int i = 0; i < t.grid.width(); ++i) t.grid.Set(i, j, 0.0f);
-    t.rocks.clear();
-  }
+  const terrain::SyntheticTerrain t = terrain::GenerateSynthetic(sp);
   render::GlContext ctx;
   render::RendererOptions o;
-  o.soft_shadows = soft_shadows;
-  if (const char* e = std::getenv("SELENE_BENCH_TOL")) o.lod_tolerance_px = std::atof(e);
-  if (const char* e = std::getenv("SELENE_BENCH_MODEL")) o.photometry.model = render::ParseReflectanceModel(e);
-  if (const char* e = std::getenv("SELENE_BENCH_ROCKS")) o.rock_range_m = std::atof(e);
-  if (const char* e = std::getenv("SELENE_BENCH_BUDGET")) o.triangle_budget = std::atoll(e);
-  if (const char* e = std::getenv("SELENE_BENCH_PREPASS")) o.depth_prepass = std::atoi(e) != 0;
-  if (const char* e = std::getenv("SELENE_BENCH_SHADOWS")) o.shadows = std::atoi(e) != 0;
+  o.soft_shadows = b.soft_shadows;
+  o.shadows = b.shadows;
+  o.depth_prepass = b.depth_prepass;
+  if (b.lod_tolerance_px > 0) o.lod_tolerance_px = b.lod_tolerance_px;
+  if (b.triangle_budget > 0) o.triangle_budget = b.triangle_budget;
+  if (b.rock_range_m >= 0) o.rock_range_m = b.rock_range_m;
+  o.photometry.model = render::ParseReflectanceModel(b.reflectance);
   render::Renderer r(&ctx, o);
   r.SetTerrain(t.grid, t.rocks);
   const vehicle::VehicleDescription ler = vehicle::LoadVehicle(SELENE_SOURCE_DIR "/vehicle/models/ler.yaml");
@@ -65,8 +60,12 @@ nlohmann::json BenchRender(const std::vector<std::pair<int, int>>& sizes, int fr
   nlohmann::json out = {{"renderer", ctx.renderer()},
                         {"platform", ctx.platform()},
                         {"terrain", {{"posts", sp.size}, {"spacing_m", sp.spacing_m}, {"rocks", t.rocks.size()}}},
-                        {"shadows", soft_shadows ? "soft (PCSS, Sun disc)" : "hard (2x2 PCF)"},
-                        {"triangle_budget", o.triangle_budget}};
+                        {"shadows", !b.shadows ? "off" : b.soft_shadows ? "soft (PCSS, Sun disc)" : "hard (2x2 PCF)"},
+                        {"reflectance", b.reflectance},
+                        {"depth_prepass", b.depth_prepass},
+                        {"lod_tolerance_px", o.lod_tolerance_px},
+                        {"triangle_budget", o.triangle_budget},
+                        {"rock_range_m", o.rock_range_m}};
   // the rover drives east across the middle at 1 m/s, one frame each 1/30 s
   auto state_at = [&](int k) {
     vehicle::RoverState s;
@@ -114,15 +113,15 @@ nlohmann::json BenchRender(const std::vector<std::pair<int, int>>& sizes, int fr
   std::vector<double> los_us;
   int visible = 0;
   for (int k = 0; k < los_queries; ++k) {
-    Eigen::Vector3d a, b;
+    Eigen::Vector3d a, z;
     do {
       const double ax = rng.Uniform(50, 462), ay = rng.Uniform(50, 462);
       const double bx = rng.Uniform(50, 462), by = rng.Uniform(50, 462);
       a = Eigen::Vector3d(ax, ay, *t.grid.Sample(ax, ay) + rng.Uniform(1, 3));
-      b = Eigen::Vector3d(bx, by, *t.grid.Sample(bx, by) + rng.Uniform(1, 3));
-    } while ((a - b).norm() < 20 || (a - b).norm() > 400);
+      z = Eigen::Vector3d(bx, by, *t.grid.Sample(bx, by) + rng.Uniform(1, 3));
+    } while ((a - z).norm() < 20 || (a - z).norm() > 400);
     const auto t0 = Clock::now();
-    visible += r.SightLine(a, b).visible;
+    visible += r.SightLine(a, z).visible;
     los_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
   }
   out["line_of_sight"] = {{"queries", los_queries},

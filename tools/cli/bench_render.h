@@ -3,6 +3,8 @@
 // one run; and the latency of the LSOS 32 x 32 line-of-sight query.
 #pragma once
 
+#include <cstdint>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -10,7 +12,19 @@
 
 namespace selene::cli {
 
-nlohmann::json BenchRender(const std::vector<std::pair<int, int>>& sizes, int frames, int los_queries,
-                           bool soft_shadows);
+struct BenchRenderOptions {
+  std::vector<std::pair<int, int>> sizes{{1280, 720}, {640, 480}};
+  int frames = 60;
+  int los_queries = 200;
+  bool soft_shadows = false;
+  bool shadows = true;
+  bool depth_prepass = true;
+  double lod_tolerance_px = 0;  // 0: the renderer's default
+  int64_t triangle_budget = 0;  // 0: the renderer's default
+  double rock_range_m = -1;     // < 0: the renderer's default
+  std::string reflectance = "hapke";
+};
+
+nlohmann::json BenchRender(const BenchRenderOptions& options);
 
 }  // namespace selene::cli

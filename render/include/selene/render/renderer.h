@@ -128,6 +128,14 @@ class Renderer {
   void SetHeadlights(std::vector<Headlight> lights);
   void SetIllumination(const Illumination& light);
 
+  // The LSOS debug line from a to b on the 8-bit image (green: visible,
+  // red: blocked), hidden where the scene is in front of it; nullopt removes it.
+  struct SightOverlay {
+    Eigen::Vector3d a, b;
+    bool visible = true;
+  };
+  void SetSightOverlay(std::optional<SightOverlay> line);
+
   // Throws selene::Error when no terrain was set or the camera is invalid.
   Frame Render(const Camera& camera, const FrameRequest& request = {});
 
