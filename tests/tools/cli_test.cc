@@ -677,3 +677,51 @@ TEST(CliValidate, PlansRunWithTheFullVehicleAndReportHazards) {
 }
 
 }  // namespace
+
+namespace {
+
+// The width and height in a PNG's IHDR chunk.
+std::pair<int, int> PngSize(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  unsigned char h[24] = {};
+  in.read(reinterpret_cast<char*>(h), 24);
+  if (in.gcount() != 24 || h[1] != 'P' || h[2] != 'N' || h[3] != 'G') return {-1, -1};
+  auto be = [&](int o) { return (h[o] << 24) | (h[o + 1] << 16) | (h[o + 2] << 8) | h[o + 3]; };
+  return {be(16), be(20)};
+}
+
+TEST(CliRender, WritesAFrameAndItsFigures) {
+  const fs::path dir = TempDir("render");
+  const fs::path png = dir / "mast.png";
+  const Result r = Selene("render " + kDefault + " --time 36000 --size 160x120 --json --out " + png.string(), true);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.output);
+  EXPECT_EQ(j["width"], 160);
+  EXPECT_GT(j["sun_elevation_deg"].get<double>(), 0.0);
+  EXPECT_EQ(PngSize(png), std::make_pair(160, 120));
+  const fs::path chase = dir / "free.png";
+  const Result f = Selene("render " + kDefault + " --camera free --eye -10,0,5 --target 0,0,0 --size 64x48 --out " +
+                          chase.string() + " --radiance " + (dir / "free.tiff").string());
+  ASSERT_EQ(f.code, 0) << f.output;
+  EXPECT_EQ(PngSize(chase), std::make_pair(64, 48));
+  EXPECT_GT(fs::file_size(dir / "free.tiff"), 64u * 48u * 4u);
+}
+
+TEST(CliRender, BadInputIsOneClearError) {
+  const fs::path dir = TempDir("render_bad");
+  const std::string out = " --out " + (dir / "x.png").string();
+  const Result cache = Selene("render " + kDefault + " --set terrain.cache=/nonexistent/cache" + out);
+  EXPECT_EQ(cache.code, 1);
+  EXPECT_NE(cache.output.find("/nonexistent/cache"), std::string::npos) << cache.output;
+  const Result size = Selene("render " + kDefault + " --size 12" + out);
+  EXPECT_EQ(size.code, 1);
+  EXPECT_NE(size.output.find("expected WxH"), std::string::npos) << size.output;
+  const Result free = Selene("render " + kDefault + " --camera free" + out);
+  EXPECT_EQ(free.code, 1);
+  EXPECT_NE(free.output.find("--eye and --target"), std::string::npos) << free.output;
+  const Result ext = Selene("render " + kDefault + " --out " + (dir / "x.bmp").string());
+  EXPECT_EQ(ext.code, 1);
+  EXPECT_NE(ext.output.find("unknown image type"), std::string::npos) << ext.output;
+}
+
+}  // namespace
