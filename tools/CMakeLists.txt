@@ -10,6 +10,7 @@ add_library(selene_cli STATIC
   cli/plot.cc
   cli/render_command.cc
   cli/run_command.cc
+  cli/run_render.cc
   cli/scenario_schema.cc
   cli/terrain_command.cc
   cli/validate_command.cc

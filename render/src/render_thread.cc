@@ -6,10 +6,12 @@
 
 namespace selene::render {
 
-RenderThread::RenderThread(const RendererOptions& options, double rate_hz, Setup setup, CameraOf camera, Sink sink) {
+RenderThread::RenderThread(const RendererOptions& options, double rate_hz, Setup setup, CameraOf camera, Sink sink,
+                           Prepare prepare) {
   SELENE_THROW_UNLESS(rate_hz > 0 && rate_hz <= 1000, "render rate {} Hz must lie in (0, 1000]", rate_hz);
   options.Validate();
-  thread_ = std::thread(&RenderThread::Run, this, options, rate_hz, std::move(setup), std::move(camera), std::move(sink));
+  thread_ = std::thread(&RenderThread::Run, this, options, rate_hz, std::move(setup), std::move(camera), std::move(sink),
+                        std::move(prepare));
 }
 
 RenderThread::~RenderThread() { Stop(); }
@@ -34,7 +36,8 @@ std::string RenderThread::renderer_name() const {
   return renderer_;
 }
 
-void RenderThread::Run(RendererOptions options, double rate_hz, Setup setup, CameraOf camera, Sink sink) {
+void RenderThread::Run(RendererOptions options, double rate_hz, Setup setup, CameraOf camera, Sink sink,
+                       Prepare prepare) {
   using Clock = std::chrono::steady_clock;
   try {
     GlContext ctx;
@@ -56,6 +59,7 @@ void RenderThread::Run(RendererOptions options, double rate_hz, Setup setup, Cam
         renderer.SetRoverState(snap.state);
         renderer.SetIllumination(snap.light);
         const auto t0 = Clock::now();
+        if (prepare) prepare(snap, &renderer);
         const Frame f = renderer.Render(camera(snap));
         const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
         sink(snap, f);

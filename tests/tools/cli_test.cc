@@ -725,3 +725,61 @@ TEST(CliRender, BadInputIsOneClearError) {
 }
 
 }  // namespace
+
+namespace {
+
+// render.enabled in a batch run: frames at the camera rate in simulation
+// time, the same bytes for the same seed, the rover seen moving; with comms
+// on, the render-based line of sight to the base beside the terrain ray.
+TEST(CliRender, BatchRunRendersReproducibleFramesWithLineOfSight) {
+  const fs::path dir = TempDir("render_run");
+  fs::create_directories(dir);
+  ASSERT_EQ(Selene("terrain synth --size 257 --spacing 0.5 --seed 8 --fbm-rms 1 --site -30,10 --cache " +
+                   (dir / "cache").string())
+                .code,
+            0);
+  std::ofstream(dir / "w.csv") << "x_m,y_m\n10,0\n";
+  std::ofstream(dir / "s.yaml") << "time: {epoch_utc: 2026-03-27T13:00:00Z, step_s: 0.01, duration_s: 6}\n"
+                                   "loop: {mode: batch}\nsite: {lat_deg: -30, lon_deg: 10}\n"
+                                   "terrain: {cache: cache}\n"
+                                   "traverse: {waypoints_file: w.csv, speed_m_s: 1.0, start_x_m: -20, start_y_m: 0}\n"
+                                   "rover: {model: multibody, vehicle_file: " +
+                                       std::string(SELENE_SOURCE_DIR) + "/vehicle/models/ler.yaml}\n"
+                                   "comms: {enabled: true, base_x_m: -50, base_y_m: -40, base_antenna_height_m: 6}\n"
+                                   "render: {enabled: true, rate_hz: 2, width: 96, height: 72, window_m: 128, "
+                                   "save_every: 1, camera: chase}\n";
+  for (const char* out : {"a", "b"}) {
+    const Result r = Selene("run " + (dir / "s.yaml").string() + " --out " + (dir / out).string());
+    ASSERT_EQ(r.code, 0) << r.output;
+  }
+  const auto j = ReadJson(dir / "a/report.json");
+  const auto& rj = j["render"];
+  EXPECT_EQ(rj["frames"], 12) << rj.dump();  // 6 s at 2 Hz
+  EXPECT_EQ(rj["saved"], 12);
+  EXPECT_EQ(rj["line_of_sight"]["queries"], 12);
+  EXPECT_GE(rj["line_of_sight"]["agree_with_terrain_ray"].get<int>(), 11);
+  auto bytes = [](const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  const fs::path first = dir / "a/frames/frame_00000000.png", last = dir / "a/frames/frame_00000550.png";
+  ASSERT_TRUE(fs::exists(last));
+  EXPECT_EQ(bytes(first), bytes(dir / "b/frames/frame_00000000.png"));
+  EXPECT_EQ(bytes(last), bytes(dir / "b/frames/frame_00000550.png"));
+  EXPECT_NE(bytes(first), bytes(last));  // the rover (and its chase camera) moved
+}
+
+// In real time the renderer runs on its own thread from the newest state;
+// a renderer that cannot start is reported, and the run goes on.
+TEST(CliRender, RealTimeRunRendersOnItsOwnThread) {
+  const fs::path dir = TempDir("render_rt");
+  const Result r = Selene("run " + kDefault + " --realtime --duration 2 --set render.enabled=true --set render.width=64 "
+                          "--set render.height=48 --out " + (dir / "out").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = ReadJson(dir / "out/report.json");
+  EXPECT_GT(j["render"]["frames"].get<int>(), 2) << j["render"].dump();
+  EXPECT_FALSE(j["render"].contains("error"));
+  EXPECT_EQ(j["ticks"], 200);
+}
+
+}  // namespace

@@ -19,11 +19,13 @@
 
 #include "cli/loop_summary.h"
 #include "cli/mission.h"
+#include "cli/run_render.h"
 #include "cli/scenario_schema.h"
 #include "selene/io/dds.h"
 #include "selene/io/io_params.h"
 #include "selene/io/mcap.h"
 #include "selene/io/socketcan.h"
+#include "selene/render/render_params.h"
 #include "cli/validate_command.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/fixed_rate_loop.h"
@@ -156,6 +158,10 @@ int RunScenario(const RunOptions& options) {
                         config.source(), FormatUtcIso8601(first), FormatUtcIso8601(last));
   }
   Mission mission(mp, sim_clock, total_ticks);
+  // the camera view (render.enabled)
+  const render::RenderParams rnp = render::RenderParamsFromConfig(config);
+  std::unique_ptr<RunRender> camera;
+  if (rnp.enabled) camera = std::make_unique<RunRender>(rnp, mp, sim_clock, realtime, options.out_dir);
   // DDS: commands in (when the rover takes external commands), telemetry out
   std::unique_ptr<io::DdsParticipant> dds;
   std::unique_ptr<io::DdsCommandSource> commands;
@@ -277,6 +283,7 @@ int RunScenario(const RunOptions& options) {
         // advance the configured models, then publish: never blocks; a
         // reader holding the box just misses one tick
         if (mission.active()) mission.Step(tick);
+        if (camera) camera->OnTick(tick, mission.rover_state());
         if (can) {
           // MOTION and POSE_INCREMENT every 20 ms, BATTERY and VALIDATION_STATUS every 100 ms
           const vehicle::RoverState* r = mission.rover_state();
@@ -469,6 +476,7 @@ int RunScenario(const RunOptions& options) {
       }
     }
   }
+  if (camera) report["render"] = camera->Finish();
   mission.WritePlots(options.out_dir);
   const auto report_path = options.out_dir / "report.json";
   WriteJsonAtomically(report_path, report);

@@ -46,7 +46,11 @@ class RenderThread {
   using Setup = std::function<void(Renderer*)>;
   using CameraOf = std::function<Camera(const RenderSnapshot&)>;
   using Sink = std::function<void(const RenderSnapshot&, const Frame&)>;
-  RenderThread(const RendererOptions& options, double rate_hz, Setup setup, CameraOf camera, Sink sink);
+  // prepare (optional) runs before each frame, on the render thread (e.g. a
+  // line-of-sight query and its overlay)
+  using Prepare = std::function<void(const RenderSnapshot&, Renderer*)>;
+  RenderThread(const RendererOptions& options, double rate_hz, Setup setup, CameraOf camera, Sink sink,
+               Prepare prepare = nullptr);
   ~RenderThread();  // stops and joins
   RenderThread(const RenderThread&) = delete;
   RenderThread& operator=(const RenderThread&) = delete;
@@ -61,7 +65,7 @@ class RenderThread {
   std::string renderer_name() const;
 
  private:
-  void Run(RendererOptions options, double rate_hz, Setup setup, CameraOf camera, Sink sink);
+  void Run(RendererOptions options, double rate_hz, Setup setup, CameraOf camera, Sink sink, Prepare prepare);
   TryLockBox<RenderSnapshot> box_;
   std::atomic<bool> stop_{false}, running_{true};
   mutable std::mutex mutex_;  // error_, stats_, renderer_
