@@ -734,7 +734,7 @@ namespace {
 TEST(CliRender, BatchRunRendersReproducibleFramesWithLineOfSight) {
   const fs::path dir = TempDir("render_run");
   fs::create_directories(dir);
-  ASSERT_EQ(Selene("terrain synth --size 257 --spacing 0.5 --seed 8 --fbm-rms 1 --site -30,10 --cache " +
+  ASSERT_EQ(Selene("terrain synth --size 257 --spacing 0.5 --seed 8 --fbm-rms 0.3 --rock-density 0.1 --crater-density 0.005 --site -30,10 --cache " +
                    (dir / "cache").string())
                 .code,
             0);
