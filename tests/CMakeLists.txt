@@ -51,6 +51,7 @@ selene_add_test(vehicle_test
     vehicle/multibody_rover_test.cc
     vehicle/navigator_test.cc
     vehicle/power_test.cc
+    vehicle/predictor_test.cc
     vehicle/vehicle_description_test.cc
     vehicle/velocity_controller_test.cc
     vehicle/sensors_test.cc
@@ -63,7 +64,7 @@ selene_add_test(render_test
   LIBS selene::render)
 
 selene_add_test(io_test
-  SOURCES io/can_test.cc io/dds_test.cc io/mcap_test.cc
+  SOURCES io/can_test.cc io/dds_test.cc io/link_test.cc io/mcap_test.cc
   LIBS selene::io selene_io_msgs nlohmann_json::nlohmann_json)
 
 # Interop with Fast DDS (ROS 2 Humble's default middleware): its types are

@@ -2,6 +2,7 @@
 # The command line as a library, so that tests can call the commands too.
 add_library(selene_cli STATIC
   cli/bench_command.cc
+  cli/bench_predict.cc
   cli/bench_render.cc
   cli/bench_rover.cc
   cli/bench_terrain.cc

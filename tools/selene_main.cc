@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "cli/bench_command.h"
+#include "cli/bench_predict.h"
 #include "cli/bench_render.h"
 #include "cli/render_command.h"
 #include "cli/bench_rover.h"
@@ -160,6 +161,16 @@ int main(int argc, char** argv) {
   std::string val_scenario;
   validate_cmd->add_option("--scenario", val_scenario, "for a plan (.csv): the scenario to run it on");
   int bc_frames = 2'000'000, bc_repeats = 5;
+  cli::BenchPredictOptions bp;
+  bool bp_flat = false;
+  auto* bench_predict = bench_cmd->add_subcommand(
+      "predict", "predictive-display accuracy: predicted vs true pose when commands arrive over the Earth-Moon link");
+  bench_predict->add_option("--minutes", bp.minutes, "simulated drive")->capture_default_str();
+  bench_predict->add_option("--speed", bp.speed_m_s, "operator's cruise speed (m/s)")->capture_default_str();
+  bench_predict->add_option("--rtt", bp.round_trip_s, "round trip (s), half each way")->capture_default_str();
+  bench_predict->add_option("--jitter", bp.jitter_s, "link jitter each way (s, standard deviation)")->capture_default_str();
+  bench_predict->add_option("--seed", bp.seed, "terrain and link seed")->capture_default_str();
+  bench_predict->add_flag("--flat", bp_flat, "flat ground instead of rough synthetic terrain");
   std::string brn_sizes = "1280x720,640x480";
   cli::BenchRenderOptions brn;
   bool brn_no_shadows = false, brn_no_prepass = false;
@@ -364,6 +375,11 @@ int main(int argc, char** argv) {
       }
       if (!render_size.empty()) render_opt.size = parse_size(render_size, "--size");
       return cli::RenderFrame(render_opt);
+    }
+    if (*bench_predict) {
+      bp.rough = !bp_flat;
+      std::cout << cli::BenchPredict(bp).dump(2) << "\n";
+      return 0;
     }
     if (*bench_render) {
       brn.sizes.clear();
