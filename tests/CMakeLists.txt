@@ -63,6 +63,10 @@ selene_add_test(render_test
   SOURCES render/render_test.cc
   LIBS selene::render)
 
+selene_add_test(hmi_test
+  SOURCES hmi/joystick_test.cc
+  LIBS selene::hmi)
+
 selene_add_test(io_test
   SOURCES io/can_test.cc io/dds_test.cc io/link_test.cc io/mcap_test.cc
   LIBS selene::io selene_io_msgs nlohmann_json::nlohmann_json)

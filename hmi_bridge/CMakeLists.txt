@@ -1,0 +1,11 @@
+# Operator input and the operator console.
+add_library(selene_hmi
+  src/joystick.cc
+)
+add_library(selene::hmi ALIAS selene_hmi)
+target_include_directories(selene_hmi PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(selene_hmi
+  PUBLIC selene::runtime selene::io
+  PRIVATE yaml-cpp selene_warnings)
+target_compile_definitions(selene_hmi PRIVATE
+  SELENE_TELEOP_DEFAULT="${CMAKE_CURRENT_SOURCE_DIR}/config/teleop_xbox360.yaml")
