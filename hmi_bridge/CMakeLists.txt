@@ -1,11 +1,14 @@
 # Operator input and the operator console.
+find_package(Boost 1.74 REQUIRED)  # Beast (WebSocket, HTTP) and Asio, header-only
 add_library(selene_hmi
+  src/console_messages.cc
+  src/foxglove_server.cc
   src/joystick.cc
 )
 add_library(selene::hmi ALIAS selene_hmi)
 target_include_directories(selene_hmi PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(selene_hmi
   PUBLIC selene::runtime selene::io
-  PRIVATE yaml-cpp selene_warnings)
+  PRIVATE yaml-cpp Boost::headers Threads::Threads nlohmann_json::nlohmann_json selene_warnings)
 target_compile_definitions(selene_hmi PRIVATE
   SELENE_TELEOP_DEFAULT="${CMAKE_CURRENT_SOURCE_DIR}/config/teleop_xbox360.yaml")

@@ -63,9 +63,11 @@ selene_add_test(render_test
   SOURCES render/render_test.cc
   LIBS selene::render)
 
+find_package(Boost 1.74 REQUIRED)
 selene_add_test(hmi_test
-  SOURCES hmi/joystick_test.cc
-  LIBS selene::hmi)
+  SOURCES hmi/foxglove_server_test.cc hmi/joystick_test.cc
+  LIBS selene::hmi Boost::headers nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs)
+target_include_directories(hmi_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 selene_add_test(io_test
   SOURCES io/can_test.cc io/dds_test.cc io/link_test.cc io/mcap_test.cc
