@@ -16,6 +16,7 @@ add_library(selene_io
   src/io_params.cc
   src/mcap.cc
   src/can.cc
+  src/can_flood.cc
   src/command_validation.cc
   src/socketcan.cc
 )

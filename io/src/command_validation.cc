@@ -19,6 +19,21 @@ const char* RuleName(ValidationRule r) {
   return kNames[static_cast<int>(r)];
 }
 
+bool RuleDropsFrame(ValidationRule r) {
+  switch (r) {
+    case ValidationRule::kErrorFrame:
+    case ValidationRule::kUnknownId:
+    case ValidationRule::kDlc:
+    case ValidationRule::kChecksum:
+    case ValidationRule::kRange:
+    case ValidationRule::kStale:
+    case ValidationRule::kFuture:
+      return true;
+    default:
+      return false;
+  }
+}
+
 ValidationRules LoadValidationRules(const std::filesystem::path& file) {
   Schema s;
   ValidationRules d;
@@ -78,6 +93,7 @@ void CommandValidator::OnFrame(const CanFrame& f, double now) {
   if (t - now > r_.max_future_s)
     return Flag(ValidationRule::kFuture, f, t, fmt::format("stamped {:.6f} s in the future", t - now));
   if (f.id == kCanHeartbeat) {
+    ++decoded_;
     last_heartbeat_t_ = t;
     heartbeat_ok_ = f.data[0] == 0x05;
     heartbeat_late_ = false;
@@ -101,8 +117,10 @@ void CommandValidator::OnFrame(const CanFrame& f, double now) {
     } else {
       OnArm(f, now);
     }
+    return;
   }
   // the simulator's own telemetry ids: known, nothing to check
+  ++decoded_;
 }
 
 void CommandValidator::OnCmdVel(const CanFrame& f, double) {
@@ -115,6 +133,7 @@ void CommandValidator::OnCmdVel(const CanFrame& f, double) {
     if (v < s.min - 1e-9 || v > s.max + 1e-9)
       return Flag(ValidationRule::kRange, f, t, fmt::format("{} = {} {} outside [{}, {}]", s.name, v, s.unit, s.min, s.max));
   }
+  ++decoded_;
   const CmdVel c = DecodeCmdVel(f);
   CheckTimingAndRates(f, t, c.linear_velocity, c.yaw_rate);
   const bool moving = c.mode == 1 && (std::abs(c.linear_velocity) > 1e-9 || std::abs(c.yaw_rate) > 1e-9);
@@ -169,6 +188,7 @@ void CommandValidator::OnVelocityCommand(double v, double w, double stamp_s, dou
     return Flag(ValidationRule::kStale, tag, stamp_s, fmt::format("sent {:.6f} s before now", now_s - stamp_s));
   if (stamp_s - now_s > r_.max_future_s)
     return Flag(ValidationRule::kFuture, tag, stamp_s, fmt::format("stamped {:.6f} s in the future", stamp_s - now_s));
+  ++decoded_;
   CheckTimingAndRates(tag, stamp_s, v, w);
   command_.fresh = true;
   command_.linear_velocity = v;
@@ -179,6 +199,7 @@ void CommandValidator::OnArm(const CanFrame& f, double) {
   const double t = f.timestamp_s;
   const auto req = static_cast<int>(GetRawSignal(f.data.data(), 0, 2));
   if (req > 2) return Flag(ValidationRule::kRange, f, t, fmt::format("arm_request = {} outside [0, 2]", req));
+  ++decoded_;
   if (req == static_cast<int>(ArmRequest::kEstop)) {
     command_.estop = true;
     command_.armed = false;
@@ -216,9 +237,18 @@ void CommandValidator::Tick(double now) {
   }
 }
 
+uint64_t CommandValidator::rejected() const {
+  uint64_t n = 0;
+  for (int k = 0; k < static_cast<int>(ValidationRule::kCount); ++k)
+    if (RuleDropsFrame(static_cast<ValidationRule>(k))) n += counts_[k];
+  return n;
+}
+
 ValidationReport CommandValidator::Report() const {
   ValidationReport rep;
   rep.frames = frames_;
+  rep.decoded = decoded_;
+  rep.rejected = rejected();
   rep.violations = total_;
   rep.counts = counts_;
   rep.kept = kept_;

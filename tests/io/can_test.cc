@@ -15,6 +15,7 @@
 
 #include <gtest/gtest.h>
 
+#include "selene/io/can_flood.h"
 #include "selene/io/command_validation.h"
 #include "selene/runtime/check.h"
 
@@ -190,6 +191,8 @@ TEST(CanValidation, ACleanLogHasNoViolations) {
   const ValidationReport r = Validate(CleanSession());
   EXPECT_GT(r.frames, 150u);
   EXPECT_EQ(r.violations, 0u) << (r.kept.empty() ? "" : r.kept[0].detail);
+  EXPECT_EQ(r.decoded, r.frames);
+  EXPECT_EQ(r.rejected, 0u);
 }
 
 // Each rule: the clean session with one crafted fault, which that rule and
@@ -365,6 +368,206 @@ TEST(CanValidation, JerkFutureAndTheSafeStop) {
   e.timestamp_s = t + 1.0;
   feed(e, t + 1.0);
   EXPECT_TRUE(v.command().estop);
+}
+
+// The flood mix is what it says it is, checked frame by frame against the
+// DBC and the checksum, independently of the validator.
+TEST(CanFlood, EachKindOfTheMixIsWhatItsNameSays) {
+  CanFloodMix mix(true);
+  std::array<int, static_cast<int>(FloodKind::kCount)> seen{};
+  int last_counter = -1;
+  for (int k = 0; k < 240; ++k) {
+    FloodKind kind;
+    const CanFrame f = mix.Next(&kind);
+    ++seen[static_cast<int>(kind)];
+    const bool cmd = !f.error && !f.extended && f.id == kCanCmdVel;
+    const bool sealed = cmd && f.dlc == 8 && Crc8SaeJ1850(f.data.data(), 7) == f.data[7];
+    const int counter = static_cast<int>((f.data[5] >> 4) & 15);
+    switch (kind) {
+      case FloodKind::kValid:
+      case FloodKind::kBadCounter:
+      case FloodKind::kOutOfRange: {
+        ASSERT_TRUE(sealed) << FloodKindName(kind) << " " << FormatCandumpLine(f, "x");
+        const int expected = (last_counter + (kind == FloodKind::kBadCounter ? 2 : 1)) & 15;
+        if (last_counter >= 0) {
+          EXPECT_EQ(counter, expected) << FloodKindName(kind) << " at " << k;
+        }
+        last_counter = counter;
+        const CmdVel c = DecodeCmdVel(f);
+        EXPECT_EQ(c.linear_velocity, 0.0);
+        EXPECT_EQ(c.yaw_rate, kind == FloodKind::kOutOfRange ? 2.0 : 0.0);
+        break;
+      }
+      case FloodKind::kWrongDlc:
+        EXPECT_TRUE(cmd && f.dlc >= 1 && f.dlc <= 7) << FormatCandumpLine(f, "x");
+        break;
+      case FloodKind::kUnknownId:
+        EXPECT_TRUE(!f.error && (f.extended || FindCanMessage(f.id) == nullptr)) << FormatCandumpLine(f, "x");
+        break;
+      case FloodKind::kBadChecksum:
+        EXPECT_TRUE(cmd && f.dlc == 8 && Crc8SaeJ1850(f.data.data(), 7) != f.data[7]) << FormatCandumpLine(f, "x");
+        break;
+      case FloodKind::kErrorFrame:
+        EXPECT_TRUE(f.error) << FormatCandumpLine(f, "x");
+        break;
+      case FloodKind::kCount:
+        FAIL();
+    }
+  }
+  // per 12 frames: 6 valid, one of each other kind
+  EXPECT_EQ(seen[static_cast<int>(FloodKind::kValid)], 120);
+  for (int k = 1; k < static_cast<int>(FloodKind::kCount); ++k) EXPECT_EQ(seen[k], 20) << k;
+  CanFloodMix valid(false);
+  for (int k = 0; k < 50; ++k) {
+    FloodKind kind;
+    valid.Next(&kind);
+    EXPECT_EQ(kind, FloodKind::kValid);
+  }
+}
+
+// The paced sender on a fake clock: every frame of the mix, in order, none
+// before it is due, none later than a batch after; batches of at most 64.
+TEST(CanFlood, TheSenderPacesBatchesToTheRateAndOffersRefusedFramesAgain) {
+  CanFloodPlan plan;
+  plan.seconds = 1;
+  FakeClock clock(5'000'000'000);
+  std::vector<CanFrame> taken;
+  std::vector<int64_t> taken_at;
+  int64_t calls = 0, short_calls = 0;
+  const auto record = [&](const CanFrame* f, size_t n, size_t take) {
+    ++calls;
+    EXPECT_LE(n, kCanFloodMaxBatch);
+    take = std::min(take, n);
+    for (size_t k = 0; k < take; ++k) {
+      taken.push_back(f[k]);
+      taken_at.push_back(clock.NowNs());
+    }
+    return take;
+  };
+  const CanFloodResult r = SendCanFlood(plan, [&](const CanFrame* f, size_t n) {
+    if (n < static_cast<size_t>(plan.min_batch)) ++short_calls;
+    return record(f, n, n);
+  }, &clock);
+  ASSERT_EQ(r.sent, 9000);
+  ASSERT_EQ(taken.size(), 9000u);
+  EXPECT_EQ(r.batches, calls);
+  EXPECT_EQ(r.refused, 0);
+  EXPECT_LE(short_calls, 1);  // only the last may be short
+  EXPECT_LE(calls, 9000 / plan.min_batch + 1);
+  const double period_ns = 1e9 / plan.rate_hz;
+  CanFloodMix reference(true);
+  std::array<uint64_t, static_cast<int>(FloodKind::kCount)> kinds{};
+  for (size_t k = 0; k < taken.size(); ++k) {
+    FloodKind kind;
+    const CanFrame expected = reference.Next(&kind);
+    ++kinds[static_cast<int>(kind)];
+    ASSERT_EQ(FormatCandumpLine(taken[k], "x"), FormatCandumpLine(expected, "x")) << k;
+    const double t = static_cast<double>(taken_at[k] - 5'000'000'000);
+    EXPECT_GE(t, std::floor(static_cast<double>(k) * period_ns)) << k;                    // not before it is due
+    EXPECT_LE(t, static_cast<double>(k + static_cast<size_t>(plan.min_batch)) * period_ns) << k;  // nor a batch late
+  }
+  EXPECT_EQ(kinds, r.by_kind);
+  EXPECT_NEAR(static_cast<double>(r.wall_ns), 8999 * period_ns, 1.0);
+
+  // a bus that takes only part of each batch, and now and then nothing:
+  // the same frames, in the same order, none twice, none lost
+  FakeClock clock2(0);
+  taken.clear();
+  taken_at.clear();
+  int turn = 0;
+  const CanFloodResult r2 = SendCanFlood(plan, [&](const CanFrame* f, size_t n) {
+    return record(f, n, ++turn % 5 == 0 ? 0 : (n + 1) / 2);
+  }, &clock2);
+  ASSERT_EQ(r2.sent, 9000);
+  EXPECT_GT(r2.refused, 1000);
+  CanFloodMix reference2(true);
+  for (size_t k = 0; k < taken.size(); ++k) {
+    FloodKind kind;
+    ASSERT_EQ(FormatCandumpLine(taken[k], "x"), FormatCandumpLine(reference2.Next(&kind), "x")) << k;
+  }
+
+  // a bus that takes nothing: an error after a second, not a hang
+  FakeClock clock3(0);
+  try {
+    SendCanFlood(plan, [](const CanFrame*, size_t) { return size_t{0}; }, &clock3);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("took no frame for a second (0 of 9000 sent)"), std::string::npos) << e.what();
+  }
+  // plans out of range name the value
+  for (const auto& [bad, what] : std::vector<std::pair<CanFloodPlan, std::string>>{
+           {{.rate_hz = 0}, "flood rate 0 frames/s"},
+           {{.seconds = -1}, "flood duration -1 s"},
+           {{.min_batch = 65}, "flood batch of 65 frames: expected 1 .. 64"},
+           {{.rate_hz = 1, .seconds = 0.1}, "not a single frame"}}) {
+    try {
+      CheckCanFloodPlan(bad);
+      ADD_FAILURE() << what;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  }
+}
+
+// Ten seconds of a saturated 1 Mbit/s bus (kCanFullBusFramesPerS, the
+// frame-length arithmetic is in can_flood.h) with the stress mix, taken as
+// the run loop takes it: kernel timestamps 1/9000 s apart, every 10 ms tick
+// all frames that arrived since the last. Nothing crashes, and every frame
+// is counted, exactly, under what it is.
+TEST(CanValidation, TenSecondsOfFloodAtTheBusRateAreCountedExactly) {
+  CommandValidator v(LoadValidationRules(kRules), 1000);
+  CanFloodMix mix(true);
+  const double rate = kCanFullBusFramesPerS, t0 = 1000.0, tick_s = 0.01;
+  const auto n = static_cast<int64_t>(10 * rate);
+  std::array<uint64_t, static_cast<int>(FloodKind::kCount)> sent{};
+  int64_t k = 0;
+  for (int tick = 1; tick <= 1000; ++tick) {
+    const double now = t0 + tick * tick_s;
+    for (; k < n && t0 + static_cast<double>(k) / rate <= now; ++k) {
+      FloodKind kind;
+      CanFrame f = mix.Next(&kind);
+      f.timestamp_s = t0 + static_cast<double>(k) / rate;
+      ++sent[static_cast<int>(kind)];
+      v.OnFrame(f, now);
+    }
+    v.Tick(now);
+  }
+  ASSERT_EQ(k, n);
+  const auto S = [&](FloodKind x) { return sent[static_cast<int>(x)]; };
+  const auto C = [&](ValidationRule r) { return v.count(r); };
+  EXPECT_EQ(S(FloodKind::kValid), 45000u);
+  EXPECT_EQ(v.frames(), static_cast<uint64_t>(n));
+  // dropped, each under its one reason
+  EXPECT_EQ(C(ValidationRule::kErrorFrame), S(FloodKind::kErrorFrame));
+  EXPECT_EQ(C(ValidationRule::kUnknownId), S(FloodKind::kUnknownId));
+  EXPECT_EQ(C(ValidationRule::kDlc), S(FloodKind::kWrongDlc));
+  EXPECT_EQ(C(ValidationRule::kChecksum), S(FloodKind::kBadChecksum));
+  EXPECT_EQ(C(ValidationRule::kRange), S(FloodKind::kOutOfRange));
+  EXPECT_EQ(C(ValidationRule::kStale), 0u);   // at most one tick (10 ms) old
+  EXPECT_EQ(C(ValidationRule::kFuture), 0u);  // none arrives after its tick
+  EXPECT_EQ(v.rejected(), S(FloodKind::kErrorFrame) + S(FloodKind::kUnknownId) + S(FloodKind::kWrongDlc) +
+                              S(FloodKind::kBadChecksum) + S(FloodKind::kOutOfRange));
+  // decoded and applied: valid commands and those with a counter skip; the
+  // skip flagged once each; every command after the first comes 0.1..0.4
+  // ms after the one before, not 20 +- 5 ms
+  EXPECT_EQ(v.decoded(), S(FloodKind::kValid) + S(FloodKind::kBadCounter));
+  EXPECT_EQ(v.frames(), v.decoded() + v.rejected());
+  EXPECT_EQ(C(ValidationRule::kCounter), S(FloodKind::kBadCounter));
+  EXPECT_EQ(C(ValidationRule::kPeriod), S(FloodKind::kValid) + S(FloodKind::kBadCounter) - 1);
+  // standstill commands: no rate, no arming violation; no heartbeat ever
+  // came, so none timed out (and the command is a safe stop)
+  for (ValidationRule r : {ValidationRule::kAcceleration, ValidationRule::kJerk, ValidationRule::kArming,
+                           ValidationRule::kHeartbeat, ValidationRule::kMalformed})
+    EXPECT_EQ(C(r), 0u) << RuleName(r);
+  uint64_t sum = 0;
+  for (int r = 0; r < static_cast<int>(ValidationRule::kCount); ++r) sum += v.count(static_cast<ValidationRule>(r));
+  EXPECT_EQ(v.total(), sum);
+  EXPECT_EQ(v.violations().size(), 1000u);  // the first kept, no more
+  EXPECT_TRUE(v.command().safe_stop);
+  EXPECT_EQ(v.command().linear_velocity, 0.0);
+  // arrival to application: at most one tick
+  EXPECT_EQ(v.latency().count(), n);
+  EXPECT_LE(v.latency().max(), static_cast<int64_t>(tick_s * 1e9) + 1000);
 }
 
 TEST(CanValidation, BadRuleFilesNameTheKey) {

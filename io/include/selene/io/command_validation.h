@@ -40,6 +40,10 @@ enum class ValidationRule {
   kCount
 };
 const char* RuleName(ValidationRule r);
+// The rules that drop a frame (it never reaches the vehicle): error frame,
+// unknown id, DLC, checksum, range, stale, future. A frame is dropped by
+// the first it fails and counted under that one only.
+bool RuleDropsFrame(ValidationRule r);
 
 struct ValidationRules {
   double cmd_period_s = 0.02;          // CMD_VEL's GenMsgCycleTime
@@ -91,6 +95,10 @@ class CommandValidator {
   uint64_t count(ValidationRule r) const { return counts_[static_cast<int>(r)]; }
   uint64_t total() const { return total_; }
   uint64_t frames() const { return frames_; }
+  // Frames (and DDS commands) that passed every dropping rule and were
+  // decoded for the command logic; frames() == decoded() + rejected().
+  uint64_t decoded() const { return decoded_; }
+  uint64_t rejected() const;
   const std::vector<Violation>& violations() const { return kept_; }  // the first max_kept
   ValidationRule last_rule() const { return last_rule_; }
   ValidationReport Report() const;
@@ -108,7 +116,7 @@ class CommandValidator {
   size_t max_kept_;
   std::vector<Violation> kept_;
   std::array<uint64_t, static_cast<int>(ValidationRule::kCount)> counts_{};
-  uint64_t total_ = 0, frames_ = 0;
+  uint64_t total_ = 0, frames_ = 0, decoded_ = 0;
   ValidationRule last_rule_ = ValidationRule::kMalformed;
   ValidatedCommand command_;
   LatencyHistogram latency_;
@@ -122,6 +130,7 @@ class CommandValidator {
 
 struct ValidationReport {
   uint64_t lines = 0, frames = 0, violations = 0;
+  uint64_t decoded = 0, rejected = 0;  // frames == decoded + rejected
   std::array<uint64_t, static_cast<int>(ValidationRule::kCount)> counts{};
   std::vector<Violation> kept;
 };
