@@ -89,9 +89,13 @@ gtest_discover_tests(fastdds_interop_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOU
   ENVIRONMENT "ASAN_OPTIONS=new_delete_type_mismatch=0")
 
 # SocketCAN end to end inside a user-mode-linux guest with vcan0
+# (the flood comes from selene can flood linked lean: the guest loads it fast)
+add_executable(can_flood_sender interop/can_flood_sender.cc)
+target_link_libraries(can_flood_sender PRIVATE selene_can_command CLI11::CLI11 selene_warnings)
 add_executable(vcan_test interop/vcan_test.cc)
 target_link_libraries(vcan_test PRIVATE selene::io GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(vcan_test PRIVATE
-  SELENE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SELENE_BINARY="$<TARGET_FILE:selene>")
-add_dependencies(vcan_test selene)
+  SELENE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SELENE_BINARY="$<TARGET_FILE:selene>"
+  SELENE_CAN_FLOOD="$<TARGET_FILE:can_flood_sender>")
+add_dependencies(vcan_test selene can_flood_sender)
 gtest_discover_tests(vcan_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 240)

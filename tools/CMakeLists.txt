@@ -1,3 +1,9 @@
+# `selene can flood` on its own, with only selene::io: the vcan test's
+# user-mode-linux guest links it into a lean sender (tests/interop), since
+# loading selene's ~150 shared libraries there takes seconds.
+add_library(selene_can_command STATIC cli/can_command.cc)
+target_include_directories(selene_can_command PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(selene_can_command PUBLIC selene::io nlohmann_json::nlohmann_json PRIVATE selene_warnings)
 
 # The command line as a library, so that tests can call the commands too.
 add_library(selene_cli STATIC
@@ -15,7 +21,7 @@ add_library(selene_cli STATIC
 target_include_directories(selene_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(selene_cli PRIVATE SELENE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(selene_cli
-  PUBLIC selene::runtime selene::terrain selene::vehicle selene::io nlohmann_json::nlohmann_json
+  PUBLIC selene::runtime selene::terrain selene::vehicle selene::io selene_can_command nlohmann_json::nlohmann_json
   PRIVATE opencv_core opencv_imgproc opencv_imgcodecs selene_warnings)
 target_include_directories(selene_cli SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 

@@ -11,6 +11,7 @@
 
 #include "cli/bench_command.h"
 #include "cli/bench_rover.h"
+#include "cli/can_command.h"
 #include "cli/validate_command.h"
 #include "cli/bench_terrain.h"
 #include "cli/run_command.h"
@@ -147,6 +148,20 @@ int main(int argc, char** argv) {
 
   // ephemeris
   std::string eph_utc, eph_site;
+  cli::CanFloodOptions flood;
+  auto* can_cmd = app.add_subcommand("can", "CAN tools");
+  can_cmd->require_subcommand(1);
+  auto* flood_cmd = can_cmd->add_subcommand(
+      "flood", "flood a CAN interface at a frame rate (default: a saturated 1 Mbit/s bus) and print what was sent (JSON)");
+  flood_cmd->add_option("--iface", flood.interface, "CAN interface")->capture_default_str();
+  flood_cmd->add_option("--rate", flood.rate_hz, "frames per second")->capture_default_str();
+  flood_cmd->add_option("--seconds", flood.seconds, "how long")->capture_default_str();
+  flood_cmd->add_option("--mix", flood.mix,
+                        "garbage: valid CMD_VEL with wrong DLC, unknown ids, bad checksums and counters, out-of-range "
+                        "values and error frames; valid: CMD_VEL only")
+      ->capture_default_str();
+  flood_cmd->add_option("--min-batch", flood.min_batch, "frames due before a sendmmsg() goes (1..64)")
+      ->capture_default_str();
   auto* eph_cmd = app.add_subcommand("ephemeris", "Sun and Earth seen from the Moon at a UTC instant (JSON)");
   eph_cmd->add_option("--utc", eph_utc, "UTC instant, ISO 8601 (1950..2100)")->required();
   eph_cmd->add_option("--site", eph_site, "LAT,LON[,HEIGHT_M] on the Moon (east longitude)");
@@ -311,6 +326,10 @@ int main(int argc, char** argv) {
     if (*validate_cmd) return cli::ValidateCommand(val_log, val_rules, val_out, val_scenario);
     if (*bench_can) {
       std::cout << cli::BenchCan(bc_frames, bc_repeats).dump(2) << "\n";
+      return 0;
+    }
+    if (*flood_cmd) {
+      std::cout << cli::CanFlood(flood).dump(2) << "\n";
       return 0;
     }
     if (*bench_soil) {

@@ -8,6 +8,10 @@ void AddIoSchema(Schema* s) {
   s->AddBool("io.can.enabled", false, "SocketCAN command input and telemetry (io/can/selene.dbc)");
   s->AddString("io.can.interface", "vcan0", "CAN interface");
   s->AddString("io.can.rules_file", "", "command validation rules (YAML); empty: io/can/rules.yaml");
+  s->AddInt("io.can.receive_buffer_kb", 2048, 0, 1 << 20, "KiB",
+            "socket receive buffer (SO_RCVBUF, which the kernel doubles; past net.core.rmem_max only with "
+            "CAP_NET_ADMIN); a queued frame takes ~768 bytes of it (Linux 6.1), so 2 MiB holds ~0.6 s of a "
+            "saturated 1 Mbit/s bus; 0: the system default");
   s->AddBool("io.dds.enabled", false, "DDS command input and telemetry (Cyclone DDS, ROS 2 names and types)");
   s->AddInt("io.dds.domain_id", 0, 0, 230, "", "DDS domain (ROS_DOMAIN_ID)");
   s->AddString("io.dds.namespace", "", "ROS 2 namespace of the topics, e.g. rover1; empty: none");
@@ -37,6 +41,7 @@ IoParams IoParamsFromConfig(const Config& c) {
                      : std::filesystem::path(rules).is_absolute()
                          ? std::filesystem::path(rules)
                          : std::filesystem::path(c.source()).parent_path() / rules;
+  p.can_receive_buffer_bytes = static_cast<int>(c.GetInt("io.can.receive_buffer_kb") * 1024);
   p.dds = c.GetBool("io.dds.enabled");
   p.dds_config.domain_id = static_cast<uint32_t>(c.GetInt("io.dds.domain_id"));
   p.dds_config.ns = c.GetString("io.dds.namespace");

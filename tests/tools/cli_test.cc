@@ -626,6 +626,26 @@ TEST(CliValidate, CandumpLogsAreCheckedAgainstTheRules) {
   EXPECT_EQ(Selene("validate " + (dir / "none.log").string()).code, 1);
 }
 
+// `selene can flood`: bad options and an interface that cannot be opened
+// (here: no SocketCAN, or no such interface) are named; the flood itself
+// runs in the vcan test's guest.
+TEST(CliCan, FloodNamesWhatIsWrong) {
+  const Result rate = Selene("can flood --rate 0");
+  EXPECT_EQ(rate.code, 1);
+  EXPECT_NE(rate.output.find("--rate 0, --seconds 3, --min-batch 16: flood rate 0 frames/s: expected 1 .. 1e6"),
+            std::string::npos)
+      << rate.output;
+  const Result batch = Selene("can flood --min-batch 100");
+  EXPECT_EQ(batch.code, 1);
+  EXPECT_NE(batch.output.find("flood batch of 100 frames: expected 1 .. 64"), std::string::npos) << batch.output;
+  const Result mix = Selene("can flood --mix noise");
+  EXPECT_EQ(mix.code, 1);
+  EXPECT_NE(mix.output.find("--mix 'noise': expected garbage or valid"), std::string::npos) << mix.output;
+  const Result iface = Selene("can flood --iface nosuch0 --seconds 0.1");
+  EXPECT_EQ(iface.code, 1);
+  EXPECT_EQ(iface.output.rfind("selene: error: CAN interface nosuch0: ", 0), 0u) << iface.output;
+}
+
 TEST(CliBench, CanReportsFramesPerSecond) {
   const Result r = Selene("bench can --frames 100000 --repeats 1", true);
   ASSERT_EQ(r.code, 0) << r.output;

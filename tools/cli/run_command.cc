@@ -202,18 +202,33 @@ int RunScenario(const RunOptions& options) {
   // CAN: validated commands in, telemetry frames out at their cycle times
   std::unique_ptr<io::SocketCan> can;
   std::unique_ptr<io::CommandValidator> validator;
+  std::array<io::CanFrame, io::SocketCan::kMaxBatch> can_rx;
   if (iop.can) {
-    can = std::make_unique<io::SocketCan>(iop.can_interface);
+    can = std::make_unique<io::SocketCan>(iop.can_interface,
+                                          io::SocketCanOptions{.receive_buffer_bytes = iop.can_receive_buffer_bytes});
     validator = std::make_unique<io::CommandValidator>(io::LoadValidationRules(iop.can_rules_file));
-    log::Info("CAN: {} with the rules of {}", iop.can_interface, iop.can_rules_file.string());
+    log::Info("CAN: {} with the rules of {}, receive buffer {} KiB (as the kernel counts it)", iop.can_interface, iop.can_rules_file.string(),
+              can->stats().receive_buffer_bytes / 1024);
+    if (can->stats().receive_buffer_bytes / 2 < iop.can_receive_buffer_bytes)
+      log::Warn("CAN: {} KiB of receive buffer granted for the {} KiB of io.can.receive_buffer_kb (net.core.rmem_max "
+                "caps it without CAP_NET_ADMIN): frames beyond it are dropped by the kernel, and counted",
+                can->stats().receive_buffer_bytes / 2048, iop.can_receive_buffer_bytes / 1024);
     if (mp.external_command && replayed.empty()) {
       mission.SetExternalCommand([&] {
-        // the kernel stamps frames with the real-time clock: validate against it
-        const double now = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-        io::CanFrame f;
-        for (int k = 0; k < 4096 && can->Receive(&f); ++k) validator->OnFrame(f, now);
+        // the kernel stamps frames with the real-time clock: validate
+        // against it, read after each batch has arrived (so that no frame
+        // of it reads as stamped in the future); at most 4096 frames a tick
+        const auto wall_now = [] {
+          return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+        };
+        for (int b = 0; b < 64; ++b) {
+          const size_t n = can->ReceiveBatch(can_rx.data(), can_rx.size());
+          if (n == 0) break;
+          const double now = wall_now();
+          for (size_t k = 0; k < n; ++k) validator->OnFrame(can_rx[k], now);
+        }
         can->Recover();
-        validator->Tick(now);
+        validator->Tick(wall_now());
         const io::ValidatedCommand& c = validator->command();
         latched.fresh = c.fresh && !c.safe_stop;
         latched.v = latched.fresh ? c.linear_velocity : 0.0;
@@ -425,16 +440,37 @@ int RunScenario(const RunOptions& options) {
     }
   }
   if (can) {
+    // what the kernel dropped after the last frame read carries no
+    // SO_RXQ_OVFL: ask for its count once more
+    can->RefreshKernelDrops();
+    const io::SocketCanStats& cs = can->stats();
     const io::ValidationReport vr = validator->Report();
     nlohmann::json vj = ValidationJson(vr);
     vj["source"] = "can:" + iop.can_interface;
+    vj["frames_received"] = cs.received;
+    vj["kernel_dropped"] = cs.kernel_dropped;
     std::ofstream(options.out_dir / "validation.json") << vj.dump(2) << "\n";
     std::fputs(ValidationSummary(vr, "can:" + iop.can_interface).c_str(), stderr);
-    const io::SocketCanStats& cs = can->stats();
-    report["can"] = {{"interface", iop.can_interface}, {"frames_received", cs.received},
-                     {"error_frames", cs.error_frames}, {"bus_off", cs.bus_off}, {"sent", cs.sent},
-                     {"send_failed", cs.send_failed}, {"reopened", cs.reopened}, {"violations", vr.violations},
-                     {"by_rule", vj["by_rule"]}, {"arrival_to_application_us", HistogramJsonUs(validator->latency())}};
+    std::fputs(fmt::format("can:{}: {} frames received, {} dropped by the kernel (receive queue full, buffer {} KiB)\n",
+                           iop.can_interface, cs.received, cs.kernel_dropped, cs.receive_buffer_bytes / 1024)
+                   .c_str(),
+               stderr);
+    report["can"] = {{"interface", iop.can_interface},
+                     {"frames_received", cs.received},
+                     {"kernel_dropped", cs.kernel_dropped},
+                     {"receive_buffer_bytes", cs.receive_buffer_bytes},
+                     {"frames_validated", vr.frames},
+                     {"decoded", vr.decoded},
+                     {"rejected", vr.rejected},
+                     {"rejected_by_reason", vj["rejected_by_reason"]},
+                     {"error_frames", cs.error_frames},
+                     {"bus_off", cs.bus_off},
+                     {"sent", cs.sent},
+                     {"send_failed", cs.send_failed},
+                     {"reopened", cs.reopened},
+                     {"violations", vr.violations},
+                     {"by_rule", vj["by_rule"]},
+                     {"arrival_to_application_us", HistogramJsonUs(validator->latency())}};
   }
   if (!replayed.empty()) report["replay"] = {{"file", options.replay_file.string()}, {"commands", replayed.size()}};
   if (!replayed.empty() && !options.plan_rules.empty()) {

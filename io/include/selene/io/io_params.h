@@ -1,5 +1,5 @@
 // The io module's part of a scenario. Keys (see `selene scenario schema`):
-//   io.can.enabled, io.can.interface, io.can.rules_file
+//   io.can.enabled, io.can.interface, io.can.rules_file, io.can.receive_buffer_kb
 //   io.dds.enabled, io.dds.domain_id, io.dds.namespace, io.dds.config_file,
 //   io.dds.cmd_topic, io.dds.watchdog_ms, io.dds.{odom,imu,joint_states,battery,link_status}_rate_hz,
 //   io.dds.record, io.dds.max_linear_m_s, io.dds.max_angular_rad_s
@@ -19,6 +19,7 @@ struct IoParams {
   bool can = false;
   std::string can_interface = "vcan0";
   std::filesystem::path can_rules_file;  // io/can/rules.yaml unless given
+  int can_receive_buffer_bytes = 2 << 20;  // SO_RCVBUF; 0: the system's default
   bool dds = false;
   DdsConfig dds_config;
   std::string cmd_topic = "cmd_vel";  // under the namespace, with ROS 2's rt/ prefix
