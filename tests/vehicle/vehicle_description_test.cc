@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <regex>
 
 #include <gtest/gtest.h>
@@ -45,6 +46,8 @@ TEST(VehicleFiles, LerAndUprLoad) {
   EXPECT_DOUBLE_EQ(ler.total_mass_kg() - upr.total_mass_kg(), ler.cabin_mass_kg);
   EXPECT_DOUBLE_EQ(ler.wheelbase_m, upr.wheelbase_m);
   EXPECT_EQ(ler.suspension_template, "double_wishbone");
+  EXPECT_NEAR(ler.max_slope_rad, 20 * std::numbers::pi / 180, 1e-12);
+  EXPECT_NEAR(upr.max_slope_rad, 20 * std::numbers::pi / 180, 1e-12);
 }
 
 // Every number in a shipped vehicle file says whether it is sourced or assumed.
@@ -79,6 +82,20 @@ TEST(VehicleFiles, BadFilesGiveClearErrors) {
             "v.yaml:19: key 'chassis.width_m': a collision box 2.8 m wide does not fit between wheels 0.3 m wide on a 2.8 m track");
   EXPECT_EQ(ErrorOf(std::regex_replace(ler, std::regex("  belly_clearance_m: 0.5 "), "  belly_clearance_m: 1.4 ")),
             "v.yaml:21: key 'chassis.belly_clearance_m': the centre of mass (1.3 m up) must lie inside the collision box (1.4 .. 3.9 m up)");
+  // the slope limit: a number of degrees in range, and below the layout's
+  // static tip-over angle (the LER's: atan(1.4 / 1.3) = 47.1 deg sideways)
+  EXPECT_EQ(ErrorOf(std::regex_replace(ler, std::regex("  max_slope_deg: 20 "), "  max_slope_deg: -5 ")),
+            "v.yaml:70:3: key 'limits.max_slope_deg': value -5 is out of range: expected 1 <= limits.max_slope_deg <= 60 deg");
+  EXPECT_EQ(ErrorOf(std::regex_replace(ler, std::regex("  max_slope_deg: 20 "), "  max_slope_deg: steep ")),
+            "v.yaml:70:3: key 'limits.max_slope_deg': expected a number (deg), got 'steep'");
+  EXPECT_EQ(ErrorOf(std::regex_replace(ler, std::regex("  max_slope_deg: 20 "), "  max_slope_deg: 50 ")),
+            "v.yaml:70: key 'limits.max_slope_deg': 50 deg is not below the static tip-over angle of the wheel layout, "
+            "47.1 deg (sideways: atan of half the track over the centre of mass height)");
+  // a short wheelbase tips lengthwise first: atan(1.0 / 1.3) = 37.6 deg
+  EXPECT_EQ(ErrorOf(std::regex_replace(std::regex_replace(ler, std::regex("  wheelbase_m: 3.4 "), "  wheelbase_m: 2.0 "),
+                                       std::regex("  max_slope_deg: 20 "), "  max_slope_deg: 40 ")),
+            "v.yaml:70: key 'limits.max_slope_deg': 40 deg is not below the static tip-over angle of the wheel layout, "
+            "37.6 deg (lengthwise: atan of half the wheelbase over the centre of mass height)");
 }
 
 }  // namespace

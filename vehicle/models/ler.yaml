@@ -67,3 +67,5 @@ limits:
   max_yaw_rate_rad_s: 0.5  # [assumed]
   max_accel_m_s2: 0.3      # [assumed]
   max_jerk_m_s3: 1.0       # [assumed]
+  max_slope_deg: 20        # [assumed] the limit the issue gives for LSOS's navigation; seed 000 itself chose its
+                           # paths to avoid "steep and rough terrain" (V.B) and puts Shackleton's outer slopes at 20-30 deg (II.B)

@@ -66,3 +66,5 @@ limits:
   max_yaw_rate_rad_s: 0.5  # [assumed]
   max_accel_m_s2: 0.3      # [assumed]
   max_jerk_m_s3: 1.0       # [assumed]
+  max_slope_deg: 20        # [assumed] as the LER: seed 000 (III) gives both the same chassis, suspension and wheels;
+                           # the UPR's lower centre of mass leaves it more tip-over margin on it, not more traction

@@ -1,6 +1,7 @@
 #include "selene/vehicle/vehicle_description.h"
 
 #include <algorithm>
+#include <cmath>
 #include <numbers>
 
 #include "selene/runtime/check.h"
@@ -89,6 +90,8 @@ const Schema& VehicleSchema() {
     s.AddDouble("limits.max_yaw_rate_rad_s", 0.5, 0.01, 10, "rad/s", "yaw rate limit");
     s.AddDouble("limits.max_accel_m_s2", 0.5, 0.01, 20, "m/s^2", "acceleration limit");
     s.AddDouble("limits.max_jerk_m_s3", 2.0, 0.01, 100, "m/s^3", "jerk limit");
+    s.AddDouble("limits.max_slope_deg", 20, 1, 60, "deg",
+                "steepest terrain slope to drive on (the slope hazard); below the static tip-over angles");
     return s;
   }();
   return schema;
@@ -195,6 +198,19 @@ VehicleDescription LoadVehicle(const std::filesystem::path& file) {
   v.max_yaw_rate_rad_s = c.GetDouble("limits.max_yaw_rate_rad_s");
   v.max_accel_m_s2 = c.GetDouble("limits.max_accel_m_s2");
   v.max_jerk_m_s3 = c.GetDouble("limits.max_jerk_m_s3");
+  {
+    // a slope the rover may drive on must leave it a margin to tip over,
+    // sideways and lengthwise, on its static wheel layout
+    const double deg = 180 / std::numbers::pi;
+    v.max_slope_rad = c.GetDouble("limits.max_slope_deg") / deg;
+    const double roll_tip = std::atan2(0.5 * v.track_m, v.cg_height_m);
+    const double pitch_tip = std::atan2(0.5 * v.wheelbase_m, v.cg_height_m);
+    SELENE_THROW_UNLESS(v.max_slope_rad < std::min(roll_tip, pitch_tip),
+                        "{}: {} deg is not below the static tip-over angle of the wheel layout, {:.1f} deg ({}: "
+                        "atan of half the {} over the centre of mass height)",
+                        where("limits.max_slope_deg"), v.max_slope_rad * deg, std::min(roll_tip, pitch_tip) * deg,
+                        roll_tip <= pitch_tip ? "sideways" : "lengthwise", roll_tip <= pitch_tip ? "track" : "wheelbase");
+  }
   return v;
 }
 

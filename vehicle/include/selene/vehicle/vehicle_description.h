@@ -55,6 +55,7 @@ struct VehicleDescription {
   double max_steer_rad = 0, max_steer_rate_rad_s = 0;
   DcMotorParams drive_motor, steer_motor;
   double max_speed_m_s = 0, max_yaw_rate_rad_s = 0, max_accel_m_s2 = 0, max_jerk_m_s3 = 0;
+  double max_slope_rad = 0;  // steepest terrain slope to drive on (limits.max_slope_deg)
 
   double total_mass_kg() const { return chassis_mass_kg + cabin_mass_kg + 6 * wheel_mass_kg; }
 };
