@@ -1,11 +1,16 @@
 // The `selene` command line, run as a user runs it.
 #include <sys/wait.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <numbers>
 #include <string>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -682,6 +687,8 @@ TEST(CliValidate, PlansRunWithTheFullVehicleAndReportHazards) {
   EXPECT_FALSE(j["hazards"]["stalled"].get<bool>());
   // flat ground: the margin is the static tip angle of the layout, about atan(1.4 / 1.3)
   EXPECT_NEAR(j["hazards"]["tip_margin_min_deg"].get<double>(), 47.1, 2.0);
+  EXPECT_EQ(j["hazards"]["slope_max_deg"].get<double>(), 0.0);  // no terrain: flat ground
+  EXPECT_FALSE(j["hazards"]["slope_limit_exceeded"].get<bool>());
   EXPECT_GT(j["distance_m"].get<double>(), 4.0);
   std::ofstream(dir / "step.csv") << "0,0,0\n0.02,0,0\n0.04,0.8,0\n0.06,0.8,0\n";
   const Result bad = Selene("validate " + (dir / "step.csv").string() + " --scenario " + (dir / "s.yaml").string() +
@@ -694,6 +701,91 @@ TEST(CliValidate, PlansRunWithTheFullVehicleAndReportHazards) {
   EXPECT_EQ(broken.code, 1);
   EXPECT_NE(broken.output.find("broken.csv:2: expected t_s,linear_m_s,yaw_rate_rad_s"), std::string::npos)
       << broken.output;
+}
+
+}  // namespace
+
+namespace {
+
+// An ASCII grid DEM (with its .prj: a local polar stereographic frame on the
+// Moon, which the import keeps as it is) of 121 x 61 posts 0.5 m apart over
+// x -20..40 m, y -15..15 m, heights z(x, y).
+void WriteAsciiDem(const fs::path& stem, const std::function<double(double, double)>& z) {
+  std::ofstream f(stem.string() + ".asc");
+  f << "ncols 121\nnrows 61\nxllcorner -20.25\nyllcorner -15.25\ncellsize 0.5\n";
+  for (int j = 60; j >= 0; --j) {  // rows from the north
+    for (int i = 0; i <= 120; ++i) f << (i ? " " : "") << fmt::format("{:.5f}", z(-20 + 0.5 * i, -15 + 0.5 * j));
+    f << "\n";
+  }
+  std::ofstream(stem.string() + ".prj")
+      << "PROJCS[\"Moon local\",GEOGCS[\"Moon 2000\",DATUM[\"D_Moon_2000\",SPHEROID[\"Moon_2000_IAU_IAG\",1737400.0,"
+         "0.0]],PRIMEM[\"Reference_Meridian\",0.0],UNIT[\"Degree\",0.0174532925199433]],PROJECTION[\"Stereographic_"
+         "North_Pole\"],PARAMETER[\"False_Easting\",0.0],PARAMETER[\"False_Northing\",0.0],PARAMETER[\"Central_"
+         "Meridian\",0.0],PARAMETER[\"Standard_Parallel_1\",90.0],UNIT[\"Meter\",1.0]]";
+}
+
+// A plan that drives the LER east from the origin at up to 0.8 m/s: onto a
+// 25 deg ramp that starts 4 m ahead (past its 20 deg limits.max_slope_deg:
+// the slope hazard, with when and how steep), and along the same path
+// where the ground tilts sideways to 12 deg instead (within the limit).
+TEST(CliValidate, PlansDrivingOntoSlopesPastTheVehicleLimitReportTheHazard) {
+  const fs::path dir = TempDir("slope");
+  fs::create_directories(dir);
+  const double deg = std::numbers::pi / 180;
+  WriteAsciiDem(dir / "ramp", [&](double x, double) { return std::max(0.0, x - 4) * std::tan(25 * deg); });
+  // flat at first, twisting over 4..8 m into a 12 deg cross slope (up to the left)
+  WriteAsciiDem(dir / "tilt", [&](double x, double y) { return y * std::tan(12 * deg) * std::clamp((x - 4) / 4, 0.0, 1.0); });
+  {
+    std::ofstream p(dir / "plan.csv");
+    p << "t_s,linear_m_s,yaw_rate_rad_s\n";
+    for (int k = 0; k <= 700; ++k) {
+      const double t = 0.02 * k, u = std::min(1.0, t / 4.0);
+      p << t << "," << 0.8 * u * u * (3 - 2 * u) << ",0\n";
+    }
+  }
+  for (const char* ground : {"ramp", "tilt"}) {
+    ASSERT_EQ(Selene("terrain import " + (dir / ground).string() + ".asc --out " + (dir / ground).string() + "_cache").code,
+              0);
+    std::ofstream(dir / (std::string(ground) + ".yaml"))
+        << "time: {step_s: 0.01, duration_s: 14}\nloop: {mode: batch}\nterrain: {cache: " << ground << "_cache}\n"
+        << "rover: {model: multibody, command: external, contact: rigid, vehicle_file: " SELENE_SOURCE_DIR
+           "/vehicle/models/ler.yaml}\n";
+  }
+  const Result steep = Selene("validate " + (dir / "plan.csv").string() + " --scenario " + (dir / "ramp.yaml").string() +
+                              " --out " + (dir / "o_ramp").string(), true);
+  EXPECT_EQ(steep.code, 3) << steep.output;
+  EXPECT_NE(steep.output.find("hazards: slope_limit_exceeded;"), std::string::npos) << steep.output;
+  EXPECT_NE(steep.output.find("slope limit exceeded from "), std::string::npos) << steep.output;
+  const auto r = ReadJson(dir / "o_ramp/report.json")["hazards"];
+  EXPECT_TRUE(r["slope_limit_exceeded"].get<bool>());
+  EXPECT_DOUBLE_EQ(r["slope_limit_deg"].get<double>(), 20.0);
+  // the ramp's own angle, all of it along the heading
+  EXPECT_NEAR(r["slope_max_deg"].get<double>(), 25.0, 0.1);
+  EXPECT_NEAR(r["slope_max_along_deg"].get<double>(), 25.0, 0.1);
+  EXPECT_NEAR(r["slope_max_across_deg"].get<double>(), 0.0, 0.5);
+  // not before the chassis centre can reach the ramp's foot (4 m at 0.8 m/s
+  // after a 4 s ramp-up: 7 s), and well before the end of the run
+  const double from = r["slope_exceeded_at_s"].get<double>();
+  EXPECT_GT(from, 7.0);
+  EXPECT_LT(from, 10.0);
+  EXPECT_GT(r["slope_over_limit_s"].get<double>(), 2.0);
+  EXPECT_LE(r["slope_over_limit_s"].get<double>(), 14.0 - from + 0.01);
+  EXPECT_GE(r["slope_max_at_s"].get<double>(), from);
+  EXPECT_EQ(ReadJson(dir / "o_ramp/report.json")["plan_validation"]["violations"], 0);  // the plan itself is clean
+
+  const Result tilt = Selene("validate " + (dir / "plan.csv").string() + " --scenario " + (dir / "tilt.yaml").string() +
+                             " --out " + (dir / "o_tilt").string(), true);
+  EXPECT_EQ(tilt.code, 0) << tilt.output;
+  EXPECT_NE(tilt.output.find("hazards: none;"), std::string::npos) << tilt.output;
+  const auto t = ReadJson(dir / "o_tilt/report.json")["hazards"];
+  EXPECT_FALSE(t["slope_limit_exceeded"].get<bool>());
+  EXPECT_TRUE(t["slope_exceeded_at_s"].is_null());
+  EXPECT_EQ(t["slope_over_limit_s"].get<double>(), 0.0);
+  // 12 deg, across the heading with the left side up (the rover drifts a
+  // little downhill on it, where the twist adds a grade along)
+  EXPECT_NEAR(t["slope_max_deg"].get<double>(), 12.0, 0.2);
+  EXPECT_NEAR(t["slope_max_across_deg"].get<double>(), 12.0, 0.3);
+  EXPECT_NEAR(t["slope_max_along_deg"].get<double>(), 0.0, 1.5);
 }
 
 }  // namespace

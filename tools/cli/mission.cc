@@ -59,6 +59,7 @@ Mission::Mission(const vehicle::MissionParams& params, const SimClock& clock, in
     // static tip-over angles of the wheel layout, against roll and pitch
     roll_tip_ = std::atan2(0.5 * v.track_m, v.cg_height_m);
     pitch_tip_ = std::atan2(0.5 * v.wheelbase_m, v.cg_height_m);
+    slope_limit_rad_ = v.max_slope_rad;
     vehicle::ValidateVelocityControllerParams(ctl_params_);
   }
   battery_ = vehicle::InitialBatteryState(p_.battery);
@@ -127,6 +128,7 @@ void Mission::StepMultibody(vehicle::TraverseOutput* motion) {
     } else {
       stall_run_s_ = 0;
     }
+    TrackSlope(st, clock_.ElapsedS(ticks_run_));
   }
   for (int w = 0; w < 6; ++w) {
     max_sinkage_m_ = std::max(max_sinkage_m_, rover_->state().sinkage[w]);
@@ -143,6 +145,30 @@ void Mission::StepMultibody(vehicle::TraverseOutput* motion) {
   traverse_.z = after.z() - rover_->vehicle().cg_height_m;  // the ground under the chassis, about
   traverse_.reached = nav_.reached;
   traverse_.done = nav_.done;
+}
+
+void Mission::TrackSlope(const vehicle::RoverState& st, double t) {
+  // the ground normal under the chassis centre (flat without a terrain);
+  // the slope splits into the grade along the heading (up ahead: positive)
+  // and across it (left side up: positive)
+  Eigen::Vector3d n(0, 0, 1);
+  if (terrain_) {
+    const auto q = terrain_->Normal(st.position.x(), st.position.y());
+    if (!q) return;  // off the terrain or no data: nothing to say
+    n = *q;
+  }
+  const double slope = std::acos(std::clamp(n.z(), -1.0, 1.0));
+  if (slope > slope_max_rad_) {
+    const double c = std::cos(st.yaw), s = std::sin(st.yaw);
+    slope_max_rad_ = slope;
+    slope_max_along_rad_ = std::atan2(-(n.x() * c + n.y() * s), n.z());
+    slope_max_across_rad_ = std::atan2(-(-n.x() * s + n.y() * c), n.z());
+    slope_max_at_s_ = t;
+  }
+  if (slope > slope_limit_rad_) {
+    slope_over_s_ += clock_.dt_s();
+    if (!slope_over_from_s_) slope_over_from_s_ = t;
+  }
 }
 
 void Mission::Step(int64_t tick) {
@@ -229,6 +255,15 @@ void Mission::AddReportFields(nlohmann::json* r) const {
                            {"tip_over", tip_margin_min_deg_ < 0},
                            {"stall_longest_s", stall_longest_s_},
                            {"stalled", stall_longest_s_ > 2.0}};
+      const double deg = 180 / std::numbers::pi;
+      hz["slope_limit_deg"] = slope_limit_rad_ * deg;
+      hz["slope_max_deg"] = slope_max_rad_ * deg;
+      hz["slope_max_at_s"] = slope_max_at_s_;
+      hz["slope_max_along_deg"] = slope_max_along_rad_ * deg;
+      hz["slope_max_across_deg"] = slope_max_across_rad_ * deg;
+      hz["slope_limit_exceeded"] = slope_over_from_s_.has_value();
+      hz["slope_exceeded_at_s"] = slope_over_from_s_ ? nlohmann::json(*slope_over_from_s_) : nlohmann::json(nullptr);
+      hz["slope_over_limit_s"] = slope_over_s_;
       if (p_.power) hz["battery_empty"] = battery_.empty;
       if (p_.comms) hz["line_of_sight_lost"] = los_samples_ > los_visible_samples_;
       (*r)["hazards"] = hz;

@@ -69,6 +69,13 @@ class Mission {
   double nav_cmd_v_ = 0;  // the latest commanded speed
   double roll_tip_ = 0, pitch_tip_ = 0;  // static tip-over angles of the wheel layout, rad
   double tip_margin_min_deg_ = 1e9, stall_run_s_ = 0, stall_longest_s_ = 0;
+  // the terrain's slope under the rover against the vehicle's limit: the
+  // steepest (with its parts along and across the heading, and when), the
+  // first time past the limit and the time spent past it
+  double slope_limit_rad_ = 0, slope_max_rad_ = 0, slope_max_along_rad_ = 0, slope_max_across_rad_ = 0;
+  double slope_max_at_s_ = 0, slope_over_s_ = 0;
+  std::optional<double> slope_over_from_s_;
+  void TrackSlope(const vehicle::RoverState& st, double t_s);
   double max_sinkage_m_ = 0, slip_sum_ = 0, body_contact_s_ = 0;
   int64_t slip_samples_ = 0;
   vehicle::NavigatorParams nav_params_;

@@ -70,8 +70,19 @@ int ValidateCommand(const std::filesystem::path& log, const std::filesystem::pat
         list += " " + k;
       }
     }
-    std::printf("hazards:%s; least tip-over margin %.1f deg, longest stall %.1f s\n", hazard ? list.c_str() : " none",
-                report["hazards"]["tip_margin_min_deg"].get<double>(), report["hazards"]["stall_longest_s"].get<double>());
+    const nlohmann::json& hz = report["hazards"];
+    std::printf("hazards:%s; least tip-over margin %.1f deg, longest stall %.1f s, steepest slope %.1f deg at %.2f s "
+                "(limit %.1f deg)\n",
+                hazard ? list.c_str() : " none", hz["tip_margin_min_deg"].get<double>(),
+                hz["stall_longest_s"].get<double>(), hz["slope_max_deg"].get<double>(), hz["slope_max_at_s"].get<double>(),
+                hz["slope_limit_deg"].get<double>());
+    if (hz["slope_limit_exceeded"].get<bool>())
+      std::printf("  slope limit exceeded from %.2f s, %.2f s in all; steepest %.1f deg at %.2f s (%.1f deg along the "
+                  "heading, %.1f across) > %.1f deg\n",
+                  hz["slope_exceeded_at_s"].get<double>(), hz["slope_over_limit_s"].get<double>(),
+                  hz["slope_max_deg"].get<double>(), hz["slope_max_at_s"].get<double>(),
+                  hz["slope_max_along_deg"].get<double>(), hz["slope_max_across_deg"].get<double>(),
+                  hz["slope_limit_deg"].get<double>());
     return hazard || report["plan_validation"]["violations"].get<uint64_t>() > 0 ? 3 : 0;
   }
   const io::ValidationRules rules = io::LoadValidationRules(rules_path);

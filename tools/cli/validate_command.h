@@ -22,7 +22,8 @@ std::string ValidationSummary(const io::ValidationReport& report, const std::str
 // A plan (LOG.csv of t_s,linear_m_s,yaw_rate_rad_s) is run faster than real
 // time on `scenario` (rover.command: external) with the full vehicle: rule
 // violations and the hazards the run meets (tip-over margin, stall,
-// battery, line of sight) both count.
+// battery, line of sight, terrain slope past the vehicle's
+// limits.max_slope_deg) both count.
 int ValidateCommand(const std::filesystem::path& log, const std::filesystem::path& rules,
                     const std::filesystem::path& out_dir, const std::filesystem::path& scenario = {});
 
