@@ -16,11 +16,16 @@
 namespace selene::cli {
 
 nlohmann::json ValidationJson(const io::ValidationReport& r) {
-  nlohmann::json j = {{"lines", r.lines}, {"frames", r.frames}, {"violations", r.violations}};
-  nlohmann::json counts = nlohmann::json::object();
-  for (int k = 0; k < static_cast<int>(io::ValidationRule::kCount); ++k)
-    counts[io::RuleName(static_cast<io::ValidationRule>(k))] = r.counts[k];
+  nlohmann::json j = {{"lines", r.lines},     {"frames", r.frames},     {"violations", r.violations},
+                      {"decoded", r.decoded}, {"rejected", r.rejected}};
+  nlohmann::json counts = nlohmann::json::object(), dropped = nlohmann::json::object();
+  for (int k = 0; k < static_cast<int>(io::ValidationRule::kCount); ++k) {
+    const auto rule = static_cast<io::ValidationRule>(k);
+    counts[io::RuleName(rule)] = r.counts[k];
+    if (io::RuleDropsFrame(rule)) dropped[io::RuleName(rule)] = r.counts[k];
+  }
   j["by_rule"] = counts;
+  j["rejected_by_reason"] = dropped;
   nlohmann::json list = nlohmann::json::array();
   for (const io::Violation& v : r.kept)
     list.push_back({{"time_s", v.time_s}, {"rule", io::RuleName(v.rule)}, {"frame_id", v.frame_id},
@@ -30,7 +35,8 @@ nlohmann::json ValidationJson(const io::ValidationReport& r) {
 }
 
 std::string ValidationSummary(const io::ValidationReport& r, const std::string& source) {
-  std::string s = fmt::format("{}: {} frames, {} violations\n", source, r.frames, r.violations);
+  std::string s = fmt::format("{}: {} frames ({} decoded, {} rejected), {} violations\n", source, r.frames, r.decoded,
+                              r.rejected, r.violations);
   for (int k = 0; k < static_cast<int>(io::ValidationRule::kCount); ++k)
     if (r.counts[k] > 0) s += fmt::format("  {:<13} {}\n", io::RuleName(static_cast<io::ValidationRule>(k)), r.counts[k]);
   for (size_t k = 0; k < std::min<size_t>(r.kept.size(), 10); ++k)
@@ -64,8 +70,19 @@ int ValidateCommand(const std::filesystem::path& log, const std::filesystem::pat
         list += " " + k;
       }
     }
-    std::printf("hazards:%s; least tip-over margin %.1f deg, longest stall %.1f s\n", hazard ? list.c_str() : " none",
-                report["hazards"]["tip_margin_min_deg"].get<double>(), report["hazards"]["stall_longest_s"].get<double>());
+    const nlohmann::json& hz = report["hazards"];
+    std::printf("hazards:%s; least tip-over margin %.1f deg, longest stall %.1f s, steepest slope %.1f deg at %.2f s "
+                "(limit %.1f deg)\n",
+                hazard ? list.c_str() : " none", hz["tip_margin_min_deg"].get<double>(),
+                hz["stall_longest_s"].get<double>(), hz["slope_max_deg"].get<double>(), hz["slope_max_at_s"].get<double>(),
+                hz["slope_limit_deg"].get<double>());
+    if (hz["slope_limit_exceeded"].get<bool>())
+      std::printf("  slope limit exceeded from %.2f s, %.2f s in all; steepest %.1f deg at %.2f s (%.1f deg along the "
+                  "heading, %.1f across) > %.1f deg\n",
+                  hz["slope_exceeded_at_s"].get<double>(), hz["slope_over_limit_s"].get<double>(),
+                  hz["slope_max_deg"].get<double>(), hz["slope_max_at_s"].get<double>(),
+                  hz["slope_max_along_deg"].get<double>(), hz["slope_max_across_deg"].get<double>(),
+                  hz["slope_limit_deg"].get<double>());
     return hazard || report["plan_validation"]["violations"].get<uint64_t>() > 0 ? 3 : 0;
   }
   const io::ValidationRules rules = io::LoadValidationRules(rules_path);
