@@ -12,6 +12,7 @@ add_library(selene_cli STATIC
   cli/bench_render.cc
   cli/bench_rover.cc
   cli/bench_terrain.cc
+  cli/drive_session.cc
   cli/loop_summary.cc
   cli/mission.cc
   cli/plot.cc
@@ -25,7 +26,7 @@ add_library(selene_cli STATIC
 target_include_directories(selene_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(selene_cli PRIVATE SELENE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(selene_cli
-  PUBLIC selene::runtime selene::terrain selene::vehicle selene::render selene::io selene_can_command nlohmann_json::nlohmann_json
+  PUBLIC selene::runtime selene::terrain selene::vehicle selene::render selene::io selene::hmi selene_can_command nlohmann_json::nlohmann_json
   PRIVATE opencv_core opencv_imgproc opencv_imgcodecs selene_warnings)
 target_include_directories(selene_cli SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 

@@ -88,6 +88,22 @@ int main(int argc, char** argv) {
   replay_cmd->add_option("--set", run.overrides, "override a scenario key: --set key=value (repeatable)");
   replay_cmd->add_flag("--batch", batch, "run without sleeping, as fast as possible");
 
+  // drive
+  cli::DriveOptions drive_opt;
+  std::string drive_scenario = std::string(SELENE_SOURCE_DIR) + "/tools/scenarios/default.yaml";
+  auto* drive_cmd = app.add_subcommand(
+      "drive", "drive the multibody rover in real time from the operator console across the Earth-Moon link");
+  drive_cmd->add_option("scenario", drive_scenario, "scenario file (YAML); default: the built-in default scenario");
+  drive_cmd->add_option("--port", drive_opt.port, "console port (HTTP and WebSocket; 0: any free)")->capture_default_str();
+  drive_cmd->add_option("--bind", drive_opt.bind_address, "console address (binding beyond loopback is explicit)")
+      ->capture_default_str();
+  drive_cmd->add_option("--token", drive_opt.token, "require ?token=... on WebSocket connections");
+  drive_cmd->add_option("--joystick", drive_opt.joystick, "a joystick (/dev/input/js* or /dev/input/event*)");
+  drive_cmd->add_option("--teleop", drive_opt.teleop_file, "joystick mapping (default hmi_bridge/config/teleop_xbox360.yaml)");
+  drive_cmd->add_option("--duration", duration, "simulated seconds (overrides time.duration_s)");
+  drive_cmd->add_option("--out", out_dir, "output directory for report.json")->capture_default_str();
+  drive_cmd->add_option("--set", run.overrides, "override a scenario key: --set key=value (repeatable)");
+
   // render
   cli::RenderOptions render_opt;
   std::string render_pose, render_eye, render_target, render_size;
@@ -298,6 +314,25 @@ int main(int argc, char** argv) {
       run.out_dir = out_dir;
       // an explicit --log-level wins over the scenario's log.level
       if (app.count("--log-level")) run.overrides.push_back("log.level=" + log_level);
+      run.stop = &g_stop;
+      std::signal(SIGINT, OnSignal);
+      std::signal(SIGTERM, OnSignal);
+      return cli::RunScenario(run);
+    }
+    if (*drive_cmd) {
+      // the multibody rover, driven from the console, in real time; the
+      // scenario's own vehicle file when it names one
+      const Config plain = LoadConfig(cli::ScenarioSchema(), drive_scenario, run.overrides);
+      std::vector<std::string> sets = {"rover.model=multibody", "rover.command=external", "loop.mode=realtime"};
+      if (plain.GetString("rover.vehicle_file").empty())
+        sets.push_back(std::string("rover.vehicle_file=") + SELENE_SOURCE_DIR + "/vehicle/models/ler.yaml");
+      sets.insert(sets.end(), run.overrides.begin(), run.overrides.end());
+      run.overrides = sets;
+      run.scenario = drive_scenario;
+      if (drive_cmd->count("--duration")) run.duration_s = duration;
+      run.out_dir = out_dir;
+      if (app.count("--log-level")) run.overrides.push_back("log.level=" + log_level);
+      run.drive = drive_opt;
       run.stop = &g_stop;
       std::signal(SIGINT, OnSignal);
       std::signal(SIGTERM, OnSignal);

@@ -58,6 +58,7 @@ void RenderThread::Run(RendererOptions options, double rate_hz, Setup setup, Cam
         last_version = version;
         renderer.SetRoverState(snap.state);
         renderer.SetIllumination(snap.light);
+        renderer.SetOverlayLines(snap.overlays);
         const auto t0 = Clock::now();
         if (prepare) prepare(snap, &renderer);
         const Frame f = renderer.Render(camera(snap));

@@ -107,6 +107,8 @@ struct Renderer::Impl {
   GlProgram flat, overlay;
   GLuint line_vao = 0, line_vbo = 0;
   std::optional<Renderer::SightOverlay> sight_overlay;
+  std::vector<Renderer::OverlayLine> overlay_lines;
+  size_t line_capacity = 2;  // vertices line_vbo holds
   std::map<uint32_t, GlProgram> variants;  // the scene shader by feature key
   GpuMesh box, cyl_y, cyl_z, dome, octa;
   GLuint rock_instances = 0;
@@ -226,7 +228,7 @@ Renderer::Renderer(GlContext* ctx, const RendererOptions& o) : impl_(std::make_u
   m.overlay = GlProgram("overlay", shaders::kSceneVertex, shaders::kOverlayFragment);
   glCreateVertexArrays(1, &m.line_vao);
   glCreateBuffers(1, &m.line_vbo);
-  glNamedBufferStorage(m.line_vbo, 6 * sizeof(float), nullptr, GL_DYNAMIC_STORAGE_BIT);
+  glNamedBufferData(m.line_vbo, 6 * sizeof(float), nullptr, GL_STREAM_DRAW);
   glVertexArrayVertexBuffer(m.line_vao, 0, m.line_vbo, 0, 3 * sizeof(float));
   glEnableVertexArrayAttrib(m.line_vao, 0);
   glVertexArrayAttribFormat(m.line_vao, 0, 3, GL_FLOAT, GL_FALSE, 0);
@@ -364,6 +366,7 @@ void Renderer::SetRover(const vehicle::VehicleDescription& v, const MastMount& m
   impl_->mast = mast;
 }
 void Renderer::SetSightOverlay(std::optional<SightOverlay> line) { impl_->sight_overlay = line; }
+void Renderer::SetOverlayLines(std::vector<OverlayLine> lines) { impl_->overlay_lines = std::move(lines); }
 
 void Renderer::SetRoverState(const vehicle::RoverState& s) { impl_->rover_state = s; }
 void Renderer::SetHeadlights(std::vector<Headlight> lights) {
@@ -758,24 +761,42 @@ Frame Renderer::Render(const Camera& camera, const FrameRequest& req) {
   DrawContext dc{nullptr, Pass::kColor, clip, variant};
   dc.program = variant(static_cast<int>(o_.photometry.model), true);
   DrawAll(m, o_, dc, m.selection, false, true, true, eye, focal, &f.stats);
-  if (m.sight_overlay) {
-    const Eigen::Vector3f a = (m.sight_overlay->a - m.origin).cast<float>(), b = (m.sight_overlay->b - m.origin).cast<float>();
-    const float pts[6] = {a.x(), a.y(), a.z(), b.x(), b.y(), b.z()};
-    glNamedBufferSubData(m.line_vbo, 0, sizeof(pts), pts);
+  if (m.sight_overlay || !m.overlay_lines.empty()) {
+    std::vector<OverlayLine> lines = m.overlay_lines;
+    if (m.sight_overlay)
+      lines.push_back({{m.sight_overlay->a, m.sight_overlay->b},
+                       m.sight_overlay->visible ? Eigen::Vector3f(0, 1, 0) : Eigen::Vector3f(1, 0, 0)});
+    size_t n = 0;
+    for (const auto& l : lines) n += l.points.size();
+    if (n > m.line_capacity) {
+      m.line_capacity = 2 * n;
+      glNamedBufferData(m.line_vbo, static_cast<GLsizeiptr>(m.line_capacity * 3 * sizeof(float)), nullptr, GL_STREAM_DRAW);
+    }
+    std::vector<float> pts;
+    pts.reserve(3 * n);
+    for (const auto& l : lines)
+      for (const auto& q : l.points) {
+        const Eigen::Vector3f r = (q - m.origin).cast<float>();
+        pts.insert(pts.end(), {r.x(), r.y(), r.z()});
+      }
+    glNamedBufferSubData(m.line_vbo, 0, static_cast<GLsizeiptr>(pts.size() * sizeof(float)), pts.data());
     glUseProgram(m.overlay.id());
     const Eigen::Matrix4f cf = F(clip);
     glUniformMatrix4fv(m.overlay.Uniform("u_clip"), 1, GL_FALSE, cf.data());
     const Eigen::Matrix4f id = Eigen::Matrix4f::Identity();
     glUniformMatrix4fv(m.overlay.Uniform("u_model"), 1, GL_FALSE, id.data());
     glUniform1i(m.overlay.Uniform("u_instanced"), 0);
-    glUniform3f(m.overlay.Uniform("u_color"), m.sight_overlay->visible ? 0.0f : 1.0f, m.sight_overlay->visible ? 1.0f : 0.0f,
-                0.0f);
     glDepthFunc(GL_LEQUAL);
     glDepthMask(GL_FALSE);
     const GLenum rgb_only[3] = {GL_NONE, GL_NONE, GL_COLOR_ATTACHMENT2};  // unwritten outputs are undefined
     glNamedFramebufferDrawBuffers(fbo, 3, rgb_only);
     glBindVertexArray(m.line_vao);
-    glDrawArrays(GL_LINES, 0, 2);
+    GLint first = 0;
+    for (const auto& l : lines) {
+      glUniform3f(m.overlay.Uniform("u_color"), l.rgb.x(), l.rgb.y(), l.rgb.z());
+      glDrawArrays(GL_LINE_STRIP, first, static_cast<GLsizei>(l.points.size()));
+      first += static_cast<GLint>(l.points.size());
+    }
     if (full) glNamedFramebufferDrawBuffers(fbo, 3, all);
   }
   glDepthFunc(GL_LESS);

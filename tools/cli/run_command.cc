@@ -161,7 +161,16 @@ int RunScenario(const RunOptions& options) {
   // the camera view (render.enabled)
   const render::RenderParams rnp = render::RenderParamsFromConfig(config);
   std::unique_ptr<RunRender> camera;
-  if (rnp.enabled) camera = std::make_unique<RunRender>(rnp, mp, sim_clock, realtime, options.out_dir);
+  if (rnp.enabled && !options.drive) camera = std::make_unique<RunRender>(rnp, mp, sim_clock, realtime, options.out_dir);
+  std::unique_ptr<DriveSession> drive;
+  if (options.drive) {
+    SELENE_THROW_UNLESS(mp.multibody && mp.external_command, "{}: drive needs rover.model multibody and rover.command "
+                        "external", config.source());
+    drive = std::make_unique<DriveSession>(config, mp, rnp, sim_clock, *options.drive);
+    mission.SetExternalCommand([&] { return drive->RoverCommand(sim_clock.ElapsedS(mission.current_tick())); });
+    std::printf("console: %s\n", drive->console_url().c_str());
+    std::fflush(stdout);
+  }
   // DDS: commands in (when the rover takes external commands), telemetry out
   std::unique_ptr<io::DdsParticipant> dds;
   std::unique_ptr<io::DdsCommandSource> commands;
@@ -263,7 +272,7 @@ int RunScenario(const RunOptions& options) {
       log::Info("DDS: commands on {} (domain {}), watchdog {} ms", topic, iop.dds_config.domain_id,
                 iop.watchdog_s * 1e3);
     }
-  } else if (replayed.empty() && !can) {
+  } else if (replayed.empty() && !can && !drive) {
     SELENE_THROW_UNLESS(!mp.external_command,
                         "{}: key 'rover.command' is external but no command input is enabled (io.dds.enabled, "
                         "io.can.enabled)",
@@ -299,6 +308,7 @@ int RunScenario(const RunOptions& options) {
         // reader holding the box just misses one tick
         if (mission.active()) mission.Step(tick);
         if (camera) camera->OnTick(tick, mission.rover_state());
+        if (drive) drive->OnTick(tick, mission.rover_state(), mission.battery_soc());
         if (can) {
           // MOTION and POSE_INCREMENT every 20 ms, BATTERY and VALIDATION_STATUS every 100 ms
           const vehicle::RoverState* r = mission.rover_state();
@@ -379,7 +389,8 @@ int RunScenario(const RunOptions& options) {
   auto next_bar = wall_start + std::chrono::milliseconds(500);
   bool bar_shown = false;
   while (!finished.load(std::memory_order_acquire)) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    std::this_thread::sleep_for(std::chrono::milliseconds(drive ? 10 : 20));
+    if (drive) drive->Service();
     if (progress && std::chrono::steady_clock::now() >= next_bar) {
       next_bar += std::chrono::milliseconds(250);
       const Snapshot s = published.Get();
@@ -513,6 +524,7 @@ int RunScenario(const RunOptions& options) {
     }
   }
   if (camera) report["render"] = camera->Finish();
+  if (drive) report["drive"] = drive->Finish();
   mission.WritePlots(options.out_dir);
   const auto report_path = options.out_dir / "report.json";
   WriteJsonAtomically(report_path, report);

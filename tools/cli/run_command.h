@@ -2,6 +2,8 @@
 // the models the scenario configures, and writes OUT/report.json.
 #pragma once
 
+#include "cli/drive_session.h"
+
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
@@ -26,6 +28,8 @@ struct RunOptions {
   // (OUT/validation.json) and report the hazards the run met
   std::filesystem::path plan_rules;
   const std::atomic<bool>* stop = nullptr;  // set by SIGINT/SIGTERM
+  // `selene drive`: the operator console and the Earth-Moon link drive the rover
+  std::optional<DriveOptions> drive;
 };
 
 // Returns the process exit code (0, or 130 when stopped early). Throws

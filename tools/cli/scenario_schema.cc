@@ -1,6 +1,7 @@
 #include "cli/scenario_schema.h"
 
 #include "selene/io/io_params.h"
+#include "selene/io/link.h"
 #include "selene/render/render_params.h"
 #include "selene/runtime/runtime_params.h"
 #include "selene/vehicle/mission_params.h"
@@ -13,6 +14,7 @@ const Schema& ScenarioSchema() {
     AddRuntimeSchema(&s);
     vehicle::AddMissionSchema(&s);
     io::AddIoSchema(&s);
+    io::AddLinkSchema(&s);
     render::AddRenderSchema(&s);
     return s;
   }();

@@ -26,6 +26,7 @@
 #include <utility>
 
 #include "selene/runtime/check.h"
+#include "selene/runtime/config.h"
 #include "selene/runtime/random.h"
 
 namespace selene::io {
@@ -47,6 +48,9 @@ struct LinkParams {
     return uplink.delay_s + uplink.processing_s + downlink.delay_s + downlink.processing_s;
   }
 };
+
+void AddLinkSchema(Schema* schema);  // link.*
+LinkParams LinkParamsFromConfig(const Config& config);
 
 template <class T>
 class DelayLine {

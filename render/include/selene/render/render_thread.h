@@ -15,6 +15,7 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "selene/render/gl_context.h"
 #include "selene/render/renderer.h"
@@ -28,6 +29,7 @@ struct RenderSnapshot {
   double sim_time_s = 0;
   vehicle::RoverState state;
   Illumination light;
+  std::vector<Renderer::OverlayLine> overlays;  // drawn on this frame's 8-bit image
 };
 
 struct RenderThreadStats {

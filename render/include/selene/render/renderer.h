@@ -135,6 +135,14 @@ class Renderer {
     bool visible = true;
   };
   void SetSightOverlay(std::optional<SightOverlay> line);
+  // Polylines on the 8-bit image (the predictive view's predicted path,
+  // footprint, ghost of the last known pose), hidden where the scene is in
+  // front; rgb in [0, 1]. Replaces the previous set.
+  struct OverlayLine {
+    std::vector<Eigen::Vector3d> points;
+    Eigen::Vector3f rgb{1, 1, 0};
+  };
+  void SetOverlayLines(std::vector<OverlayLine> lines);
 
   // Throws selene::Error when no terrain was set or the camera is invalid.
   Frame Render(const Camera& camera, const FrameRequest& request = {});

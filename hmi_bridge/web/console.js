@@ -1,0 +1,125 @@
+// Selene's operator console: a Foxglove WebSocket protocol v1 client
+// (subprotocol foxglove.websocket.v1) in plain JavaScript, no libraries, so
+// it works offline. Shows the delayed and the predicted views side by side,
+// readouts and a speed plot, and drives by keyboard or the Gamepad API with
+// a deadman. State for tests: window.selene.
+"use strict";
+(() => {
+  const $ = (id) => document.getElementById(id);
+  const state = (window.selene = {
+    connected: false, frames: { delayed: 0, predicted: 0 }, odom: null, predicted: null, link: null,
+    power: null, published: 0, command: { v: 0, w: 0 }, deadman: false, speeds: [],
+  });
+  const ws = new WebSocket(`ws://${location.host}/${location.search}`, ["foxglove.websocket.v1"]);
+  ws.binaryType = "arraybuffer";
+  const channels = new Map();  // channel id -> topic
+  const subs = new Map();      // subscription id -> topic
+  let nextSub = 1, cmdChannel = 1;
+  const wanted = ["/camera/delayed", "/camera/predicted", "/odom", "/odom/predicted", "/link", "/power"];
+
+  ws.onopen = () => { state.connected = true; $("connection").textContent = "connected"; $("connection").className = "good"; };
+  ws.onclose = () => { state.connected = false; $("connection").textContent = "disconnected"; $("connection").className = "bad"; };
+  ws.onmessage = (ev) => {
+    if (typeof ev.data === "string") return onJson(JSON.parse(ev.data));
+    const view = new DataView(ev.data);
+    if (view.getUint8(0) !== 1) return;
+    const topic = subs.get(view.getUint32(1, true));
+    const msg = JSON.parse(new TextDecoder().decode(new Uint8Array(ev.data, 13)));
+    onMessage(topic, msg);
+  };
+
+  function onJson(m) {
+    if (m.op === "advertise") {
+      const subscriptions = [];
+      for (const c of m.channels) {
+        channels.set(c.id, c.topic);
+        if (wanted.includes(c.topic)) { subs.set(nextSub, c.topic); subscriptions.push({ id: nextSub++, channelId: c.id }); }
+      }
+      ws.send(JSON.stringify({ op: "subscribe", subscriptions }));
+      ws.send(JSON.stringify({ op: "advertise", channels: [{ id: cmdChannel, topic: "/cmd_vel", encoding: "json",
+                                                             schemaName: "geometry_msgs/msg/Twist" }] }));
+    } else if (m.op === "status") {
+      console.warn("server:", m.message);
+    }
+  }
+
+  const fmt = (x, n = 2) => Number(x).toFixed(n);
+  function onMessage(topic, m) {
+    if (topic === "/camera/delayed" || topic === "/camera/predicted") {
+      const which = topic.endsWith("delayed") ? "delayed" : "predicted";
+      $(which).src = "data:image/jpeg;base64," + m.data;
+      state.frames[which]++;
+    } else if (topic === "/odom") {
+      const p = m.pose.position;
+      state.odom = { x: p.x, y: p.y, yaw: m.pose.yaw, v: m.twist.linear.x, t: m.timestamp.sec + 1e-9 * m.timestamp.nsec };
+      $("odom").textContent = `x ${fmt(p.x)} y ${fmt(p.y)} m, heading ${fmt(m.pose.yaw * 57.2958, 1)}°, ` +
+                              `v ${fmt(m.twist.linear.x)} m/s`;
+      state.speeds.push(m.twist.linear.x);
+      if (state.speeds.length > 1200) state.speeds.shift();
+      drawPlot();
+    } else if (topic === "/odom/predicted") {
+      const p = m.pose.position;
+      state.predicted = { x: p.x, y: p.y, yaw: m.pose.yaw };
+      $("odom-predicted").textContent = `x ${fmt(p.x)} y ${fmt(p.y)} m, heading ${fmt(m.pose.yaw * 57.2958, 1)}°`;
+    } else if (topic === "/link") {
+      state.link = m;
+      $("link").textContent = `link ↑ ${fmt(m.uplink_delay_s)} s ↓ ${fmt(m.downlink_delay_s)} s, telemetry age ` +
+                              `${fmt(m.telemetry_age_s)} s, ${m.commands_in_flight} commands in flight, ` +
+                              `${m.images_dropped} images dropped`;
+    } else if (topic === "/power") {
+      state.power = m;
+      $("power").textContent = `${fmt(100 * m.state_of_charge, 1)} %, ${fmt(m.energy_Wh, 1)} Wh used`;
+    }
+  }
+
+  function drawPlot() {
+    const c = $("plot"), g = c.getContext("2d");
+    g.clearRect(0, 0, c.width, c.height);
+    g.strokeStyle = "#6cf";
+    g.beginPath();
+    const s = state.speeds, top = 1.5;
+    s.forEach((v, k) => {
+      const x = (k / 1200) * c.width, y = c.height * (1 - Math.max(0, Math.min(v, top)) / top);
+      k ? g.lineTo(x, y) : g.moveTo(x, y);
+    });
+    g.stroke();
+  }
+
+  // driving: keyboard with Space as the deadman, or a gamepad with LB
+  const keys = new Set();
+  addEventListener("keydown", (e) => { keys.add(e.code); if (e.code === "Space" || e.code.startsWith("Arrow")) e.preventDefault(); });
+  addEventListener("keyup", (e) => keys.delete(e.code));
+  addEventListener("blur", () => keys.clear());
+  const V = 0.6, W = 0.3;  // m/s, rad/s at full command
+  setInterval(() => {
+    let v = 0, w = 0, deadman = keys.has("Space");
+    if (deadman) {
+      if (keys.has("ArrowUp") || keys.has("KeyW")) v += V;
+      if (keys.has("ArrowDown") || keys.has("KeyS")) v -= V;
+      if (keys.has("ArrowLeft") || keys.has("KeyA")) w += W;
+      if (keys.has("ArrowRight") || keys.has("KeyD")) w -= W;
+    }
+    for (const pad of navigator.getGamepads ? navigator.getGamepads() : []) {
+      if (!pad || deadman) continue;
+      if (pad.buttons[4] && pad.buttons[4].pressed) {
+        deadman = true;
+        const dz = (x) => (Math.abs(x) < 0.08 ? 0 : x);
+        v = -dz(pad.axes[1] || 0) * V;
+        w = -dz(pad.axes[0] || 0) * W;
+      }
+    }
+    state.deadman = deadman;
+    state.command = { v, w };
+    $("drive").textContent = deadman ? "driving" : "released";
+    $("drive").className = deadman ? "driving" : "idle";
+    $("command").textContent = `v ${fmt(v)} m/s, ω ${fmt(w)} rad/s`;
+    if (!state.connected) return;
+    const twist = JSON.stringify({ linear: { x: v, y: 0, z: 0 }, angular: { x: 0, y: 0, z: w } });
+    const body = new TextEncoder().encode(twist), buf = new Uint8Array(5 + body.length);
+    buf[0] = 1;
+    new DataView(buf.buffer).setUint32(1, cmdChannel, true);
+    buf.set(body, 5);
+    ws.send(buf);
+    state.published++;
+  }, 100);
+})();

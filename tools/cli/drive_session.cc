@@ -1,0 +1,441 @@
+#include "cli/drive_session.h"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <numbers>
+#include <optional>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "cli/render_command.h"
+#include "selene/hmi/console_messages.h"
+#include "selene/hmi/foxglove_server.h"
+#include "selene/hmi/joystick.h"
+#include "selene/io/link.h"
+#include "selene/render/render_thread.h"
+#include "selene/runtime/check.h"
+#include "selene/runtime/handoff.h"
+#include "selene/runtime/log.h"
+#include "selene/terrain/tile_cache.h"
+#include "selene/vehicle/predictor.h"
+#include "selene/vehicle/velocity_controller.h"
+
+namespace selene::cli {
+
+namespace {
+
+struct Command {
+  double v = 0, w = 0;
+};
+
+struct RoverSample {
+  double t_s = -1;
+  vehicle::RoverState state;
+  double soc = 0;
+};
+
+std::string Jpeg(const render::Frame& f, int quality) {
+  cv::Mat img(f.height, f.width, CV_8UC3, const_cast<uint8_t*>(f.rgb.data()));
+  std::vector<uchar> out;
+  cv::imencode(".jpg", img, out, {cv::IMWRITE_JPEG_QUALITY, quality});
+  return std::string(out.begin(), out.end());
+}
+
+uint64_t Ns(double t_s) { return static_cast<uint64_t>(std::llround(std::max(0.0, t_s) * 1e9)); }
+
+// The rover's footprint (body box) at a pose, a closed polyline just above the ground.
+render::Renderer::OverlayLine Footprint(const vehicle::VehicleDescription& v, double x, double y, double z, double yaw,
+                                        Eigen::Vector3f rgb) {
+  render::Renderer::OverlayLine l;
+  l.rgb = rgb;
+  const double hl = 0.5 * v.body_length_m, hw = 0.5 * v.track_m + 0.5 * v.wheel_width_m;
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  for (const auto& [a, b] : {std::pair{hl, hw}, {hl, -hw}, {-hl, -hw}, {-hl, hw}, {hl, hw}})
+    l.points.emplace_back(x + c * a - s * b, y + s * a + c * b, z + 0.05);
+  return l;
+}
+
+}  // namespace
+
+struct DriveSession::Impl {
+  explicit Impl(const SimClock& c) : clock(c) {}
+  DriveOptions o;
+  vehicle::MissionParams mp;
+  render::RenderParams rp;
+  SimClock clock;
+  io::LinkParams lp;
+  vehicle::VehicleDescription vehicle;
+  // operator input
+  std::unique_ptr<hmi::FoxgloveServer> server;
+  std::mutex console_mutex;
+  Command console_cmd;
+  std::chrono::steady_clock::time_point console_at{};
+  int64_t console_twists = 0, console_rejected = 0;
+  std::unique_ptr<hmi::JoystickDevice> joystick;
+  hmi::TeleopParams teleop;
+  // the uplink (operator -> rover): the main thread sends, the sim thread receives
+  std::mutex uplink_mutex;
+  std::unique_ptr<io::DelayLine<Command>> uplink;
+  Command rover_cmd;
+  double rover_cmd_arrived = -1e9;
+  int64_t rover_watchdog_stops = 0;
+  bool rover_stopped = true;
+  // rover state for the operator's side
+  TryLockBox<RoverSample> sample_box;
+  int64_t sample_every = 1;
+  // the downlink (rover -> operator), main thread only
+  std::unique_ptr<io::DelayLine<RoverSample>> downlink;
+  double last_sample_sent = -1;
+  std::optional<RoverSample> last_telemetry;
+  // images: the real view's frames go through the image link
+  std::mutex image_mutex;
+  std::unique_ptr<io::ImageLink> image_link;
+  int64_t images_rendered = 0;
+  // prediction
+  std::unique_ptr<terrain::TileCache> op_tiles;
+  std::unique_ptr<terrain::TerrainQuery> op_query;
+  std::unique_ptr<vehicle::Predictor> predictor;
+  double next_command = 0, next_predicted_view = 0, next_link_status = 0, next_power = 0;
+  int64_t commands_sent = 0, predictions = 0;
+  // views
+  std::unique_ptr<render::RenderThread> real_view, predicted_view;
+  std::atomic<int64_t> predicted_frames{0};
+  int64_t real_period_ticks = 1;
+  // channels
+  uint32_t ch_delayed = 0, ch_predicted = 0, ch_odom = 0, ch_odom_pred = 0, ch_power = 0, ch_link = 0;
+
+  render::Illumination Light(double t_s) const {
+    return render::SkyIllumination(clock.TaiNs(0) + Ns(t_s), mp.site_lat_deg, mp.site_lon_deg, mp.site_height_m);
+  }
+  void Setup(render::Renderer* r, std::unique_ptr<terrain::TileCache>* tiles,
+             std::unique_ptr<terrain::TerrainQuery>* query) {
+    if (!mp.terrain_cache.empty()) {
+      *tiles = std::make_unique<terrain::TileCache>(mp.terrain_cache, mp.terrain_budget_bytes);
+      *query = std::make_unique<terrain::TerrainQuery>(tiles->get());
+    }
+    const RenderScene scene =
+        LoadRenderScene(mp, rp, query->get(), mp.traverse_params.start_x, mp.traverse_params.start_y, clock.TaiNs(0));
+    r->SetTerrain(scene.grid);
+    if (scene.habitat) r->SetHabitat(*scene.habitat);
+    r->SetRover(vehicle, rp.mast);
+  }
+};
+
+DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& mp, const render::RenderParams& rp,
+                           const SimClock& clock, const DriveOptions& o)
+    : impl_(std::make_unique<Impl>(clock)) {
+  Impl& m = *impl_;
+  m.o = o;
+  m.mp = mp;
+  m.rp = rp;
+  m.lp = io::LinkParamsFromConfig(config);
+  m.vehicle = vehicle::LoadVehicle(mp.rover_vehicle_file);
+  m.rp.mast.head_body = render::MastHeadFor(m.vehicle);
+  m.uplink = std::make_unique<io::DelayLine<Command>>(m.lp.uplink, m.lp.seed);
+  m.downlink = std::make_unique<io::DelayLine<RoverSample>>(m.lp.downlink, m.lp.seed + 1);
+  m.image_link = std::make_unique<io::ImageLink>(m.lp, [](io::LinkImage* im, size_t fits) {
+    // re-encode smaller: the same frame at lower JPEG quality until it fits
+    cv::Mat img = cv::imdecode(std::vector<uchar>(im->data.begin(), im->data.end()), cv::IMREAD_COLOR);
+    for (int q = 60; q >= 10 && !img.empty(); q -= 15) {
+      std::vector<uchar> out;
+      cv::imencode(".jpg", img, out, {cv::IMWRITE_JPEG_QUALITY, q});
+      if (out.size() <= fits) {
+        im->data.assign(out.begin(), out.end());
+        return true;
+      }
+    }
+    return false;
+  });
+  m.sample_every = std::max<int64_t>(1, clock.TicksIn(0.05));  // telemetry at 20 Hz
+  m.real_period_ticks = std::max<int64_t>(1, clock.TicksIn(1.0 / rp.rate_hz));
+  // the operator's copy of the terrain and the predictor
+  if (!mp.terrain_cache.empty()) {
+    m.op_tiles = std::make_unique<terrain::TileCache>(mp.terrain_cache, mp.terrain_budget_bytes);
+    m.op_query = std::make_unique<terrain::TerrainQuery>(m.op_tiles.get());
+  }
+  vehicle::PredictorParams pp;
+  {
+    // the controller the rover runs, from its vehicle file (as ControllerParamsFor)
+    vehicle::VelocityControllerParams& c = pp.controller;
+    const double xs[3] = {0.5 * m.vehicle.wheelbase_m, 0.0, -0.5 * m.vehicle.wheelbase_m};
+    for (int k = 0; k < 6; ++k) {
+      c.wheel_x[k] = xs[k / 2];
+      c.wheel_y[k] = (k % 2 == 0 ? 0.5 : -0.5) * m.vehicle.track_m;
+    }
+    c.wheel_radius = m.vehicle.wheel_radius_m;
+    c.max_steer = m.vehicle.max_steer_rad;
+    c.max_steer_rate = m.vehicle.max_steer_rate_rad_s;
+    c.max_speed = m.vehicle.max_speed_m_s;
+    c.max_yaw_rate = m.vehicle.max_yaw_rate_rad_s;
+    c.max_accel = m.vehicle.max_accel_m_s2;
+    c.max_jerk = m.vehicle.max_jerk_m_s3;
+  }
+  m.predictor = std::make_unique<vehicle::Predictor>(
+      pp, m.op_query ? vehicle::TerrainGround(m.op_query.get()) : vehicle::GroundFn());
+  // operator input
+  m.teleop = hmi::LoadTeleop(o.teleop_file.empty() ? hmi::DefaultTeleopFile() : o.teleop_file);
+  if (!o.joystick.empty()) m.joystick = std::make_unique<hmi::JoystickDevice>(o.joystick);
+  hmi::ServerOptions so;
+  so.bind_address = o.bind_address;
+  so.port = o.port;
+  so.token = o.token;
+  so.web_root = SELENE_SOURCE_DIR "/hmi_bridge/web";
+  so.name = "selene drive";
+  m.server = std::make_unique<hmi::FoxgloveServer>(so, hmi::ConsoleChannels(), [&m](const hmi::ClientMessage& c) {
+    if (c.topic != "/cmd_vel") return;
+    Command cmd;
+    try {
+      hmi::ParseTwistJson(c.payload, &cmd.v, &cmd.w);
+    } catch (const Error&) {
+      std::lock_guard<std::mutex> lock(m.console_mutex);
+      ++m.console_rejected;
+      throw;  // reported to that client
+    }
+    std::lock_guard<std::mutex> lock(m.console_mutex);
+    m.console_cmd = cmd;
+    m.console_at = std::chrono::steady_clock::now();
+    ++m.console_twists;
+  });
+  m.ch_delayed = m.server->channel("/camera/delayed");
+  m.ch_predicted = m.server->channel("/camera/predicted");
+  m.ch_odom = m.server->channel("/odom");
+  m.ch_odom_pred = m.server->channel("/odom/predicted");
+  m.ch_power = m.server->channel("/power");
+  m.ch_link = m.server->channel("/link");
+  // the two views, each on its own render thread
+  auto camera = [&m](const render::RenderSnapshot& s) { return render::ScenarioCamera(m.rp, s.state); };
+  m.real_view = std::make_unique<render::RenderThread>(
+      rp.renderer, rp.rate_hz,
+      [&m, tiles = std::make_shared<std::unique_ptr<terrain::TileCache>>(),
+       query = std::make_shared<std::unique_ptr<terrain::TerrainQuery>>()](render::Renderer* r) {
+        m.Setup(r, tiles.get(), query.get());
+      },
+      camera,
+      [&m](const render::RenderSnapshot& s, const render::Frame& f) {
+        io::LinkImage im;
+        im.id = s.tick;
+        im.data = Jpeg(f, 80);
+        std::lock_guard<std::mutex> lock(m.image_mutex);
+        ++m.images_rendered;
+        m.image_link->Send(s.sim_time_s, std::move(im));
+      });
+  m.predicted_view = std::make_unique<render::RenderThread>(
+      rp.renderer, rp.rate_hz,
+      [&m, tiles = std::make_shared<std::unique_ptr<terrain::TileCache>>(),
+       query = std::make_shared<std::unique_ptr<terrain::TerrainQuery>>()](render::Renderer* r) {
+        m.Setup(r, tiles.get(), query.get());
+      },
+      camera,
+      [&m](const render::RenderSnapshot& s, const render::Frame& f) {
+        m.server->Publish(m.ch_predicted, Ns(s.sim_time_s), hmi::CompressedImageJson(Ns(s.sim_time_s), "mast_predicted",
+                                                                                     "jpeg", Jpeg(f, 80)));
+        ++m.predicted_frames;
+      });
+  log::Info("drive: console at http://{}:{}/ (Foxglove: {}), link {:.2f} s up, {:.2f} s down", o.bind_address,
+            m.server->port(), m.server->url(), m.lp.uplink.delay_s + m.lp.uplink.processing_s,
+            m.lp.downlink.delay_s + m.lp.downlink.processing_s);
+}
+
+DriveSession::~DriveSession() = default;
+
+std::string DriveSession::console_url() const {
+  return fmt::format("http://{}:{}/", impl_->o.bind_address, impl_->server->port());
+}
+
+std::pair<double, double> DriveSession::RoverCommand(double t_s) {
+  Impl& m = *impl_;
+  std::unique_lock<std::mutex> lock(m.uplink_mutex, std::try_to_lock);
+  if (lock.owns_lock()) {
+    Command c;
+    double at = 0;
+    while (m.uplink->Receive(t_s, &c, &at)) {
+      m.rover_cmd = c;
+      m.rover_cmd_arrived = at;
+    }
+  }
+  // the rover's own watchdog: nothing from the operator for a second -> stop
+  if (t_s - m.rover_cmd_arrived > 1.0) {
+    if (!m.rover_stopped) ++m.rover_watchdog_stops;
+    m.rover_stopped = true;
+    return {0.0, 0.0};
+  }
+  m.rover_stopped = false;
+  return {m.rover_cmd.v, m.rover_cmd.w};
+}
+
+void DriveSession::OnTick(int64_t tick, const vehicle::RoverState* state, double soc) {
+  Impl& m = *impl_;
+  if (state == nullptr) return;
+  const double t = m.clock.ElapsedS(tick + 1);
+  if (tick % m.sample_every == 0) m.sample_box.TrySet({t, *state, soc});
+  if (tick % m.real_period_ticks == 0) {
+    render::RenderSnapshot s;
+    s.tick = tick;
+    s.sim_time_s = t;
+    s.state = *state;
+    s.light = m.Light(t);
+    m.real_view->Publish(s);
+  }
+}
+
+void DriveSession::Service() {
+  Impl& m = *impl_;
+  RoverSample sample;
+  uint64_t version = 0;
+  sample = m.sample_box.Get(&version);
+  if (sample.t_s < 0) return;
+  const double now = sample.t_s;  // operator time: the simulation's clock (real time)
+  // rover -> downlink
+  if (sample.t_s > m.last_sample_sent) {
+    m.downlink->Send(sample.t_s, sample);
+    m.last_sample_sent = sample.t_s;
+  }
+  RoverSample tel;
+  while (m.downlink->Receive(now, &tel)) {
+    const vehicle::RoverState& st = tel.state;
+    const double c = std::cos(st.yaw), s = std::sin(st.yaw);
+    vehicle::PredictorTelemetry pt{tel.t_s, st.position.x(), st.position.y(), st.position.z(), st.yaw,
+                                   c * st.velocity.x() + s * st.velocity.y(), st.angular_velocity.z()};
+    m.predictor->OnTelemetry(pt);
+    hmi::OdometryMessage om{Ns(tel.t_s), st.position.x(), st.position.y(), st.position.z(), st.yaw, st.pitch,
+                            st.roll, pt.v, pt.w};
+    m.server->Publish(m.ch_odom, om.t_ns, hmi::OdometryJson(om));
+    m.last_telemetry = tel;
+  }
+  // images that have come down
+  {
+    std::lock_guard<std::mutex> lock(m.image_mutex);
+    io::LinkImage im;
+    double at = 0;
+    while (m.image_link->Receive(now, &im, &at))
+      m.server->Publish(m.ch_delayed, Ns(im.sent_s), hmi::CompressedImageJson(Ns(im.sent_s), "mast", "jpeg", im.data));
+  }
+  // the operator's command at 10 Hz: joystick first, else the console (its
+  // Twists stop counting half a second after the last one: a closed page stops the rover)
+  if (now >= m.next_command) {
+    m.next_command = now + 0.1;
+    Command cmd;
+    bool from_joystick = false;
+    if (m.joystick) {
+      m.joystick->Poll();
+      const hmi::TeleopCommand tc = hmi::Teleop(m.teleop, m.joystick->state());
+      if (tc.enabled) {
+        cmd = {tc.v, tc.w};
+        from_joystick = true;
+      }
+    }
+    if (!from_joystick) {
+      std::lock_guard<std::mutex> lock(m.console_mutex);
+      if (std::chrono::steady_clock::now() - m.console_at < std::chrono::milliseconds(500)) cmd = m.console_cmd;
+    }
+    {
+      std::lock_guard<std::mutex> lock(m.uplink_mutex);
+      m.uplink->Send(now, cmd);
+    }
+    ++m.commands_sent;
+    m.predictor->OnCommand(now + m.lp.uplink.delay_s + m.lp.uplink.processing_s, cmd.v, cmd.w);
+  }
+  // the prediction: where the rover is when the command sent now arrives
+  if (m.predictor->has_telemetry() && now >= m.next_predicted_view) {
+    m.next_predicted_view = now + 1.0 / m.rp.rate_hz;
+    const double arrive = now + m.lp.uplink.delay_s + m.lp.uplink.processing_s;
+    std::vector<vehicle::PredictedPose> path;
+    const vehicle::PredictedPose p = m.predictor->Predict(arrive + 5.0, &path, 0.25);  // and 5 s beyond, commands held
+    vehicle::PredictedPose at_arrival = path.front();
+    render::Renderer::OverlayLine line;
+    line.rgb = Eigen::Vector3f(1.0f, 0.85f, 0.0f);
+    for (const auto& q : path) {
+      if (q.t_s <= arrive + 1e-9) at_arrival = q;
+      if (q.t_s >= arrive - 1e-9) line.points.emplace_back(q.x, q.y, q.z - m.vehicle.cg_height_m + 0.05);
+    }
+    (void)p;
+    ++m.predictions;
+    hmi::OdometryMessage om{Ns(arrive), at_arrival.x, at_arrival.y, at_arrival.z, at_arrival.yaw, at_arrival.pitch,
+                            at_arrival.roll, at_arrival.v, at_arrival.w};
+    m.server->Publish(m.ch_odom_pred, om.t_ns, hmi::OdometryJson(om));
+    render::RenderSnapshot s;
+    s.tick = static_cast<int64_t>(m.predictions);
+    s.sim_time_s = arrive;
+    s.state.position = Eigen::Vector3d(at_arrival.x, at_arrival.y, at_arrival.z);
+    s.state.yaw = at_arrival.yaw;
+    s.state.pitch = at_arrival.pitch;
+    s.state.roll = at_arrival.roll;
+    s.light = m.Light(arrive);
+    const double ground = at_arrival.z - m.vehicle.cg_height_m;
+    if (line.points.size() >= 2) s.overlays.push_back(line);
+    s.overlays.push_back(Footprint(m.vehicle, at_arrival.x, at_arrival.y, ground, at_arrival.yaw, {0.2f, 0.9f, 1.0f}));
+    if (m.last_telemetry) {
+      const auto& g = m.last_telemetry->state;
+      s.overlays.push_back(Footprint(m.vehicle, g.position.x(), g.position.y(), g.position.z() - m.vehicle.cg_height_m,
+                                     g.yaw, {1.0f, 0.3f, 0.3f}));  // the ghost: the last known pose
+    }
+    m.predicted_view->Publish(s);
+  }
+  if (now >= m.next_link_status) {
+    m.next_link_status = now + 0.5;
+    int64_t dropped = 0;
+    {
+      std::lock_guard<std::mutex> lock(m.image_mutex);
+      dropped = m.image_link->dropped();
+    }
+    size_t in_flight = 0;
+    {
+      std::lock_guard<std::mutex> lock(m.uplink_mutex);
+      in_flight = m.uplink->in_flight();
+    }
+    const nlohmann::json j = {{"timestamp", {{"sec", Ns(now) / 1000000000ULL}, {"nsec", Ns(now) % 1000000000ULL}}},
+                              {"uplink_delay_s", m.lp.uplink.delay_s + m.lp.uplink.processing_s},
+                              {"downlink_delay_s", m.lp.downlink.delay_s + m.lp.downlink.processing_s},
+                              {"telemetry_age_s", m.last_telemetry ? now - m.last_telemetry->t_s : -1.0},
+                              {"commands_in_flight", in_flight},
+                              {"images_dropped", dropped}};
+    m.server->Publish(m.ch_link, Ns(now), j.dump());
+  }
+  if (now >= m.next_power && m.last_telemetry) {
+    m.next_power = now + 1.0;
+    const nlohmann::json j = {{"timestamp", {{"sec", Ns(now) / 1000000000ULL}, {"nsec", Ns(now) % 1000000000ULL}}},
+                              {"state_of_charge", m.last_telemetry->soc},
+                              {"power_W", 0.0},
+                              {"energy_Wh", m.last_telemetry->state.electrical_energy_J / 3600.0}};
+    m.server->Publish(m.ch_power, Ns(now), j.dump());
+  }
+}
+
+nlohmann::json DriveSession::Finish() {
+  Impl& m = *impl_;
+  m.real_view->Stop();
+  m.predicted_view->Stop();
+  const hmi::ServerStats ss = m.server->stats();
+  nlohmann::json j = {
+      {"console", {{"url", console_url()},
+                   {"connections", ss.connections},
+                   {"messages_sent", ss.messages_sent},
+                   {"dropped_for_slow_clients", ss.dropped_for_slow_clients},
+                   {"slow_clients_disconnected", ss.slow_clients_disconnected},
+                   {"bad_messages", ss.bad_messages},
+                   {"twists", m.console_twists},
+                   {"twists_rejected", m.console_rejected}}},
+      {"link", {{"uplink_delay_s", m.lp.uplink.delay_s + m.lp.uplink.processing_s},
+                {"downlink_delay_s", m.lp.downlink.delay_s + m.lp.downlink.processing_s},
+                {"commands_sent", m.commands_sent},
+                {"commands_lost", m.uplink->lost()},
+                {"telemetry_sent", m.downlink->sent()},
+                {"telemetry_lost", m.downlink->lost()},
+                {"images_rendered", m.images_rendered},
+                {"images_dropped", m.image_link->dropped()},
+                {"images_degraded", m.image_link->degraded()}}},
+      {"rover_watchdog_stops", m.rover_watchdog_stops},
+      {"predictions", m.predictions},
+      {"predicted_frames", m.predicted_frames.load()},
+      {"real_view_frames", m.real_view->stats().frames},
+      {"predictor_speed_gain", m.predictor->speed_gain()},
+      {"predictor_yaw_gain", m.predictor->yaw_gain()}};
+  for (auto* v : {m.real_view.get(), m.predicted_view.get()})
+    if (!v->error().empty()) j["render_error"] = v->error();
+  return j;
+}
+
+}  // namespace selene::cli
