@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -893,6 +894,64 @@ TEST(CliValidate, PlansDrivingOntoSlopesPastTheVehicleLimitReportTheHazard) {
   EXPECT_NEAR(t["slope_max_deg"].get<double>(), 12.0, 0.2);
   EXPECT_NEAR(t["slope_max_across_deg"].get<double>(), 12.0, 0.3);
   EXPECT_NEAR(t["slope_max_along_deg"].get<double>(), 0.0, 1.5);
+}
+
+}  // namespace
+
+namespace {
+
+// selene drive end to end: the console page in headless Chromium loads,
+// both views update, a keyboard drive (Space held as the deadman) moves the
+// rover as the delayed telemetry shows, releasing it stops the rover; a
+// screenshot is kept beside the test's output. SIGINT ends the run cleanly
+// with its report written.
+TEST(CliDrive, ConsoleInHeadlessChromiumDrivesAndStops) {
+  const fs::path dir = TempDir("drive");
+  fs::create_directories(dir);
+  const std::string log = (dir / "drive.log").string();
+  const std::string cmd = std::string(SELENE_BINARY) + " drive --duration 120 --port 0 --out " + (dir / "out").string() +
+                          " --set link.uplink_delay_s=0.4 --set link.downlink_delay_s=0.4 --set render.width=320"
+                          " --set render.height=240 --set render.window_m=256 > " + log + " 2>&1 & echo $!";
+  FILE* p = popen(cmd.c_str(), "r");
+  ASSERT_TRUE(p);
+  int pid = 0;
+  ASSERT_EQ(fscanf(p, "%d", &pid), 1);
+  pclose(p);
+  std::string url;
+  for (int k = 0; k < 200 && url.empty(); ++k) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    std::ifstream in(log);
+    for (std::string line; std::getline(in, line);)
+      if (line.rfind("console: ", 0) == 0) url = line.substr(9);
+  }
+  ASSERT_FALSE(url.empty()) << "no console URL printed";
+  const fs::path shot = dir / "console.png";
+  std::string out;
+  {
+    FILE* n = popen(("node " SELENE_SOURCE_DIR "/tests/hmi/console_check/check.mjs " + url + " " + shot.string() +
+                     " 2>&1").c_str(), "r");
+    char buf[4096];
+    for (size_t k; n && (k = fread(buf, 1, sizeof buf, n)) > 0;) out.append(buf, k);
+    if (n) pclose(n);
+  }
+  kill(pid, SIGINT);
+  for (int k = 0; k < 200 && kill(pid, 0) == 0; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  nlohmann::json j;
+  ASSERT_NO_THROW(j = nlohmann::json::parse(out.substr(out.find('{')))) << out;
+  ASSERT_TRUE(j["error"].is_null()) << out;
+  EXPECT_TRUE(j["loaded"].get<bool>());
+  EXPECT_GE(j["frames"]["delayed"].get<int>(), 3);
+  EXPECT_GE(j["frames"]["predicted"].get<int>(), 3);
+  EXPECT_GT(j["moved"]["x"].get<double>(), j["moved"]["x0"].get<double>() + 0.3);
+  EXPECT_GT(j["moved"]["predicted_x"].get<double>(), j["moved"]["x"].get<double>());  // the prediction runs ahead
+  EXPECT_LT(std::abs(j["stopped"]["v"].get<double>()), 0.05);
+  EXPECT_GT(fs::file_size(shot), 10000u);
+  // the run ended on SIGINT and still wrote its report
+  const auto r = ReadJson(dir / "out/report.json");
+  EXPECT_TRUE(r["interrupted"].get<bool>());
+  EXPECT_GT(r["drive"]["console"]["twists"].get<int>(), 10);
+  EXPECT_EQ(r["drive"]["console"]["twists_rejected"], 0);
+  EXPECT_GT(r["drive"]["link"]["images_rendered"].get<int>(), 3);
 }
 
 }  // namespace

@@ -343,7 +343,7 @@ void DriveSession::Service() {
     m.next_predicted_view = now + 1.0 / m.rp.rate_hz;
     const double arrive = now + m.lp.uplink.delay_s + m.lp.uplink.processing_s;
     std::vector<vehicle::PredictedPose> path;
-    const vehicle::PredictedPose p = m.predictor->Predict(arrive + 5.0, &path, 0.25);  // and 5 s beyond, commands held
+    const vehicle::PredictedPose p = m.predictor->Predict(arrive + 15.0, &path, 0.25);  // and 15 s beyond, commands held
     vehicle::PredictedPose at_arrival = path.front();
     render::Renderer::OverlayLine line;
     line.rgb = Eigen::Vector3f(1.0f, 0.85f, 0.0f);

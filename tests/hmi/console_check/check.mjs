@@ -1,0 +1,48 @@
+// Opens Selene's console page in headless Chromium (Debian's /usr/bin/chromium
+// driven by playwright-core), waits for both views to update, drives with the
+// keyboard (Space as the deadman, ArrowUp forward) until the delayed odometry
+// shows the rover moving, releases the deadman and waits for it to stop.
+// Keeps a screenshot. Prints one JSON object with what it saw.
+// Usage: node check.mjs http://127.0.0.1:PORT/ SCREENSHOT.png
+import { chromium } from "playwright-core";
+
+const [url, shot] = process.argv.slice(2);
+const out = { loaded: false, frames: null, moved: null, stopped: null, error: null, published: 0 };
+const browser = await chromium.launch({
+  executablePath: process.env.CHROMIUM ?? "/usr/bin/chromium",
+  headless: true,
+  args: ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"],
+});
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+try {
+  const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
+  await page.goto(url);
+  out.loaded = (await page.title()) === "Selene operator console";
+  const state = () => page.evaluate(() => JSON.parse(JSON.stringify(window.selene)));
+  // both views update
+  await page.waitForFunction(() => window.selene.frames.delayed >= 3 && window.selene.frames.predicted >= 3 &&
+                                   window.selene.odom !== null, null, { timeout: 30000 });
+  const before = await state();
+  out.frames = before.frames;
+  const x0 = before.odom.x;
+  // drive: hold the deadman and forward until the delayed telemetry shows motion
+  await page.keyboard.down("Space");
+  await page.keyboard.down("ArrowUp");
+  await page.waitForFunction((x) => window.selene.odom.x > x + 0.3, x0, { timeout: 30000 });
+  const driving = await state();
+  out.moved = { x0, x: driving.odom.x, v: driving.odom.v, predicted_x: driving.predicted?.x ?? null };
+  await page.screenshot({ path: shot });
+  // release: the rover stops (seen a round trip later)
+  await page.keyboard.up("ArrowUp");
+  await page.keyboard.up("Space");
+  const released = Date.now();
+  await page.waitForFunction(() => Math.abs(window.selene.odom.v) < 0.05, null, { timeout: 30000 });
+  const after = await state();
+  out.stopped = { after_s: (Date.now() - released) / 1000, v: after.odom.v, x: after.odom.x };
+  out.frames = after.frames;
+  out.published = after.published;
+} catch (e) {
+  out.error = String(e);
+}
+await browser.close();
+console.log(JSON.stringify(out));
