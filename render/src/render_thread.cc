@@ -2,6 +2,10 @@
 
 #include <chrono>
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include "selene/runtime/check.h"
 
 namespace selene::render {
@@ -39,6 +43,9 @@ std::string RenderThread::renderer_name() const {
 void RenderThread::Run(RendererOptions options, double rate_hz, Setup setup, CameraOf camera, Sink sink,
                        Prepare prepare) {
   using Clock = std::chrono::steady_clock;
+  // below the sim thread: this thread and the rasterizer's workers it
+  // starts (they inherit its nice value) yield the cores to the loop
+  setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
   try {
     GlContext ctx;
     Renderer renderer(&ctx, options);

@@ -10,6 +10,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "cli/loop_summary.h"
 #include "cli/render_command.h"
 #include "selene/hmi/console_messages.h"
 #include "selene/hmi/foxglove_server.h"
@@ -18,6 +19,7 @@
 #include "selene/render/render_thread.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/handoff.h"
+#include "selene/runtime/latency_histogram.h"
 #include "selene/runtime/log.h"
 #include "selene/terrain/tile_cache.h"
 #include "selene/vehicle/predictor.h"
@@ -46,6 +48,19 @@ std::string Jpeg(const render::Frame& f, int quality) {
 
 uint64_t Ns(double t_s) { return static_cast<uint64_t>(std::llround(std::max(0.0, t_s) * 1e9)); }
 
+int64_t UnixNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+// foxglove.CompressedImage JSON plus the wall time the frame finished
+// rendering, so a client can measure rendered -> shown
+std::string ImageJson(uint64_t t_ns, const std::string& frame_id, const std::string& jpeg, int64_t rendered_unix_ns) {
+  std::string j = hmi::CompressedImageJson(t_ns, frame_id, "jpeg", jpeg);
+  j.insert(j.size() - 1, fmt::format(",\"rendered_unix_ns\":{}", rendered_unix_ns));
+  return j;
+}
+
 // The rover's footprint (body box) at a pose, a closed polyline just above the ground.
 render::Renderer::OverlayLine Footprint(const vehicle::VehicleDescription& v, double x, double y, double z, double yaw,
                                         Eigen::Vector3f rgb) {
@@ -73,6 +88,8 @@ struct DriveSession::Impl {
   std::mutex console_mutex;
   Command console_cmd;
   std::chrono::steady_clock::time_point console_at{};
+  bool console_fresh = false;           // a Twist not yet on the uplink
+  LatencyHistogram input_to_uplink;     // console Twist received -> sent up the link (wall)
   int64_t console_twists = 0, console_rejected = 0;
   std::unique_ptr<hmi::JoystickDevice> joystick;
   hmi::TeleopParams teleop;
@@ -197,6 +214,7 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
     std::lock_guard<std::mutex> lock(m.console_mutex);
     m.console_cmd = cmd;
     m.console_at = std::chrono::steady_clock::now();
+    m.console_fresh = true;
     ++m.console_twists;
   });
   m.ch_delayed = m.server->channel("/camera/delayed");
@@ -216,7 +234,7 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
       camera,
       [&m](const render::RenderSnapshot& s, const render::Frame& f) {
         io::LinkImage im;
-        im.id = s.tick;
+        im.id = UnixNs();  // when it was rendered (the frame's own tick is in sent_s)
         im.data = Jpeg(f, 80);
         std::lock_guard<std::mutex> lock(m.image_mutex);
         ++m.images_rendered;
@@ -230,8 +248,8 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
       },
       camera,
       [&m](const render::RenderSnapshot& s, const render::Frame& f) {
-        m.server->Publish(m.ch_predicted, Ns(s.sim_time_s), hmi::CompressedImageJson(Ns(s.sim_time_s), "mast_predicted",
-                                                                                     "jpeg", Jpeg(f, 80)));
+        const std::string jpeg = Jpeg(f, 80);
+        m.server->Publish(m.ch_predicted, Ns(s.sim_time_s), ImageJson(Ns(s.sim_time_s), "mast_predicted", jpeg, UnixNs()));
         ++m.predicted_frames;
       });
   log::Info("drive: console at http://{}:{}/ (Foxglove: {}), link {:.2f} s up, {:.2f} s down", o.bind_address,
@@ -311,7 +329,7 @@ void DriveSession::Service() {
     io::LinkImage im;
     double at = 0;
     while (m.image_link->Receive(now, &im, &at))
-      m.server->Publish(m.ch_delayed, Ns(im.sent_s), hmi::CompressedImageJson(Ns(im.sent_s), "mast", "jpeg", im.data));
+      m.server->Publish(m.ch_delayed, Ns(im.sent_s), ImageJson(Ns(im.sent_s), "mast", im.data, im.id));
   }
   // the operator's command at 10 Hz: joystick first, else the console (its
   // Twists stop counting half a second after the last one: a closed page stops the rover)
@@ -329,7 +347,12 @@ void DriveSession::Service() {
     }
     if (!from_joystick) {
       std::lock_guard<std::mutex> lock(m.console_mutex);
-      if (std::chrono::steady_clock::now() - m.console_at < std::chrono::milliseconds(500)) cmd = m.console_cmd;
+      const auto age = std::chrono::steady_clock::now() - m.console_at;
+      if (age < std::chrono::milliseconds(500)) cmd = m.console_cmd;
+      if (m.console_fresh) {
+        m.input_to_uplink.Record(std::chrono::duration_cast<std::chrono::nanoseconds>(age).count());
+        m.console_fresh = false;
+      }
     }
     {
       std::lock_guard<std::mutex> lock(m.uplink_mutex);
@@ -417,7 +440,8 @@ nlohmann::json DriveSession::Finish() {
                    {"slow_clients_disconnected", ss.slow_clients_disconnected},
                    {"bad_messages", ss.bad_messages},
                    {"twists", m.console_twists},
-                   {"twists_rejected", m.console_rejected}}},
+                   {"twists_rejected", m.console_rejected},
+                   {"input_to_uplink_us", HistogramJsonUs(m.input_to_uplink)}}},
       {"link", {{"uplink_delay_s", m.lp.uplink.delay_s + m.lp.uplink.processing_s},
                 {"downlink_delay_s", m.lp.downlink.delay_s + m.lp.downlink.processing_s},
                 {"commands_sent", m.commands_sent},
