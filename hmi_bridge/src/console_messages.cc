@@ -62,8 +62,7 @@ std::vector<ChannelSpec> ConsoleChannels() {
                                     {"power_W", {{"type", "number"}}},
                                     {"energy_Wh", {{"type", "number"}}}});
   const std::string los = Schema({{"timestamp", TimeSchema()},
-                                  {"visible_terrain_ray", {{"type", "boolean"}}},
-                                  {"visible_render", {{"type", "boolean"}}}});
+                                  {"visible_terrain_ray", {{"type", "boolean"}}}});
   const std::string link = Schema({{"timestamp", TimeSchema()},
                                    {"uplink_delay_s", {{"type", "number"}}},
                                    {"downlink_delay_s", {{"type", "number"}}},

@@ -8,14 +8,15 @@
   const $ = (id) => document.getElementById(id);
   const state = (window.selene = {
     connected: false, frames: { delayed: 0, predicted: 0 }, odom: null, predicted: null, link: null,
-    power: null, published: 0, command: { v: 0, w: 0 }, deadman: false, speeds: [],
+    power: null, los: null, violations: 0, published: 0, command: { v: 0, w: 0 }, deadman: false, speeds: [],
   });
   const ws = new WebSocket(`ws://${location.host}/${location.search}`, ["foxglove.websocket.v1"]);
   ws.binaryType = "arraybuffer";
   const channels = new Map();  // channel id -> topic
   const subs = new Map();      // subscription id -> topic
   let nextSub = 1, cmdChannel = 1;
-  const wanted = ["/camera/delayed", "/camera/predicted", "/odom", "/odom/predicted", "/link", "/power"];
+  const wanted = ["/camera/delayed", "/camera/predicted", "/odom", "/odom/predicted", "/link", "/power", "/los",
+                  "/validation"];
 
   ws.onopen = () => { state.connected = true; $("connection").textContent = "connected"; $("connection").className = "good"; };
   ws.onclose = () => { state.connected = false; $("connection").textContent = "disconnected"; $("connection").className = "bad"; };
@@ -66,6 +67,13 @@
       $("link").textContent = `link ↑ ${fmt(m.uplink_delay_s)} s ↓ ${fmt(m.downlink_delay_s)} s, telemetry age ` +
                               `${fmt(m.telemetry_age_s)} s, ${m.commands_in_flight} commands in flight, ` +
                               `${m.images_dropped} images dropped`;
+    } else if (topic === "/los") {
+      state.los = m.visible_terrain_ray;
+      $("los").textContent = m.visible_terrain_ray ? "base in sight" : "base hidden";
+      $("los").className = m.visible_terrain_ray ? "good" : "bad";
+    } else if (topic === "/validation") {
+      state.violations = m.total;
+      $("validation").textContent = `${m.total} (last: ${m.rule} ${m.detail})`;
     } else if (topic === "/power") {
       state.power = m;
       $("power").textContent = `${fmt(100 * m.state_of_charge, 1)} %, ${fmt(m.energy_Wh, 1)} Wh used`;

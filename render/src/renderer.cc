@@ -902,33 +902,33 @@ RenderedSight Renderer::SightLine(const Eigen::Vector3d& a, const Eigen::Vector3
   return r;
 }
 
+namespace {
+
+void Write(const std::filesystem::path& file, const cv::Mat& img, const char* what) {
+  bool ok = false;
+  try {
+    ok = cv::imwrite(file.string(), img);
+  } catch (const cv::Exception& e) {
+    throw Error(fmt::format("{}: cannot write the {}: {}", file.string(), what, e.what()));
+  }
+  SELENE_THROW_UNLESS(ok, "{}: cannot write the {}", file.string(), what);
+}
+
+}  // namespace
+
 void WriteImage(const std::filesystem::path& file, const Frame& frame) {
   const std::string ext = file.extension().string();
   SELENE_THROW_UNLESS(ext == ".png" || ext == ".jpg" || ext == ".jpeg", "{}: unknown image type (use .png or .jpg)",
                       file.string());
   SELENE_THROW_UNLESS(frame.rgb.size() == static_cast<size_t>(frame.width) * frame.height * 3,
                       "{}: the frame has no 8-bit image", file.string());
-  cv::Mat img(frame.height, frame.width, CV_8UC3, const_cast<uint8_t*>(frame.rgb.data()));
-  bool ok = false;
-  try {
-    ok = cv::imwrite(file.string(), img);
-  } catch (const cv::Exception& e) {
-    throw Error(fmt::format("{}: cannot write the image: {}", file.string(), e.what()));
-  }
-  SELENE_THROW_UNLESS(ok, "{}: cannot write the image", file.string());
+  Write(file, cv::Mat(frame.height, frame.width, CV_8UC3, const_cast<uint8_t*>(frame.rgb.data())), "image");
 }
 
 void WriteRadiance(const std::filesystem::path& file, const Frame& frame) {
   SELENE_THROW_UNLESS(frame.radiance.size() == static_cast<size_t>(frame.width) * frame.height,
                       "{}: the frame has no radiance (request it)", file.string());
-  cv::Mat img(frame.height, frame.width, CV_32FC1, const_cast<float*>(frame.radiance.data()));
-  bool ok = false;
-  try {
-    ok = cv::imwrite(file.string(), img);
-  } catch (const cv::Exception& e) {
-    throw Error(fmt::format("{}: cannot write the radiance: {}", file.string(), e.what()));
-  }
-  SELENE_THROW_UNLESS(ok, "{}: cannot write the radiance", file.string());
+  Write(file, cv::Mat(frame.height, frame.width, CV_32FC1, const_cast<float*>(frame.radiance.data())), "radiance");
 }
 
 }  // namespace selene::render

@@ -52,6 +52,22 @@ TEST(GlContext, OpensHeadlessGl45) {
               ctx.version().c_str());
 }
 
+// No usable EGL display: one error naming every platform tried and why.
+TEST(GlContext, NoDisplayIsOneClearError) {
+  GlContextOptions o;
+  o.platform = GlPlatform::kDevice;
+  o.device_index = 99;  // no machine has this one
+  try {
+    GlContext ctx(o);
+    FAIL() << "a context on EGL device 99";
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("no EGL display"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("device"), std::string::npos) << msg;
+  }
+  Context();  // the shared context for the other tests stays current on this thread
+}
+
 TEST(GlProgram, CompileErrorNamesTheShaderAndCarriesTheLog) {
   Context();
   try {
@@ -375,20 +391,27 @@ TEST(RenderThread, RendersTheNewestSnapshotAndReportsErrors) {
           last_tick = s.tick;
           width = f.width;
         });
-    for (int k = 0; k < 40; ++k) {
+    // publish until a few frames have come out (how long that takes depends
+    // on the machine's load: the thread runs at nice 10), then one last
+    // snapshot, which must reach the sink
+    int k = 0;
+    auto publish = [&] {
       RenderSnapshot s;
       s.tick = k;
-      s.state.position = Eigen::Vector3d(20 + 0.1 * k, 32, 2);
+      s.state.position = Eigen::Vector3d(20 + 0.1 * (k % 100), 32, 2);
       s.light.sun_dir = Eigen::Vector3d(0.3, 0.2, 0.9).normalized();
       rt.Publish(s);
-      std::this_thread::sleep_for(std::chrono::milliseconds(25));
-    }
-    for (int k = 0; k < 100 && last_tick.load() != 39; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      ++k;
+    };
+    for (; frames.load() < 4 && k < 3000; std::this_thread::sleep_for(std::chrono::milliseconds(10))) publish();
+    const int last = k;
+    publish();
+    for (int n = 0; n < 3000 && last_tick.load() != last; ++n) std::this_thread::sleep_for(std::chrono::milliseconds(10));
     rt.Stop();
     EXPECT_TRUE(rt.error().empty()) << rt.error();
-    EXPECT_GT(frames.load(), 3);
-    EXPECT_LE(rt.stats().frames, 40);  // never more frames than snapshots
-    EXPECT_EQ(last_tick.load(), 39);   // the newest one reached the sink
+    EXPECT_GE(frames.load(), 4);
+    EXPECT_LE(rt.stats().frames, k);   // never more frames than snapshots
+    EXPECT_EQ(last_tick.load(), last);  // the newest one reached the sink
     EXPECT_EQ(width.load(), 96);
   }
   RenderThread broken(o, 20, [](Renderer*) { throw Error("no terrain cache at /nowhere"); },

@@ -15,7 +15,9 @@
 #include "selene/hmi/console_messages.h"
 #include "selene/hmi/foxglove_server.h"
 #include "selene/hmi/joystick.h"
+#include "selene/io/command_validation.h"
 #include "selene/io/link.h"
+#include "selene/vehicle/sight.h"
 #include "selene/render/render_thread.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/handoff.h"
@@ -121,7 +123,13 @@ struct DriveSession::Impl {
   std::unique_ptr<render::RenderThread> real_view, predicted_view;
   std::atomic<int64_t> predicted_frames{0};
   int64_t real_period_ticks = 1;
+  // the operator's commands through the console rules, and line of sight
+  std::unique_ptr<io::CommandValidator> validator;
+  uint64_t violations_published = 0;
+  double next_los = 0;
+  int64_t los_samples = 0, los_visible = 0;
   // channels
+  uint32_t ch_los = 0, ch_validation = 0;
   uint32_t ch_delayed = 0, ch_predicted = 0, ch_odom = 0, ch_odom_pred = 0, ch_power = 0, ch_link = 0;
 
   render::Illumination Light(double t_s) const {
@@ -135,9 +143,14 @@ struct DriveSession::Impl {
     }
     const RenderScene scene =
         LoadRenderScene(mp, rp, query->get(), mp.traverse_params.start_x, mp.traverse_params.start_y, clock.TaiNs(0));
-    r->SetTerrain(scene.grid);
-    if (scene.habitat) r->SetHabitat(*scene.habitat);
-    r->SetRover(vehicle, rp.mast);
+    ApplyRenderScene(scene, rp, r);
+  }
+  // a render thread's set-up, with the terrain cache it owns
+  render::RenderThread::Setup SetupFn() {
+    return [this, tiles = std::make_shared<std::unique_ptr<terrain::TileCache>>(),
+            query = std::make_shared<std::unique_ptr<terrain::TerrainQuery>>()](render::Renderer* r) {
+      Setup(r, tiles.get(), query.get());
+    };
   }
 };
 
@@ -223,15 +236,13 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
   m.ch_odom_pred = m.server->channel("/odom/predicted");
   m.ch_power = m.server->channel("/power");
   m.ch_link = m.server->channel("/link");
+  m.ch_los = m.server->channel("/los");
+  m.ch_validation = m.server->channel("/validation");
+  m.validator = std::make_unique<io::CommandValidator>(io::LoadValidationRules(SELENE_SOURCE_DIR "/hmi_bridge/config/console_rules.yaml"));
   // the two views, each on its own render thread
   auto camera = [&m](const render::RenderSnapshot& s) { return render::ScenarioCamera(m.rp, s.state); };
   m.real_view = std::make_unique<render::RenderThread>(
-      rp.renderer, rp.rate_hz,
-      [&m, tiles = std::make_shared<std::unique_ptr<terrain::TileCache>>(),
-       query = std::make_shared<std::unique_ptr<terrain::TerrainQuery>>()](render::Renderer* r) {
-        m.Setup(r, tiles.get(), query.get());
-      },
-      camera,
+      rp.renderer, rp.rate_hz, m.SetupFn(), camera,
       [&m](const render::RenderSnapshot& s, const render::Frame& f) {
         io::LinkImage im;
         im.id = UnixNs();  // when it was rendered (the frame's own tick is in sent_s)
@@ -241,12 +252,7 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
         m.image_link->Send(s.sim_time_s, std::move(im));
       });
   m.predicted_view = std::make_unique<render::RenderThread>(
-      rp.renderer, rp.rate_hz,
-      [&m, tiles = std::make_shared<std::unique_ptr<terrain::TileCache>>(),
-       query = std::make_shared<std::unique_ptr<terrain::TerrainQuery>>()](render::Renderer* r) {
-        m.Setup(r, tiles.get(), query.get());
-      },
-      camera,
+      rp.renderer, rp.rate_hz, m.SetupFn(), camera,
       [&m](const render::RenderSnapshot& s, const render::Frame& f) {
         const std::string jpeg = Jpeg(f, 80);
         m.server->Publish(m.ch_predicted, Ns(s.sim_time_s), ImageJson(Ns(s.sim_time_s), "mast_predicted", jpeg, UnixNs()));
@@ -359,6 +365,17 @@ void DriveSession::Service() {
       m.uplink->Send(now, cmd);
     }
     ++m.commands_sent;
+    m.validator->OnVelocityCommand(cmd.v, cmd.w, now, now, 1);
+    if (m.validator->total() > m.violations_published) {
+      const auto& kept = m.validator->violations();
+      const io::Violation* last = kept.empty() ? nullptr : &kept.back();
+      const nlohmann::json j = {{"timestamp", {{"sec", Ns(now) / 1000000000ULL}, {"nsec", Ns(now) % 1000000000ULL}}},
+                                {"rule", io::RuleName(m.validator->last_rule())},
+                                {"detail", last ? last->detail : std::string()},
+                                {"total", m.validator->total()}};
+      m.server->Publish(m.ch_validation, Ns(now), j.dump());
+      m.violations_published = m.validator->total();
+    }
     m.predictor->OnCommand(now + m.lp.uplink.delay_s + m.lp.uplink.processing_s, cmd.v, cmd.w);
   }
   // the prediction: where the rover is when the command sent now arrives
@@ -366,7 +383,7 @@ void DriveSession::Service() {
     m.next_predicted_view = now + 1.0 / m.rp.rate_hz;
     const double arrive = now + m.lp.uplink.delay_s + m.lp.uplink.processing_s;
     std::vector<vehicle::PredictedPose> path;
-    const vehicle::PredictedPose p = m.predictor->Predict(arrive + 15.0, &path, 0.25);  // and 15 s beyond, commands held
+    m.predictor->Predict(arrive + 15.0, &path, 0.25);  // and 15 s beyond, with the commands held
     vehicle::PredictedPose at_arrival = path.front();
     render::Renderer::OverlayLine line;
     line.rgb = Eigen::Vector3f(1.0f, 0.85f, 0.0f);
@@ -374,7 +391,6 @@ void DriveSession::Service() {
       if (q.t_s <= arrive + 1e-9) at_arrival = q;
       if (q.t_s >= arrive - 1e-9) line.points.emplace_back(q.x, q.y, q.z - m.vehicle.cg_height_m + 0.05);
     }
-    (void)p;
     ++m.predictions;
     hmi::OdometryMessage om{Ns(arrive), at_arrival.x, at_arrival.y, at_arrival.z, at_arrival.yaw, at_arrival.pitch,
                             at_arrival.roll, at_arrival.v, at_arrival.w};
@@ -417,6 +433,22 @@ void DriveSession::Service() {
                               {"images_dropped", dropped}};
     m.server->Publish(m.ch_link, Ns(now), j.dump());
   }
+  if (m.mp.comms && m.last_telemetry && now >= m.next_los) {
+    // line of sight to the base from the last known pose, on the operator's terrain
+    m.next_los = now + 1.0;
+    const Eigen::Vector3d& p = m.last_telemetry->state.position;
+    const double ground = m.op_query ? m.op_query->Height(p.x(), p.y()).value_or(p.z()) : p.z() - m.vehicle.cg_height_m;
+    const double base = m.op_query ? m.op_query->Height(m.mp.base_x, m.mp.base_y).value_or(0.0) : 0.0;
+    const bool visible = !m.op_query || vehicle::AntennaLineOfSight(m.op_query.get(),
+                                                                    {p.x(), p.y(), ground + m.mp.rover_antenna_height_m},
+                                                                    {m.mp.base_x, m.mp.base_y, base + m.mp.base_antenna_height_m},
+                                                                    m.mp.comms_clearance_m) == terrain::Visibility::kVisible;
+    ++m.los_samples;
+    m.los_visible += visible;
+    const nlohmann::json j = {{"timestamp", {{"sec", Ns(now) / 1000000000ULL}, {"nsec", Ns(now) % 1000000000ULL}}},
+                              {"visible_terrain_ray", visible}};
+    m.server->Publish(m.ch_los, Ns(now), j.dump());
+  }
   if (now >= m.next_power && m.last_telemetry) {
     m.next_power = now + 1.0;
     const nlohmann::json j = {{"timestamp", {{"sec", Ns(now) / 1000000000ULL}, {"nsec", Ns(now) % 1000000000ULL}}},
@@ -452,6 +484,8 @@ nlohmann::json DriveSession::Finish() {
                 {"images_dropped", m.image_link->dropped()},
                 {"images_degraded", m.image_link->degraded()}}},
       {"rover_watchdog_stops", m.rover_watchdog_stops},
+      {"command_violations", m.validator->total()},
+      {"line_of_sight", {{"samples", m.los_samples}, {"visible", m.los_visible}}},
       {"predictions", m.predictions},
       {"predicted_frames", m.predicted_frames.load()},
       {"real_view_frames", m.real_view->stats().frames},

@@ -51,6 +51,20 @@ RenderScene LoadRenderScene(const vehicle::MissionParams& mp, const render::Rend
   return s;
 }
 
+void ApplyRenderScene(const RenderScene& scene, const render::RenderParams& p, render::Renderer* r) {
+  r->SetTerrain(scene.grid);
+  if (scene.habitat) r->SetHabitat(*scene.habitat);
+  if (!scene.vehicle) return;
+  render::MastMount mast = p.mast;
+  mast.head_body = render::MastHeadFor(*scene.vehicle);
+  r->SetRover(*scene.vehicle, mast);
+  if (p.headlights) {
+    const double x = 0.5 * scene.vehicle->body_length_m, y = 0.25 * scene.vehicle->body_width_m;
+    const double z = scene.vehicle->belly_clearance_m - scene.vehicle->cg_height_m + 0.5 * scene.vehicle->body_height_m;
+    r->SetHeadlights({render::Headlight{{x, y, z}, {1, 0, -0.25}}, render::Headlight{{x, -y, z}, {1, 0, -0.25}}});
+  }
+}
+
 vehicle::RoverState StandingRover(terrain::TerrainQuery* terrain, const vehicle::VehicleDescription* v, double x,
                                   double y, double yaw) {
   vehicle::RoverState s;
@@ -111,11 +125,8 @@ int RenderFrame(const RenderOptions& o) {
   if (scene.vehicle) rp.mast.head_body = render::MastHeadFor(*scene.vehicle);
   render::GlContext ctx;
   render::Renderer r(&ctx, rp.renderer);
-  r.SetTerrain(scene.grid);
-  if (scene.habitat) r.SetHabitat(*scene.habitat);
-  if (scene.vehicle) r.SetRover(*scene.vehicle, rp.mast);
+  ApplyRenderScene(scene, rp, &r);
   r.SetRoverState(state);
-  if (rp.headlights) r.SetHeadlights({render::Headlight{{1.0, 0.5, 0.6}, {1, 0, -0.25}}, render::Headlight{{1.0, -0.5, 0.6}, {1, 0, -0.25}}});
   r.SetIllumination(scene.light);
   render::Camera cam;
   if (rp.camera == "free") {

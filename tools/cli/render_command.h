@@ -46,6 +46,11 @@ struct RenderScene {
 RenderScene LoadRenderScene(const vehicle::MissionParams& mission, const render::RenderParams& render,
                             terrain::TerrainQuery* terrain, double cx, double cy, int64_t tai_ns);
 
+// Puts a scene into a renderer: terrain, habitat, the rover with its mast
+// (render.mast_* on the vehicle's mast head) and, with render.headlights,
+// two headlights at the front of the body.
+void ApplyRenderScene(const RenderScene& scene, const render::RenderParams& params, render::Renderer* renderer);
+
 // A rover standing at (x, y) with yaw on the terrain: centre of mass at its
 // height above the ground, pitch and roll from the ground's slope.
 vehicle::RoverState StandingRover(terrain::TerrainQuery* terrain, const vehicle::VehicleDescription* vehicle, double x,

@@ -48,14 +48,8 @@ struct RunRender::Impl {
     }
     const RenderScene scene =
         LoadRenderScene(mp, p, query.get(), mp.traverse_params.start_x, mp.traverse_params.start_y, clock.TaiNs(0));
-    r->SetTerrain(scene.grid);
-    if (scene.habitat) r->SetHabitat(*scene.habitat);
-    if (scene.vehicle) {
-      p.mast.head_body = render::MastHeadFor(*scene.vehicle);
-      r->SetRover(*scene.vehicle, p.mast);
-    }
-    if (p.headlights)
-      r->SetHeadlights({render::Headlight{{1.0, 0.5, 0.6}, {1, 0, -0.25}}, render::Headlight{{1.0, -0.5, 0.6}, {1, 0, -0.25}}});
+    ApplyRenderScene(scene, p, r);
+    if (scene.vehicle) p.mast.head_body = render::MastHeadFor(*scene.vehicle);  // the camera on the mast drawn
   }
 
   void Prepare(const render::RenderSnapshot& s, render::Renderer* r) {
