@@ -397,6 +397,37 @@ TEST(MultibodyRover, WheelsClimbRocksTheGridDoesNotResolve) {
   EXPECT_EQ(with.max_active_rocks, 1);
 }
 
+// Bullet's own contact for a multibody removes a fifth of the depth each
+// step as velocity (0.2 d / dt: 40 m/s for 10 cm at 0.5 ms). The body's
+// contacts are a spring-damper instead: a rover started with its belly
+// 10 cm into a mound rises out of it no faster than that spring can push
+// it, d sqrt(k / m), and alike at any step.
+TEST(MultibodyRover, BodyInTheGroundIsPushedOutByTheContactSpring) {
+  const VehicleDescription v = LoadVehicle(kLer);
+  const double depth = 0.1;
+  const GroundFn mound = [&](double x, double y, double* z, Eigen::Vector3d* n) {
+    *z = (std::abs(x) < 1.5 && std::abs(y) < 0.6) ? v.belly_clearance_m + depth : 0.0;
+    *n = Eigen::Vector3d::UnitZ();
+    return true;
+  };
+  for (const double step : {5e-4, 4e-3}) {
+    MultibodyRoverOptions o;
+    o.step_s = step;
+    o.collision.ground = mound;  // the body only: the wheels stand on flat ground
+    MultibodyRover rover(v, o, RigidContacts(TerrainGround(nullptr)));
+    double max_up = 0;
+    for (int k = 0; k < static_cast<int>(2.0 / step); ++k) {
+      rover.Step({});
+      max_up = std::max(max_up, rover.state().velocity.z());
+    }
+    const double bound = depth * std::sqrt(o.collision.contact_stiffness_N_m / (v.chassis_mass_kg + v.cabin_mass_kg));
+    std::printf("belly %.0f cm in the ground, %.1f ms steps: rises at up to %.3f m/s (spring bound %.2f m/s)\n",
+                depth * 100, step * 1e3, max_up, bound);
+    EXPECT_GT(max_up, 0.0);
+    EXPECT_LT(max_up, bound) << step;
+  }
+}
+
 TEST(MultibodyRover, BadCollisionOptionsAreRejected) {
   const VehicleDescription v = LoadVehicle(kLer);
   MultibodyRoverOptions o;
@@ -405,6 +436,9 @@ TEST(MultibodyRover, BadCollisionOptionsAreRejected) {
   EXPECT_THROW(MultibodyRover(v, o, RigidContacts(TerrainGround(nullptr))), Error);
   o.collision.spacing_m = 0.5;
   o.collision.rocks = {{1, 1, 0, 0.2}};
+  EXPECT_THROW(MultibodyRover(v, o, RigidContacts(TerrainGround(nullptr))), Error);
+  o.collision.rocks.clear();
+  o.collision.contact_stiffness_N_m = 0;
   EXPECT_THROW(MultibodyRover(v, o, RigidContacts(TerrainGround(nullptr))), Error);
 }
 

@@ -235,6 +235,9 @@ MultibodyRover::MultibodyRover(const VehicleDescription& v, const MultibodyRover
                         "collision window {} m at {} m spacing: expected 4 to 1024 posts a side", c.window_m,
                         c.spacing_m);
     SELENE_THROW_UNLESS(c.rock_radius_m > 0 && c.friction >= 0, "collision: rock radius and friction must be >= 0");
+    SELENE_THROW_UNLESS(c.contact_stiffness_N_m > 0 && c.contact_damping_N_s_m >= 0,
+                        "collision: contact stiffness {} N/m must be > 0 and damping {} N s/m >= 0",
+                        c.contact_stiffness_N_m, c.contact_damping_N_s_m);
     for (const terrain::Rock& k : c.rocks)
       SELENE_THROW_UNLESS(k.diameter > 0 && k.height > 0, "collision: a rock at ({}, {}) has no size", k.x, k.y);
     // the body box, its centre above the centre of mass by what the
@@ -249,6 +252,7 @@ MultibodyRover::MultibodyRover(const VehicleDescription& v, const MultibodyRover
     m.body_collider = std::make_unique<btMultiBodyLinkCollider>(m.body.get(), -1);
     m.body_collider->setCollisionShape(m.body_shape.get());
     m.body_collider->setFriction(c.friction);
+    m.body_collider->setContactStiffnessAndDamping(c.contact_stiffness_N_m, c.contact_damping_N_s_m);
     m.world.addCollisionObject(m.body_collider.get(), kGroupBody, kGroupTerrain | kGroupRock);
     m.body->setBaseCollider(m.body_collider.get());
     m.wheel_shape = std::make_unique<btCylinderShape>(btVector3(r, 0.5 * v.wheel_width_m, r));  // along y
@@ -257,6 +261,7 @@ MultibodyRover::MultibodyRover(const VehicleDescription& v, const MultibodyRover
       w = std::make_unique<btMultiBodyLinkCollider>(m.body.get(), k * kPerWheel + 2);
       w->setCollisionShape(m.wheel_shape.get());
       w->setFriction(c.friction);
+      w->setContactStiffnessAndDamping(c.contact_stiffness_N_m, c.contact_damping_N_s_m);
       m.world.addCollisionObject(w.get(), kGroupWheel, kGroupRock);
       m.body->getLink(k * kPerWheel + 2).m_collider = w.get();
     }

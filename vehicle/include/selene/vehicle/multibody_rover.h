@@ -47,6 +47,16 @@ struct BodyCollision {
   std::vector<terrain::Rock> rocks;  // x, y, footprint diameter, height above the ground under it
   double rock_radius_m = 15;         // rocks within this distance of the rover are in the world
   double friction = 0.6;
+  // The contacts of body and wheels with window and rocks are a stiff
+  // spring-damper along the normal (Bullet's implicit contact stiffness
+  // and damping) rather than Bullet's default for multibodies, which
+  // removes a fraction of the penetration every step as velocity: at the
+  // millisecond steps used here, centimetres of depth -- a box corner
+  // sliding onto a steep rock face -- became metres per second of
+  // rebound. About 5 mm of deflection under the LER's lunar weight, near
+  // critical damping.
+  double contact_stiffness_N_m = 1e6;
+  double contact_damping_N_s_m = 1e5;
 };
 
 struct MultibodyRoverOptions {
