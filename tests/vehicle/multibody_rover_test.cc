@@ -354,7 +354,9 @@ Pass DriveThrough(const GroundFn& wheels, const GroundFn& body, std::vector<terr
 
 // A ridge 0.8 m high between the wheel tracks: the wheels pass beside it,
 // the body (0.5 m of clearance) does not -- it stops against it, through
-// the heightfield window; without body collisions it would drive through.
+// the heightfield window, where the window's ramp from the post at 8 m to
+// the one at 8.5 m reaches the belly (whatever the window's centre when it
+// was last moved); without body collisions it would drive through.
 TEST(MultibodyRover, BodyMeetsTheTerrainThroughTheHeightfieldWindow) {
   const GroundFn flat = TerrainGround(nullptr);
   const GroundFn ridge = [](double x, double y, double* z, Eigen::Vector3d* n) {
@@ -368,7 +370,8 @@ TEST(MultibodyRover, BodyMeetsTheTerrainThroughTheHeightfieldWindow) {
   std::printf("ridge: with body collisions the centre stops at x %.2f m (contact force up to %.0f N); without, "
               "it reaches %.2f m\n",
               blocked.max_x, blocked.max_contact_force, ghost.max_x);
-  EXPECT_LT(blocked.max_x, 8.0 - 0.5 * v.body_length_m + 0.6);
+  const double ramp_at_belly = 8.0 + 0.5 * v.belly_clearance_m / 0.8;
+  EXPECT_NEAR(blocked.max_x, ramp_at_belly - 0.5 * v.body_length_m, 0.1);
   EXPECT_GT(blocked.max_contact_force, 100.0);
   EXPECT_GT(ghost.max_x, 15.0);
   // the window follows the rover: 16 m wide, re-centred every 4 m

@@ -99,10 +99,16 @@ struct MultibodyRover::Impl {
   void UpdateRocks(double x, double y);
 };
 
-void MultibodyRover::Impl::MoveWindow(double cx, double cy) {
+void MultibodyRover::Impl::MoveWindow(double x, double y) {
   const BodyCollision& c = opt.collision;
   const int n = static_cast<int>(std::lround(c.window_m / c.spacing_m)) + 1;
   const double half = 0.5 * (n - 1) * c.spacing_m;
+  // the posts on one world lattice (multiples of the spacing) wherever the
+  // window is centred: every window samples the same points, so that a
+  // re-centring leaves the surface under the body as it was (sampled in
+  // between, a bump shifts and changes height under a body resting on it)
+  const double i0 = std::round((x - half) / c.spacing_m), j0 = std::round((y - half) / c.spacing_m);
+  const double cx = i0 * c.spacing_m + half, cy = j0 * c.spacing_m + half;
   window_heights.assign(static_cast<size_t>(n) * n, 0.0);
   std::vector<char> valid(window_heights.size(), 0);
   double lo = 1e300, hi = -1e300;
@@ -111,7 +117,7 @@ void MultibodyRover::Impl::MoveWindow(double cx, double cy) {
       double z = 0;
       Eigen::Vector3d normal;
       const size_t k = static_cast<size_t>(j) * n + i;
-      if (c.ground(cx - half + i * c.spacing_m, cy - half + j * c.spacing_m, &z, &normal)) {
+      if (c.ground((i0 + i) * c.spacing_m, (j0 + j) * c.spacing_m, &z, &normal)) {
         window_heights[k] = z;
         valid[k] = 1;
         lo = std::min(lo, z);

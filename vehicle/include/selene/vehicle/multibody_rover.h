@@ -43,7 +43,7 @@ namespace selene::vehicle {
 struct BodyCollision {
   GroundFn ground;                   // null: no body collisions
   double window_m = 24;              // side of the square heightfield window
-  double spacing_m = 0.5;            // its post spacing
+  double spacing_m = 0.5;            // its post spacing; the posts lie on the multiples of it
   std::vector<terrain::Rock> rocks;  // x, y, footprint diameter, height above the ground under it
   double rock_radius_m = 15;         // rocks within this distance of the rover are in the world
   double friction = 0.6;
