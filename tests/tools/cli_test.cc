@@ -377,6 +377,8 @@ TEST(CliMission, TraverseOverSyntheticTerrain) {
 }  // namespace
 
 #include "cli/run_command.h"
+#include "selene/terrain/terrain_query.h"
+#include "selene/terrain/tile_cache.h"
 
 namespace {
 
@@ -477,6 +479,49 @@ TEST(CliMission, MultibodyRoverDrivesTheWaypoints) {
   ASSERT_EQ(perturbed.code, 0) << perturbed.output;
   EXPECT_NE(ReadJson(dir / "o5/report.json")["rover_drive_energy_Wh"].get<double>(),
             j["rover_drive_energy_Wh"].get<double>());
+}
+
+// The multibody rover over rough synthetic ground (fBm 1 m RMS, craters,
+// Surveyor 3 rocks up to 2 m, 0.5 m posts), with either contact and at
+// another step: it drives about what the navigator commands and stays on
+// the terrain. (It used to start with its body and wheels in the ground and
+// be thrown out of it: 80 m "driven" in 6 s and 40 m up, 620 m with the
+// rigid contact.)
+TEST(CliMission, MultibodyRoverStaysOnRoughTerrain) {
+  const fs::path dir = TempDir("multibody_rough");
+  fs::create_directories(dir);
+  ASSERT_EQ(Selene("terrain synth --size 257 --spacing 0.5 --seed 8 --fbm-rms 1 --site -30,10 --cache " +
+                   (dir / "cache").string())
+                .code,
+            0);
+  std::ofstream(dir / "w.csv") << "x_m,y_m\n10,0\n";
+  std::ofstream(dir / "s.yaml") << "time: {epoch_utc: 2026-03-27T13:00:00Z, step_s: 0.01, duration_s: 6}\n"
+                                   "loop: {mode: batch}\nsite: {lat_deg: -30, lon_deg: 10}\n"
+                                   "terrain: {cache: cache}\n"
+                                   "traverse: {waypoints_file: w.csv, speed_m_s: 1.0, start_x_m: -20, start_y_m: 0}\n"
+                                   "rover: {model: multibody, vehicle_file: " +
+                                       std::string(SELENE_SOURCE_DIR) + "/vehicle/models/ler.yaml}\n";
+  selene::terrain::TileCache tiles(dir / "cache", 16 << 20);
+  selene::terrain::TerrainQuery q(&tiles);
+  const std::string sets[] = {"", "--set rover.contact=rigid", "--set time.step_s=0.004"};
+  for (int k = 0; k < 3; ++k) {
+    const std::string& set = sets[k];
+    const std::string out = (dir / ("out" + std::to_string(k))).string();
+    const Result r = Selene("run " + (dir / "s.yaml").string() + " " + set + " --out " + out);
+    ASSERT_EQ(r.code, 0) << r.output;
+    const auto j = ReadJson(fs::path(out) / "report.json");
+    // 6 s at up to 1 m/s, accelerating at 0.3 m/s^2 from rest over rough ground
+    const double distance = j["distance_m"].get<double>();
+    EXPECT_GT(distance, 1.0) << set;
+    EXPECT_LT(distance, 6.0) << set;
+    // the ground under the chassis (centre of mass less its height) is the
+    // terrain's, to within the suspension's travel and the sinkage
+    const auto& p = j["final_position_m"];
+    const auto ground = q.Height(p[0].get<double>(), p[1].get<double>());
+    ASSERT_TRUE(ground.has_value()) << set;
+    EXPECT_NEAR(p[2].get<double>(), *ground, 0.5) << set << ": " << p.dump();
+    EXPECT_FALSE(j["hazards"]["tip_over"].get<bool>()) << set;
+  }
 }
 
 }  // namespace

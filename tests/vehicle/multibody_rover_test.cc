@@ -156,7 +156,9 @@ TEST(MultibodyRover, RideHeightIsReached) {
 }  // namespace selene::vehicle
 
 #include <filesystem>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include "selene/terrain/synthetic.h"
 #include "selene/terrain/terrain_query.h"
@@ -443,6 +445,162 @@ TEST(MultibodyRover, BadCollisionOptionsAreRejected) {
   o.collision.rocks.clear();
   o.collision.contact_stiffness_N_m = 0;
   EXPECT_THROW(MultibodyRover(v, o, RigidContacts(TerrainGround(nullptr))), Error);
+}
+
+}  // namespace
+}  // namespace selene::vehicle
+
+namespace selene::vehicle {
+namespace {
+
+// The terrain of `selene terrain synth --size 257 --spacing 0.5 --seed 8
+// --fbm-rms 1` (the default craters and Surveyor 3 rocks up to 2 m high),
+// here with post (0, 0) at the origin: the ground the navigator-driven
+// rover was launched into the air from.
+struct RoughGround {
+  RoughGround() {
+    terrain::SyntheticParams sp;
+    sp.size = 257;
+    sp.spacing_m = 0.5;
+    sp.seed = 8;
+    sp.fbm_rms_m = 1.0;
+    const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / "selene_multibody_rougher";
+    terrain::WriteCache(terrain::GenerateSynthetic(sp).grid, terrain::CacheIndex{}, dir, 64);
+    cache = std::make_unique<terrain::TileCache>(dir, 64 << 20);
+    query = std::make_unique<terrain::TerrainQuery>(cache.get());
+    ground = TerrainGround(query.get());
+  }
+  std::unique_ptr<terrain::TileCache> cache;
+  std::unique_ptr<terrain::TerrainQuery> query;
+  GroundFn ground;
+};
+
+RoughGround& Rough() {
+  static RoughGround g;
+  return g;
+}
+
+// PlaceOnGround: on a plane it is the plane's own start (no lift, the
+// chassis along the grade); on rough ground neither a wheel nor the body
+// starts in the ground.
+TEST(MultibodyRover, PlaceOnGroundStandsTheRoverOnTheGround) {
+  const VehicleDescription v = LoadVehicle(kLer);
+  MultibodyRoverOptions flat;
+  PlaceOnGround(v, TerrainGround(nullptr), 3, -2, 0.4, &flat);
+  EXPECT_EQ(flat.start, Eigen::Vector3d(3, -2, 0));
+  EXPECT_EQ(flat.start_yaw, 0.4);
+  EXPECT_EQ(flat.start_pitch, 0.0);
+  EXPECT_EQ(flat.start_roll, 0.0);
+  const double grade = 0.2;
+  MultibodyRoverOptions up, across;
+  PlaceOnGround(v, InclinedPlane(grade), 10, 5, 0, &up);  // heading up the grade
+  EXPECT_NEAR(up.start.z(), 10 * std::tan(grade), 1e-9);
+  EXPECT_NEAR(up.start_pitch, grade, 1e-12);
+  EXPECT_NEAR(up.start_roll, 0, 1e-12);
+  PlaceOnGround(v, InclinedPlane(grade), 10, 5, std::numbers::pi / 2, &across);  // north: the left side is downhill
+  EXPECT_NEAR(across.start.z(), 10 * std::tan(grade), 1e-9);
+  EXPECT_NEAR(across.start_pitch, 0, 1e-12);
+  EXPECT_NEAR(across.start_roll, -grade, 1e-12);
+
+  const GroundFn& ground = Rough().ground;
+  for (int i = 0; i < 6; ++i) {
+    for (int j = 0; j < 6; ++j) {
+      const double x = 20 + 16 * i, y = 20 + 16 * j, yaw = 0.9 * (i + 6 * j);
+      MultibodyRoverOptions o;
+      o.collision.ground = ground;
+      PlaceOnGround(v, ground, x, y, yaw, &o);
+      MultibodyRover rover(v, o, RigidContacts(ground));
+      rover.Step({});
+      // one 0.5 ms step from rest sinks nothing measurable
+      const RoverState& st = rover.state();
+      for (int w = 0; w < 6; ++w) EXPECT_LT(st.sinkage[w], 1e-5) << x << ", " << y << " wheel " << w;
+      EXPECT_EQ(st.body_contact_force, 0.0) << x << ", " << y;
+    }
+  }
+}
+
+struct RoughDrive {
+  double max_above = -1e9, max_speed = 0, max_gain_J = -1e9, path = 0;
+};
+
+// Drives from a placed start towards a point 40 m ahead at the commanded
+// speed. Figures: how high the centre of mass gets over the ground under
+// it (less its nominal height), the top speed, the path, and by how much
+// the mechanical energy (kinetic and gravitational, of the whole mass at
+// the chassis' motion, and the suspension springs' with their preload)
+// ever exceeds the start's plus the work of the drive joints.
+RoughDrive DriveRough(const std::string& kind, double x0, double y0, double yaw, double speed, double seconds) {
+  const VehicleDescription v = LoadVehicle(kLer);
+  const GroundFn& ground = Rough().ground;
+  MultibodyRoverOptions o;
+  o.collision.ground = ground;
+  PlaceOnGround(v, ground, x0, y0, yaw, &o);
+  MultibodyRover rover(v, o, ContactsFor(kind, ground));
+  const VelocityControllerParams cp = ControllerParamsFor(rover);
+  VelocityControllerState cs;
+  NavigatorParams np;
+  np.points = {{x0 + 40 * std::cos(yaw), y0 + 40 * std::sin(yaw), 0}};
+  np.max_speed = speed;
+  NavigatorState ns;
+  const double mass = v.total_mass_kg();
+  const double k = v.spring_stiffness_N_m * v.spring_mount_fraction;
+  const double preload = (v.chassis_mass_kg + v.cabin_mass_kg) * o.gravity / 6;
+  const auto energy = [&](const RoverState& st) {
+    double e = 0.5 * mass * st.velocity.squaredNorm() + mass * o.gravity * st.position.z();
+    for (double q : st.suspension) e += preload * q + 0.5 * k * q * q;
+    return e;
+  };
+  const double e0 = energy(rover.state());
+  RoughDrive d;
+  Eigen::Vector3d prev = rover.state().position;
+  for (int n = 0; n < static_cast<int>(seconds / rover.step_s()); ++n) {
+    const RoverState& st = rover.state();
+    NavigatorOutput nav;
+    StepNavigator(np, {st.position.x(), st.position.y(), st.yaw}, rover.step_s(), &ns, &nav);
+    VelocityControllerOutput out;
+    StepVelocityController(cp, {nav.v, nav.w}, rover.step_s(), &cs, &out);
+    rover.Step({out.steer, out.wheel_speed, -1});
+    d.max_above = std::max(d.max_above, st.position.z() - *Rough().query->Height(st.position.x(), st.position.y()) -
+                                            v.cg_height_m);
+    d.max_speed = std::max(d.max_speed, st.velocity.norm());
+    d.max_gain_J = std::max(d.max_gain_J, energy(st) - e0 - st.wheel_work_J);
+    d.path += (st.position - prev).norm();
+    prev = st.position;
+  }
+  std::printf("%s from (%.0f, %.0f) heading %.2f at %.1f m/s for %.0f s: path %.2f m, centre of mass up to %.2f m "
+              "above its height over the ground under it, speed up to %.2f m/s, energy gain over the drive's work "
+              "up to %.0f J\n",
+              kind.c_str(), x0, y0, yaw, speed, seconds, d.path, d.max_above, d.max_speed, d.max_gain_J);
+  return d;
+}
+
+// The navigator-driven rover over that ground stays on it. The first three
+// starts are where the rover used to be spawned into the ground (the first
+// is the `selene run` repro at (-20, 0): the body 0.25 m into the
+// collision window, wheels up to 0.7 m into the terrain) and launched; on
+// the last leg the body meets a rock face at 1.5 m/s, where Bullet's
+// default multibody contact pushed the centimetres it penetrated out at
+// metres per second and flew the rover.
+TEST(MultibodyRover, NavigatorDriveOverRoughTerrainStaysOnTheGround) {
+  const VehicleDescription v = LoadVehicle(kLer);
+  struct Leg {
+    std::string kind;
+    double x, y, yaw, speed, seconds;
+  };
+  const std::vector<Leg> legs = {{"soil", 44, 64, 0, 1.0, 10},   {"rigid", 44, 64, 0, 1.0, 10},
+                                 {"soil", 74, 45, 4.9, 1.0, 10}, {"rigid", 74, 45, 4.9, 1.0, 10},
+                                 {"rigid", 54, 45, 3.5, 1.0, 10}, {"rigid", 64, 24, 3.05, 1.5, 8}};
+  for (const Leg& l : legs) {
+    const RoughDrive d = DriveRough(l.kind, l.x, l.y, l.yaw, l.speed, l.seconds);
+    const std::string where = l.kind + " from " + std::to_string(l.x) + ", " + std::to_string(l.y);
+    // 1 kJ raises the 3 t rover 0.2 m on the Moon; a launch gains tens of kJ to tens of MJ
+    EXPECT_LT(d.max_gain_J, 1000.0) << where;
+    // climbing rocks up to 2 m high, never metres above them
+    EXPECT_LT(d.max_above, 2.0) << where;
+    EXPECT_LT(d.max_speed, 2 * l.speed + 0.5) << where;
+    EXPECT_LT(d.path, 1.3 * l.speed * l.seconds) << where;
+    EXPECT_GT(d.path, 0.2 * l.speed * l.seconds) << where;
+  }
 }
 
 }  // namespace

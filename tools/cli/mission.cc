@@ -48,8 +48,11 @@ Mission::Mission(const vehicle::MissionParams& params, const SimClock& clock, in
     substeps_ = std::max(1, static_cast<int>(std::ceil(clock.dt_s() / validated - 1e-9)));
     o.step_s = clock.dt_s() / substeps_;
     o.gravity = p_.rover_gravity_m_s2;
-    o.start = {traverse_.x, traverse_.y, traverse_.z};
     o.collision.ground = ground;  // the body against the terrain, in a window streamed around it
+    // standing on the terrain, heading east: wheels and body clear of the
+    // ground (the terrain height under the centre alone can put them metres
+    // into rough ground)
+    vehicle::PlaceOnGround(v, ground, traverse_.x, traverse_.y, 0.0, &o);
     rover_ = std::make_unique<vehicle::MultibodyRover>(v, o, std::move(contacts));
     nav_params_.points = p_.traverse_params.waypoints;
     nav_params_.capture_radius = p_.traverse_params.capture_radius_m;

@@ -58,6 +58,25 @@ void MakeStatic(btCollisionObject* o) {
   o->setActivationState(ISLAND_SLEEPING);
 }
 
+// The body collision window's posts lie on the world lattice of multiples
+// of its spacing (MoveWindow), and btHeightfieldTerrainShape (quad edges
+// not flipped) splits each cell along its (i + 1, j) - (i, j + 1)
+// diagonal: the window's surface at (x, y). False where a post has no data.
+bool WindowHeight(const GroundFn& ground, double spacing, double x, double y, double* z) {
+  const double gx = x / spacing, gy = y / spacing;
+  const double i = std::floor(gx), j = std::floor(gy), a = gx - i, b = gy - j;
+  double z00 = 0, z10 = 0, z01 = 0, z11 = 0;
+  Eigen::Vector3d n;
+  if (!ground(i * spacing, j * spacing, &z00, &n) || !ground((i + 1) * spacing, j * spacing, &z10, &n) ||
+      !ground(i * spacing, (j + 1) * spacing, &z01, &n) || !ground((i + 1) * spacing, (j + 1) * spacing, &z11, &n))
+    return false;
+  *z = a + b <= 1 ? z00 + a * (z10 - z00) + b * (z01 - z00) : z11 + (1 - a) * (z01 - z11) + (1 - b) * (z10 - z11);
+  return true;
+}
+
+// A start placed on the ground stands this far above it, against rounding.
+constexpr double kStartClearance = 1e-3;
+
 }  // namespace
 
 struct MultibodyRover::Impl {
@@ -186,6 +205,7 @@ MultibodyRover::MultibodyRover(const VehicleDescription& v, const MultibodyRover
   SELENE_THROW_UNLESS(o.step_s >= 0 && o.step_s <= 0.01, "multibody step {} s must lie in (0, 0.01] (0: the "
                       "contacts' validated step)", o.step_s);
   SELENE_THROW_UNLESS(std::abs(o.start_pitch) < 1.2, "start pitch {} rad must lie within +-1.2", o.start_pitch);
+  SELENE_THROW_UNLESS(std::abs(o.start_roll) < 1.2, "start roll {} rad must lie within +-1.2", o.start_roll);
   SELENE_THROW_UNLESS(o.gravity > 0 && o.gravity < 30, "gravity {} m/s^2 must lie in (0, 30)", o.gravity);
   for (const auto& c : contacts) SELENE_THROW_UNLESS(c != nullptr, "every wheel needs a WheelContact");
   Impl& m = *impl_;
@@ -226,9 +246,10 @@ MultibodyRover::MultibodyRover(const VehicleDescription& v, const MultibodyRover
   m.body->setAngularDamping(0);
   m.body->setCanSleep(false);
   m.body->setHasSelfCollision(false);
-  // base orientation Rz(yaw) Ry(-pitch); Bullet keeps its inverse
-  const btQuaternion world_to_base =
-      btQuaternion(btVector3(0, 1, 0), o.start_pitch) * btQuaternion(btVector3(0, 0, 1), -o.start_yaw);
+  // base orientation Rz(yaw) Ry(-pitch) Rx(roll); Bullet keeps its inverse
+  const btQuaternion world_to_base = btQuaternion(btVector3(1, 0, 0), -o.start_roll) *
+                                     btQuaternion(btVector3(0, 1, 0), o.start_pitch) *
+                                     btQuaternion(btVector3(0, 0, 1), -o.start_yaw);
   m.body->setWorldToBaseRot(world_to_base);
   m.body->setBasePos(B(o.start) + quatRotate(world_to_base.inverse(), btVector3(0, 0, h)));
   m.world.setGravity(btVector3(0, 0, -o.gravity));
@@ -437,6 +458,111 @@ void MultibodyRover::Step(const RoverCommand& cmd) {
     state_.encoder_count[k] = enc.count;
     state_.encoder_speed[k] = enc.speed;
   }
+}
+
+void PlaceOnGround(const VehicleDescription& v, const GroundFn& wheels, double x, double y, double yaw,
+                   MultibodyRoverOptions* o) {
+  SELENE_THROW_UNLESS(wheels != nullptr, "placing the rover needs a ground");
+  const double r = v.wheel_radius_m;
+  const double xs[3] = {0.5 * v.wheelbase_m, 0.0, -0.5 * v.wheelbase_m};
+  std::array<double, 6> u{}, w{};
+  for (int k = 0; k < 6; ++k) {
+    u[k] = xs[k / 2];
+    w[k] = (k % 2 == 0 ? 0.5 : -0.5) * v.track_m;
+  }
+  const auto ground_at = [&](double px, double py, double* z, Eigen::Vector3d* n) {
+    SELENE_THROW_UNLESS(wheels(px, py, z, n), "no ground under the rover's wheels at ({:.2f}, {:.2f}) to start on",
+                        px, py);
+  };
+  // the plane through the ground under the wheels, by least squares in the
+  // heading's axes; the layout is symmetric about both, so the height,
+  // the slope along and the slope across decouple
+  const Eigen::Vector3d f(std::cos(yaw), std::sin(yaw), 0), l(-std::sin(yaw), std::cos(yaw), 0);
+  double mean = 0, suz = 0, suu = 0, swz = 0, sww = 0;
+  for (int k = 0; k < 6; ++k) {
+    const Eigen::Vector3d p = Eigen::Vector3d(x, y, 0) + u[k] * f + w[k] * l;
+    double z = 0;
+    Eigen::Vector3d n;
+    ground_at(p.x(), p.y(), &z, &n);
+    mean += z / 6;
+    suz += u[k] * z;
+    suu += u[k] * u[k];
+    swz += w[k] * z;
+    sww += w[k] * w[k];
+  }
+  const double pitch = std::atan(suz / suu);
+  const double roll = std::atan(swz / sww * std::cos(pitch));  // the chassis y axis in that plane
+  SELENE_THROW_UNLESS(std::abs(pitch) < 1.2 && std::abs(roll) < 1.2,
+                      "the ground at ({:.2f}, {:.2f}) is too steep to start on: pitch {:.2f}, roll {:.2f} rad", x, y,
+                      pitch, roll);
+  const Eigen::Matrix3d rot = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+                               Eigen::AngleAxisd(-pitch, Eigen::Vector3d::UnitY()) *
+                               Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
+                                  .toRotationMatrix();
+  const Eigen::Vector3d start(x, y, mean);
+  // the least lift that clears everything: each wheel by the contacts'
+  // own measure (the rim point towards the ground at the wheel centre,
+  // against the plane there); a lift moves the rim by dz and its gap by
+  // dz n_z
+  double lift = -1e300;
+  const Eigen::Vector3d axle = rot * Eigen::Vector3d::UnitY();
+  for (int k = 0; k < 6; ++k) {
+    const Eigen::Vector3d c = start + rot * Eigen::Vector3d(u[k], w[k], r);
+    double z = 0;
+    Eigen::Vector3d n;
+    ground_at(c.x(), c.y(), &z, &n);
+    Eigen::Vector3d down = -(n - n.dot(axle) * axle);
+    if (down.norm() < 1e-9 || n.z() <= 1e-9) continue;  // no rim point towards that ground
+    down.normalize();
+    const double gap = (c + r * down - Eigen::Vector3d(c.x(), c.y(), z)).dot(n);
+    lift = std::max(lift, -gap / n.z());
+  }
+  // the body box's bottom face above the collision window's surface, which
+  // is piecewise planar: the face clears it where it clears the window's
+  // posts under the face and the face's corners and edges where they cross
+  // the window's cell edges and diagonals
+  if (o->collision.ground) {
+    const double s = o->collision.spacing_m;
+    const double hl = 0.5 * v.body_length_m, hw = 0.5 * v.body_width_m;
+    const Eigen::Vector3d fu = rot.col(0), fw = rot.col(1);
+    const Eigen::Vector3d face = start + rot * Eigen::Vector3d(0, 0, v.belly_clearance_m);  // its centre
+    const auto clear = [&](const Eigen::Vector3d& p) {  // a point on the face
+      double z = 0;
+      if (WindowHeight(o->collision.ground, s, p.x(), p.y(), &z)) lift = std::max(lift, z + kStartClearance - p.z());
+    };
+    // posts under the face: (u, w) on the face from the post's (x, y)
+    Eigen::Matrix2d to_face;
+    to_face << fu.x(), fw.x(), fu.y(), fw.y();
+    to_face = to_face.inverse().eval();
+    const double rx = hl * std::abs(fu.x()) + hw * std::abs(fw.x()), ry = hl * std::abs(fu.y()) + hw * std::abs(fw.y());
+    for (double i = std::ceil((face.x() - rx) / s); i * s <= face.x() + rx; ++i) {
+      for (double j = std::ceil((face.y() - ry) / s); j * s <= face.y() + ry; ++j) {
+        const Eigen::Vector2d uw = to_face * Eigen::Vector2d(i * s - face.x(), j * s - face.y());
+        if (std::abs(uw.x()) <= hl && std::abs(uw.y()) <= hw) clear(face + uw.x() * fu + uw.y() * fw);
+      }
+    }
+    // the edges, at their ends and where they cross a cell edge (x / s or
+    // y / s an integer) or a cell diagonal ((x + y) / s an integer)
+    const Eigen::Vector3d corners[4] = {face + hl * fu + hw * fw, face - hl * fu + hw * fw, face - hl * fu - hw * fw,
+                                        face + hl * fu - hw * fw};
+    for (int e = 0; e < 4; ++e) {
+      const Eigen::Vector3d a = corners[e], d = corners[(e + 1) % 4] - a;
+      clear(a);
+      const auto crossings = [&](double from, double span) {  // of from + t span with the multiples of s
+        if (std::abs(span) < 1e-12) return;
+        const double lo = std::min(from, from + span) / s, hi = std::max(from, from + span) / s;
+        for (double k = std::ceil(lo); k <= hi; ++k) clear(a + ((k * s - from) / span) * d);
+      };
+      crossings(a.x(), d.x());
+      crossings(a.y(), d.y());
+      crossings(a.x() + a.y(), d.x() + d.y());
+    }
+  }
+  if (lift < -1e299) lift = 0;
+  o->start = start + Eigen::Vector3d(0, 0, lift);
+  o->start_yaw = yaw;
+  o->start_pitch = pitch;
+  o->start_roll = roll;
 }
 
 VelocityControllerParams ControllerParamsFor(const MultibodyRover& rover) {

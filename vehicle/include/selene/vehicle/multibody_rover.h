@@ -62,9 +62,14 @@ struct BodyCollision {
 struct MultibodyRoverOptions {
   double gravity = 1.625;  // m/s^2, down
   double step_s = 0;  // 0: the contacts' validated step (the smallest of the six)
+  // The start pose: the chassis at this point plus its own z axis times
+  // the centre-of-mass height, the wheels at nominal ride height with their
+  // lowest points in the chassis plane through `start`. On uneven ground
+  // use PlaceOnGround, which finds a pose that stands on it.
   Eigen::Vector3d start{0, 0, 0};  // ground point under the chassis
   double start_yaw = 0;            // rad from +x
   double start_pitch = 0;          // rad, nose up: start aligned with a grade
+  double start_roll = 0;           // rad, left side up
   double steer_stiffness = 2e4;    // N m / rad, the steer servo
   double steer_damping = 5e2;      // N m s / rad
   ImuParams imu;                   // at the chassis centre of mass, body axes
@@ -131,6 +136,21 @@ class MultibodyRover {
   VehicleDescription vehicle_;
   RoverState state_;
 };
+
+// Sets options->start, start_yaw, start_pitch and start_roll so that the
+// rover, heading yaw (rad from +x) with its centre over (x, y), starts
+// standing on the ground instead of in it: the chassis tilted to the plane
+// fitted through the ground under its six wheels, and as low as it can be
+// with no wheel rim below the ground under that wheel (the measure the
+// wheel contacts use) and, when options->collision.ground is set, the body
+// box's bottom clear of the collision window made from it (its spacing
+// from options->collision; its rocks are not checked). The springs settle
+// it from there: where one wheel stands on a rock the others hang and it
+// drops onto them. On flat ground this is the plain start at ground level.
+// Throws selene::Error where `wheels` has no data under a wheel or the
+// ground is too steep for a start pitch the rover accepts.
+void PlaceOnGround(const VehicleDescription& vehicle, const GroundFn& wheels, double x, double y, double yaw,
+                   MultibodyRoverOptions* options);
 
 // The velocity-mode controller for a rover: its wheel layout and the
 // vehicle file's steer, speed, yaw-rate, acceleration and jerk limits.
