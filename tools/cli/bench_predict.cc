@@ -66,12 +66,9 @@ nlohmann::json BenchPredict(const BenchPredictOptions& b) {
   sp.fbm_rms_m = b.rough ? 0.5 : 0.0;
   sp.crater_max_diameter_m = 5;  // walls the LER climbs (deeper ones stall it: no path planner here)
   sp.crater_density_c = b.rough ? 0.03 : 0.0;
-  sp.rocks = b.rough;
-  // rocks well under the 0.5 m belly clearance (no path planner here): flat
-  // ones, a fifth of the Surveyor 3 density, as in bench rover
-  sp.rock_max_height_m = 0.6;
-  sp.rock_density_scale = 0.2;
-  sp.rock_diameter_to_height = 4;
+  // no rocks: the scripted operator does not steer round them, and the first
+  // one taller than the LER's 0.5 m belly clearance high-centres it for good
+  sp.rocks = false;
   const terrain::SyntheticTerrain t = terrain::GenerateSynthetic(sp);
   const auto dir = std::filesystem::temp_directory_path() / ("selene_bench_predict_" + std::to_string(getpid()));
   terrain::WriteCache(t.grid, terrain::CacheIndex{}, dir, 64);
@@ -184,7 +181,7 @@ nlohmann::json BenchPredict(const BenchPredictOptions& b) {
   std::filesystem::remove_all(dir);
   const double deg = 180 / std::numbers::pi;
   return {{"vehicle", v.name},
-          {"terrain", b.rough ? "rough synthetic (fBm 0.5 m RMS, craters to 5 m, flat rocks, a fifth of Surveyor 3's density), lunar_classic soil"
+          {"terrain", b.rough ? "rough synthetic (fBm 0.5 m RMS at 0.5 m posts, craters to 5 m, no rocks), lunar_classic soil"
                               : "flat, lunar_classic soil"},
           {"minutes", b.minutes},
           {"round_trip_s", b.round_trip_s},
@@ -198,6 +195,10 @@ nlohmann::json BenchPredict(const BenchPredictOptions& b) {
           {"learnt_speed_gain", predictor.speed_gain()},
           {"learnt_yaw_gain", predictor.yaw_gain()},
           {"track_every_30s", track},
+          {"end_state", {{"pitch_deg", rover.state().pitch * deg}, {"roll_deg", rover.state().roll * deg},
+                         {"body_contact_force_N", rover.state().body_contact_force},
+                         {"slope_deg", q.Slope(rover.state().position.x(), rover.state().position.y()).value_or(-1) * deg},
+                         {"sinkage_m", rover.state().sinkage}, {"slip", rover.state().slip}}},
           {"wall_s", wall}};
 }
 
