@@ -190,7 +190,7 @@ int main(int argc, char** argv) {
   bench_predict->add_flag("--flat", bp_flat, "flat ground instead of rough synthetic terrain");
   std::string brn_sizes = "1280x720,640x480";
   cli::BenchRenderOptions brn;
-  bool brn_no_shadows = false, brn_no_prepass = false;
+  bool brn_no_shadows = false, brn_prepass = false;
   auto* bench_render = bench_cmd->add_subcommand(
       "render", "frames per second of a mast-camera view over rough terrain with shadows, and LOS query latency");
   bench_render->add_option("--sizes", brn_sizes, "image sizes WxH, comma-separated (side by side)")->capture_default_str();
@@ -198,7 +198,7 @@ int main(int argc, char** argv) {
   bench_render->add_option("--los", brn.los_queries, "line-of-sight queries")->capture_default_str();
   bench_render->add_flag("--soft-shadows", brn.soft_shadows, "soft shadows from the Sun's disc");
   bench_render->add_flag("--no-shadows", brn_no_shadows, "no Sun shadows");
-  bench_render->add_flag("--no-prepass", brn_no_prepass, "shade without the depth pre-pass");
+  bench_render->add_flag("--prepass", brn_prepass, "lay depth first, then shade each pixel once");
   bench_render->add_option("--lod-tolerance", brn.lod_tolerance_px, "screen-space error allowed (px)");
   bench_render->add_option("--budget", brn.triangle_budget, "terrain triangles per view");
   bench_render->add_option("--rock-range", brn.rock_range_m, "rocks drawn within (m)");
@@ -436,7 +436,7 @@ int main(int argc, char** argv) {
       std::stringstream ss(brn_sizes);
       for (std::string part; std::getline(ss, part, ',');) brn.sizes.push_back(parse_size(part, "--sizes"));
       brn.shadows = !brn_no_shadows;
-      brn.depth_prepass = !brn_no_prepass;
+      brn.depth_prepass = brn_prepass;
       std::cout << cli::BenchRender(brn).dump(2) << "\n";
       return 0;
     }

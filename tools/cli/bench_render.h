@@ -18,7 +18,7 @@ struct BenchRenderOptions {
   int los_queries = 200;
   bool soft_shadows = false;
   bool shadows = true;
-  bool depth_prepass = true;
+  bool depth_prepass = false;
   double lod_tolerance_px = 0;  // 0: the renderer's default
   int64_t triangle_budget = 0;  // 0: the renderer's default
   double rock_range_m = -1;     // < 0: the renderer's default

@@ -50,12 +50,12 @@ struct RendererOptions {
   double shadow_range_m = 150;       // half-size of the square the static map covers
   double shadow_refresh_deg = 0.05;  // Sun motion that forces a static-map refresh
   int rover_shadow_map_size = 1024;  // dynamic map around the rover, 12 m a side
-  double lod_tolerance_px = 1.0;     // screen-space geometric error allowed
-  int64_t triangle_budget = 400000;  // terrain triangles per view
+  double lod_tolerance_px = 2.0;     // screen-space geometric error allowed (shading keeps full detail)
+  int64_t triangle_budget = 150000;  // terrain triangles per view
   double rock_range_m = 80;          // rocks drawn within this distance of the camera
   double white_radiance = 0;         // W/m^2/sr shown as white; 0: twice a sunlit Lambert surface's
   bool terrain_bounce = true;        // light reflected from the surrounding terrain
-  bool depth_prepass = true;         // lay depth first, then shade each pixel once
+  bool depth_prepass = false;        // lay depth first, then shade each pixel once (slower on llvmpipe)
   double ambient_radiance = 0;       // W/m^2/sr added everywhere (0: physical, black shadows)
 
   void Validate() const;  // throws selene::Error naming the bad value
