@@ -128,6 +128,7 @@ struct DriveSession::Impl {
   uint64_t violations_published = 0;
   double next_los = 0;
   int64_t los_samples = 0, los_visible = 0;
+  std::optional<bool> los_now;  // the newest line-of-sight answer
   // channels
   uint32_t ch_los = 0, ch_validation = 0;
   uint32_t ch_delayed = 0, ch_predicted = 0, ch_odom = 0, ch_odom_pred = 0, ch_power = 0, ch_link = 0;
@@ -411,6 +412,13 @@ void DriveSession::Service() {
       s.overlays.push_back(Footprint(m.vehicle, g.position.x(), g.position.y(), g.position.z() - m.vehicle.cg_height_m,
                                      g.yaw, {1.0f, 0.3f, 0.3f}));  // the ghost: the last known pose
     }
+    if (m.mp.comms && m.los_now) {
+      // the line of sight to the base from the predicted pose, green or red
+      const double base = m.op_query ? m.op_query->Height(m.mp.base_x, m.mp.base_y).value_or(0.0) : 0.0;
+      s.overlays.push_back({{Eigen::Vector3d(at_arrival.x, at_arrival.y, ground + m.mp.rover_antenna_height_m),
+                             Eigen::Vector3d(m.mp.base_x, m.mp.base_y, base + m.mp.base_antenna_height_m)},
+                            *m.los_now ? Eigen::Vector3f(0, 1, 0) : Eigen::Vector3f(1, 0, 0)});
+    }
     m.predicted_view->Publish(s);
   }
   if (now >= m.next_link_status) {
@@ -445,6 +453,7 @@ void DriveSession::Service() {
                                                                     m.mp.comms_clearance_m) == terrain::Visibility::kVisible;
     ++m.los_samples;
     m.los_visible += visible;
+    m.los_now = visible;
     const nlohmann::json j = {{"timestamp", {{"sec", Ns(now) / 1000000000ULL}, {"nsec", Ns(now) % 1000000000ULL}}},
                               {"visible_terrain_ray", visible}};
     m.server->Publish(m.ch_los, Ns(now), j.dump());
