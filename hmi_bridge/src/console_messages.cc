@@ -59,7 +59,6 @@ std::vector<ChannelSpec> ConsoleChannels() {
        {"twist", {{"type", "object"}, {"properties", {{"linear", Vec3Schema()}, {"angular", Vec3Schema()}}}}}});
   const std::string power = Schema({{"timestamp", TimeSchema()},
                                     {"state_of_charge", {{"type", "number"}}},
-                                    {"power_W", {{"type", "number"}}},
                                     {"energy_Wh", {{"type", "number"}}}});
   const std::string los = Schema({{"timestamp", TimeSchema()},
                                   {"visible_terrain_ray", {{"type", "boolean"}}}});

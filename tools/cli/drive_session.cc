@@ -462,7 +462,6 @@ void DriveSession::Service() {
     m.next_power = now + 1.0;
     const nlohmann::json j = {{"timestamp", {{"sec", Ns(now) / 1000000000ULL}, {"nsec", Ns(now) % 1000000000ULL}}},
                               {"state_of_charge", m.last_telemetry->soc},
-                              {"power_W", 0.0},
                               {"energy_Wh", m.last_telemetry->state.electrical_energy_J / 3600.0}};
     m.server->Publish(m.ch_power, Ns(now), j.dump());
   }
