@@ -1,5 +1,6 @@
 #include "cli/drive_session.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -9,6 +10,7 @@
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "cli/loop_summary.h"
 #include "cli/render_command.h"
@@ -41,11 +43,34 @@ struct RoverSample {
   double soc = 0;
 };
 
-std::string Jpeg(const render::Frame& f, int quality) {
-  cv::Mat img(f.height, f.width, CV_8UC3, const_cast<uint8_t*>(f.rgb.data()));
+std::string Jpeg(const cv::Mat& img, int quality) {
   std::vector<uchar> out;
   cv::imencode(".jpg", img, out, {cv::IMWRITE_JPEG_QUALITY, quality});
   return std::string(out.begin(), out.end());
+}
+
+std::string Jpeg(const render::Frame& f, int quality) {
+  return Jpeg(cv::Mat(f.height, f.width, CV_8UC3, const_cast<uint8_t*>(f.rgb.data())), quality);
+}
+
+// The predicted view with its caption printed in the top-left corner: white
+// text on a dark band, so it reads over bright regolith and black sky alike.
+std::string CaptionedJpeg(const render::Frame& f, const std::vector<std::string>& caption, int quality) {
+  if (caption.empty()) return Jpeg(f, quality);
+  cv::Mat img = cv::Mat(f.height, f.width, CV_8UC3, const_cast<uint8_t*>(f.rgb.data())).clone();
+  const double scale = std::max(0.3, f.height / 900.0);
+  const int line_h = static_cast<int>(std::lround(26 * scale)) + 4;
+  int width = 0;
+  for (const auto& l : caption) {
+    int base = 0;
+    width = std::max(width, cv::getTextSize(l, cv::FONT_HERSHEY_SIMPLEX, scale, 1, &base).width);
+  }
+  const cv::Rect band(0, 0, std::min(img.cols, width + 12), std::min(img.rows, line_h * static_cast<int>(caption.size()) + 6));
+  img(band) *= 0.35;
+  for (size_t k = 0; k < caption.size(); ++k)
+    cv::putText(img, caption[k], {6, static_cast<int>(line_h * (k + 1))}, cv::FONT_HERSHEY_SIMPLEX, scale,
+                cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+  return Jpeg(img, quality);
 }
 
 uint64_t Ns(double t_s) { return static_cast<uint64_t>(std::llround(std::max(0.0, t_s) * 1e9)); }
@@ -255,7 +280,7 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
   m.predicted_view = std::make_unique<render::RenderThread>(
       rp.renderer, rp.rate_hz, m.SetupFn(), camera,
       [&m](const render::RenderSnapshot& s, const render::Frame& f) {
-        const std::string jpeg = Jpeg(f, 80);
+        const std::string jpeg = CaptionedJpeg(f, s.caption, 80);
         m.server->Publish(m.ch_predicted, Ns(s.sim_time_s), ImageJson(Ns(s.sim_time_s), "mast_predicted", jpeg, UnixNs()));
         ++m.predicted_frames;
       });
@@ -418,6 +443,26 @@ void DriveSession::Service() {
       s.overlays.push_back({{Eigen::Vector3d(at_arrival.x, at_arrival.y, ground + m.mp.rover_antenna_height_m),
                              Eigen::Vector3d(m.mp.base_x, m.mp.base_y, base + m.mp.base_antenna_height_m)},
                             *m.los_now ? Eigen::Vector3f(0, 1, 0) : Eigen::Vector3f(1, 0, 0)});
+    }
+    // the caption: what the operator is looking at, how old its basis is, the link
+    {
+      size_t in_flight = 0;
+      {
+        std::lock_guard<std::mutex> lock(m.uplink_mutex);
+        in_flight = m.uplink->in_flight();
+      }
+      int64_t dropped = 0;
+      {
+        std::lock_guard<std::mutex> lock(m.image_mutex);
+        dropped = m.image_link->dropped();
+      }
+      const double age = m.last_telemetry ? now - m.last_telemetry->t_s : -1.0;
+      s.caption.push_back(fmt::format("PREDICTED  +{:.2f} s ahead of telemetry", arrive - (m.last_telemetry ? m.last_telemetry->t_s : now)));
+      s.caption.push_back(fmt::format("link  up {:.2f} s  down {:.2f} s  telemetry age {:.2f} s",
+                                      m.lp.uplink.delay_s + m.lp.uplink.processing_s,
+                                      m.lp.downlink.delay_s + m.lp.downlink.processing_s, age));
+      s.caption.push_back(fmt::format("commands in flight {}  images dropped {}{}", in_flight, dropped,
+                                      m.los_now ? (*m.los_now ? "  LOS base: visible" : "  LOS base: BLOCKED") : ""));
     }
     m.predicted_view->Publish(s);
   }

@@ -31,6 +31,7 @@ struct RenderSnapshot {
   vehicle::RoverState state;
   Illumination light;
   std::vector<Renderer::OverlayLine> overlays;  // drawn on this frame's 8-bit image
+  std::vector<std::string> caption;  // text lines for the sink to print on the image (a HUD); not rendered here
 };
 
 struct RenderThreadStats {
