@@ -9,6 +9,9 @@
   const state = (window.selene = {
     connected: false, frames: { delayed: 0, predicted: 0 }, odom: null, predicted: null, link: null,
     power: null, los: null, violations: 0, published: 0, command: { v: 0, w: 0 }, deadman: false, speeds: [],
+    // rendered -> shown on this page (decoded into the <img>), ms, the newest 600 of each view; for the
+    // delayed view less the link's downlink delay
+    shown_ms: { delayed: [], predicted: [] },
   });
   const ws = new WebSocket(`ws://${location.host}/${location.search}`, ["foxglove.websocket.v1"]);
   ws.binaryType = "arraybuffer";
@@ -48,8 +51,19 @@
   function onMessage(topic, m) {
     if (topic === "/camera/delayed" || topic === "/camera/predicted") {
       const which = topic.endsWith("delayed") ? "delayed" : "predicted";
-      $(which).src = "data:image/jpeg;base64," + m.data;
+      const img = $(which);
+      img.src = "data:image/jpeg;base64," + m.data;
       state.frames[which]++;
+      if (m.rendered_unix_ns !== undefined) {
+        const rendered_ms = Number(m.rendered_unix_ns) / 1e6;  // a JSON number: to ~0.3 us
+        const down = which === "delayed" ? (state.link ? 1000 * state.link.downlink_delay_s : null) : 0;
+        img.decode().then(() => {
+          if (down === null) return;
+          const v = state.shown_ms[which];
+          v.push(Date.now() - rendered_ms - down);
+          if (v.length > 600) v.shift();
+        }, () => {});
+      }
     } else if (topic === "/odom") {
       const p = m.pose.position;
       state.odom = { x: p.x, y: p.y, yaw: m.pose.yaw, v: m.twist.linear.x, t: m.timestamp.sec + 1e-9 * m.timestamp.nsec };

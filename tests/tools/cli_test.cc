@@ -7,6 +7,7 @@
 #include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <functional>
 #include <numbers>
 #include <string>
@@ -991,6 +992,10 @@ TEST(CliDrive, ConsoleInHeadlessChromiumDrivesAndStops) {
   EXPECT_GT(j["moved"]["predicted_x"].get<double>(), j["moved"]["x"].get<double>());  // the prediction runs ahead
   EXPECT_LT(std::abs(j["stopped"]["v"].get<double>()), 0.05);
   EXPECT_GT(fs::file_size(shot), 10000u);
+  // the page measured rendered -> decoded for frames of both views
+  EXPECT_GT(j["shown"]["predicted"]["n"].get<int>(), 0) << out;
+  EXPECT_GT(j["shown"]["delayed"]["n"].get<int>(), 0) << out;
+  std::cout << "rendered -> shown in the browser: " << j["shown"].dump() << "\n";
   // the run ended on SIGINT and still wrote its report
   const auto r = ReadJson(dir / "out/report.json");
   EXPECT_TRUE(r["interrupted"].get<bool>());
