@@ -20,6 +20,7 @@ add_library(selene_io
   src/command_validation.cc
   src/socketcan.cc
   src/link.cc
+  src/telemetry_log.cc
 )
 add_library(selene::io ALIAS selene_io)
 target_include_directories(selene_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -59,6 +59,9 @@ extern "C" void OnSignal(int) { g_stop.store(true); }
 
 int main(int argc, char** argv) {
   using namespace selene;
+  // past a file size limit (ulimit -f) a write fails with EFBIG and is
+  // reported by whoever wrote, as a full disk is; the default would kill the run
+  std::signal(SIGXFSZ, SIG_IGN);
   CLI::App app{"Selene: real-time teleoperation simulator for lunar surface vehicles"};
   app.set_version_flag("--version", std::string("selene ") + SELENE_VERSION);
   app.require_subcommand(1);

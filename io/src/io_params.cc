@@ -28,6 +28,9 @@ void AddIoSchema(Schema* s) {
                "also check DDS commands against these validation rules (YAML, e.g. io/can/rules.yaml); empty: none");
   s->AddBool("io.dds.record", false,
              "record every command received and every telemetry message to OUT/dds.mcap (MCAP, ros2 profile)");
+  s->AddDouble("io.telemetry_log_hz", 0, 0, 10000, "Hz",
+               "write the rover's state to OUT/telemetry.csv at this simulated rate (0: off); exact to the bit, "
+               "and in batch every sample");
   s->AddDouble("io.dds.max_linear_m_s", 3.0, 0.01, 100, "m/s", "commands beyond this linear speed are rejected");
   s->AddDouble("io.dds.max_angular_rad_s", 1.0, 0.01, 100, "rad/s", "commands beyond this yaw rate are rejected");
 }
@@ -58,6 +61,7 @@ IoParams IoParamsFromConfig(const Config& c) {
                       c.Origin("io.dds.cmd_topic"));
   p.watchdog_s = c.GetDouble("io.dds.watchdog_ms") * 1e-3;
   p.record = c.GetBool("io.dds.record");
+  p.telemetry_log_hz = c.GetDouble("io.telemetry_log_hz");
   const std::string& dds_rules = c.GetString("io.dds.rules_file");
   if (!dds_rules.empty()) {
     const std::filesystem::path f(dds_rules);

@@ -38,6 +38,11 @@ class Mission {
   // The multibody rover's state, or null without one.
   const vehicle::RoverState* rover_state() const { return rover_ ? &rover_->state() : nullptr; }
   double battery_soc() const { return soc_; }
+  // The kinematic traverse's position (terrain frame, ground height).
+  struct Pose {
+    double x = 0, y = 0, z = 0;
+  };
+  Pose pose() const { return {traverse_.x, traverse_.y, traverse_.z}; }
   int64_t current_tick() const { return ticks_run_ - 1; }  // the tick being stepped
   void Step(int64_t tick);
 

@@ -23,6 +23,7 @@
 #include "cli/scenario_schema.h"
 #include "selene/io/dds.h"
 #include "selene/io/io_params.h"
+#include "selene/io/telemetry_log.h"
 #include "selene/io/mcap.h"
 #include "selene/io/socketcan.h"
 #include "selene/render/render_params.h"
@@ -287,6 +288,13 @@ int RunScenario(const RunOptions& options) {
   std::array<int64_t, io::kTelemetryTopics> telemetry_every{};
   for (int k = 0; k < io::kTelemetryTopics; ++k)
     telemetry_every[k] = iop.rates_hz[k] > 0 ? std::max<int64_t>(1, sim_clock.TicksIn(1.0 / iop.rates_hz[k])) : 0;
+  // the telemetry log (io.telemetry_log_hz)
+  std::unique_ptr<io::TelemetryLog> telemetry_log;
+  int64_t telemetry_log_every = 1;
+  if (iop.telemetry_log_hz > 0) {
+    telemetry_log = std::make_unique<io::TelemetryLog>(options.out_dir / "telemetry.csv", /*lossless=*/!realtime);
+    telemetry_log_every = std::max<int64_t>(1, sim_clock.TicksIn(1.0 / iop.telemetry_log_hz));
+  }
   MonotonicClock wall_clock(realtime ? rp.spin_ns : 0, rp.nap_ns);
   FixedRateLoop loop({.period_ns = rp.step_ns, .mode = rp.mode, .real_time_factor = rp.real_time_factor},
                      &wall_clock);
@@ -330,7 +338,8 @@ int RunScenario(const RunOptions& options) {
         uint32_t due = 0;
         for (int k = 0; k < io::kTelemetryTopics; ++k)
           if (telemetry_every[k] > 0 && tick % telemetry_every[k] == 0) due |= 1u << k;
-        if (telemetry && due != 0) {
+        const bool log_due = telemetry_log && tick % telemetry_log_every == 0;
+        if ((telemetry && due != 0) || log_due) {
           io::TelemetrySample t;
           t.topics = due;
           t.stamp_s = sim_clock.ElapsedS(tick + 1);
@@ -356,6 +365,11 @@ int RunScenario(const RunOptions& options) {
               t.wheel_speed[k] = r->wheel_speed[k];
               t.wheel_angle[k] = r->wheel_angle[k];
             }
+          } else if (mp.traverse) {
+            const Mission::Pose p = mission.pose();
+            t.x = p.x;
+            t.y = p.y;
+            t.z = p.z;
           }
           if (mp.power) {
             t.battery = true;
@@ -368,7 +382,8 @@ int RunScenario(const RunOptions& options) {
             t.commands_received = cs.received;
             t.commands_rejected = cs.rejected;
           }
-          telemetry->Push(t);  // a full queue drops and counts; never waits
+          if (telemetry && due != 0) telemetry->Push(t);  // a full queue drops and counts; never waits
+          if (log_due) telemetry_log->Push(t);  // real time: never waits; batch: loses nothing
         }
         published.TrySet({tick, loop.stats().missed_cycles});
       }, stop);
@@ -525,12 +540,26 @@ int RunScenario(const RunOptions& options) {
   }
   if (camera) report["render"] = camera->Finish();
   if (drive) report["drive"] = drive->Finish();
+  std::string telemetry_log_error;
+  if (telemetry_log) {
+    telemetry_log->Close();
+    const io::TelemetryLogStats ls = telemetry_log->stats();
+    report["telemetry_log"] = {{"file", telemetry_log->file().string()},
+                               {"rate_hz", iop.telemetry_log_hz},
+                               {"samples_written", ls.written},
+                               {"samples_dropped", ls.dropped},
+                               {"samples_lost", ls.lost}};
+    if (!ls.error.empty()) report["telemetry_log"]["error"] = telemetry_log_error = ls.error;
+  }
   mission.WritePlots(options.out_dir);
   const auto report_path = options.out_dir / "report.json";
   WriteJsonAtomically(report_path, report);
   log::Info("done: {:.2f} s simulated in {:.2f} s wall (x{:.2f}), {} deadline misses; report {}", sim_time_s,
             wall_time_s, wall_time_s > 0 ? sim_time_s / wall_time_s : 0.0, st.missed_cycles, report_path.string());
   if (failure) std::rethrow_exception(failure);
+  // the run went to its end but part of its recording is missing: a failure
+  SELENE_THROW_UNLESS(telemetry_log_error.empty(), "{} ({} samples lost; the report has the rest)",
+                      telemetry_log_error, report["telemetry_log"]["samples_lost"].get<uint64_t>());
   return interrupted ? 130 : 0;
 }
 
