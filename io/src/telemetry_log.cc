@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <condition_variable>
@@ -82,11 +83,13 @@ struct TelemetryLog::Impl {
       std::lock_guard<std::mutex> lock(stats_mutex);
       stats.error = e;
     }
+    // one line per sample: the complete lines that reached the file count as written
+    const uint64_t complete =
+        failed ? static_cast<uint64_t>(std::count(pending.begin(), pending.begin() + static_cast<std::ptrdiff_t>(done), '\n'))
+               : pending_samples;
     std::lock_guard<std::mutex> lock(stats_mutex);
-    if (failed)
-      stats.lost += pending_samples;
-    else
-      stats.written += pending_samples;
+    stats.written += complete;
+    stats.lost += pending_samples - complete;
     pending.clear();
     pending_samples = 0;
   }
