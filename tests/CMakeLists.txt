@@ -30,7 +30,7 @@ selene_add_test(architecture_test
   LIBS selene::runtime)
 
 selene_add_test(tools_test
-  SOURCES tools/cli_test.cc
+  SOURCES tools/cli_test.cc tools/fault_test.cc
   LIBS selene_cli selene_io_msgs nlohmann_json::nlohmann_json)
 add_dependencies(tools_test selene)
 target_compile_definitions(tools_test PRIVATE SELENE_BINARY="$<TARGET_FILE:selene>")
