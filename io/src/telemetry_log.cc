@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdlib>
 #include <chrono>
 #include <condition_variable>
 #include <cstring>
@@ -77,8 +78,12 @@ struct TelemetryLog::Impl {
       }
       if (n < 0 && errno == EINTR) continue;
       failed = true;
-      const std::string e = fmt::format("{}: write failed at t = {:.3f} s ({}): recording stopped", file.string(),
-                                        last_stamp, n < 0 ? std::strerror(errno) : "nothing written");
+      const std::string why = n < 0 ? std::strerror(errno) : "nothing written";
+      // the time of the first sample that did not reach the file: its line starts after the last complete one
+      const size_t line = pending.rfind('\n', done == 0 ? 0 : done - 1);
+      const size_t first_lost = done == 0 || line == std::string::npos ? 0 : line + 1;
+      const double t = first_lost < pending.size() ? std::strtod(pending.c_str() + first_lost, nullptr) : last_stamp;
+      const std::string e = fmt::format("{}: write failed at t = {:.3f} s ({}): recording stopped", file.string(), t, why);
       log::Error("{}", e);
       std::lock_guard<std::mutex> lock(stats_mutex);
       stats.error = e;
