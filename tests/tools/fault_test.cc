@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <csignal>
 #include <filesystem>
@@ -19,6 +20,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <dds/dds.h>
+
+#include "ros2.h"
+#include "selene/io/dds.h"
 #include "selene/io/telemetry_log.h"
 
 namespace {
@@ -243,6 +248,78 @@ TEST(Determinism, SameScenarioAndSeedGiveTheSameBits) {
   EXPECT_EQ(Slurp(dir / "a/telemetry.csv"), Slurp(dir / "b/telemetry.csv"));
   EXPECT_NE(Slurp(dir / "a/telemetry.csv"), Slurp(dir / "c/telemetry.csv"));  // another seed, other soil
   EXPECT_NE(a, c);
+}
+
+// A DDS command source that floods (as fast as a peer can write) with
+// garbage among the commands (NaN, infinities, speeds beyond the limits),
+// then stops: every garbage command is rejected and counted, the valid
+// ones drive the rover, the loop keeps real time through the flood, and the
+// watchdog stops the rover when the stream ends.
+TEST(Fault, DdsFloodWithGarbageThenSilence) {
+  const fs::path dir = TempDir("dds_flood");
+  const int domain = 1 + (getpid() + 77) % 200;
+  const std::string ns = "flood" + std::to_string(getpid());
+  std::ofstream(dir / "s.yaml") << "time: {step_s: 0.01, duration_s: 8}\nloop: {mode: realtime}\n"
+                                   "rover: {model: multibody, command: external, vehicle_file: " + kVehicle + "}\n"
+                                   "io: {telemetry_log_hz: 20, dds: {enabled: true, domain_id: " +
+                                       std::to_string(domain) + ", namespace: " + ns + "}}\n";
+  selene::io::DdsConfig c;  // the shipped loopback configuration
+  c.domain_id = static_cast<uint32_t>(domain);
+  c.ns = ns;
+  selene::io::DdsParticipant peer(c);
+  const dds_entity_t topic = dds_create_topic(peer.handle(), &geometry_msgs_msg_dds__Twist__desc,
+                                              selene::io::RosTopic(ns, "cmd_vel").c_str(), nullptr, nullptr);
+  ASSERT_GT(topic, 0);
+  dds_qos_t* q = dds_create_qos();
+  dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 10);
+  const dds_entity_t writer = dds_create_writer(peer.handle(), topic, q, nullptr);
+  dds_delete_qos(q);
+  ASSERT_GT(writer, 0);
+  const pid_t pid = Spawn("run " + (dir / "s.yaml").string() + " --out " + (dir / "out").string(), dir / "log");
+  // wait for the run's reader to match
+  for (int k = 0; k < 200; ++k) {
+    dds_publication_matched_status_t st{};
+    dds_get_publication_matched_status(writer, &st);
+    if (st.current_count > 0) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  }
+  // 3 s of flood: one garbage command in four
+  const double garbage[] = {std::nan(""), INFINITY, 50.0, -1e300};
+  int sent = 0, sent_garbage = 0;
+  const auto start = Clock::now();
+  while (Clock::now() - start < std::chrono::seconds(3)) {
+    geometry_msgs_msg_dds__Twist_ m{};
+    if (sent % 4 == 3) {
+      m.linear.x = garbage[(sent / 4) % 4];
+      ++sent_garbage;
+    } else {
+      m.linear.x = 0.8;
+    }
+    if (dds_write(writer, &m) == DDS_RETCODE_OK) ++sent;
+  }
+  // then silence
+  EXPECT_EQ(Wait(pid), 0) << Slurp(dir / "log");
+  const auto j = ReadJson(dir / "out/report.json");
+  const auto& d = j["dds"];
+  std::printf("flood: %d commands written (%d garbage); received %d, rejected %d, watchdog stops %d; %d ticks in "
+              "%.2f s wall, %d deadline misses; the rover drove %.2f m\n",
+              sent, sent_garbage, d["commands_received"].get<int>(), d["commands_rejected"].get<int>(),
+              d["watchdog_stops"].get<int>(), j["ticks"].get<int>(), j["wall_time_s"].get<double>(),
+              j["deadline_misses"].get<int>(), j["distance_m"].get<double>());
+  EXPECT_GT(sent, 1000);
+  EXPECT_EQ(j["ticks"].get<int>(), 800);
+  EXPECT_LT(j["wall_time_s"].get<double>(), j["sim_time_s"].get<double>() + 1.0);  // the loop kept real time
+  EXPECT_GT(d["commands_received"].get<int>(), 100);
+  EXPECT_LE(d["commands_received"].get<int>(), sent);
+  EXPECT_GT(d["commands_rejected"].get<int>(), 0);
+  // what is received is checked one by one: no garbage reaches the rover
+  const auto r = selene::io::ReadTelemetryLog(dir / "out/telemetry.csv");
+  ASSERT_FALSE(r.rows.empty());
+  for (const auto& row : r.rows) ASSERT_TRUE(std::isfinite(row[7]) && std::abs(row[7]) < 1.5) << row[0];
+  EXPECT_GT(j["distance_m"].get<double>(), 0.5);  // the valid commands drove it
+  EXPECT_EQ(d["watchdog_stops"].get<int>(), 1);   // and the silence stopped it
+  EXPECT_LT(std::abs(r.rows.back()[7]), 0.05);
 }
 
 }  // namespace
