@@ -16,6 +16,7 @@
 #include "selene/io/mcap.h"
 #include "selene.h"
 #include "selene/runtime/check.h"
+#include "selene/runtime/log.h"
 #include "selene/runtime/handoff.h"
 
 namespace selene::io {
@@ -436,7 +437,10 @@ DdsRecorder::~DdsRecorder() {
 uint64_t DdsRecorder::recorded() const { return impl_->recorded.load(); }
 
 std::vector<RecordedTwist> ReadMcapTwists(const std::filesystem::path& recording) {
-  const McapContents rec = ReadMcap(recording);
+  const McapContents rec = ReadMcap(recording, /*recover=*/true);
+  if (rec.truncated)
+    log::Warn("{}: the recording ends inside a record at offset {} (its writer never closed it): the {} messages "
+              "before it are used", recording.string(), rec.truncated_at, rec.messages.size());
   std::vector<RecordedTwist> out;
   for (const McapMessage& m : rec.messages) {
     const McapChannelInfo& ch = rec.channels.at(m.channel_id);

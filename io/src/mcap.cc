@@ -141,6 +141,7 @@ void McapWriter::Write(uint16_t channel, uint64_t log_time, uint64_t publish_tim
     channel_in_chunk_[channel] = true;
   }
   const bool first_in_chunk = chunk_index_.empty();
+  if (first_in_chunk) chunk_opened_ = std::chrono::steady_clock::now();
   chunk_index_[channel].push_back({log_time, chunk_.size()});
   std::string m;
   U16(&m, channel);
@@ -155,7 +156,18 @@ void McapWriter::Write(uint16_t channel, uint64_t log_time, uint64_t publish_tim
   last_time_ = std::max(last_time_, log_time);
   ++channel_counts_[channel];
   ++message_count_;
-  if (chunk_.size() >= chunk_bytes_) FlushChunk();
+  if (chunk_.size() >= chunk_bytes_) {
+    FlushChunk();
+  } else if (max_chunk_age_s_ > 0 &&
+             std::chrono::steady_clock::now() - chunk_opened_ >= std::chrono::duration<double>(max_chunk_age_s_)) {
+    Flush();
+  }
+}
+
+void McapWriter::Flush() {
+  SELENE_THROW_UNLESS(!closed_, "MCAP: {} is closed", path_.string());
+  FlushChunk();
+  SELENE_THROW_UNLESS(std::fflush(file_) == 0, "{}: write failed: {}", path_.string(), std::strerror(errno));
 }
 
 void McapWriter::FlushChunk() {
@@ -314,10 +326,21 @@ struct Cursor {
 };
 
 void ReadRecords(Cursor c, McapContents* out, std::map<uint16_t, std::pair<std::string, std::string>>* schemas,
-                 std::map<uint16_t, std::string>* schema_names, bool top_level) {
+                 std::map<uint16_t, std::string>* schema_names, bool top_level, bool recover = false) {
   while (c.p < c.end) {
     if (top_level && static_cast<size_t>(c.end - c.p) == 8) break;  // trailing magic
     const uint64_t at = c.Offset();
+    if (recover) {
+      // a record the file ends inside: the writer was stopped before it finished
+      const size_t left = static_cast<size_t>(c.end - c.p);
+      uint64_t len = 0;
+      for (int k = 0; k < 8 && left >= 9; ++k) len |= static_cast<uint64_t>(c.p[1 + k]) << (8 * k);
+      if (left < 9 || len > left - 9) {
+        out->truncated = true;
+        out->truncated_at = at;
+        return;
+      }
+    }
     const uint8_t op = static_cast<uint8_t>(c.Int(1, "record opcode"));
     const uint64_t len = c.Int(8, "record length");
     c.Need(len, "record");
@@ -404,7 +427,7 @@ void ReadRecords(Cursor c, McapContents* out, std::map<uint16_t, std::pair<std::
 
 }  // namespace
 
-McapContents ReadMcap(const std::filesystem::path& file) {
+McapContents ReadMcap(const std::filesystem::path& file, bool recover) {
   std::ifstream in(file, std::ios::binary);
   SELENE_THROW_UNLESS(static_cast<bool>(in), "{}: recording not found", file.string());
   const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -415,7 +438,7 @@ McapContents ReadMcap(const std::filesystem::path& file) {
   std::map<uint16_t, std::pair<std::string, std::string>> schemas;
   std::map<uint16_t, std::string> schema_names;
   const auto* b = reinterpret_cast<const uint8_t*>(bytes.data());
-  ReadRecords(Cursor{&name, b + 8, b + bytes.size(), 8, b + 8}, &out, &schemas, &schema_names, true);
+  ReadRecords(Cursor{&name, b + 8, b + bytes.size(), 8, b + 8}, &out, &schemas, &schema_names, true, recover);
   return out;
 }
 

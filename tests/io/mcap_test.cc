@@ -94,6 +94,51 @@ TEST(Mcap, CorruptFilesNameTheOffset) {
   EXPECT_THROW(McapWriter("/nonexistent/dir/x.mcap", "ros2"), Error);
 }
 
+// What a writer killed outright leaves: the bytes on disk while it is still
+// open. With the chunk age limit everything older than that is there and
+// reads back (recover); a cut inside a record is marked, not an error; the
+// strict reader still refuses the cut file.
+TEST(Mcap, AKilledWritersFileReadsBackToWithinTheChunkAge) {
+  const fs::path f = Temp("killed.mcap");
+  McapWriter w(f, "ros2", McapCompression::kZstd, 1 << 20);  // large chunks: only the age closes them
+  w.set_max_chunk_age(0.2);
+  const uint16_t s = w.AddSchema("geometry_msgs/msg/Twist", "ros2msg", "Vector3 linear\nVector3 angular\n");
+  const uint16_t ch = w.AddChannel(s, "/cmd_vel", "cdr");
+  std::vector<uint8_t> data(52, 7);
+  data[0] = 0;
+  data[1] = 1;
+  const auto start = std::chrono::steady_clock::now();
+  int written = 0;
+  while (std::chrono::steady_clock::now() - start < std::chrono::milliseconds(1000)) {
+    w.Write(ch, 1'000'000ULL * written, 0, data.data(), data.size());
+    ++written;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  std::string on_disk;
+  {
+    std::ifstream in(f, std::ios::binary);
+    on_disk.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const fs::path cut = Temp("killed_copy.mcap");
+  std::ofstream(cut, std::ios::binary) << on_disk;
+  const McapContents m = ReadMcap(cut, /*recover=*/true);
+  EXPECT_FALSE(m.truncated);  // chunks are written whole
+  ASSERT_FALSE(m.messages.empty());
+  // every message older than the chunk age is there: 0.2 s at >= 2 ms a message is at most 100, with room
+  EXPECT_GE(static_cast<int>(m.messages.size()), written - 150) << "of " << written;
+  for (size_t k = 0; k < m.messages.size(); ++k) ASSERT_EQ(m.messages[k].log_time_ns, 1'000'000ULL * k);
+  std::printf("killed writer: %zu of %d messages on disk\n", m.messages.size(), written);
+  // cut in the middle (inside a chunk or the index after one): read up to the cut, marked
+  std::ofstream(cut, std::ios::binary | std::ios::trunc) << on_disk.substr(0, on_disk.size() / 2);
+  const McapContents c = ReadMcap(cut, true);
+  EXPECT_TRUE(c.truncated);
+  EXPECT_GT(c.truncated_at, 8u);
+  EXPECT_LT(c.messages.size(), m.messages.size());
+  EXPECT_THROW(ReadMcap(cut), Error);
+  w.Close();
+  EXPECT_EQ(ReadMcap(f).messages.size(), static_cast<size_t>(written));
+}
+
 // The independent reader: @mcap/core's indexed reader (summary, chunk and
 // message indexes) and its stream reader must both find what was written.
 nlohmann::json ReadWithMcapCore(const fs::path& file) {

@@ -24,6 +24,7 @@
 
 #include "ros2.h"
 #include "selene/io/dds.h"
+#include "selene/io/mcap.h"
 #include "selene/io/telemetry_log.h"
 
 namespace {
@@ -85,20 +86,24 @@ double WaitForFirstSample(const fs::path& file, pid_t pid) {
 const std::string kVehicle = std::string(SELENE_SOURCE_DIR) + "/vehicle/models/ler.yaml";
 
 // A rover driving across a small field in real time, its telemetry logged.
-fs::path RealTimeScenario(const fs::path& dir) {
+fs::path RealTimeScenario(const fs::path& dir, const std::string& more_io = "") {
   std::ofstream(dir / "w.csv") << "x_m,y_m\n200,0\n";
   std::ofstream(dir / "s.yaml") << "time: {step_s: 0.01, duration_s: 60}\nloop: {mode: realtime}\n"
                                    "traverse: {waypoints_file: w.csv, speed_m_s: 1.0}\n"
                                    "rover: {model: multibody, vehicle_file: " + kVehicle + "}\n"
-                                   "io: {telemetry_log_hz: 50}\n";
+                                   "io: {telemetry_log_hz: 50" + more_io + "}\n";
   return dir / "s.yaml";
 }
 
-// SIGKILL: nothing runs at exit, yet the telemetry log reads back up to at
-// most the last second before the kill.
-TEST(Fault, SigkillLeavesTheTelemetryReadableUpToTheLastSecond) {
+// SIGKILL: nothing runs at exit, yet the telemetry log and the DDS
+// recording (MCAP) read back up to at most the last second before the kill.
+TEST(Fault, SigkillLeavesTheRecordingsReadableUpToTheLastSecond) {
   const fs::path dir = TempDir("kill");
-  const pid_t pid = Spawn("run " + RealTimeScenario(dir).string() + " --out " + (dir / "out").string(), dir / "log");
+  const int domain = 1 + (getpid() + 31) % 200;
+  const fs::path scenario =
+      RealTimeScenario(dir, ", dds: {enabled: true, record: true, domain_id: " + std::to_string(domain) +
+                                ", namespace: kill" + std::to_string(getpid()) + "}");
+  const pid_t pid = Spawn("run " + scenario.string() + " --out " + (dir / "out").string(), dir / "log");
   const double first = WaitForFirstSample(dir / "out/telemetry.csv", pid);
   ASSERT_GE(first, 0) << Slurp(dir / "log");
   const auto seen = Clock::now();
@@ -109,11 +114,23 @@ TEST(Fault, SigkillLeavesTheTelemetryReadableUpToTheLastSecond) {
   const auto r = selene::io::ReadTelemetryLog(dir / "out/telemetry.csv");  // every complete line parses
   ASSERT_FALSE(r.rows.empty());
   const double last = r.rows.back()[0];
-  std::printf("killed %.2f s after the first sample: the log reaches t = %.2f s (first %.2f s), %zu rows%s\n",
-              alive_s, last, first, r.rows.size(), r.truncated ? ", last line cut short" : "");
   EXPECT_GE(last - first, alive_s - 1.0);  // at most the last second lost
   for (size_t k = 1; k < r.rows.size(); ++k) ASSERT_NEAR(r.rows[k][0] - r.rows[k - 1][0], 0.02, 1e-9) << k;
-  EXPECT_FALSE(fs::exists(dir / "out/report.json"));  // nothing ran at exit: the log alone survived
+  // the recording: no summary, no footer, but its chunks up to the last second
+  const selene::io::McapContents m = selene::io::ReadMcap(dir / "out/dds.mcap", /*recover=*/true);
+  ASSERT_FALSE(m.messages.empty());
+  uint64_t lo = UINT64_MAX, hi = 0;
+  for (const auto& msg : m.messages) {
+    lo = std::min(lo, msg.log_time_ns);
+    hi = std::max(hi, msg.log_time_ns);
+  }
+  const double span_s = 1e-9 * static_cast<double>(hi - lo);
+  std::printf("killed %.2f s after the first sample: the log reaches t = %.2f s (first %.2f s), %zu rows%s; the "
+              "recording holds %zu messages over %.2f s%s\n",
+              alive_s, last, first, r.rows.size(), r.truncated ? ", last line cut short" : "", m.messages.size(),
+              span_s, m.truncated ? ", cut inside a record" : "");
+  EXPECT_GE(span_s, alive_s - 1.0);
+  EXPECT_FALSE(fs::exists(dir / "out/report.json"));  // nothing ran at exit: the files alone survived
 }
 
 // SIGTERM (and SIGINT): a clean stop — the loop ends, the telemetry log is

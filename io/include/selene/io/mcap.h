@@ -6,6 +6,7 @@
 // profile, schemas are "ros2msg" definitions and messages "cdr" bytes.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
@@ -33,6 +34,13 @@ class McapWriter {
   // Flushes the last chunk and writes the summary and the footer.
   void Close();
   uint64_t message_count() const { return message_count_; }
+  // Crash safety: a chunk is closed and handed to the kernel once its first
+  // message is this old (wall clock), so a process killed outright leaves a
+  // file readable (ReadMcap with recover) up to within about this time.
+  // 0: only by size.
+  void set_max_chunk_age(double seconds) { max_chunk_age_s_ = seconds; }
+  // Closes the open chunk and hands the file's bytes to the kernel.
+  void Flush();
 
  private:
   void FlushChunk();
@@ -66,6 +74,8 @@ class McapWriter {
   uint32_t chunk_count_ = 0;
   uint32_t data_crc_ = 0;
   bool closed_ = false;
+  double max_chunk_age_s_ = 1.0;
+  std::chrono::steady_clock::time_point chunk_opened_;
 };
 
 struct McapChannelInfo {
@@ -84,10 +94,17 @@ struct McapContents {
   std::string profile;
   std::map<uint16_t, McapChannelInfo> channels;
   std::vector<McapMessage> messages;  // in file order
+  // recover only: the file ends inside a record (a writer that never
+  // closed it); what came before that offset was read
+  bool truncated = false;
+  uint64_t truncated_at = 0;
 };
 
 // Reads the whole data section (chunks decompressed, CRCs checked). Throws
-// selene::Error naming the file, the byte offset and what is wrong.
-McapContents ReadMcap(const std::filesystem::path& file);
+// selene::Error naming the file, the byte offset and what is wrong. With
+// recover, a file that ends inside a record (cut short, as a killed writer
+// leaves it) is read up to that record and marked truncated; damage inside
+// complete records is still an error.
+McapContents ReadMcap(const std::filesystem::path& file, bool recover = false);
 
 }  // namespace selene::io
