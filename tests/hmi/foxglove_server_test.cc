@@ -1,5 +1,10 @@
 // The operator-console server with the real Foxglove client library, and
 // against bad input.
+#include <arpa/inet.h>
+#include <ifaddrs.h>
+#include <net/if.h>
+#include <netinet/in.h>
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -229,6 +234,45 @@ TEST(FoxgloveServer, BadInputIsCountedAndTheServerStaysUp) {
   RawClient after;
   EXPECT_FALSE(after.Connect(server.port()));
   EXPECT_NE(after.ReadText().find("serverInfo"), std::string::npos);
+}
+
+// The machine's first non-loopback IPv4 address, or "" when it has none.
+std::string OtherAddress() {
+  ifaddrs* list = nullptr;
+  if (getifaddrs(&list) != 0) return "";
+  std::string out;
+  for (ifaddrs* a = list; a && out.empty(); a = a->ifa_next) {
+    if (!a->ifa_addr || a->ifa_addr->sa_family != AF_INET || (a->ifa_flags & IFF_LOOPBACK)) continue;
+    char buf[INET_ADDRSTRLEN];
+    inet_ntop(AF_INET, &reinterpret_cast<sockaddr_in*>(a->ifa_addr)->sin_addr, buf, sizeof buf);
+    out = buf;
+  }
+  freeifaddrs(list);
+  return out;
+}
+
+bool Reachable(const std::string& address, uint16_t port) {
+  asio::io_context ioc;
+  tcp::socket s(ioc);
+  beast::error_code ec;
+  s.connect(tcp::endpoint(asio::ip::make_address(address), port), ec);
+  return !ec;
+}
+
+// The console listens on loopback unless it is told another address; then
+// it is reachable there.
+TEST(FoxgloveServer, ListensOnLoopbackUnlessToldOtherwise) {
+  const std::string other = OtherAddress();
+  if (other.empty()) GTEST_SKIP() << "this machine has no non-loopback IPv4 address to try";
+  {
+    FoxgloveServer server(ServerOptions{}, ConsoleChannels(), nullptr);
+    EXPECT_TRUE(Reachable("127.0.0.1", server.port()));
+    EXPECT_FALSE(Reachable(other, server.port())) << "the default server answers on " << other;
+  }
+  ServerOptions o;
+  o.bind_address = "0.0.0.0";
+  FoxgloveServer server(o, ConsoleChannels(), nullptr);
+  EXPECT_TRUE(Reachable(other, server.port()));
 }
 
 TEST(FoxgloveServer, TokenGuardsTheConnection) {
