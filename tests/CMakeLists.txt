@@ -35,6 +35,19 @@ selene_add_test(tools_test
 add_dependencies(tools_test selene)
 target_compile_definitions(tools_test PRIVATE SELENE_BINARY="$<TARGET_FILE:selene>")
 
+selene_add_test(sweep_test
+  SOURCES tools/sweep_test.cc
+  LIBS selene_cli nlohmann_json::nlohmann_json)
+add_dependencies(sweep_test selene)
+target_compile_definitions(sweep_test PRIVATE SELENE_BINARY="$<TARGET_FILE:selene>")
+
+# A sweep through a real single-node Slurm (munged, slurmctld and slurmd
+# started in a private directory for the test, torn down after it); skipped
+# (77) only where Slurm cannot run here.
+add_test(NAME slurm_sweep
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/slurm_sweep_test.sh $<TARGET_FILE:selene> ${PROJECT_SOURCE_DIR})
+set_tests_properties(slurm_sweep PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 240)
+
 selene_add_test(terrain_test
   SOURCES
     terrain/dem_test.cc

@@ -20,6 +20,10 @@ add_library(selene_cli STATIC
   cli/run_command.cc
   cli/run_render.cc
   cli/scenario_schema.cc
+  cli/sweep_command.cc
+  cli/sweep_plot.cc
+  cli/sweep_spec.cc
+  cli/sweep_stats.cc
   cli/terrain_command.cc
   cli/validate_command.cc
 )

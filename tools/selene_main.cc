@@ -19,6 +19,7 @@
 #include "cli/bench_terrain.h"
 #include "cli/run_command.h"
 #include "cli/scenario_schema.h"
+#include "cli/sweep_command.h"
 #include "cli/terrain_command.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/config.h"
@@ -87,6 +88,22 @@ int main(int argc, char** argv) {
   replay_cmd->add_option("--duration", duration, "simulated seconds (overrides time.duration_s)");
   replay_cmd->add_option("--set", run.overrides, "override a scenario key: --set key=value (repeatable)");
   replay_cmd->add_flag("--batch", batch, "run without sleeping, as fast as possible");
+
+  // sweep
+  cli::SweepOptions sweep;
+  std::string sweep_backend;
+  int sweep_workers = 0;
+  int64_t sweep_task = -1;
+  auto* sweep_cmd = app.add_subcommand(
+      "sweep", "parametric Monte Carlo runs of a scenario (local process pool or a Slurm job array), with statistics");
+  sweep_cmd->add_option("sweep", sweep.sweep_file, "sweep file (YAML): scenario, runs, seed, parameters, figures")
+      ->required();
+  sweep_cmd->add_option("--out", sweep.out_dir, "output directory (runs/, sweep.json, summary.md, plots)")
+      ->capture_default_str();
+  sweep_cmd->add_option("--backend", sweep_backend, "local or slurm (overrides the file's backend.kind)");
+  sweep_cmd->add_option("--workers", sweep_workers, "local: runs at a time (0: the cores; overrides backend.workers)");
+  sweep_cmd->add_option("--task", sweep_task, "run only run I and record it (what each Slurm array task does)");
+  sweep_cmd->add_flag("--aggregate", sweep.aggregate_only, "summarise OUT/runs as they are, running nothing");
 
   // drive
   cli::DriveOptions drive_opt;
@@ -318,6 +335,15 @@ int main(int argc, char** argv) {
       std::signal(SIGINT, OnSignal);
       std::signal(SIGTERM, OnSignal);
       return cli::RunScenario(run);
+    }
+    if (*sweep_cmd) {
+      if (sweep_cmd->count("--backend")) sweep.backend = sweep_backend;
+      if (sweep_cmd->count("--workers")) sweep.workers = sweep_workers;
+      if (sweep_cmd->count("--task")) sweep.task = sweep_task;
+      sweep.stop = &g_stop;
+      std::signal(SIGINT, OnSignal);
+      std::signal(SIGTERM, OnSignal);
+      return cli::SweepCommand(sweep);
     }
     if (*drive_cmd) {
       // the multibody rover, driven from the console, in real time; the

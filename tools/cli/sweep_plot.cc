@@ -1,0 +1,147 @@
+#include "cli/sweep_plot.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include <fmt/format.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "cli/sweep_stats.h"
+#include "selene/runtime/check.h"
+
+namespace selene::cli {
+namespace {
+
+constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
+const cv::Scalar kBlack(0, 0, 0), kGrey(215, 215, 215), kBlue(180, 90, 20), kRed(40, 40, 200), kGreen(60, 150, 40);
+
+// A round step giving about n ticks over span (1, 2 or 5 x 10^k).
+double RoundStep(double span, int n) {
+  const double raw = span / n, mag = std::pow(10.0, std::floor(std::log10(raw)));
+  const double f = raw / mag;
+  return (f < 1.5 ? 1 : f < 3.5 ? 2 : f < 7.5 ? 5 : 10) * mag;
+}
+
+std::string Label(double v, double step) {
+  const int decimals = std::max(0, static_cast<int>(-std::floor(std::log10(step))));
+  return fmt::format("{:.{}f}", std::abs(v) < 1e-12 * step ? 0.0 : v, decimals);
+}
+
+void PutText(cv::Mat& img, const std::string& text, cv::Point at, double scale, int thickness = 1) {
+  cv::putText(img, text, at, kFont, scale, kBlack, thickness, cv::LINE_AA);
+}
+
+int TextWidth(const std::string& text, double scale) {
+  int base = 0;
+  return cv::getTextSize(text, kFont, scale, 1, &base).width;
+}
+
+void Write(const std::filesystem::path& png, const cv::Mat& img) {
+  SELENE_THROW_UNLESS(cv::imwrite(png.string(), img), "{}: cannot write the plot", png.string());
+}
+
+}  // namespace
+
+void WriteHistogram(const std::filesystem::path& png, const std::string& title, const std::string& x_label,
+                    const std::vector<double>& values, int bins) {
+  constexpr int kW = 900, kH = 560, kLeft = 80, kRight = 30, kTop = 60, kBottom = 70;
+  cv::Mat img(kH, kW, CV_8UC3, cv::Scalar(255, 255, 255));
+  PutText(img, title, {kLeft, 32}, 0.7, 2);
+  PutText(img, x_label, {kW / 2 - TextWidth(x_label, 0.55) / 2, kH - 20}, 0.55);
+  if (values.empty()) {
+    PutText(img, "no values", {kW / 2 - 50, kH / 2}, 0.8);
+    Write(png, img);
+    return;
+  }
+  const Summary s = Summarize(values);
+  double x0 = s.min, x1 = s.max;
+  if (x1 <= x0) {  // all equal: one bin around the value
+    const double pad = std::max(1e-9, std::abs(x0) * 0.01);
+    x0 -= pad, x1 += pad;
+  }
+  if (bins <= 0) bins = std::clamp(static_cast<int>(std::lround(std::sqrt(static_cast<double>(values.size())))), 5, 40);
+  std::vector<int> count(static_cast<size_t>(bins), 0);
+  for (const double v : values) {
+    const int b = std::clamp(static_cast<int>((v - x0) / (x1 - x0) * bins), 0, bins - 1);
+    ++count[static_cast<size_t>(b)];
+  }
+  const int top = *std::max_element(count.begin(), count.end());
+  const double y1 = top * 1.1;
+  const auto px = [&](double v) { return static_cast<int>(std::lround(kLeft + (v - x0) / (x1 - x0) * (kW - kLeft - kRight))); };
+  const auto py = [&](double v) { return static_cast<int>(std::lround(kH - kBottom - v / y1 * (kH - kTop - kBottom))); };
+  // grid and ticks: x at round values, y at round counts
+  const double xs = RoundStep(x1 - x0, 8);
+  for (double v = std::ceil(x0 / xs) * xs; v <= x1 + 1e-9 * xs; v += xs) {
+    const int X = px(v);
+    cv::line(img, {X, kTop}, {X, kH - kBottom}, kGrey, 1);
+    const std::string t = Label(v, xs);
+    PutText(img, t, {X - TextWidth(t, 0.45) / 2, kH - kBottom + 22}, 0.45);
+  }
+  const double ys = std::max(1.0, RoundStep(y1, 5));
+  for (double v = 0; v <= y1; v += ys) {
+    const int Y = py(v);
+    cv::line(img, {kLeft, Y}, {kW - kRight, Y}, kGrey, 1);
+    const std::string t = fmt::format("{}", static_cast<int>(v));
+    PutText(img, t, {kLeft - 8 - TextWidth(t, 0.45), Y + 5}, 0.45);
+  }
+  for (int b = 0; b < bins; ++b) {
+    const double a = x0 + (x1 - x0) * b / bins, e = x0 + (x1 - x0) * (b + 1) / bins;
+    if (count[static_cast<size_t>(b)] == 0) continue;
+    cv::rectangle(img, {px(a) + 1, py(count[static_cast<size_t>(b)])}, {px(e) - 1, py(0)}, kBlue, cv::FILLED);
+  }
+  // the mean (red) and the 5th and 95th percentiles (green, dashed)
+  cv::line(img, {px(s.mean), kTop}, {px(s.mean), kH - kBottom}, kRed, 2, cv::LINE_AA);
+  for (const double q : {s.p5, s.p95}) {
+    for (int y = kTop; y < kH - kBottom; y += 12) cv::line(img, {px(q), y}, {px(q), y + 6}, kGreen, 2);
+  }
+  cv::rectangle(img, {kLeft, kTop}, {kW - kRight, kH - kBottom}, kBlack, 1);
+  const std::string legend = fmt::format("n {}   mean {:.5g} (red)   p5 {:.5g}  p95 {:.5g} (green)", s.n, s.mean, s.p5, s.p95);
+  PutText(img, legend, {kLeft, 52}, 0.45);
+  PutText(img, "runs", {8, kTop - 8}, 0.45);
+  Write(png, img);
+}
+
+void WriteTornado(const std::filesystem::path& png, const std::string& title, const std::vector<std::string>& labels,
+                  const std::vector<std::optional<double>>& r) {
+  SELENE_DEMAND(labels.size() == r.size());
+  constexpr int kW = 900, kRow = 34, kTop = 70, kBottom = 50, kRight = 40;
+  const int h = kTop + kBottom + kRow * std::max<int>(1, static_cast<int>(labels.size()));
+  int left = 120;
+  for (const auto& l : labels) left = std::max(left, TextWidth(l, 0.45) + 20);
+  left = std::min(left, kW / 2);
+  cv::Mat img(h, kW, CV_8UC3, cv::Scalar(255, 255, 255));
+  PutText(img, title, {20, 32}, 0.65, 2);
+  PutText(img, "Pearson correlation with the parameter", {20, 56}, 0.45);
+  const auto px = [&](double v) { return static_cast<int>(std::lround(left + (v + 1) / 2 * (kW - left - kRight))); };
+  for (double v = -1; v <= 1.0001; v += 0.5) {
+    cv::line(img, {px(v), kTop - 5}, {px(v), h - kBottom}, kGrey, 1);
+    const std::string t = fmt::format("{:.1f}", v);
+    PutText(img, t, {px(v) - TextWidth(t, 0.45) / 2, h - kBottom + 20}, 0.45);
+  }
+  cv::line(img, {px(0), kTop - 5}, {px(0), h - kBottom}, kBlack, 1);
+  // largest magnitude first
+  std::vector<size_t> order(labels.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    return std::abs(r[a].value_or(0)) > std::abs(r[b].value_or(0));
+  });
+  for (size_t row = 0; row < order.size(); ++row) {
+    const size_t k = order[row];
+    const int y = kTop + static_cast<int>(row) * kRow;
+    PutText(img, labels[k], {left - 10 - TextWidth(labels[k], 0.45), y + kRow / 2 + 5}, 0.45);
+    if (!r[k]) {
+      PutText(img, "n/a", {px(0) + 6, y + kRow / 2 + 5}, 0.45);
+      continue;
+    }
+    const int a = std::min(px(0), px(*r[k])), b = std::max(px(0), px(*r[k]));
+    cv::rectangle(img, {a, y + 6}, {std::max(b, a + 1), y + kRow - 6}, *r[k] >= 0 ? kBlue : kRed, cv::FILLED);
+    const std::string t = fmt::format("{:+.2f}", *r[k]);
+    PutText(img, t, {*r[k] >= 0 ? b + 6 : a - 6 - TextWidth(t, 0.45), y + kRow / 2 + 5}, 0.45);
+  }
+  Write(png, img);
+}
+
+}  // namespace selene::cli
