@@ -319,6 +319,21 @@ TEST(SweepFile, DrawsOutsideTheKeysRangeAreErrors) {
             "no error");
 }
 
+TEST(SweepFile, EveryShippedSweepIsValid) {
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(kScenarios / "sweeps")) {
+    if (e.path().extension() != ".yaml") continue;
+    ++n;
+    try {
+      const auto spec = selene::cli::LoadSweep(e.path(), selene::cli::ScenarioSchema());
+      selene::cli::CheckRuns(spec, selene::cli::ScenarioSchema());
+    } catch (const Error& x) {
+      ADD_FAILURE() << x.what();
+    }
+  }
+  EXPECT_GE(n, 1);
+}
+
 // ------------------------------------------------------------ the command line
 
 struct Result {
@@ -445,6 +460,11 @@ TEST(SweepCli, AFailedRunIsRecordedAndCountedNotFatal) {
   EXPECT_EQ(agg["runs_failed"], late);
   EXPECT_EQ(agg["statistics"]["energy_consumed_Wh"]["n"], 6 - late);
   EXPECT_EQ(agg["statistics"]["energy_consumed_Wh"]["failed"], late);
+  // by value of the choice: the good epoch has every figure, the late one none
+  const auto& by = agg["by_value"]["time.epoch_utc"];
+  EXPECT_EQ(by["2021-03-21T18:08:00Z"]["energy_consumed_Wh"]["n"], 6 - late);
+  EXPECT_EQ(by["2100-12-31T23:59:00Z"]["energy_consumed_Wh"]["n"], 0);
+  EXPECT_TRUE(by["2100-12-31T23:59:00Z"]["energy_consumed_Wh"]["mean"].is_null());
   EXPECT_NE(r.output.find("## Failed runs"), std::string::npos) << r.output;
 }
 

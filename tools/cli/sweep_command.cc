@@ -422,6 +422,26 @@ nlohmann::json AggregateSweep(const SweepSpec& spec, const fs::path& out, const 
     }
     params[sp.key] = j;
   }
+  // the figures' means for each value of each choice parameter
+  nlohmann::json by_value = nlohmann::json::object();
+  for (size_t p = 0; p < spec.parameters.size(); ++p) {
+    const SweepParameter& sp = spec.parameters[p];
+    if (sp.dist.kind != Distribution::Kind::kChoice) continue;
+    nlohmann::json values = nlohmann::json::object();
+    for (const auto& value : sp.dist.values) {
+      nlohmann::json per = nlohmann::json::object();
+      for (size_t k = 0; k < spec.figures.size(); ++k) {
+        std::vector<double> v;
+        for (int64_t run = 0; run < spec.runs; ++run)
+          if (fig[k][static_cast<size_t>(run)] && DrawParameter(sp, spec.seed, run).text == value)
+            v.push_back(*fig[k][static_cast<size_t>(run)]);
+        const Summary sm = Summarize(v);
+        per[spec.figures[k]] = {{"n", sm.n}, {"mean", sm.n ? nlohmann::json(sm.mean) : nlohmann::json(nullptr)}};
+      }
+      values[value] = per;
+    }
+    by_value[sp.key] = values;
+  }
   nlohmann::json agg = {
       {"schema_version", 1},
       {"sweep", {{"file", spec.file.string()}, {"name", spec.name}, {"scenario", spec.scenario.string()},
@@ -433,6 +453,7 @@ nlohmann::json AggregateSweep(const SweepSpec& spec, const fs::path& out, const 
       {"statistics", figures},
       {"parameters", params},
       {"correlation", corr},
+      {"by_value", by_value},
       {"runs", runs},
   };
   WriteJson(out / "sweep.json", agg);
@@ -512,6 +533,22 @@ std::string SummaryTable(const nlohmann::json& a) {
     }
     s += "\n";
   }
+  // choice parameters: each figure's mean (n) for each value
+  for (const auto& [key, values] : a["by_value"].items()) {
+    s += fmt::format("\n## By {} (figure mean, n runs)\n\n| figure |", key);
+    for (const auto& [value, per] : values.items()) s += " " + value + " |";
+    s += "\n|---|";
+    for (size_t k = 0; k < values.size(); ++k) s += "---:|";
+    s += "\n";
+    for (const auto& f : sw["figures"]) {
+      s += "| " + f.get<std::string>() + " |";
+      for (const auto& [value, per] : values.items()) {
+        const auto& c = per[f.get<std::string>()];
+        s += c["mean"].is_number() ? fmt::format(" {} ({}) |", G(c["mean"]), c["n"].get<int64_t>()) : std::string(" - |");
+      }
+      s += "\n";
+    }
+  }
   bool header = false;
   for (const auto& r : a["runs"]) {
     if (r.value("ok", false)) continue;
@@ -579,11 +616,16 @@ int SweepCommand(const SweepOptions& o) {
                  {"max_parallel", spec.backend.max_parallel}};
       RunSlurm(spec, out, &backend);
     }
-  } else {
-    backend = {{"kind", "aggregate only"}};
-    if (const auto prev = ReadJson(out / "sweep.json"); prev && prev->contains("backend")) backend = (*prev)["backend"];
   }
-  const double wall = std::chrono::duration<double>(Clock::now() - start).count();
+  double wall = std::chrono::duration<double>(Clock::now() - start).count();
+  if (o.aggregate_only) {
+    // the backend and the wall time of the sweep that ran, where it left them
+    backend = {{"kind", "unknown (aggregated again)"}};
+    if (const auto prev = ReadJson(out / "sweep.json"); prev && prev->contains("backend")) {
+      backend = (*prev)["backend"];
+      wall = prev->value("wall_time_s", wall);
+    }
+  }
   const nlohmann::json agg = AggregateSweep(spec, out, backend, wall);
   std::printf("%s", SummaryTable(agg).c_str());
   std::printf("\nsweep: %s (sweep.json, summary.md, summary.csv, hist_*.png, tornado_*.png)\n", out.c_str());

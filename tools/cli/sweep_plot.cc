@@ -58,11 +58,12 @@ void WriteHistogram(const std::filesystem::path& png, const std::string& title, 
   }
   const Summary s = Summarize(values);
   double x0 = s.min, x1 = s.max;
-  if (x1 <= x0) {  // all equal: one bin around the value
-    const double pad = std::max(1e-9, std::abs(x0) * 0.01);
-    x0 -= pad, x1 += pad;
-  }
   if (bins <= 0) bins = std::clamp(static_cast<int>(std::lround(std::sqrt(static_cast<double>(values.size())))), 5, 40);
+  if (x1 - x0 <= 1e-9 * std::max({1.0, std::abs(x0), std::abs(x1)})) {
+    // all equal (to rounding): the one value in the middle bin of five
+    const double v = s.mean, pad = std::max(1e-9, std::abs(v) * 0.01);
+    x0 = v - pad, x1 = v + pad, bins = 5;
+  }
   std::vector<int> count(static_cast<size_t>(bins), 0);
   for (const double v : values) {
     const int b = std::clamp(static_cast<int>((v - x0) / (x1 - x0) * bins), 0, bins - 1);
@@ -107,7 +108,7 @@ void WriteHistogram(const std::filesystem::path& png, const std::string& title, 
 void WriteTornado(const std::filesystem::path& png, const std::string& title, const std::vector<std::string>& labels,
                   const std::vector<std::optional<double>>& r) {
   SELENE_DEMAND(labels.size() == r.size());
-  constexpr int kW = 900, kRow = 34, kTop = 70, kBottom = 50, kRight = 40;
+  constexpr int kW = 900, kRow = 34, kTop = 70, kBottom = 50, kRight = 70;
   const int h = kTop + kBottom + kRow * std::max<int>(1, static_cast<int>(labels.size()));
   int left = 120;
   for (const auto& l : labels) left = std::max(left, TextWidth(l, 0.45) + 20);

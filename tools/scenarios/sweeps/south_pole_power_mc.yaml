@@ -9,8 +9,7 @@ scenario: ../south_pole_power.yaml
 runs: 100
 seed: 2026
 set:
-  time.duration_s: 3600
-  log.level: warn
+  log.level: warn   # the scenario's 2 h: the loop and its science stop
 backend:
   kind: local      # workers: the cores this process may use
 parameters:
@@ -21,8 +20,7 @@ parameters:
 figures:
   - energy_consumed_Wh
   - energy_consumed_motor_model_Wh
+  - drive_motor_energy_Wh
   - energy_generated_Wh
   - battery_soc_final
-  - distance_m
-  - waypoints_reached
-  - sun_visible_fraction
+  - traverse_complete
