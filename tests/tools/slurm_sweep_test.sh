@@ -160,6 +160,17 @@ diff <(grep -A3 '"parameters"' "$work/out/runs/0002/run.json") <(grep -A3 '"para
 diff <(grep '"energy_consumed_Wh"' "$work/out/runs/0002/report.json") \
      <(grep '"energy_consumed_Wh"' "$work/local/runs/0002/report.json") || fail "different energy for the same draws"
 
+# runs that fail inside their array tasks are recorded and counted, not fatal:
+# a start 60 s before the end of the ephemeris range leaves it
+sed -e 's/^runs: 4/runs: 2/' -e 's/^set: {/set: {time.epoch_utc: "2100-12-31T23:59:30Z", /' "$work/sweep.yaml" >"$work/late.yaml"
+code=0
+"$selene" sweep "$work/late.yaml" --out "$work/late" >/dev/null 2>&1 || code=$?
+[[ $code == 3 ]] || fail "a sweep whose runs all fail exited $code, not 3"
+grep -q '"runs_failed": 2' "$work/late/sweep.json" || fail "sweep.json: the 2 failed runs are not counted"
+grep -q 'leaves the ephemeris range' "$work/late/runs/0001/run.json" || fail "run.json lacks the run's error: $(cat "$work/late/runs/0001/run.json")"
+grep -q '"sbatch_exit_code": 3' "$work/late/sweep.json" || fail "sweep.json: sbatch's exit code is not the tasks' 3"
+echo "slurm: 2 runs failing inside their array tasks recorded and counted"
+
 # a submission Slurm refuses is one clear error
 sed 's/partition: debug/partition: nosuch/' "$work/sweep.yaml" >"$work/bad.yaml"
 if out=$("$selene" sweep "$work/bad.yaml" --out "$work/bad" 2>&1); then fail "a submission to a partition that does not exist succeeded"; fi
