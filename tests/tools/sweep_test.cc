@@ -417,7 +417,8 @@ TEST(SweepCli, LocalPoolRunsRecordsAndAggregates) {
   // a figure no report has is counted as missing, not invented
   EXPECT_EQ(agg["statistics"]["no_such.figure"]["n"], 0);
   EXPECT_EQ(agg["statistics"]["no_such.figure"]["missing"], 5);
-  for (const char* f : {"summary.md", "summary.csv", "hist_energy_consumed_Wh.png", "tornado_energy_consumed_Wh.png"})
+  for (const char* f : {"summary.md", "summary.csv", "hist_energy_consumed_Wh.png", "tornado_energy_consumed_Wh.png",
+                        "scatter_energy_consumed_Wh.png"})
     EXPECT_TRUE(fs::exists(dir / "out" / f)) << f;
   std::ifstream md(dir / "out/summary.md");
   const std::string table((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());

@@ -484,6 +484,22 @@ nlohmann::json AggregateSweep(const SweepSpec& spec, const fs::path& out, const 
                                                           : std::nullopt);
       WriteTornado(out / fmt::format("tornado_{}.png", Slug(spec.figures[k])),
                    fmt::format("{} vs the parameters", spec.figures[k]), numeric, r);
+      // the figure against the parameter it goes with most
+      size_t best = spec.parameters.size();
+      double best_r = -1;
+      for (size_t p = 0; p < spec.parameters.size(); ++p) {
+        const auto& c = corr[spec.figures[k]][spec.parameters[p].key];
+        if (c.is_number() && std::abs(c.get<double>()) > best_r) best_r = std::abs(c.get<double>()), best = p;
+      }
+      if (best < spec.parameters.size()) {
+        std::vector<double> a, b;
+        for (size_t run = 0; run < fig[k].size(); ++run)
+          if (fig[k][run] && par[best][run]) a.push_back(*par[best][run]), b.push_back(*fig[k][run]);
+        WriteScatter(out / fmt::format("scatter_{}.png", Slug(spec.figures[k])),
+                     fmt::format("{} vs {} (r {:+.2f})", spec.figures[k], spec.parameters[best].key,
+                                 corr[spec.figures[k]][spec.parameters[best].key].get<double>()),
+                     spec.parameters[best].key, spec.figures[k], a, b);
+      }
     }
   }
   return agg;
@@ -628,7 +644,7 @@ int SweepCommand(const SweepOptions& o) {
   }
   const nlohmann::json agg = AggregateSweep(spec, out, backend, wall);
   std::printf("%s", SummaryTable(agg).c_str());
-  std::printf("\nsweep: %s (sweep.json, summary.md, summary.csv, hist_*.png, tornado_*.png)\n", out.c_str());
+  std::printf("\nsweep: %s (sweep.json, summary.md, summary.csv, hist_*.png, tornado_*.png, scatter_*.png)\n", out.c_str());
   return agg["runs_failed"].get<int64_t>() == 0 ? 0 : 3;
 }
 

@@ -7,6 +7,7 @@
 //   DIR/summary.md     the table: figure, mean, sd, p5, p50, p95, n ok / failed
 //   DIR/summary.csv    the same as CSV
 //   DIR/hist_FIGURE.png, DIR/tornado_FIGURE.png  histograms, correlation with each parameter
+//   DIR/scatter_FIGURE.png  the figure against the parameter it correlates with most
 //   DIR/slurm/         the batch script, sbatch's output, each array task's output
 //
 // Each run is a child `selene run` (this binary), so that a run that fails

@@ -1,5 +1,6 @@
 // Plots of a sweep as PNG (OpenCV drawing): a histogram of a figure over
-// the runs, and a tornado chart of how a figure goes with each parameter.
+// the runs, a tornado chart of how a figure goes with each parameter, and
+// a figure against one parameter.
 #pragma once
 
 #include <filesystem>
@@ -19,5 +20,10 @@ void WriteHistogram(const std::filesystem::path& png, const std::string& title, 
 // largest magnitude on top; an empty coefficient is drawn as "n/a".
 void WriteTornado(const std::filesystem::path& png, const std::string& title, const std::vector<std::string>& labels,
                   const std::vector<std::optional<double>>& r);
+
+// A scatter plot of y against x (paired, equal sizes) with the
+// least-squares line.
+void WriteScatter(const std::filesystem::path& png, const std::string& title, const std::string& x_label,
+                  const std::string& y_label, const std::vector<double>& x, const std::vector<double>& y);
 
 }  // namespace selene::cli
