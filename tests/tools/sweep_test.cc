@@ -52,6 +52,10 @@ TEST(SweepStats, PercentilesMeanAndSdMatchAHandComputedExample) {
   EXPECT_DOUBLE_EQ(one.p5, 7.0);
   EXPECT_DOUBLE_EQ(one.p95, 7.0);
   EXPECT_EQ(selene::cli::Summarize({}).n, 0);
+  // equal values: exactly that value, no spread from rounding
+  const selene::cli::Summary same = selene::cli::Summarize(std::vector<double>(100, 75.64613889976427));
+  EXPECT_EQ(same.mean, 75.64613889976427);
+  EXPECT_EQ(same.sd, 0.0);
 }
 
 TEST(SweepStats, CorrelationOfHandExamples) {

@@ -20,9 +20,11 @@ Summary Summarize(std::vector<double> values) {
   s.n = static_cast<int64_t>(values.size());
   if (values.empty()) return s;
   std::sort(values.begin(), values.end());
+  // the mean about the smallest value: equal values give exactly their value
+  const double shift = values.front();
   double sum = 0;
-  for (const double v : values) sum += v;
-  s.mean = sum / static_cast<double>(values.size());
+  for (const double v : values) sum += v - shift;
+  s.mean = shift + sum / static_cast<double>(values.size());
   // two passes: the deviations from the mean, not sum of squares minus
   // square of sums (which cancels badly for large, close values)
   double ss = 0;
