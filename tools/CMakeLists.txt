@@ -20,6 +20,8 @@ add_library(selene_cli STATIC
   cli/run_command.cc
   cli/run_render.cc
   cli/scenario_schema.cc
+  cli/synthetic_cache.cc
+  cli/mission_report.cc
   cli/terrain_command.cc
   cli/validate_command.cc
 )

@@ -14,6 +14,7 @@ add_library(selene_vehicle
   src/sensors.cc
   src/sight.cc
   src/traverse.cc
+  src/route_planner.cc
   src/mission_params.cc
   src/multibody_rover.cc
   src/soil_contact.cc

@@ -506,6 +506,24 @@ std::string LocalFrameWkt(double lat_deg, double lon_deg, double radius_m) {
   return Wkt(frame);
 }
 
+std::array<double, 2> GeographicToFrame(const std::string& crs_wkt, double lat_deg, double lon_deg) {
+  EnsureGdal();
+  SELENE_THROW_UNLESS(std::abs(lat_deg) <= 90 && std::abs(lon_deg) <= 360, "latitude {} / longitude {} out of range",
+                      lat_deg, lon_deg);
+  OGRSpatialReference frame;
+  SELENE_THROW_UNLESS(frame.importFromWkt(crs_wkt.c_str()) == OGRERR_NONE && frame.IsProjected(),
+                      "({}, {}): the terrain frame is not a projected CRS", lat_deg, lon_deg);
+  OGRSpatialReference geog;
+  geog.CopyGeogCSFrom(&frame);
+  frame.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+  geog.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+  std::unique_ptr<OGRCoordinateTransformation> ct(OGRCreateCoordinateTransformation(&geog, &frame));
+  double x = lon_deg, y = lat_deg;
+  SELENE_THROW_UNLESS(ct && ct->Transform(1, &x, &y) && std::isfinite(x) && std::isfinite(y),
+                      "({}, {}): cannot project the point into the terrain frame", lat_deg, lon_deg);
+  return {x, y};
+}
+
 void WritePng(const std::vector<uint8_t>& rgb, int width, int height, const std::filesystem::path& path) {
   EnsureGdal();
   SELENE_DEMAND(rgb.size() == static_cast<size_t>(width) * height * 3);

@@ -4,9 +4,17 @@
 #include <cmath>
 #include <numbers>
 
+#include <fstream>
+
+#include <fmt/format.h>
+
 #include "cli/plot.h"
+#include "cli/synthetic_cache.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/ephemeris.h"
+#include "selene/runtime/log.h"
+#include "selene/terrain/dem.h"
+#include "selene/terrain/terrain_maps.h"
 #include "selene/vehicle/drive_power.h"
 #include "selene/vehicle/soil_contact.h"
 #include "selene/vehicle/sight.h"
@@ -21,9 +29,15 @@ constexpr double kPrefetchRadiusM = 150.0;
 
 Mission::Mission(const vehicle::MissionParams& params, const SimClock& clock, int64_t total_ticks)
     : p_(params), clock_(clock) {
+  if (p_.synthetic) p_.terrain_cache = EnsureSyntheticCache(p_);
   if (!p_.terrain_cache.empty()) {
     tiles_ = std::make_unique<terrain::TileCache>(p_.terrain_cache, p_.terrain_budget_bytes);
     terrain_ = std::make_unique<terrain::TerrainQuery>(tiles_.get());
+  }
+  if (!p_.stops_file.empty()) PlanStops();
+  if (p_.base_at_start) {
+    p_.base_x = p_.traverse_params.start_x;
+    p_.base_y = p_.traverse_params.start_y;
   }
   traverse_ = vehicle::InitialTraverseState(p_.traverse_params, terrain_.get());
   if (p_.power && !p_.vehicle_file.empty()) vehicle_ = vehicle::LoadVehicle(p_.vehicle_file);
@@ -73,6 +87,37 @@ Mission::Mission(const vehicle::MissionParams& params, const SimClock& clock, in
   t_h_.reserve(samples);
   consumed_series_.reserve(samples);
   soc_series_.reserve(samples);
+  for (auto* v : {&x_series_, &y_series_, &z_series_, &dist_series_, &speed_series_, &slope_series_, &slip_series_})
+    v->reserve(samples);
+  los_series_.reserve(samples);
+}
+
+void Mission::PlanStops() {
+  try {
+    stops_ = vehicle::LoadStops(p_.stops_file);
+  } catch (const Error& e) {
+    throw Error(fmt::format("key 'traverse.stops_file': {}", e.what()));
+  }
+  std::vector<std::array<double, 2>> xy;
+  std::vector<double> dwell;
+  for (const vehicle::ScienceStop& s : stops_) {
+    xy.push_back(terrain::GeographicToFrame(tiles_->index().crs_wkt, s.lat_deg, s.lon_deg));
+    dwell.push_back(s.dwell_s);
+  }
+  try {
+    route_ = vehicle::PlanRoute(terrain_.get(), xy, dwell,
+                                {.max_slope_deg = p_.plan_max_slope_deg, .cell_m = p_.plan_cell_m,
+                                 .slope_weight = p_.plan_slope_weight});
+  } catch (const Error& e) {
+    throw Error(fmt::format("{}: {}", p_.stops_file.string(), e.what()));
+  }
+  p_.traverse_params.waypoints = route_->points;
+  p_.traverse_params.start_x = route_->stops_xy[0][0];
+  p_.traverse_params.start_y = route_->stops_xy[0][1];
+  log::Info("route: {} stops, {} navigation points over {:.1f} km planned on {}x{} cells of {:.0f} m ({:.1f} % "
+            "blocked: slope > {} deg or no data)",
+            stops_.size(), route_->points.size(), route_->length_m / 1000, route_->cells_x, route_->cells_y,
+            route_->cell_m, 100 * route_->blocked_fraction, p_.plan_max_slope_deg);
 }
 
 void Mission::UpdateSky(int64_t tick) {
@@ -85,7 +130,7 @@ void Mission::UpdateSky(int64_t tick) {
   const Eigen::Vector3d at(traverse_.x, traverse_.y, traverse_.z + p_.rover_antenna_height_m);
   const auto clear = [&](const std::array<double, 3>& dir) {
     if (dir[2] <= 0) return false;
-    return terrain_ ? vehicle::AboveTerrainHorizon(terrain_.get(), at, dir, kHorizonRangeM) : true;
+    return terrain_ ? vehicle::AboveTerrainHorizon(terrain_.get(), at, dir, kHorizonRangeM, p_.body_radius_m) : true;
   };
   sun_visible_ = clear(sun_enu_) ? unclipped : 0.0;
   earth_visible_ = clear(earth_enu_);
@@ -133,9 +178,11 @@ void Mission::StepMultibody(vehicle::TraverseOutput* motion) {
     }
     TrackSlope(st, clock_.ElapsedS(ticks_run_));
   }
+  slip_now_ = 0;
   for (int w = 0; w < 6; ++w) {
     max_sinkage_m_ = std::max(max_sinkage_m_, rover_->state().sinkage[w]);
     slip_sum_ += std::abs(rover_->state().slip[w]);
+    slip_now_ += std::abs(rover_->state().slip[w]) / 6;
   }
   ++slip_samples_;
   const Eigen::Vector3d after = rover_->state().position;
@@ -217,25 +264,61 @@ void Mission::Step(int64_t tick) {
     if (bat.empty && !empty_at_s_) empty_at_s_ = clock_.ElapsedS(tick + 1);
   }
 
-  if (tick % sample_period_ticks_ == 0) {
-    // keep the tiles around the rover resident before it needs them
-    if (tiles_) tiles_->Prefetch(traverse_.x, traverse_.y, kPrefetchRadiusM);
-    if (p_.comms) {
-      const double base_ground =
-          terrain_ ? terrain_->Height(p_.base_x, p_.base_y).value_or(NAN) : 0.0;
-      const Eigen::Vector3d rover(traverse_.x, traverse_.y, traverse_.z + p_.rover_antenna_height_m);
-      const Eigen::Vector3d base(p_.base_x, p_.base_y, base_ground + p_.base_antenna_height_m);
-      const bool visible = std::isfinite(base_ground) &&
-                           (!terrain_ || vehicle::AntennaLineOfSight(terrain_.get(), rover, base, p_.comms_clearance_m) ==
-                                             terrain::Visibility::kVisible);
-      ++los_samples_;
-      los_visible_samples_ += visible;
+  if (!finished_) {
+    if (p_.stop_after_m > 0 && traverse_.distance_m >= p_.stop_after_m) {
+      finished_ = "stop_after_m";
+    } else if (p_.end_when_complete && traverse_.done) {
+      finished_ = "traverse_complete";
     }
-    if (p_.power && t_h_.size() < t_h_.capacity()) {
-      t_h_.push_back(clock_.ElapsedS(tick) / 3600.0);
-      consumed_series_.push_back(consumed_Wh_ / 1000.0);
-      soc_series_.push_back(soc_);
-    }
+  }
+  if (route_) {
+    // arrival at each science stop
+    while (stop_arrival_s_.size() < route_->stop_points.size() &&
+           static_cast<size_t>(traverse_.reached) > route_->stop_points[stop_arrival_s_.size()])
+      stop_arrival_s_.push_back(clock_.ElapsedS(tick + 1));
+  }
+  if (tick % sample_period_ticks_ == 0) Sample(tick, motion);
+}
+
+void Mission::Sample(int64_t tick, const vehicle::TraverseOutput& motion) {
+  // keep the tiles around the rover resident before it needs them
+  if (tiles_) tiles_->Prefetch(traverse_.x, traverse_.y, kPrefetchRadiusM);
+  int8_t los = -1;
+  if (p_.comms) {
+    const double base_ground = terrain_ ? terrain_->Height(p_.base_x, p_.base_y).value_or(NAN) : 0.0;
+    const Eigen::Vector3d rover(traverse_.x, traverse_.y, traverse_.z + p_.rover_antenna_height_m);
+    const Eigen::Vector3d base(p_.base_x, p_.base_y, base_ground + p_.base_antenna_height_m);
+    const bool visible = std::isfinite(base_ground) &&
+                         (!terrain_ || vehicle::AntennaLineOfSight(terrain_.get(), rover, base, p_.comms_clearance_m, p_.body_radius_m) ==
+                                           terrain::Visibility::kVisible);
+    ++los_samples_;
+    los_visible_samples_ += visible;
+    los = visible ? 1 : 0;
+  }
+  // the terrain's slope under the rover (the kinematic rover has no other
+  // measure of it); NaN off the terrain or over a hole
+  double slope_deg = 0;
+  if (terrain_) {
+    const auto n = terrain_->Normal(traverse_.x, traverse_.y);
+    slope_deg = n ? std::acos(std::clamp(n->z(), -1.0, 1.0)) * 180 / std::numbers::pi : NAN;
+  }
+  if (std::isfinite(slope_deg)) {
+    path_slope_max_deg_ = std::max(path_slope_max_deg_, slope_deg);
+    if (slope_deg > p_.plan_max_slope_deg && (motion.horizontal_speed_m_s > 0 || !traverse_.done))
+      path_over_limit_s_ += clock_.ElapsedS(sample_period_ticks_);
+  }
+  if (t_h_.size() < t_h_.capacity()) {
+    t_h_.push_back(clock_.ElapsedS(tick) / 3600.0);
+    consumed_series_.push_back(consumed_Wh_ / 1000.0);
+    soc_series_.push_back(soc_);
+    x_series_.push_back(static_cast<float>(traverse_.x));
+    y_series_.push_back(static_cast<float>(traverse_.y));
+    z_series_.push_back(static_cast<float>(traverse_.z));
+    dist_series_.push_back(static_cast<float>(traverse_.distance_m));
+    speed_series_.push_back(static_cast<float>(motion.horizontal_speed_m_s));
+    slope_series_.push_back(static_cast<float>(slope_deg));
+    slip_series_.push_back(static_cast<float>(slip_now_));
+    los_series_.push_back(los);
   }
 }
 
@@ -247,6 +330,41 @@ void Mission::AddReportFields(nlohmann::json* r) const {
     (*r)["traverse_complete"] = traverse_.done;
     (*r)["final_position_m"] = {traverse_.x, traverse_.y, traverse_.z};
     (*r)["rover_model"] = rover_ ? "multibody" : "kinematic";
+    (*r)["end_reason"] = finished_ ? nlohmann::json(finished_) : nlohmann::json(nullptr);
+    if (!p_.terrain_cache.empty()) (*r)["terrain_cache"] = p_.terrain_cache.string();
+    if (terrain_) {
+      // the terrain's slope under the rover, sampled once a simulated second
+      std::vector<float> sl;
+      for (const float v : slope_series_)
+        if (std::isfinite(v)) sl.push_back(v);
+      std::sort(sl.begin(), sl.end());
+      (*r)["path_slope"] = {{"max_deg", path_slope_max_deg_},
+                            {"p99_deg", sl.empty() ? 0.0 : sl[static_cast<size_t>(0.99 * (sl.size() - 1))]},
+                            {"limit_deg", p_.plan_max_slope_deg},
+                            {"over_limit_s", path_over_limit_s_}};
+    }
+    if (route_) {
+      nlohmann::json stops = nlohmann::json::array();
+      for (size_t k = 0; k < stops_.size(); ++k) {
+        nlohmann::json s = {{"name", stops_[k].name},     {"lat_deg", stops_[k].lat_deg},
+                            {"lon_deg", stops_[k].lon_deg}, {"dwell_s", stops_[k].dwell_s},
+                            {"x_m", route_->stops_xy[k][0]}, {"y_m", route_->stops_xy[k][1]},
+                            {"snapped_m", route_->snapped_m[k]}};
+        s["arrival_s"] = k == 0 ? nlohmann::json(0.0)
+                         : k - 1 < stop_arrival_s_.size() ? nlohmann::json(stop_arrival_s_[k - 1])
+                                                          : nlohmann::json(nullptr);
+        stops.push_back(s);
+      }
+      (*r)["route"] = {{"stops", stops},
+                       {"stops_reached", stop_arrival_s_.size()},
+                       {"navigation_points", route_->points.size()},
+                       {"planned_length_m", route_->length_m},
+                       {"cell_m", route_->cell_m},
+                       {"cells", {route_->cells_x, route_->cells_y}},
+                       {"blocked_fraction", route_->blocked_fraction},
+                       {"max_cell_slope_deg", route_->max_cell_slope_deg},
+                       {"max_slope_deg", p_.plan_max_slope_deg}};
+    }
     if (rover_) {
       (*r)["rover_vehicle"] = rover_->vehicle().name;
       (*r)["rover_drive_energy_Wh"] = rover_->state().electrical_energy_J / 3600.0;
@@ -298,10 +416,89 @@ void Mission::AddReportFields(nlohmann::json* r) const {
   }
 }
 
-void Mission::WritePlots(const std::filesystem::path& dir) const {
-  if (!p_.power) return;
-  WriteLinePlot(dir / "energy.png", "Energy consumed", "time (h)", "energy (kWh)", t_h_, consumed_series_);
-  WriteLinePlot(dir / "soc.png", "Battery state of charge", "time (h)", "state of charge", t_h_, soc_series_);
+std::vector<std::string> Mission::WriteSeriesAndPlots(const std::filesystem::path& dir) const {
+  std::vector<std::string> written;
+  if (route_) {
+    std::ofstream out(dir / "route.csv");
+    out << "# navigation points planned over the terrain's slope (usable as traverse.waypoints_file)\nx_m,y_m,dwell_s\n";
+    for (const vehicle::Waypoint& w : route_->points) out << fmt::format("{:.2f},{:.2f},{}\n", w.x, w.y, w.dwell_s);
+  }
+  const size_t n = t_h_.size();
+  if (n > 0) {
+    // at most ~100k rows
+    const size_t every = std::max<size_t>(1, n / 100000);
+    std::ofstream out(dir / "series.csv");
+    out << "t_h,x_m,y_m,z_m,distance_m,speed_m_s,slope_deg,slip,los,energy_kWh,soc\n";
+    for (size_t k = 0; k < n; k += every)
+      out << fmt::format("{:.6f},{:.2f},{:.2f},{:.2f},{:.2f},{:.3f},{:.2f},{:.4f},{},{:.5f},{:.5f}\n", t_h_[k],
+                         x_series_[k], y_series_[k], z_series_[k], dist_series_[k], speed_series_[k], slope_series_[k],
+                         slip_series_[k], los_series_[k], consumed_series_[k], soc_series_[k]);
+  }
+  const auto plot = [&](const char* name) {
+    written.push_back(name);
+    return dir / name;
+  };
+  if (p_.power) {
+    WriteLinePlot(plot("energy.png"), "Energy consumed", "time (h)", "energy (kWh)", t_h_, consumed_series_);
+    WriteLinePlot(plot("soc.png"), "Battery state of charge", "time (h)", "state of charge", t_h_, soc_series_);
+  }
+  if (!(p_.traverse || rover_) || n == 0) return written;
+  const auto doubles = [](const std::vector<float>& v) { return std::vector<double>(v.begin(), v.end()); };
+  {
+    // moving samples only: a rover standing at a science stop is not a speed
+    std::vector<double> moving;
+    for (const float v : speed_series_)
+      if (v > 1e-3) moving.push_back(v);
+    WriteHistogram(plot("speed.png"), "Speed while moving", "horizontal speed (m/s)", moving, 40);
+  }
+  if (terrain_) {
+    std::vector<double> sl;
+    for (size_t k = 0; k < n; ++k)
+      if (std::isfinite(slope_series_[k]) && speed_series_[k] > 1e-3) sl.push_back(slope_series_[k]);
+    WriteHistogram(plot("slope.png"), "Terrain slope under the rover while moving", "slope (deg)", sl, 40);
+  }
+  if (rover_) {
+    std::vector<double> sp;
+    for (size_t k = 0; k < n; ++k)
+      if (speed_series_[k] > 1e-3) sp.push_back(slip_series_[k]);
+    WriteHistogram(plot("slip.png"), "Wheel slip while moving (mean |slip| of the six wheels)", "slip", sp, 40);
+  }
+  if (p_.comms) {
+    std::vector<double> d_km(n), los(n);
+    for (size_t k = 0; k < n; ++k) {
+      d_km[k] = dist_series_[k] / 1000.0;
+      los[k] = los_series_[k] > 0 ? 1.0 : 0.0;
+    }
+    WriteLinePlot(plot("los.png"), "Line of sight to the base along the path (1: visible)", "distance driven (km)",
+                  "line of sight", d_km, los);
+  }
+  {
+    PlanView view;
+    view.title = "Path in plan view over shaded relief";
+    view.x = doubles(x_series_);
+    view.y = doubles(y_series_);
+    if (p_.comms) {
+      view.ok.resize(n);
+      for (size_t k = 0; k < n; ++k) view.ok[k] = los_series_[k] > 0;
+      view.ok_legend = "line of sight to the base";
+      view.not_ok_legend = "no line of sight";
+      view.marks.push_back({p_.base_x, p_.base_y, "base"});
+    }
+    if (route_)
+      for (size_t k = 0; k < stops_.size(); ++k)
+        view.marks.push_back({route_->stops_xy[k][0], route_->stops_xy[k][1], std::to_string(k)});
+    if (terrain_) {
+      // the finest level that fits about 1000 pixels, lit from the north-west
+      const int level = terrain::LevelForSide(tiles_->index(), 1024);
+      const terrain::RgbImage relief = terrain::ShadedRelief(terrain_.get(), level, 315, 30);
+      view.background = relief.rgb;
+      view.background_width = relief.width;
+      view.background_height = relief.height;
+      view.geometry = tiles_->index().levels[level].geometry;
+    }
+    WritePlanView(plot("plan.png"), view);
+  }
+  return written;
 }
 
 }  // namespace selene::cli

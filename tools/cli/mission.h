@@ -20,6 +20,7 @@
 #include "selene/vehicle/mission_params.h"
 #include "selene/vehicle/multibody_rover.h"
 #include "selene/vehicle/navigator.h"
+#include "selene/vehicle/route_planner.h"
 #include "selene/vehicle/vehicle_description.h"
 #include "selene/vehicle/velocity_controller.h"
 
@@ -27,8 +28,9 @@ namespace selene::cli {
 
 class Mission {
  public:
-  // Throws selene::Error when the terrain cache cannot be opened or the
-  // start is off the terrain.
+  // Throws selene::Error when the terrain cache cannot be opened (or a
+  // synthetic one generated), the route cannot be planned or the start is
+  // off the terrain.
   Mission(const vehicle::MissionParams& params, const SimClock& clock, int64_t total_ticks);
 
   bool active() const { return p_.traverse || p_.power || p_.comms || rover_ != nullptr; }
@@ -40,14 +42,24 @@ class Mission {
   double battery_soc() const { return soc_; }
   int64_t current_tick() const { return ticks_run_ - 1; }  // the tick being stepped
   void Step(int64_t tick);
+  // Why the run should end now (traverse.stop_after_m, traverse.end_when_complete),
+  // or null while it goes on.
+  const char* finished() const { return finished_; }
+  // The terrain cache in use (a generated synthetic one included); empty: flat.
+  const std::filesystem::path& terrain_cache() const { return p_.terrain_cache; }
 
   // report.json fields of the models that ran (absent otherwise).
   void AddReportFields(nlohmann::json* report) const;
-  // energy.png and soc.png (power only).
-  void WritePlots(const std::filesystem::path& dir) const;
+  // The time series (series.csv: one row per simulated second), the planned
+  // route (route.csv, a waypoints file) and the plots: energy.png and
+  // soc.png (power), plan.png (the path over shaded relief), speed.png,
+  // slope.png, slip.png (multibody), los.png (comms). Returns the plot files written.
+  std::vector<std::string> WriteSeriesAndPlots(const std::filesystem::path& dir) const;
 
  private:
   void UpdateSky(int64_t tick);
+  void PlanStops();
+  void Sample(int64_t tick, const vehicle::TraverseOutput& motion);
 
   vehicle::MissionParams p_;
   SimClock clock_;
@@ -94,6 +106,17 @@ class Mission {
   int64_t los_samples_ = 0, los_visible_samples_ = 0;
   // time series at one sample per simulated second (reserved up front)
   std::vector<double> t_h_, consumed_series_, soc_series_;
+  std::vector<float> x_series_, y_series_, z_series_, dist_series_, speed_series_, slope_series_, slip_series_;
+  std::vector<int8_t> los_series_;  // 1 visible, 0 blocked, -1 not computed
+  bool los_now_ = false;
+  double slip_now_ = 0;
+  // traverse.stops_file: the stops and the planned route
+  std::vector<vehicle::ScienceStop> stops_;
+  std::optional<vehicle::PlannedRoute> route_;
+  std::vector<double> stop_arrival_s_;  // simulated time of arrival at stops 1..n-1
+  // kinematic rover: the terrain's slope under it, sampled
+  double path_slope_max_deg_ = 0, path_over_limit_s_ = 0;
+  const char* finished_ = nullptr;
 };
 
 }  // namespace selene::cli

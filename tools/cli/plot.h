@@ -1,9 +1,12 @@
-// Line plots as PNG (OpenCV drawing), for run reports.
+// Plots as PNG (OpenCV drawing), for run reports: line plots, histograms and
+// a plan view of a path over a terrain map.
 #pragma once
 
 #include <filesystem>
 #include <string>
 #include <vector>
+
+#include "selene/terrain/height_grid.h"
 
 namespace selene::cli {
 
@@ -11,5 +14,32 @@ namespace selene::cli {
 // Throws selene::Error if the file cannot be written.
 void WriteLinePlot(const std::filesystem::path& png, const std::string& title, const std::string& x_label,
                    const std::string& y_label, const std::vector<double>& x, const std::vector<double>& y);
+
+// A histogram of values in `bins` equal bins from the least to the largest
+// value; bars are the fraction of the samples in each bin. An empty list
+// draws an empty frame saying so. Throws as WriteLinePlot.
+void WriteHistogram(const std::filesystem::path& png, const std::string& title, const std::string& x_label,
+                    const std::vector<double>& values, int bins);
+
+// A path in plan view (terrain frame, x east, y north, metres, north up),
+// drawn over a background map whose pixels are the posts of `geometry`
+// (zoomed by an integer factor; terrain::ShadedRelief gives one), or over
+// white with equal axes when there is none. Points are green where ok[k]
+// (red where not), blue when ok is empty; marks are labelled points.
+struct PlanView {
+  std::string title;
+  std::vector<double> x, y;
+  std::vector<bool> ok;
+  std::string ok_legend, not_ok_legend;
+  struct Mark {
+    double x, y;
+    std::string label;
+  };
+  std::vector<Mark> marks;
+  std::vector<uint8_t> background;  // RGB, row 0 at the top
+  int background_width = 0, background_height = 0;
+  terrain::GridGeometry geometry;
+};
+void WritePlanView(const std::filesystem::path& png, const PlanView& view);
 
 }  // namespace selene::cli

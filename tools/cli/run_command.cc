@@ -19,6 +19,7 @@
 
 #include "cli/loop_summary.h"
 #include "cli/mission.h"
+#include "cli/mission_report.h"
 #include "cli/run_render.h"
 #include "cli/scenario_schema.h"
 #include "selene/io/dds.h"
@@ -181,22 +182,27 @@ int RunScenario(const RunOptions& options) {
   // a replay: the recorded commands at their times, by the simulated clock
   std::vector<Replayed> replayed;
   size_t replay_next = 0;
-  if (!options.replay_file.empty()) {
+  // rover.command_file: the scenario's own command trace, unless a replay names one
+  const std::filesystem::path replay_file = !options.replay_file.empty() ? options.replay_file : mp.command_file;
+  if (!replay_file.empty()) {
     SELENE_THROW_UNLESS(mp.external_command, "{}: a replay needs rover.command: external", config.source());
-    if (options.replay_file.extension() == ".csv") {
-      replayed = ReadPlan(options.replay_file);
+    if (replay_file.extension() == ".csv") {
+      try {
+        replayed = ReadPlan(replay_file);
+      } catch (const Error& e) {
+        if (options.replay_file.empty()) throw Error(fmt::format("key 'rover.command_file' ({}): {}", config.Origin("rover.command_file"), e.what()));
+        throw;
+      }
     } else {
-      for (const io::RecordedTwist& t : io::ReadMcapTwists(options.replay_file)) {
+      for (const io::RecordedTwist& t : io::ReadMcapTwists(replay_file)) {
         SELENE_THROW_UNLESS(t.error.empty(), "{}", t.error);
         replayed.push_back({t.log_time_s, t.linear_x, t.angular_z});
       }
     }
-    SELENE_THROW_UNLESS(!replayed.empty(), "{}: no geometry_msgs/msg/Twist commands to replay",
-                        options.replay_file.string());
+    SELENE_THROW_UNLESS(!replayed.empty(), "{}: no velocity commands to replay", replay_file.string());
     const double t0 = replayed.front().t;
     for (auto& r : replayed) r.t -= t0;
-    log::Info("replay: {} commands over {:.2f} s from {}", replayed.size(), replayed.back().t,
-              options.replay_file.string());
+    log::Info("replay: {} commands over {:.2f} s from {}", replayed.size(), replayed.back().t, replay_file.string());
     mission.SetExternalCommand([&, watchdog = iop.watchdog_s] {
       // the simulated time of this tick
       const double now = sim_clock.ElapsedS(mission.current_tick());
@@ -293,7 +299,10 @@ int RunScenario(const RunOptions& options) {
   TryLockBox<Snapshot> published;
   std::atomic<bool> finished{false};
   RealtimeOutcome rt_outcome;
-  const std::atomic<bool>* stop = options.stop;
+  // the loop stops on the caller's request (options.stop, mirrored by the
+  // status loop below) or when the mission is finished (traverse.stop_after_m,
+  // traverse.end_when_complete)
+  std::atomic<bool> halt{false};
 
   // The sim thread: latch (nothing to latch until io lands), advance, publish.
   // A failure inside the loop (a tile that cannot be read) stops the run
@@ -306,7 +315,10 @@ int RunScenario(const RunOptions& options) {
       loop.Run(0, total_ticks, [&](int64_t tick) {
         // advance the configured models, then publish: never blocks; a
         // reader holding the box just misses one tick
-        if (mission.active()) mission.Step(tick);
+        if (mission.active()) {
+          mission.Step(tick);
+          if (mission.finished()) halt.store(true, std::memory_order_relaxed);
+        }
         if (camera) camera->OnTick(tick, mission.rover_state());
         if (drive) drive->OnTick(tick, mission.rover_state(), mission.battery_soc());
         if (can) {
@@ -371,7 +383,7 @@ int RunScenario(const RunOptions& options) {
           telemetry->Push(t);  // a full queue drops and counts; never waits
         }
         published.TrySet({tick, loop.stats().missed_cycles});
-      }, stop);
+      }, &halt);
     } catch (...) {
       failure = std::current_exception();
       failed.store(true);
@@ -390,6 +402,7 @@ int RunScenario(const RunOptions& options) {
   bool bar_shown = false;
   while (!finished.load(std::memory_order_acquire)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(drive ? 10 : 20));
+    if (options.stop != nullptr && options.stop->load()) halt.store(true);
     if (drive) drive->Service();
     if (progress && std::chrono::steady_clock::now() >= next_bar) {
       next_bar += std::chrono::milliseconds(250);
@@ -418,7 +431,7 @@ int RunScenario(const RunOptions& options) {
   const LoopStats& st = loop.stats();
   const double sim_time_s = sim_clock.ElapsedS(st.ticks);
   const double wall_time_s = static_cast<double>(st.wall_ns()) * 1e-9;
-  const bool interrupted = st.ticks < total_ticks;
+  const bool interrupted = st.ticks < total_ticks && mission.finished() == nullptr;
   nlohmann::json report = {
       {"schema_version", kReportSchemaVersion},
       {"scenario", rp.name},
@@ -445,6 +458,8 @@ int RunScenario(const RunOptions& options) {
   };
   // Fields of models that did not run are absent rather than zero.
   mission.AddReportFields(&report);
+  if (const ReportReference ref = ReportReferenceFromConfig(config); !ref.source.empty())
+    report["reference"] = ReferenceJson(ref);
   io::TelemetryStats ts;
   if (telemetry) {
     // let the last telemetry reach the recorder, then close the recording
@@ -490,16 +505,16 @@ int RunScenario(const RunOptions& options) {
                      {"by_rule", vj["by_rule"]},
                      {"arrival_to_application_us", HistogramJsonUs(validator->latency())}};
   }
-  if (!replayed.empty()) report["replay"] = {{"file", options.replay_file.string()}, {"commands", replayed.size()}};
+  if (!replayed.empty()) report["replay"] = {{"file", replay_file.string()}, {"commands", replayed.size()}};
   if (!replayed.empty() && !options.plan_rules.empty()) {
     // the plan's own commands through the rules, on its own clock
     io::CommandValidator pv(io::LoadValidationRules(options.plan_rules));
     for (const Replayed& r : replayed) pv.OnVelocityCommand(r.v, r.w, r.t, r.t, 0);
     const io::ValidationReport vr = pv.Report();
     nlohmann::json vj = ValidationJson(vr);
-    vj["source"] = "plan:" + options.replay_file.string();
+    vj["source"] = "plan:" + replay_file.string();
     std::ofstream(options.out_dir / "validation.json") << vj.dump(2) << "\n";
-    std::fputs(ValidationSummary(vr, options.replay_file.string()).c_str(), stdout);
+    std::fputs(ValidationSummary(vr, replay_file.string()).c_str(), stdout);
     report["plan_validation"] = {{"violations", vr.violations}, {"by_rule", vj["by_rule"]}};
   }
   if (dds) {
@@ -525,9 +540,10 @@ int RunScenario(const RunOptions& options) {
   }
   if (camera) report["render"] = camera->Finish();
   if (drive) report["drive"] = drive->Finish();
-  mission.WritePlots(options.out_dir);
+  const std::vector<std::string> plots = mission.WriteSeriesAndPlots(options.out_dir);
   const auto report_path = options.out_dir / "report.json";
   WriteJsonAtomically(report_path, report);
+  if (mission.active()) WriteMissionReport(options.out_dir / "report.md", report, plots, ReportReferenceFromConfig(config));
   log::Info("done: {:.2f} s simulated in {:.2f} s wall (x{:.2f}), {} deadline misses; report {}", sim_time_s,
             wall_time_s, wall_time_s > 0 ? sim_time_s / wall_time_s : 0.0, st.missed_cycles, report_path.string());
   if (failure) std::rethrow_exception(failure);

@@ -1,5 +1,7 @@
 #include "cli/scenario_schema.h"
 
+#include "cli/mission_report.h"
+
 #include "selene/io/io_params.h"
 #include "selene/io/link.h"
 #include "selene/render/render_params.h"
@@ -16,6 +18,7 @@ const Schema& ScenarioSchema() {
     io::AddIoSchema(&s);
     io::AddLinkSchema(&s);
     render::AddRenderSchema(&s);
+    AddReportSchema(&s);
     return s;
   }();
   return schema;

@@ -106,7 +106,6 @@ std::string TerrainRefine(const std::filesystem::path& cache, double cx, double 
 
 std::string TerrainSynth(const TerrainSynthOptions& o) {
   SELENE_THROW_UNLESS(!o.geotiff.empty() || !o.cache.empty(), "terrain synth: give --out FILE.tif and/or --cache DIR");
-  constexpr double kMoonRadius = 1737400.0;  // IAU Moon 2000 sphere
   const terrain::SyntheticTerrain t = terrain::GenerateSynthetic(o.params);
   // Centre the grid on the site.
   terrain::HeightGrid grid = t.grid;
@@ -117,7 +116,7 @@ std::string TerrainSynth(const TerrainSynthOptions& o) {
   terrain::HeightGrid placed(g);
   std::copy_n(grid.data(), grid.size(), placed.data());
   std::copy_n(grid.flags_data(), grid.size(), placed.flags_data());
-  const std::string wkt = terrain::LocalFrameWkt(o.site_lat_deg, o.site_lon_deg, kMoonRadius);
+  const std::string wkt = terrain::LocalFrameWkt(o.site_lat_deg, o.site_lon_deg, o.body_radius_m);
   std::string summary = fmt::format("synthetic terrain {}x{} posts of {} m, seed {}: {} craters, {} rocks",
                                     g.width, g.height, g.spacing_x, o.params.seed, t.craters.size(), t.rocks.size());
   const auto write_lists = [&](const std::filesystem::path& base) {

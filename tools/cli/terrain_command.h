@@ -22,6 +22,7 @@ struct TerrainImportOptions {
 struct TerrainSynthOptions {
   terrain::SyntheticParams params;
   double site_lat_deg = 0.0, site_lon_deg = 0.0;  // where the local frame sits on the Moon
+  double body_radius_m = 1737400.0;              // the local frame's sphere (IAU Moon 2000 by default)
   std::filesystem::path geotiff;                 // empty: none
   std::filesystem::path cache;                   // empty: none
   int tile_size = 256;

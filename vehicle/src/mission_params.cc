@@ -9,19 +9,64 @@ void AddMissionSchema(Schema* s) {
   s->AddDouble("site.lat_deg", 0.0, -90, 90, "deg", "latitude of the local frame's origin on the Moon");
   s->AddDouble("site.lon_deg", 0.0, -360, 360, "deg", "east longitude of the local frame's origin");
   s->AddDouble("site.height_m", 0.0, -20000, 20000, "m", "height of the site above the 1737.4 km sphere");
+  s->AddDouble("site.body_radius_m", 1737400, 0, 1e8, "m",
+               "the body's sphere: the local frame of a synthetic terrain, and the curvature that line-of-sight and "
+               "horizon rays see (Moon 1737400, Earth 6371000; 0: a flat world)");
   s->AddString("terrain.cache", "", "terrain cache directory (selene terrain import); empty: flat ground");
   s->AddDouble("terrain.budget_mb", 256, 1, 65536, "MB", "tile cache memory budget");
+  // A synthetic terrain described by its parameters (terrain/synthetic.h),
+  // generated once into a cache keyed by them: a scenario runs from a clean
+  // clone with no terrain files.
+  s->AddBool("terrain.synthetic.enabled", false,
+             "generate a synthetic terrain from terrain.synthetic.* (instead of terrain.cache) when it is not cached");
+  s->AddString("terrain.synthetic.cache_root", "",
+               "folder of generated terrain caches; empty: $SELENE_CACHE_DIR, else $XDG_CACHE_HOME/selene, else "
+               "~/.cache/selene (each in terrain/synth-<hash>)");
+  s->AddInt("terrain.synthetic.seed", 1, 0, INT64_MAX, "", "seed of the terrain's random streams (not the run's seed)");
+  s->AddInt("terrain.synthetic.size", 1024, 16, 8192, "posts", "posts per side (square grid centred on the site)");
+  s->AddDouble("terrain.synthetic.spacing_m", 0.5, 0.01, 10000, "m", "post spacing");
+  s->AddDouble("terrain.synthetic.hurst", 0.8, 0.01, 0.99, "", "fBm Hurst exponent H (fractal dimension 3 - H)");
+  s->AddDouble("terrain.synthetic.fbm_rms_m", 1.0, 0, 10000, "m", "RMS height of the fBm base");
+  s->AddDouble("terrain.synthetic.crater_density_c", 0.03, 0, 1e6, "1/m^2", "craters >= 1 m per m^2 (N = c D^-b)");
+  s->AddDouble("terrain.synthetic.crater_b", 1.8, 0.01, 4, "", "crater size-frequency exponent b");
+  s->AddDouble("terrain.synthetic.crater_min_diameter_m", 2, 0.01, 11000, "m", "smallest crater drawn");
+  s->AddDouble("terrain.synthetic.crater_max_diameter_m", 100, 0.02, 11000, "m", "largest crater drawn");
+  s->AddBool("terrain.synthetic.rocks", true, "place Surveyor 3 rock populations");
+  s->AddDouble("terrain.synthetic.rock_density_scale", 1.0, 0, 100, "", "times the Surveyor 3 rock counts");
+  s->AddDouble("terrain.synthetic.rock_max_height_m", 2.0, 0.51, 10, "m", "tallest rock");
+  s->AddBool("terrain.synthetic.lava_flow", false, "a lava-flow edge: a plateau on one side of a straight line");
+  s->AddDouble("terrain.synthetic.lava_flow_height_m", 15, 10, 20, "m", "plateau height above the plain");
+  s->AddDouble("terrain.synthetic.lava_flow_edge_slope_deg", 35, 0.1, 80, "deg", "steepest slope of the edge");
+  s->AddDouble("terrain.synthetic.lava_flow_azimuth_deg", 90, -360, 360, "deg",
+               "direction of the plateau from the edge line, from +x (east) counter-clockwise");
+  s->AddDouble("terrain.synthetic.lava_flow_x_fraction", 0.5, 0, 1, "", "the edge line passes through this x fraction");
+  s->AddDouble("terrain.synthetic.lava_flow_y_fraction", 0.5, 0, 1, "", "and this y fraction of the grid");
   s->AddString("traverse.waypoints_file", "", "CSV of x_m,y_m[,dwell_s] navigation points; empty: no traverse");
   s->AddDouble("traverse.speed_m_s", 1.0, 0.01, 20, "m/s", "driving speed between points");
   s->AddDouble("traverse.capture_radius_m", 3.0, 0.1, 1000, "m", "a point counts as reached within this radius");
   s->AddDouble("traverse.start_x_m", 0.0, -1e7, 1e7, "m", "start position, terrain frame");
   s->AddDouble("traverse.start_y_m", 0.0, -1e7, 1e7, "m", "start position, terrain frame");
+  s->AddDouble("traverse.stop_after_m", 0.0, 0, 1e9, "m",
+               "end the run once the rover has driven this far (0: off; e.g. the first 10 km of a long traverse)");
+  s->AddBool("traverse.end_when_complete", false,
+             "end the run when the last navigation point is reached and its dwell is over");
+  s->AddString("traverse.stops_file", "",
+               "CSV of lat_deg,lon_deg,dwell_s[,name] science stops; the navigation points between them are planned "
+               "over the terrain's slope (traverse.plan.*); the start is the first stop. Excludes waypoints_file");
+  s->AddDouble("traverse.plan.max_slope_deg", 20, 1, 60, "deg", "the planner avoids cells steeper than this");
+  s->AddDouble("traverse.plan.cell_m", 0, 0, 1e5, "m",
+               "planning grid cell (0: the post spacing of the pyramid level nearest 1024 posts a side)");
+  s->AddDouble("traverse.plan.slope_weight", 1.0, 0, 100, "",
+               "cost of a step: its length times 1 + weight * (slope / max_slope)^2");
   s->AddEnum("rover.model", "kinematic", {"kinematic", "multibody"},
              "kinematic: a point that drives the legs; multibody: the Bullet rover of rover.vehicle_file, "
              "driven by the navigator and the velocity-mode controller");
   s->AddEnum("rover.command", "navigator", {"navigator", "external"},
              "navigator: drive the traverse's points; external: velocity commands from io (io.dds.* or io.can.*), "
              "stopping when none come");
+  s->AddString("rover.command_file", "",
+               "timed velocity commands (CSV t_s,linear_m_s,yaw_rate_rad_s, as `selene replay` reads) for rover.command "
+               "external, e.g. a recorded joystick trace");
   s->AddString("rover.vehicle_file", "", "vehicle file for rover.model multibody (vehicle/models/*.yaml)");
   s->AddDouble("rover.gravity_m_s2", 1.625, 0.01, 30, "m/s^2", "gravity for the multibody rover");
   s->AddEnum("rover.contact", "soil", {"soil", "rigid"},
@@ -55,6 +100,7 @@ void AddMissionSchema(Schema* s) {
   s->AddBool("comms.enabled", false, "line of sight from the rover antenna to the base antenna");
   s->AddDouble("comms.base_x_m", 0, -1e7, 1e7, "m", "base (habitat) position, terrain frame");
   s->AddDouble("comms.base_y_m", 0, -1e7, 1e7, "m", "base (habitat) position, terrain frame");
+  s->AddBool("comms.base_at_start", false, "put the base at the traverse's start (instead of comms.base_x_m, base_y_m)");
   s->AddDouble("comms.base_antenna_height_m", 10, 0, 1000, "m", "base antenna above the ground");
   s->AddDouble("comms.rover_antenna_height_m", 2, 0, 100, "m", "rover antenna above the ground");
   s->AddDouble("comms.clearance_m", 0, 0, 100, "m", "terrain must stay this far below the line");
@@ -72,12 +118,56 @@ MissionParams MissionParamsFromConfig(const Config& c) {
   m.site_lat_deg = c.GetDouble("site.lat_deg");
   m.site_lon_deg = c.GetDouble("site.lon_deg");
   m.site_height_m = c.GetDouble("site.height_m");
+  m.body_radius_m = c.GetDouble("site.body_radius_m");
   m.terrain_cache = path("terrain.cache");
   m.terrain_budget_bytes = static_cast<int64_t>(c.GetDouble("terrain.budget_mb") * (1 << 20));
+  m.synthetic = c.GetBool("terrain.synthetic.enabled");
+  if (m.synthetic) {
+    SELENE_THROW_UNLESS(m.terrain_cache.empty(), "{}: keys 'terrain.cache' and 'terrain.synthetic.enabled' exclude "
+                        "each other", c.source());
+    terrain::SyntheticParams& sp = m.synthetic_params;
+    sp.seed = static_cast<uint64_t>(c.GetInt("terrain.synthetic.seed"));
+    sp.size = static_cast<int>(c.GetInt("terrain.synthetic.size"));
+    sp.spacing_m = c.GetDouble("terrain.synthetic.spacing_m");
+    sp.hurst = c.GetDouble("terrain.synthetic.hurst");
+    sp.fbm_rms_m = c.GetDouble("terrain.synthetic.fbm_rms_m");
+    sp.crater_density_c = c.GetDouble("terrain.synthetic.crater_density_c");
+    sp.crater_b = c.GetDouble("terrain.synthetic.crater_b");
+    sp.crater_min_diameter_m = c.GetDouble("terrain.synthetic.crater_min_diameter_m");
+    sp.crater_max_diameter_m = c.GetDouble("terrain.synthetic.crater_max_diameter_m");
+    sp.rocks = c.GetBool("terrain.synthetic.rocks");
+    sp.rock_density_scale = c.GetDouble("terrain.synthetic.rock_density_scale");
+    sp.rock_max_height_m = c.GetDouble("terrain.synthetic.rock_max_height_m");
+    sp.lava_flow = c.GetBool("terrain.synthetic.lava_flow");
+    sp.lava_flow_height_m = c.GetDouble("terrain.synthetic.lava_flow_height_m");
+    sp.lava_flow_edge_slope_deg = c.GetDouble("terrain.synthetic.lava_flow_edge_slope_deg");
+    sp.lava_flow_azimuth_deg = c.GetDouble("terrain.synthetic.lava_flow_azimuth_deg");
+    sp.lava_flow_x_fraction = c.GetDouble("terrain.synthetic.lava_flow_x_fraction");
+    sp.lava_flow_y_fraction = c.GetDouble("terrain.synthetic.lava_flow_y_fraction");
+    try {
+      terrain::ValidateSyntheticParams(sp);
+    } catch (const Error& e) {
+      throw Error(fmt::format("{}: keys 'terrain.synthetic.*': {}", c.source(), e.what()));
+    }
+    SELENE_THROW_UNLESS(m.body_radius_m > 0, "{}: key 'site.body_radius_m' must be > 0 for a synthetic terrain's frame",
+                        c.source());
+    m.synthetic_cache_root = path("terrain.synthetic.cache_root");
+  }
   const std::filesystem::path wp = path("traverse.waypoints_file");
-  m.traverse = !wp.empty();
+  m.stops_file = path("traverse.stops_file");
+  SELENE_THROW_UNLESS(wp.empty() || m.stops_file.empty(),
+                      "{}: keys 'traverse.waypoints_file' and 'traverse.stops_file' exclude each other", c.source());
+  SELENE_THROW_UNLESS(m.stops_file.empty() || m.synthetic || !m.terrain_cache.empty(),
+                      "{}: key 'traverse.stops_file' plans over a terrain: give terrain.cache or terrain.synthetic.*",
+                      c.source());
+  m.plan_max_slope_deg = c.GetDouble("traverse.plan.max_slope_deg");
+  m.plan_cell_m = c.GetDouble("traverse.plan.cell_m");
+  m.plan_slope_weight = c.GetDouble("traverse.plan.slope_weight");
+  m.stop_after_m = c.GetDouble("traverse.stop_after_m");
+  m.end_when_complete = c.GetBool("traverse.end_when_complete");
+  m.traverse = !wp.empty() || !m.stops_file.empty();
   auto& t = m.traverse_params;
-  if (m.traverse) {
+  if (!wp.empty()) {
     try {
       t.waypoints = LoadWaypoints(wp);
     } catch (const Error& e) {
@@ -95,6 +185,9 @@ MissionParams MissionParamsFromConfig(const Config& c) {
   SELENE_THROW_UNLESS(!m.multibody || !m.rover_vehicle_file.empty(),
                       "{}: key 'rover.model' is multibody but 'rover.vehicle_file' names no vehicle file", c.source());
   m.external_command = c.GetString("rover.command") == "external";
+  m.command_file = path("rover.command_file");
+  SELENE_THROW_UNLESS(m.command_file.empty() || m.external_command,
+                      "{}: key 'rover.command_file' needs rover.command: external", c.source());
   SELENE_THROW_UNLESS(!m.external_command || m.multibody,
                       "{}: key 'rover.command' is external, which needs rover.model multibody", c.source());
   SELENE_THROW_UNLESS(!m.multibody || m.traverse || m.external_command,
@@ -146,6 +239,7 @@ MissionParams MissionParamsFromConfig(const Config& c) {
   m.comms = c.GetBool("comms.enabled");
   m.base_x = c.GetDouble("comms.base_x_m");
   m.base_y = c.GetDouble("comms.base_y_m");
+  m.base_at_start = c.GetBool("comms.base_at_start");
   m.base_antenna_height_m = c.GetDouble("comms.base_antenna_height_m");
   m.rover_antenna_height_m = c.GetDouble("comms.rover_antenna_height_m");
   m.comms_clearance_m = c.GetDouble("comms.clearance_m");

@@ -13,6 +13,7 @@
 // happens only when asked (fill_nodata), and filled posts carry kFilled.
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -109,6 +110,12 @@ void WriteGeoTiff(const HeightGrid& grid, const std::string& crs_wkt, const std:
 // (lat, lon): oblique stereographic, or polar stereographic with true scale
 // at lat when |lat| >= 80 deg -- the frames the importer reprojects to.
 std::string LocalFrameWkt(double lat_deg, double lon_deg, double radius_m);
+
+// Projects a point given in degrees of latitude and east longitude on the
+// frame's own sphere (or ellipsoid) into the projected frame crs_wkt (x, y
+// in metres), e.g. a cache's index().crs_wkt. Throws selene::Error for a
+// frame that is not projected or a point it cannot hold.
+std::array<double, 2> GeographicToFrame(const std::string& crs_wkt, double lat_deg, double lon_deg);
 
 // Writes an 8-bit RGB image (row 0 at the top) as PNG.
 void WritePng(const std::vector<uint8_t>& rgb, int width, int height, const std::filesystem::path& path);
