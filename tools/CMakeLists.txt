@@ -15,6 +15,7 @@ add_library(selene_cli STATIC
   cli/drive_session.cc
   cli/loop_summary.cc
   cli/mission.cc
+  cli/pilot.cc
   cli/plot.cc
   cli/render_command.cc
   cli/run_command.cc

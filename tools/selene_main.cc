@@ -17,6 +17,7 @@
 #include "cli/can_command.h"
 #include "cli/validate_command.h"
 #include "cli/bench_terrain.h"
+#include "cli/pilot.h"
 #include "cli/run_command.h"
 #include "cli/scenario_schema.h"
 #include "cli/terrain_command.h"
@@ -79,6 +80,19 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--out", out_dir, "output directory for report.json")->capture_default_str();
   run_cmd->add_option("--seed", seed, "random seed (overrides seed)");
   run_cmd->add_option("--set", run.overrides, "override a scenario key: --set key=value (repeatable)");
+  auto* pilot_cmd = app.add_subcommand(
+      "pilot", "record a joystick-style command trace: a modelled operator drives the scenario's multibody rover along "
+               "a route, the commands go to a plan CSV (rover.command_file)");
+  std::filesystem::path pilot_route, pilot_trace;
+  cli::PilotParams pilot_params;
+  pilot_cmd->add_option("scenario", run.scenario, "scenario file (YAML) with rover.command: external")->required();
+  pilot_cmd->add_option("--route", pilot_route, "route to follow: CSV x_m,y_m[,dwell_s] (dwell: a stop)")->required();
+  pilot_cmd->add_option("--trace", pilot_trace, "command trace to write (CSV t_s,linear_m_s,yaw_rate_rad_s)")->required();
+  pilot_cmd->add_option("--speed", pilot_params.cruise_m_s, "cruise speed (m/s)")->capture_default_str();
+  pilot_cmd->add_option("--pilot-seed", pilot_params.seed, "seed of the operator's unsteadiness")->capture_default_str();
+  pilot_cmd->add_option("--out", out_dir, "output directory for the run's report")->capture_default_str();
+  pilot_cmd->add_option("--duration", duration, "simulated seconds (overrides time.duration_s)");
+  pilot_cmd->add_option("--set", run.overrides, "override a scenario key: --set key=value (repeatable)");
   auto* replay_cmd = app.add_subcommand(
       "replay", "run a scenario with the velocity commands of a recording (MCAP) at their recorded times");
   replay_cmd->add_option("recording", run.replay_file, "MCAP file (io.dds.record writes OUT/dds.mcap)")->required();
@@ -318,6 +332,14 @@ int main(int argc, char** argv) {
       std::signal(SIGINT, OnSignal);
       std::signal(SIGTERM, OnSignal);
       return cli::RunScenario(run);
+    }
+    if (*pilot_cmd) {
+      if (pilot_cmd->count("--duration")) run.duration_s = duration;
+      run.out_dir = out_dir;
+      run.stop = &g_stop;
+      std::signal(SIGINT, OnSignal);
+      std::signal(SIGTERM, OnSignal);
+      return cli::RecordPilotTrace(run, pilot_route, pilot_trace, pilot_params);
     }
     if (*drive_cmd) {
       // the multibody rover, driven from the console, in real time; the

@@ -70,16 +70,21 @@ struct Replayed {
 };
 
 // A plan: "t_s,linear_m_s,yaw_rate_rad_s" lines, times non-decreasing from
-// 0; a header line and '#' comments are skipped. Errors name file:line.
+// 0; '#' comments and one header line before the first command are
+// skipped. Errors name file:line.
 std::vector<Replayed> ReadPlan(const std::filesystem::path& file) {
   std::ifstream in(file);
   SELENE_THROW_UNLESS(static_cast<bool>(in), "{}: plan not found", file.string());
   std::vector<Replayed> out;
   std::string line;
   int n = 0;
+  bool header_seen = false;
   while (std::getline(in, line)) {
     ++n;
-    if (line.empty() || line[0] == '#' || (n == 1 && line.find_first_of("0123456789") != 0 && line[0] != '-')) continue;
+    // comments, and a header line before the first command
+    if (line.empty() || line[0] == '#' || (out.empty() && !header_seen && line.find_first_of("0123456789") != 0 &&
+                                           line[0] != '-' && (header_seen = true)))
+      continue;
     Replayed r{};
     char c1 = 0, c2 = 0;
     std::istringstream is(line);
@@ -183,7 +188,9 @@ int RunScenario(const RunOptions& options) {
   std::vector<Replayed> replayed;
   size_t replay_next = 0;
   // rover.command_file: the scenario's own command trace, unless a replay names one
-  const std::filesystem::path replay_file = !options.replay_file.empty() ? options.replay_file : mp.command_file;
+  const std::filesystem::path replay_file = options.pilot                  ? std::filesystem::path()
+                                            : !options.replay_file.empty() ? options.replay_file
+                                                                           : mp.command_file;
   if (!replay_file.empty()) {
     SELENE_THROW_UNLESS(mp.external_command, "{}: a replay needs rover.command: external", config.source());
     if (replay_file.extension() == ".csv") {
@@ -206,7 +213,8 @@ int RunScenario(const RunOptions& options) {
     mission.SetExternalCommand([&, watchdog = iop.watchdog_s] {
       // the simulated time of this tick
       const double now = sim_clock.ElapsedS(mission.current_tick());
-      while (replay_next < replayed.size() && replayed[replay_next].t <= now) ++replay_next;
+      // (a time written in decimals may read a hair after the tick it was given at)
+      while (replay_next < replayed.size() && replayed[replay_next].t <= now + 1e-6) ++replay_next;
       latched = {};
       if (replay_next > 0) {
         const Replayed& r = replayed[replay_next - 1];
@@ -219,6 +227,12 @@ int RunScenario(const RunOptions& options) {
       }
       return std::pair{latched.v, latched.w};
     });
+  }
+  if (options.pilot) {
+    SELENE_THROW_UNLESS(mp.multibody && mp.external_command,
+                        "{}: pilot needs rover.model multibody and rover.command external", config.source());
+    mission.SetExternalCommand(
+        [&] { return options.pilot(sim_clock.ElapsedS(mission.current_tick()), *mission.rover_state()); });
   }
   // CAN: validated commands in, telemetry frames out at their cycle times
   std::unique_ptr<io::SocketCan> can;
@@ -234,7 +248,7 @@ int RunScenario(const RunOptions& options) {
       log::Warn("CAN: {} KiB of receive buffer granted for the {} KiB of io.can.receive_buffer_kb (net.core.rmem_max "
                 "caps it without CAP_NET_ADMIN): frames beyond it are dropped by the kernel, and counted",
                 can->stats().receive_buffer_bytes / 2048, iop.can_receive_buffer_bytes / 1024);
-    if (mp.external_command && replayed.empty()) {
+    if (mp.external_command && replayed.empty() && !options.pilot) {
       mission.SetExternalCommand([&] {
         // the kernel stamps frames with the real-time clock: validate
         // against it, read after each batch has arrived (so that no frame
@@ -265,7 +279,7 @@ int RunScenario(const RunOptions& options) {
       recording = std::make_unique<io::McapWriter>(options.out_dir / "dds.mcap", "ros2");
       recorder = std::make_unique<io::DdsRecorder>(*dds, recording.get(), io::RosTopic(iop.dds_config.ns, iop.cmd_topic));
     }
-    if (mp.external_command && replayed.empty() && !can) {
+    if (mp.external_command && replayed.empty() && !can && !options.pilot) {
       const std::string topic = io::RosTopic(iop.dds_config.ns, iop.cmd_topic);
       std::optional<io::ValidationRules> dds_rules;
       if (!iop.dds_rules_file.empty()) dds_rules = io::LoadValidationRules(iop.dds_rules_file);
@@ -278,7 +292,7 @@ int RunScenario(const RunOptions& options) {
       log::Info("DDS: commands on {} (domain {}), watchdog {} ms", topic, iop.dds_config.domain_id,
                 iop.watchdog_s * 1e3);
     }
-  } else if (replayed.empty() && !can && !drive) {
+  } else if (replayed.empty() && !can && !drive && !options.pilot) {
     SELENE_THROW_UNLESS(!mp.external_command,
                         "{}: key 'rover.command' is external but no command input is enabled (io.dds.enabled, "
                         "io.can.enabled)",

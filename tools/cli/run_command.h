@@ -6,6 +6,8 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
+#include <utility>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -30,6 +32,9 @@ struct RunOptions {
   const std::atomic<bool>* stop = nullptr;  // set by SIGINT/SIGTERM
   // `selene drive`: the operator console and the Earth-Moon link drive the rover
   std::optional<DriveOptions> drive;
+  // `selene pilot`: the multibody rover's (v, w) command each tick from the
+  // simulated time and its state (instead of rover.command_file or io)
+  std::function<std::pair<double, double>(double, const vehicle::RoverState&)> pilot;
 };
 
 // Returns the process exit code (0, or 130 when stopped early). Throws
