@@ -52,6 +52,7 @@ selene_add_test(vehicle_test
     vehicle/navigator_test.cc
     vehicle/power_test.cc
     vehicle/predictor_test.cc
+    vehicle/route_planner_test.cc
     vehicle/vehicle_description_test.cc
     vehicle/velocity_controller_test.cc
     vehicle/sensors_test.cc

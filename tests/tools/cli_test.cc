@@ -1000,3 +1000,193 @@ TEST(CliDrive, ConsoleInHeadlessChromiumDrivesAndStops) {
 }
 
 }  // namespace
+
+// Issue 11: the LSOS traverse analogs, shortened, and the keys they use.
+#include <pty.h>
+#include <unistd.h>
+
+namespace {
+
+const std::string kScenarios = std::string(SELENE_SOURCE_DIR) + "/tools/scenarios/";
+
+bool IsPng(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  char magic[8] = {};
+  in.read(magic, 8);
+  return in.gcount() == 8 && std::string(magic + 1, 3) == "PNG" && fs::file_size(p) > 1000;
+}
+
+std::string ReadText(const fs::path& p) {
+  std::ifstream in(p);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// A kinematic traverse on flat ground ends after traverse.stop_after_m, or
+// when the last point is done with end_when_complete; neither is an interruption.
+TEST(CliMission, StopAfterDistanceAndEndWhenComplete) {
+  const fs::path dir = TempDir("stop_after");
+  fs::create_directories(dir);
+  std::ofstream(dir / "w.csv") << "x_m,y_m,dwell_s\n300,0,0\n300,100,20\n";
+  std::ofstream(dir / "s.yaml") << "time: {step_s: 0.1, duration_s: 3600}\nloop: {mode: batch}\n"
+                                   "traverse: {waypoints_file: w.csv, speed_m_s: 2.0}\n";
+  const Result a = Selene("run " + (dir / "s.yaml").string() + " --set traverse.stop_after_m=150 --out " +
+                          (dir / "a").string());
+  ASSERT_EQ(a.code, 0) << a.output;
+  const auto ja = ReadJson(dir / "a/report.json");
+  EXPECT_EQ(ja["end_reason"], "stop_after_m");
+  EXPECT_FALSE(ja["interrupted"].get<bool>());
+  EXPECT_GE(ja["distance_m"].get<double>(), 150.0);
+  EXPECT_LT(ja["distance_m"].get<double>(), 150.0 + 0.2 + 1e-9);  // one 0.1 s step at 2 m/s
+  EXPECT_NEAR(ja["sim_time_s"].get<double>(), 75.0, 0.11);
+  const Result b = Selene("run " + (dir / "s.yaml").string() + " --set traverse.end_when_complete=true --out " +
+                          (dir / "b").string());
+  ASSERT_EQ(b.code, 0) << b.output;
+  const auto jb = ReadJson(dir / "b/report.json");
+  EXPECT_EQ(jb["end_reason"], "traverse_complete");
+  // 300 m + 100 m at 2 m/s, less the 3 m capture radius of each point, then the 20 s stop
+  EXPECT_NEAR(jb["sim_time_s"].get<double>(), (400.0 - 6.0) / 2.0 + 20.0, 0.5);
+  EXPECT_TRUE(fs::exists(dir / "b/report.md"));
+  const Result bad = Selene("run " + (dir / "s.yaml").string() + " --set traverse.stop_after_m=-5 --out " +
+                            (dir / "c").string());
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.output.find("traverse.stop_after_m"), std::string::npos) << bad.output;
+}
+
+// The Shackleton-Malapert analog on a coarser copy of its terrain (same
+// 262 km extent, 256 m posts, so it generates in a moment), stopped after
+// its first 5 km: the synthetic terrain is generated once into the cache
+// root and reused, the whole route is planned, and the report has the
+// paper's table and every plot.
+TEST(CliAnalog, ShackletonMalapertFirstKilometresWriteTheReport) {
+  const fs::path dir = TempDir("sm_analog");
+  const std::string common = "run " + kScenarios + "shackleton_malapert_analog.yaml --set terrain.synthetic.size=1024 "
+                             "--set terrain.synthetic.spacing_m=256 --set traverse.plan.cell_m=256 "
+                             "--set terrain.synthetic.cache_root=" + (dir / "cache").string() +
+                             " --set traverse.stop_after_m=5000 --out ";
+  const Result r = Selene(common + (dir / "out").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("terrain.synthetic: generating"), std::string::npos) << r.output;
+  const auto j = ReadJson(dir / "out/report.json");
+  EXPECT_EQ(j["end_reason"], "stop_after_m");
+  EXPECT_GE(j["distance_m"].get<double>(), 5000.0);
+  EXPECT_LT(j["distance_m"].get<double>(), 5001.0);
+  // 5 km at 1 m/s, no stop yet (the first is ~30 km out)
+  EXPECT_GT(j["sim_time_s"].get<double>(), 4900.0);
+  EXPECT_LT(j["sim_time_s"].get<double>(), 5200.0);
+  EXPECT_EQ(j["epoch_utc"], "2021-03-21T18:08:00.000Z");
+  const auto& route = j["route"];
+  ASSERT_EQ(route["stops"].size(), 15u);
+  EXPECT_EQ(route["stops"][7]["name"], "science stop 7: Malapert massif");
+  // Malapert (86 S, 0 E) lies about 4 deg of latitude (121 km) from the pole along +y
+  // of the frame centred on 88 S 0 E; the start 0.1 deg (3 km) from the pole
+  const double my = route["stops"][7]["y_m"].get<double>(), sy = route["stops"][0]["y_m"].get<double>();
+  EXPECT_NEAR(my - sy, (3.9 * M_PI / 180) * 1737400, 1500);
+  EXPECT_NEAR(route["stops"][7]["x_m"].get<double>(), 0.0, 600);
+  // the whole route is planned: about the paper's 570 km, no cell steeper than the limit
+  EXPECT_GT(route["planned_length_m"].get<double>(), 450e3);
+  EXPECT_LT(route["planned_length_m"].get<double>(), 750e3);
+  EXPECT_LE(route["max_cell_slope_deg"].get<double>(), 20.0);
+  EXPECT_EQ(route["stops_reached"], 0);
+  // power and line of sight ran; the base stands at the start
+  EXPECT_GT(j["energy_consumed_Wh"].get<double>(), 0.0);
+  EXPECT_GE(j["los_fraction"].get<double>(), 0.0);
+  EXPECT_LE(j["los_fraction"].get<double>(), 1.0);
+  EXPECT_EQ(j["reference"]["energy_kWh"], 451.82);
+  const std::string md = ReadText(dir / "out/report.md");
+  for (const char* s : {"LSOS (seed 000) Table 2", "570.07 km", "172.4 h", "451.820 kWh", "real-time factor",
+                        "Malapert massif", "![plan.png](plan.png)"})
+    EXPECT_NE(md.find(s), std::string::npos) << s;
+  for (const char* p : {"plan.png", "energy.png", "soc.png", "speed.png", "slope.png", "los.png"})
+    EXPECT_TRUE(IsPng(dir / "out" / p)) << p;
+  EXPECT_FALSE(fs::exists(dir / "out/slip.png"));  // the kinematic rover has no wheels
+  EXPECT_GT(ReadText(dir / "out/series.csv").size(), 100000u);
+  EXPECT_GT(ReadText(dir / "out/route.csv").size(), 100u);
+  // a second run finds the terrain in the cache
+  const Result again = Selene(common + (dir / "out2").string());
+  ASSERT_EQ(again.code, 0) << again.output;
+  EXPECT_EQ(again.output.find("terrain.synthetic: generating"), std::string::npos) << again.output;
+  EXPECT_EQ(ReadJson(dir / "out2/report.json")["distance_m"], j["distance_m"]);
+  int caches = 0;
+  for (const auto& e : fs::directory_iterator(dir / "cache/terrain")) caches += e.path().filename().string().rfind("synth-", 0) == 0;
+  EXPECT_EQ(caches, 1);
+}
+
+// The field-trial analog's first two minutes on a coarser copy of its
+// terrain: the multibody LER replays the recorded joystick trace on Earth.
+TEST(CliAnalog, FieldTrialReplaysTheJoystickTrace) {
+  const fs::path dir = TempDir("field_trial");
+  const Result r = Selene("run " + kScenarios + "field_trial_analog.yaml --duration 120 --set terrain.synthetic.size=512 "
+                          "--set terrain.synthetic.spacing_m=4 --set terrain.synthetic.cache_root=" +
+                          (dir / "cache").string() + " --out " + (dir / "out").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = ReadJson(dir / "out/report.json");
+  EXPECT_EQ(j["rover_model"], "multibody");
+  EXPECT_EQ(j["replay"]["commands"], 33600);
+  // the trace cruises at up to 1.1 m/s after starting and a first turn
+  EXPECT_GT(j["distance_m"].get<double>(), 80.0);
+  EXPECT_LT(j["distance_m"].get<double>(), 140.0);
+  // Earth weight: the LSOS consumer gives m g f v + hotel
+  EXPECT_GT(j["energy_consumed_Wh"].get<double>(), 300.0 * 120 / 3600);
+  EXPECT_GT(j["rover_drive_energy_Wh"].get<double>(), 0.0);
+  EXPECT_EQ(j["energy_generated_Wh"], 0.0);
+  const std::string md = ReadText(dir / "out/report.md");
+  for (const char* s : {"LSOS (seed 000) Table 1", "2.900 km", "56.0 min", "5.374 kWh"})
+    EXPECT_NE(md.find(s), std::string::npos) << s;
+  for (const char* p : {"plan.png", "energy.png", "speed.png", "slip.png", "slope.png"})
+    EXPECT_TRUE(IsPng(dir / "out" / p)) << p;
+  // a trace with a broken line is one clear error naming it
+  std::ofstream(dir / "bad.csv") << "t_s,linear_m_s,yaw_rate_rad_s\n0,0.5,0\n0.1,fast,0\n";
+  const Result bad = Selene("run " + kScenarios + "field_trial_analog.yaml --duration 1 --set rover.command_file=" +
+                            (dir / "bad.csv").string() + " --set terrain.synthetic.size=512 --set "
+                            "terrain.synthetic.spacing_m=4 --set terrain.synthetic.cache_root=" +
+                            (dir / "cache").string() + " --out " + (dir / "o2").string());
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.output.find("key 'rover.command_file' (--set): " + (dir / "bad.csv").string() + ":3: expected"),
+            std::string::npos)
+      << bad.output;
+}
+
+// The progress bar of a batch run: on a terminal it shows the fraction, the
+// simulated time, the real-time factor and the time left; it stays quiet
+// when stderr is not a terminal or CI is set.
+std::string RunOnTerminal(const std::string& args, bool ci) {
+  int master = -1;
+  const pid_t pid = forkpty(&master, nullptr, nullptr, nullptr);
+  if (pid == 0) {
+    if (ci) {
+      setenv("CI", "true", 1);
+    } else {
+      unsetenv("CI");
+    }
+    execl("/bin/sh", "sh", "-c", (std::string(SELENE_BINARY) + " " + args).c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  std::string out;
+  char buf[4096];
+  for (ssize_t n; (n = read(master, buf, sizeof buf)) > 0;) out.append(buf, n);
+  close(master);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return out;
+}
+
+TEST(CliProgress, BarOnATerminalOnlyAndNotInCi) {
+  const fs::path dir = TempDir("progress");
+  // about two seconds of wall time: the bar starts after half a second
+  const std::string args = "run " + kScenarios + "field_trial_analog.yaml --duration 240 --set terrain.synthetic.size=512 "
+                           "--set terrain.synthetic.spacing_m=4 --set terrain.synthetic.cache_root=" +
+                           (dir / "cache").string() + " --out " + (dir / "out").string();
+  const std::string tty = RunOnTerminal(args, false);
+  EXPECT_NE(tty.find("\r["), std::string::npos) << tty;
+  EXPECT_NE(tty.find(" %  sim 0:0"), std::string::npos) << tty;
+  EXPECT_NE(tty.find("ETA "), std::string::npos) << tty;
+  EXPECT_NE(tty.find("  x"), std::string::npos) << tty;
+  const std::string ci = RunOnTerminal(args, true);
+  EXPECT_NE(ci.find("done:"), std::string::npos) << ci;
+  EXPECT_EQ(ci.find("ETA "), std::string::npos) << ci;
+  const Result piped = Selene(args);
+  ASSERT_EQ(piped.code, 0) << piped.output;
+  EXPECT_EQ(piped.output.find("ETA "), std::string::npos) << piped.output;
+}
+
+}  // namespace

@@ -2,7 +2,9 @@
 // ridge: the switch between clear and blocked falls where the geometry says.
 #include "selene/vehicle/sight.h"
 
+#include <array>
 #include <cmath>
+#include <numbers>
 #include <filesystem>
 
 #include <gtest/gtest.h>
@@ -79,6 +81,80 @@ TEST_F(RidgeTest, SunRisesOverTheRidgeAtTheGeometricAngle) {
   // due west nothing blocks: visible as soon as it is up
   EXPECT_TRUE(AboveTerrainHorizon(q_.get(), point, {-std::cos(0.01), 0, std::sin(0.01)}, 1000));
   EXPECT_FALSE(AboveTerrainHorizon(q_.get(), point, {1, 0, -0.01}, 1000));
+}
+
+}  // namespace
+}  // namespace selene::vehicle
+
+namespace selene::vehicle {
+namespace {
+
+// On a sphere two masts of height h see each other up to 2 sqrt(2 R h) apart
+// over flat ground (each sees the horizon at sqrt(2 R h)): on the Moon two
+// 10 m masts to 11.79 km. A flat map frame without curvature sees forever.
+TEST(SightOnSphere, MastsSeeEachOtherUpToTheirHorizonDistance) {
+  terrain::GridGeometry g;
+  g.width = 301;
+  g.height = 41;
+  g.spacing_x = g.spacing_y = 50.0;  // 15 km x 2 km
+  terrain::HeightGrid grid(g);
+  for (int j = 0; j < g.height; ++j)
+    for (int i = 0; i < g.width; ++i) grid.Set(i, j, 0.0f);
+  const fs::path dir = fs::path(::testing::TempDir()) / "selene_sight_test" / "sphere";
+  terrain::WriteCache(grid, terrain::CacheIndex{}, dir, 64);
+  terrain::TileCache cache(dir, 16 << 20);
+  terrain::TerrainQuery q(&cache);
+  constexpr double R = 1737400.0, h = 10.0;
+  const double limit = 2 * std::sqrt(2 * R * h);  // 11.79 km
+  const Eigen::Vector3d a(0, 1000, h);
+  for (const double d : {0.9 * limit, 0.97 * limit}) {
+    EXPECT_EQ(AntennaLineOfSight(&q, a, {d, 1000, h}, 0.0, R), Visibility::kVisible) << d;
+    EXPECT_EQ(AntennaLineOfSight(&q, a, {d, 1000, h}, 0.0, 0.0), Visibility::kVisible) << d;
+  }
+  for (const double d : {1.03 * limit, 1.2 * limit}) {
+    EXPECT_EQ(AntennaLineOfSight(&q, a, {d, 1000, h}, 0.0, R), Visibility::kBlocked) << d;
+    EXPECT_EQ(AntennaLineOfSight(&q, a, {d, 1000, h}, 0.0, 0.0), Visibility::kVisible) << d;
+  }
+  // the Sun 0.05 deg up from 2 m over flat ground: flat, its ray clears
+  // everything; on the sphere too (the ground falls away) -- and below the
+  // mathematical horizon it never shows
+  const double el = 0.05 * std::numbers::pi / 180;
+  const std::array<double, 3> sun{std::cos(el), 0.0, std::sin(el)};
+  EXPECT_TRUE(AboveTerrainHorizon(&q, {0, 1000, 2}, sun, 14000, R));
+  EXPECT_TRUE(AboveTerrainHorizon(&q, {0, 1000, 2}, sun, 14000, 0.0));
+  EXPECT_FALSE(AboveTerrainHorizon(&q, {0, 1000, 2}, {1, 0, -0.01}, 14000, R));
+}
+
+// A hill 300 m high at 8 km hides a Sun 1.5 deg up on a flat world
+// (atan(300 / 8000) = 2.1 deg) but not on the Moon, where the hill's top
+// lies d^2 / 2R = 18 m lower and the ray rises 1.5 deg: 300 - 18 = 282 m <
+// 8000 tan(1.5 deg) + ... -- the closed form decides, see below.
+TEST(SightOnSphere, CurvatureLowersADistantHill) {
+  terrain::GridGeometry g;
+  g.width = 241;
+  g.height = 41;
+  g.spacing_x = g.spacing_y = 50.0;  // 12 km x 2 km
+  terrain::HeightGrid grid(g);
+  constexpr double kHillX = 8000, kHillH = 300;
+  for (int j = 0; j < g.height; ++j)
+    for (int i = 0; i < g.width; ++i)
+      grid.Set(i, j, static_cast<float>(std::abs(i * 50.0 - kHillX) < 101 ? kHillH : 0.0));
+  const fs::path dir = fs::path(::testing::TempDir()) / "selene_sight_test" / "hill";
+  terrain::WriteCache(grid, terrain::CacheIndex{}, dir, 64);
+  terrain::TileCache cache(dir, 16 << 20);
+  terrain::TerrainQuery q(&cache);
+  constexpr double R = 1737400.0;
+  // the elevation at which the ray just grazes the hill's near edge (7.9 km),
+  // flat and on the sphere
+  const double d = kHillX - 100;
+  const double flat_deg = std::atan(kHillH / d) * 180 / std::numbers::pi;
+  const double sphere_deg = std::atan((kHillH - d * d / (2 * R)) / d) * 180 / std::numbers::pi;
+  ASSERT_GT(flat_deg - sphere_deg, 0.1);
+  const double mid_deg = 0.5 * (flat_deg + sphere_deg);
+  const double e = mid_deg * std::numbers::pi / 180;
+  const std::array<double, 3> sun{std::cos(e), 0.0, std::sin(e)};
+  EXPECT_FALSE(AboveTerrainHorizon(&q, {0, 1000, 0.5}, sun, 12000, 0.0));
+  EXPECT_TRUE(AboveTerrainHorizon(&q, {0, 1000, 0.5}, sun, 12000, R));
 }
 
 }  // namespace

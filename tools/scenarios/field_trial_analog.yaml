@@ -74,3 +74,14 @@ report:
     time_s: 3360            # 56 min
     distance_m: 2900
     energy_kWh: 5.374
+    notes: >-
+      Distance and time come from the recorded trace: the route is drawn 2.9 km long and the
+      modelled operator cruises at 1.1 m/s with two stops, so the drive ends after about 55 min;
+      the run lasts the paper's 56 min. Energy: the LSOS consumer formulas with Earth weight,
+      an assumed rolling resistance of 0.10 of the weight on firm desert ground and a 300 W
+      hotel load give about half the paper's 5.374 kWh (the paper's parameters are not
+      published; its figure is 5.76 kW on average). The drive-motor model (the same speeds
+      through the LER's DC motors) is closer. The multibody rover's own motor electrical energy
+      is far higher: its assumed DC motors (vehicle/models/ler.yaml) run at high current and
+      low speed with Earth weight on dry sand, where copper losses dominate; that model is not
+      calibrated against the LER and is reported for what it is.

@@ -75,3 +75,15 @@ report:
     time_s: 620640          # 172.4 h
     distance_m: 570070
     energy_kWh: 451.82
+    notes: >-
+      Time and distance follow from choices the paper does not publish: the 13 stop positions
+      (laid out for a route of about 570 km), the speed (1.0 m/s) and the science-stop length
+      (1 h each); the A* route over the synthetic terrain is a few percent longer than the
+      stops' straight legs. Energy: LSOS's consumer formulas are used, but its rolling
+      resistance, hotel load and vehicle mass are not given; here 0.19 of the weight (the
+      wheel-soil model's LER on lunar_classic), 300 W and 3000 kg give about 1.2 kW on average,
+      where the paper's 451.82 kWh over 172.4 h is 2.62 kW. The gap, about 1.4 kW over the whole
+      run, is what a larger hotel load of a crewed LER (or a rolling resistance about twice as
+      large) would add. The terrain is synthetic (no GSSR DEM in the repository), so slopes and
+      climbs differ from the real route's; line of sight to the base is mostly lost beyond a
+      few km because the Moon's curvature hides a 10 m mast (sight.h).
