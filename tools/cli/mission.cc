@@ -304,7 +304,7 @@ void Mission::Sample(int64_t tick, const vehicle::TraverseOutput& motion) {
   }
   if (std::isfinite(slope_deg)) {
     path_slope_max_deg_ = std::max(path_slope_max_deg_, slope_deg);
-    if (slope_deg > p_.plan_max_slope_deg && (motion.horizontal_speed_m_s > 0 || !traverse_.done))
+    if (slope_deg > p_.plan_max_slope_deg && motion.horizontal_speed_m_s > 0)
       path_over_limit_s_ += clock_.ElapsedS(sample_period_ticks_);
   }
   if (t_h_.size() < t_h_.capacity()) {
@@ -405,8 +405,10 @@ void Mission::AddReportFields(nlohmann::json* r) const {
       (*r)["drive_over_limit_s"] = over_limit_s_;
       (*r)["vehicle"] = vehicle_->name;
     }
-    (*r)["sun_visible_fraction"] =
-        sky_samples_ ? static_cast<double>(sun_visible_samples_) / static_cast<double>(sky_samples_) : 0.0;
+    // (no panel, no Sun to speak of: a field trial on Earth)
+    if (p_.panel.max_power_w > 0)
+      (*r)["sun_visible_fraction"] =
+          sky_samples_ ? static_cast<double>(sun_visible_samples_) / static_cast<double>(sky_samples_) : 0.0;
   }
   if (p_.comms) {
     (*r)["los_fraction"] =

@@ -118,11 +118,14 @@ void WriteMissionReport(const std::filesystem::path& md, const nlohmann::json& r
   line(fmt::format("| real-time factor | {:.1f} |", Num(r, "real_time_factor")));
   line(fmt::format("| ticks | {} |", r.value("ticks", 0)));
   line(fmt::format("| rover | {} |", r.value("rover_model", std::string("-"))));
-  if (r.contains("waypoints_total"))
+  if (r.value("waypoints_total", 0) > 0) {
     line(fmt::format("| navigation points reached | {} of {} |", r.value("waypoints_reached", 0),
                      r.value("waypoints_total", 0)));
-  if (r.contains("traverse_complete"))
-    line(fmt::format("| traverse complete | {} |", r["traverse_complete"].get<bool>() ? "yes" : "no"));
+    line(fmt::format("| traverse complete | {} |", r.value("traverse_complete", false) ? "yes" : "no"));
+  }
+  if (r.contains("replay"))
+    line(fmt::format("| driven by | {} velocity commands of `{}` |", r["replay"]["commands"].get<int>(),
+                     r["replay"]["file"].get<std::string>()));
   if (r.contains("terrain_cache")) line(fmt::format("| terrain cache | `{}` |", r["terrain_cache"].get<std::string>()));
   if (r.contains("energy_generated_Wh")) {
     line(fmt::format("| energy generated | {} |", Energy(Num(r, "energy_generated_Wh") / 1000)));
@@ -132,7 +135,8 @@ void WriteMissionReport(const std::filesystem::path& md, const nlohmann::json& r
     line(fmt::format("| battery empty at | {} |", r["battery_empty_at_s"].is_number()
                                                      ? Duration(r["battery_empty_at_s"].get<double>())
                                                      : "never"));
-    line(fmt::format("| Sun above the terrain horizon | {:.1f} % of the time |", 100 * Num(r, "sun_visible_fraction")));
+    if (r.contains("sun_visible_fraction"))
+      line(fmt::format("| Sun above the terrain horizon | {:.1f} % of the time |", 100 * Num(r, "sun_visible_fraction")));
   }
   if (r.contains("los_fraction")) {
     line(fmt::format("| line of sight to the base | {:.1f} % of the time |", 100 * Num(r, "los_fraction")));
