@@ -524,6 +524,42 @@ std::array<double, 2> GeographicToFrame(const std::string& crs_wkt, double lat_d
   return {x, y};
 }
 
+struct FrameGeography::Impl {
+  OGRSpatialReference frame, geog;
+  std::unique_ptr<OGRCoordinateTransformation> inverse, forward;
+};
+
+FrameGeography::FrameGeography(const std::string& crs_wkt) : impl_(std::make_unique<Impl>()) {
+  EnsureGdal();
+  SELENE_THROW_UNLESS(impl_->frame.importFromWkt(crs_wkt.c_str()) == OGRERR_NONE && impl_->frame.IsProjected(),
+                      "the terrain frame is not a projected CRS");
+  impl_->geog.CopyGeogCSFrom(&impl_->frame);
+  impl_->frame.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+  impl_->geog.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+  impl_->inverse.reset(OGRCreateCoordinateTransformation(&impl_->frame, &impl_->geog));
+  impl_->forward.reset(OGRCreateCoordinateTransformation(&impl_->geog, &impl_->frame));
+  SELENE_THROW_UNLESS(impl_->inverse && impl_->forward, "cannot transform between the terrain frame and its body");
+}
+
+FrameGeography::~FrameGeography() = default;
+
+std::array<double, 2> FrameGeography::ToGeographic(double x, double y) const {
+  double lon = x, lat = y;
+  if (!impl_->inverse->Transform(1, &lon, &lat)) return {NAN, NAN};
+  return {lat, lon};
+}
+
+double FrameGeography::ConvergenceRad(double x, double y) const {
+  // true north: the frame's direction of a small step north from the point
+  const auto [lat, lon] = ToGeographic(x, y);
+  if (!std::isfinite(lat)) return NAN;
+  const double dlat = lat < 89.99 ? 1e-4 : -1e-4;  // at a pole: step the other way
+  double px = lon, py = lat + dlat;
+  if (!impl_->forward->Transform(1, &px, &py)) return NAN;
+  const double sign = dlat > 0 ? 1.0 : -1.0;
+  return std::atan2(sign * (px - x), sign * (py - y));
+}
+
 void WritePng(const std::vector<uint8_t>& rgb, int width, int height, const std::filesystem::path& path) {
   EnsureGdal();
   SELENE_DEMAND(rgb.size() == static_cast<size_t>(width) * height * 3);

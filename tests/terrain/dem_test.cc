@@ -405,3 +405,39 @@ TEST(Dem, StreamedImportEqualsInMemoryImport) {
 
 }  // namespace
 }  // namespace selene::terrain
+
+namespace selene::terrain {
+namespace {
+
+// The south-polar frame of the Shackleton-Malapert analog (centred on 88 S
+// 0 E, true scale there): points go in and come back, and true north is
+// where spherical geometry puts it -- away from the pole, along the meridian.
+TEST(FrameGeography, PolarFrameRoundTripAndConvergence) {
+  constexpr double R = 1737400.0;
+  const std::string wkt = LocalFrameWkt(-88.0, 0.0, R);
+  const FrameGeography geo(wkt);
+  // the centre is the origin, and its true north is the frame's +y
+  const auto c = GeographicToFrame(wkt, -88.0, 0.0);
+  EXPECT_NEAR(c[0], 0.0, 1e-6);
+  EXPECT_NEAR(c[1], 0.0, 1e-6);
+  EXPECT_NEAR(geo.ConvergenceRad(0, 0), 0.0, 1e-6);
+  // the pole lies 2 deg of latitude away along -y: with true scale at 88 S
+  // the projected distance is within 100 m of the arc, R * 2 deg = 60.6 km
+  const auto pole = GeographicToFrame(wkt, -89.9999, 0.0);
+  EXPECT_NEAR(pole[0], 0.0, 1.0);
+  EXPECT_NEAR(-pole[1], R * 2 * M_PI / 180, 100.0);
+  for (const auto& [lat, lon] : {std::pair{-86.0, 0.0}, std::pair{-85.1, 52.5}, std::pair{-88.7, -69.5}}) {
+    const auto p = GeographicToFrame(wkt, lat, lon);
+    const auto back = geo.ToGeographic(p[0], p[1]);
+    EXPECT_NEAR(back[0], lat, 1e-9);
+    EXPECT_NEAR(back[1], lon, 1e-9);
+    // on a polar stereographic frame, true north at a point points away
+    // from the pole: the convergence is the bearing from the pole, here
+    // simply the longitude (the frame's +y is the 0 E meridian)
+    EXPECT_NEAR(geo.ConvergenceRad(p[0], p[1]), lon * M_PI / 180, 1e-5) << lat << " " << lon;
+  }
+  EXPECT_THROW(FrameGeography("not a frame"), Error);
+}
+
+}  // namespace
+}  // namespace selene::terrain

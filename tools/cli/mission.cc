@@ -33,6 +33,14 @@ Mission::Mission(const vehicle::MissionParams& params, const SimClock& clock, in
   if (!p_.terrain_cache.empty()) {
     tiles_ = std::make_unique<terrain::TileCache>(p_.terrain_cache, p_.terrain_budget_bytes);
     terrain_ = std::make_unique<terrain::TerrainQuery>(tiles_.get());
+    if (!tiles_->index().crs_wkt.empty()) {
+      try {
+        geo_ = std::make_unique<terrain::FrameGeography>(tiles_->index().crs_wkt);
+      } catch (const Error& e) {
+        log::Warn("{}: {}; the Sun and the Earth are computed at the site for the whole run", p_.terrain_cache.string(),
+                  e.what());
+      }
+    }
   }
   if (!p_.stops_file.empty()) PlanStops();
   if (p_.base_at_start) {
@@ -122,14 +130,29 @@ void Mission::PlanStops() {
 
 void Mission::UpdateSky(int64_t tick) {
   const MoonEphemeris e = ComputeMoonEphemeris(clock_.TaiNs(tick));
-  sun_enu_ = SiteEnuDirection(e.sun_km, p_.site_lat_deg, p_.site_lon_deg, p_.site_height_m);
-  earth_enu_ = SiteEnuDirection(e.earth_km, p_.site_lat_deg, p_.site_lon_deg, p_.site_height_m);
+  // the sky where the rover is: over a long traverse near a pole the Sun's
+  // elevation changes by degrees between the ends (85 S .. 90 S)
+  double lat = p_.site_lat_deg, lon = p_.site_lon_deg, convergence = 0;
+  if (geo_) {
+    const auto ll = geo_->ToGeographic(traverse_.x, traverse_.y);
+    const double g = geo_->ConvergenceRad(traverse_.x, traverse_.y);
+    if (std::isfinite(ll[0]) && std::isfinite(ll[1]) && std::isfinite(g)) {
+      lat = ll[0];
+      lon = ll[1];
+      convergence = g;
+    }
+  }
+  sun_enu_ = SiteEnuDirection(e.sun_km, lat, lon, p_.site_height_m);
+  earth_enu_ = SiteEnuDirection(e.earth_km, lat, lon, p_.site_height_m);
   sun_distance_km_ = e.sun_distance_km;
-  const Vec3 site = SitePosition(p_.site_lat_deg, p_.site_lon_deg, p_.site_height_m);
+  const Vec3 site = SitePosition(lat, lon, p_.site_height_m);
   const double unclipped = SunFractionNotEclipsed(site, e.sun_km, e.earth_km);
   const Eigen::Vector3d at(traverse_.x, traverse_.y, traverse_.z + p_.rover_antenna_height_m);
-  const auto clear = [&](const std::array<double, 3>& dir) {
-    if (dir[2] <= 0) return false;
+  // east/north/up into the terrain frame (grid convergence, dem.h)
+  const double cg = std::cos(convergence), sg = std::sin(convergence);
+  const auto clear = [&](const std::array<double, 3>& enu) {
+    if (enu[2] <= 0) return false;
+    const std::array<double, 3> dir{enu[0] * cg + enu[1] * sg, -enu[0] * sg + enu[1] * cg, enu[2]};
     return terrain_ ? vehicle::AboveTerrainHorizon(terrain_.get(), at, dir, kHorizonRangeM, p_.body_radius_m) : true;
   };
   sun_visible_ = clear(sun_enu_) ? unclipped : 0.0;
@@ -406,6 +429,7 @@ void Mission::AddReportFields(nlohmann::json* r) const {
       (*r)["vehicle"] = vehicle_->name;
     }
     // (no panel, no Sun to speak of: a field trial on Earth)
+    (*r)["sky_at"] = geo_ ? "rover" : "site";
     if (p_.panel.max_power_w > 0)
       (*r)["sun_visible_fraction"] =
           sky_samples_ ? static_cast<double>(sun_visible_samples_) / static_cast<double>(sky_samples_) : 0.0;

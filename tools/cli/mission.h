@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "selene/runtime/sim_time.h"
+#include "selene/terrain/dem.h"
 #include "selene/terrain/terrain_query.h"
 #include "selene/terrain/tile_cache.h"
 #include "selene/vehicle/mission_params.h"
@@ -65,6 +66,9 @@ class Mission {
   SimClock clock_;
   std::unique_ptr<terrain::TileCache> tiles_;
   std::unique_ptr<terrain::TerrainQuery> terrain_;
+  // the terrain frame's latitude and longitude: the sky is computed where the
+  // rover is (null: at the site, for a terrain without a projected frame)
+  std::unique_ptr<terrain::FrameGeography> geo_;
   vehicle::TraverseState traverse_;
   vehicle::BatteryState battery_;
   double soc_ = 0;

@@ -117,6 +117,27 @@ std::string LocalFrameWkt(double lat_deg, double lon_deg, double radius_m);
 // frame that is not projected or a point it cannot hold.
 std::array<double, 2> GeographicToFrame(const std::string& crs_wkt, double lat_deg, double lon_deg);
 
+// Latitude and longitude of points of a projected frame (the inverse of
+// GeographicToFrame), and the grid convergence there: the angle from the
+// frame's +y to true north, positive when true north lies toward +x. A
+// direction given in local east/north (e, n) is, in the frame,
+// e (cos g, -sin g) + n (sin g, cos g). Throws selene::Error for a frame
+// that is not projected.
+class FrameGeography {
+ public:
+  explicit FrameGeography(const std::string& crs_wkt);
+  ~FrameGeography();
+  FrameGeography(const FrameGeography&) = delete;
+  FrameGeography& operator=(const FrameGeography&) = delete;
+  // {lat_deg, lon_deg}; NaN where the frame cannot say
+  std::array<double, 2> ToGeographic(double x, double y) const;
+  double ConvergenceRad(double x, double y) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 // Writes an 8-bit RGB image (row 0 at the top) as PNG.
 void WritePng(const std::vector<uint8_t>& rgb, int width, int height, const std::filesystem::path& path);
 
