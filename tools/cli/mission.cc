@@ -487,7 +487,7 @@ std::vector<std::string> Mission::WriteSeriesAndPlots(const std::filesystem::pat
     std::vector<double> sp;
     for (size_t k = 0; k < n; ++k)
       if (speed_series_[k] > 1e-3) sp.push_back(slip_series_[k]);
-    WriteHistogram(plot("slip.png"), "Wheel slip while moving (mean |slip| of the six wheels)", "slip", sp, 40);
+    WriteHistogram(plot("slip.png"), "Wheel slip while moving (mean |slip|, six wheels)", "slip", sp, 40);
   }
   if (p_.comms) {
     std::vector<double> d_km(n), los(n);

@@ -136,8 +136,13 @@ void WriteHistogram(const std::filesystem::path& png, const std::string& title, 
   }
   cv::rectangle(img, {kLeft, kTop}, {kW - kRight, kH - kBottom}, black, 1);
   cv::putText(img, title, {kLeft, 32}, font, 0.7, black, 2, cv::LINE_AA);
-  cv::putText(img, fmt::format("{} samples", finite.size()), {kW - kRight - 160, 32}, font, 0.5, black, 1,
-              cv::LINE_AA);
+  {
+    // the sample count inside the frame, top right (clear of a long title)
+    const std::string n = fmt::format("{} samples", finite.size());
+    int base = 0;
+    const cv::Size size = cv::getTextSize(n, font, 0.5, 1, &base);
+    cv::putText(img, n, {kW - kRight - 8 - size.width, kTop + 20}, font, 0.5, black, 1, cv::LINE_AA);
+  }
   if (finite.empty())
     cv::putText(img, "no samples", {kW / 2 - 60, kH / 2}, font, 0.8, black, 2, cv::LINE_AA);
   cv::putText(img, x_label, {kW / 2 - 60, kH - 20}, font, 0.55, black, 1, cv::LINE_AA);
