@@ -15,6 +15,7 @@ add_library(selene_cli STATIC
   cli/drive_session.cc
   cli/loop_summary.cc
   cli/mission.cc
+  cli/pilot.cc
   cli/plot.cc
   cli/render_command.cc
   cli/run_command.cc
@@ -24,6 +25,8 @@ add_library(selene_cli STATIC
   cli/sweep_plot.cc
   cli/sweep_spec.cc
   cli/sweep_stats.cc
+  cli/synthetic_cache.cc
+  cli/mission_report.cc
   cli/terrain_command.cc
   cli/validate_command.cc
 )

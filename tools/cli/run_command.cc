@@ -19,6 +19,7 @@
 
 #include "cli/loop_summary.h"
 #include "cli/mission.h"
+#include "cli/mission_report.h"
 #include "cli/run_render.h"
 #include "cli/scenario_schema.h"
 #include "selene/io/dds.h"
@@ -70,16 +71,21 @@ struct Replayed {
 };
 
 // A plan: "t_s,linear_m_s,yaw_rate_rad_s" lines, times non-decreasing from
-// 0; a header line and '#' comments are skipped. Errors name file:line.
+// 0; '#' comments and one header line before the first command are
+// skipped. Errors name file:line.
 std::vector<Replayed> ReadPlan(const std::filesystem::path& file) {
   std::ifstream in(file);
   SELENE_THROW_UNLESS(static_cast<bool>(in), "{}: plan not found", file.string());
   std::vector<Replayed> out;
   std::string line;
   int n = 0;
+  bool header_seen = false;
   while (std::getline(in, line)) {
     ++n;
-    if (line.empty() || line[0] == '#' || (n == 1 && line.find_first_of("0123456789") != 0 && line[0] != '-')) continue;
+    // comments, and a header line before the first command
+    if (line.empty() || line[0] == '#' || (out.empty() && !header_seen && line.find_first_of("0123456789") != 0 &&
+                                           line[0] != '-' && (header_seen = true)))
+      continue;
     Replayed r{};
     char c1 = 0, c2 = 0;
     std::istringstream is(line);
@@ -182,26 +188,34 @@ int RunScenario(const RunOptions& options) {
   // a replay: the recorded commands at their times, by the simulated clock
   std::vector<Replayed> replayed;
   size_t replay_next = 0;
-  if (!options.replay_file.empty()) {
+  // rover.command_file: the scenario's own command trace, unless a replay names one
+  const std::filesystem::path replay_file = options.pilot                  ? std::filesystem::path()
+                                            : !options.replay_file.empty() ? options.replay_file
+                                                                           : mp.command_file;
+  if (!replay_file.empty()) {
     SELENE_THROW_UNLESS(mp.external_command, "{}: a replay needs rover.command: external", config.source());
-    if (options.replay_file.extension() == ".csv") {
-      replayed = ReadPlan(options.replay_file);
+    if (replay_file.extension() == ".csv") {
+      try {
+        replayed = ReadPlan(replay_file);
+      } catch (const Error& e) {
+        if (options.replay_file.empty()) throw Error(fmt::format("key 'rover.command_file' ({}): {}", config.Origin("rover.command_file"), e.what()));
+        throw;
+      }
     } else {
-      for (const io::RecordedTwist& t : io::ReadMcapTwists(options.replay_file)) {
+      for (const io::RecordedTwist& t : io::ReadMcapTwists(replay_file)) {
         SELENE_THROW_UNLESS(t.error.empty(), "{}", t.error);
         replayed.push_back({t.log_time_s, t.linear_x, t.angular_z});
       }
     }
-    SELENE_THROW_UNLESS(!replayed.empty(), "{}: no geometry_msgs/msg/Twist commands to replay",
-                        options.replay_file.string());
+    SELENE_THROW_UNLESS(!replayed.empty(), "{}: no velocity commands to replay", replay_file.string());
     const double t0 = replayed.front().t;
     for (auto& r : replayed) r.t -= t0;
-    log::Info("replay: {} commands over {:.2f} s from {}", replayed.size(), replayed.back().t,
-              options.replay_file.string());
+    log::Info("replay: {} commands over {:.2f} s from {}", replayed.size(), replayed.back().t, replay_file.string());
     mission.SetExternalCommand([&, watchdog = iop.watchdog_s] {
       // the simulated time of this tick
       const double now = sim_clock.ElapsedS(mission.current_tick());
-      while (replay_next < replayed.size() && replayed[replay_next].t <= now) ++replay_next;
+      // (a time written in decimals may read a hair after the tick it was given at)
+      while (replay_next < replayed.size() && replayed[replay_next].t <= now + 1e-6) ++replay_next;
       latched = {};
       if (replay_next > 0) {
         const Replayed& r = replayed[replay_next - 1];
@@ -214,6 +228,12 @@ int RunScenario(const RunOptions& options) {
       }
       return std::pair{latched.v, latched.w};
     });
+  }
+  if (options.pilot) {
+    SELENE_THROW_UNLESS(mp.multibody && mp.external_command,
+                        "{}: pilot needs rover.model multibody and rover.command external", config.source());
+    mission.SetExternalCommand(
+        [&] { return options.pilot(sim_clock.ElapsedS(mission.current_tick()), *mission.rover_state()); });
   }
   // CAN: validated commands in, telemetry frames out at their cycle times
   std::unique_ptr<io::SocketCan> can;
@@ -229,7 +249,7 @@ int RunScenario(const RunOptions& options) {
       log::Warn("CAN: {} KiB of receive buffer granted for the {} KiB of io.can.receive_buffer_kb (net.core.rmem_max "
                 "caps it without CAP_NET_ADMIN): frames beyond it are dropped by the kernel, and counted",
                 can->stats().receive_buffer_bytes / 2048, iop.can_receive_buffer_bytes / 1024);
-    if (mp.external_command && replayed.empty()) {
+    if (mp.external_command && replayed.empty() && !options.pilot) {
       mission.SetExternalCommand([&] {
         // the kernel stamps frames with the real-time clock: validate
         // against it, read after each batch has arrived (so that no frame
@@ -260,7 +280,7 @@ int RunScenario(const RunOptions& options) {
       recording = std::make_unique<io::McapWriter>(options.out_dir / "dds.mcap", "ros2");
       recorder = std::make_unique<io::DdsRecorder>(*dds, recording.get(), io::RosTopic(iop.dds_config.ns, iop.cmd_topic));
     }
-    if (mp.external_command && replayed.empty() && !can) {
+    if (mp.external_command && replayed.empty() && !can && !options.pilot) {
       const std::string topic = io::RosTopic(iop.dds_config.ns, iop.cmd_topic);
       std::optional<io::ValidationRules> dds_rules;
       if (!iop.dds_rules_file.empty()) dds_rules = io::LoadValidationRules(iop.dds_rules_file);
@@ -273,7 +293,7 @@ int RunScenario(const RunOptions& options) {
       log::Info("DDS: commands on {} (domain {}), watchdog {} ms", topic, iop.dds_config.domain_id,
                 iop.watchdog_s * 1e3);
     }
-  } else if (replayed.empty() && !can && !drive) {
+  } else if (replayed.empty() && !can && !drive && !options.pilot) {
     SELENE_THROW_UNLESS(!mp.external_command,
                         "{}: key 'rover.command' is external but no command input is enabled (io.dds.enabled, "
                         "io.can.enabled)",
@@ -301,7 +321,10 @@ int RunScenario(const RunOptions& options) {
   TryLockBox<Snapshot> published;
   std::atomic<bool> finished{false};
   RealtimeOutcome rt_outcome;
-  const std::atomic<bool>* stop = options.stop;
+  // the loop stops on the caller's request (options.stop, mirrored by the
+  // status loop below) or when the mission is finished (traverse.stop_after_m,
+  // traverse.end_when_complete)
+  std::atomic<bool> halt{false};
 
   // The sim thread: latch (nothing to latch until io lands), advance, publish.
   // A failure inside the loop (a tile that cannot be read) stops the run
@@ -314,7 +337,10 @@ int RunScenario(const RunOptions& options) {
       loop.Run(0, total_ticks, [&](int64_t tick) {
         // advance the configured models, then publish: never blocks; a
         // reader holding the box just misses one tick
-        if (mission.active()) mission.Step(tick);
+        if (mission.active()) {
+          mission.Step(tick);
+          if (mission.finished()) halt.store(true, std::memory_order_relaxed);
+        }
         if (camera) camera->OnTick(tick, mission.rover_state());
         if (drive) drive->OnTick(tick, mission.rover_state(), mission.battery_soc());
         if (can) {
@@ -386,7 +412,7 @@ int RunScenario(const RunOptions& options) {
           if (log_due) telemetry_log->Push(t);  // real time: never waits; batch: loses nothing
         }
         published.TrySet({tick, loop.stats().missed_cycles});
-      }, stop);
+      }, &halt);
     } catch (...) {
       failure = std::current_exception();
       failed.store(true);
@@ -405,6 +431,7 @@ int RunScenario(const RunOptions& options) {
   bool bar_shown = false;
   while (!finished.load(std::memory_order_acquire)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(drive ? 10 : 20));
+    if (options.stop != nullptr && options.stop->load()) halt.store(true);
     if (drive) drive->Service();
     if (progress && std::chrono::steady_clock::now() >= next_bar) {
       next_bar += std::chrono::milliseconds(250);
@@ -433,7 +460,7 @@ int RunScenario(const RunOptions& options) {
   const LoopStats& st = loop.stats();
   const double sim_time_s = sim_clock.ElapsedS(st.ticks);
   const double wall_time_s = static_cast<double>(st.wall_ns()) * 1e-9;
-  const bool interrupted = st.ticks < total_ticks;
+  const bool interrupted = st.ticks < total_ticks && mission.finished() == nullptr;
   nlohmann::json report = {
       {"schema_version", kReportSchemaVersion},
       {"scenario", rp.name},
@@ -460,6 +487,8 @@ int RunScenario(const RunOptions& options) {
   };
   // Fields of models that did not run are absent rather than zero.
   mission.AddReportFields(&report);
+  if (const ReportReference ref = ReportReferenceFromConfig(config); !ref.source.empty())
+    report["reference"] = ReferenceJson(ref);
   io::TelemetryStats ts;
   if (telemetry) {
     // let the last telemetry reach the recorder, then close the recording
@@ -505,16 +534,16 @@ int RunScenario(const RunOptions& options) {
                      {"by_rule", vj["by_rule"]},
                      {"arrival_to_application_us", HistogramJsonUs(validator->latency())}};
   }
-  if (!replayed.empty()) report["replay"] = {{"file", options.replay_file.string()}, {"commands", replayed.size()}};
+  if (!replayed.empty()) report["replay"] = {{"file", replay_file.string()}, {"commands", replayed.size()}};
   if (!replayed.empty() && !options.plan_rules.empty()) {
     // the plan's own commands through the rules, on its own clock
     io::CommandValidator pv(io::LoadValidationRules(options.plan_rules));
     for (const Replayed& r : replayed) pv.OnVelocityCommand(r.v, r.w, r.t, r.t, 0);
     const io::ValidationReport vr = pv.Report();
     nlohmann::json vj = ValidationJson(vr);
-    vj["source"] = "plan:" + options.replay_file.string();
+    vj["source"] = "plan:" + replay_file.string();
     std::ofstream(options.out_dir / "validation.json") << vj.dump(2) << "\n";
-    std::fputs(ValidationSummary(vr, options.replay_file.string()).c_str(), stdout);
+    std::fputs(ValidationSummary(vr, replay_file.string()).c_str(), stdout);
     report["plan_validation"] = {{"violations", vr.violations}, {"by_rule", vj["by_rule"]}};
   }
   if (dds) {
@@ -551,9 +580,10 @@ int RunScenario(const RunOptions& options) {
                                {"samples_lost", ls.lost}};
     if (!ls.error.empty()) report["telemetry_log"]["error"] = telemetry_log_error = ls.error;
   }
-  mission.WritePlots(options.out_dir);
+  const std::vector<std::string> plots = mission.WriteSeriesAndPlots(options.out_dir);
   const auto report_path = options.out_dir / "report.json";
   WriteJsonAtomically(report_path, report);
+  if (mission.active()) WriteMissionReport(options.out_dir / "report.md", report, plots, ReportReferenceFromConfig(config));
   log::Info("done: {:.2f} s simulated in {:.2f} s wall (x{:.2f}), {} deadline misses; report {}", sim_time_s,
             wall_time_s, wall_time_s > 0 ? sim_time_s / wall_time_s : 0.0, st.missed_cycles, report_path.string());
   if (failure) std::rethrow_exception(failure);

@@ -19,6 +19,7 @@
 #include <fmt/format.h>
 
 #include "cli/scenario_schema.h"
+#include "cli/plot.h"
 #include "cli/sweep_plot.h"
 #include "cli/sweep_stats.h"
 #include "selene/runtime/check.h"
@@ -475,8 +476,14 @@ nlohmann::json AggregateSweep(const SweepSpec& spec, const fs::path& out, const 
     std::vector<double> v;
     for (const auto& x : fig[k])
       if (x) v.push_back(*x);
+    std::optional<HistogramMarks> marks;
+    if (!v.empty()) {
+      const Summary s = Summarize(v);
+      marks = HistogramMarks{s.mean, s.p5, s.p95};
+    }
     WriteHistogram(out / fmt::format("hist_{}.png", Slug(spec.figures[k])),
-                   fmt::format("{}: {} runs of {}", spec.figures[k], v.size(), spec.name), spec.figures[k], v);
+                   fmt::format("{}: {} runs of {}", spec.figures[k], v.size(), spec.name), spec.figures[k], v, 0, marks,
+                   "runs");
     if (!numeric.empty()) {
       std::vector<std::optional<double>> r;
       for (const auto& key : numeric)

@@ -45,66 +45,6 @@ void Write(const std::filesystem::path& png, const cv::Mat& img) {
 
 }  // namespace
 
-void WriteHistogram(const std::filesystem::path& png, const std::string& title, const std::string& x_label,
-                    const std::vector<double>& values, int bins) {
-  constexpr int kW = 900, kH = 560, kLeft = 80, kRight = 30, kTop = 60, kBottom = 70;
-  cv::Mat img(kH, kW, CV_8UC3, cv::Scalar(255, 255, 255));
-  PutText(img, title, {10, 32}, std::min(0.7, 0.7 * (kW - 20) / std::max(1, TextWidth(title, 0.7))), 2);
-  PutText(img, x_label, {kW / 2 - TextWidth(x_label, 0.55) / 2, kH - 20}, 0.55);
-  if (values.empty()) {
-    PutText(img, "no values", {kW / 2 - 50, kH / 2}, 0.8);
-    Write(png, img);
-    return;
-  }
-  const Summary s = Summarize(values);
-  double x0 = s.min, x1 = s.max;
-  if (bins <= 0) bins = std::clamp(static_cast<int>(std::lround(std::sqrt(static_cast<double>(values.size())))), 5, 40);
-  if (x1 - x0 <= 1e-9 * std::max({1.0, std::abs(x0), std::abs(x1)})) {
-    // all equal (to rounding): the one value in the middle bin of five
-    const double v = s.mean, pad = std::max(1e-9, std::abs(v) * 0.01);
-    x0 = v - pad, x1 = v + pad, bins = 5;
-  }
-  std::vector<int> count(static_cast<size_t>(bins), 0);
-  for (const double v : values) {
-    const int b = std::clamp(static_cast<int>((v - x0) / (x1 - x0) * bins), 0, bins - 1);
-    ++count[static_cast<size_t>(b)];
-  }
-  const int top = *std::max_element(count.begin(), count.end());
-  const double y1 = top * 1.1;
-  const auto px = [&](double v) { return static_cast<int>(std::lround(kLeft + (v - x0) / (x1 - x0) * (kW - kLeft - kRight))); };
-  const auto py = [&](double v) { return static_cast<int>(std::lround(kH - kBottom - v / y1 * (kH - kTop - kBottom))); };
-  // grid and ticks: x at round values, y at round counts
-  const double xs = RoundStep(x1 - x0, 8);
-  for (double v = std::ceil(x0 / xs) * xs; v <= x1 + 1e-9 * xs; v += xs) {
-    const int X = px(v);
-    cv::line(img, {X, kTop}, {X, kH - kBottom}, kGrey, 1);
-    const std::string t = Label(v, xs);
-    PutText(img, t, {X - TextWidth(t, 0.45) / 2, kH - kBottom + 22}, 0.45);
-  }
-  const double ys = std::max(1.0, RoundStep(y1, 5));
-  for (double v = 0; v <= y1; v += ys) {
-    const int Y = py(v);
-    cv::line(img, {kLeft, Y}, {kW - kRight, Y}, kGrey, 1);
-    const std::string t = fmt::format("{}", static_cast<int>(v));
-    PutText(img, t, {kLeft - 8 - TextWidth(t, 0.45), Y + 5}, 0.45);
-  }
-  for (int b = 0; b < bins; ++b) {
-    const double a = x0 + (x1 - x0) * b / bins, e = x0 + (x1 - x0) * (b + 1) / bins;
-    if (count[static_cast<size_t>(b)] == 0) continue;
-    cv::rectangle(img, {px(a) + 1, py(count[static_cast<size_t>(b)])}, {px(e) - 1, py(0)}, kBlue, cv::FILLED);
-  }
-  // the mean (red) and the 5th and 95th percentiles (green, dashed)
-  cv::line(img, {px(s.mean), kTop}, {px(s.mean), kH - kBottom}, kRed, 2, cv::LINE_AA);
-  for (const double q : {s.p5, s.p95}) {
-    for (int y = kTop; y < kH - kBottom; y += 12) cv::line(img, {px(q), y}, {px(q), y + 6}, kGreen, 2);
-  }
-  cv::rectangle(img, {kLeft, kTop}, {kW - kRight, kH - kBottom}, kBlack, 1);
-  const std::string legend = fmt::format("n {}   mean {:.5g} (red)   p5 {:.5g}  p95 {:.5g} (green)", s.n, s.mean, s.p5, s.p95);
-  PutText(img, legend, {kLeft, 52}, 0.45);
-  PutText(img, "runs", {8, kTop - 8}, 0.45);
-  Write(png, img);
-}
-
 void WriteTornado(const std::filesystem::path& png, const std::string& title, const std::vector<std::string>& labels,
                   const std::vector<std::optional<double>>& r) {
   SELENE_DEMAND(labels.size() == r.size());

@@ -1,6 +1,6 @@
-// Plots of a sweep as PNG (OpenCV drawing): a histogram of a figure over
-// the runs, a tornado chart of how a figure goes with each parameter, and
-// a figure against one parameter.
+// Plots of a sweep as PNG (OpenCV drawing): a tornado chart of how a figure
+// goes with each parameter, and a figure against one parameter (the
+// histogram of a figure over the runs is plot.h's).
 #pragma once
 
 #include <filesystem>
@@ -9,12 +9,6 @@
 #include <vector>
 
 namespace selene::cli {
-
-// A histogram of `values` in `bins` equal bins (0: about sqrt(n), 5..40)
-// with the mean and the p5/p95 marked. Throws selene::Error if the file
-// cannot be written.
-void WriteHistogram(const std::filesystem::path& png, const std::string& title, const std::string& x_label,
-                    const std::vector<double>& values, int bins = 0);
 
 // Horizontal bars of correlation coefficients in [-1, 1], one per label,
 // largest magnitude on top; an empty coefficient is drawn as "n/a".

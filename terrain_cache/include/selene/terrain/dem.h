@@ -13,6 +13,7 @@
 // happens only when asked (fill_nodata), and filled posts carry kFilled.
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -109,6 +110,33 @@ void WriteGeoTiff(const HeightGrid& grid, const std::string& crs_wkt, const std:
 // (lat, lon): oblique stereographic, or polar stereographic with true scale
 // at lat when |lat| >= 80 deg -- the frames the importer reprojects to.
 std::string LocalFrameWkt(double lat_deg, double lon_deg, double radius_m);
+
+// Projects a point given in degrees of latitude and east longitude on the
+// frame's own sphere (or ellipsoid) into the projected frame crs_wkt (x, y
+// in metres), e.g. a cache's index().crs_wkt. Throws selene::Error for a
+// frame that is not projected or a point it cannot hold.
+std::array<double, 2> GeographicToFrame(const std::string& crs_wkt, double lat_deg, double lon_deg);
+
+// Latitude and longitude of points of a projected frame (the inverse of
+// GeographicToFrame), and the grid convergence there: the angle from the
+// frame's +y to true north, positive when true north lies toward +x. A
+// direction given in local east/north (e, n) is, in the frame,
+// e (cos g, -sin g) + n (sin g, cos g). Throws selene::Error for a frame
+// that is not projected.
+class FrameGeography {
+ public:
+  explicit FrameGeography(const std::string& crs_wkt);
+  ~FrameGeography();
+  FrameGeography(const FrameGeography&) = delete;
+  FrameGeography& operator=(const FrameGeography&) = delete;
+  // {lat_deg, lon_deg}; NaN where the frame cannot say
+  std::array<double, 2> ToGeographic(double x, double y) const;
+  double ConvergenceRad(double x, double y) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 // Writes an 8-bit RGB image (row 0 at the top) as PNG.
 void WritePng(const std::vector<uint8_t>& rgb, int width, int height, const std::filesystem::path& path);
