@@ -6,6 +6,7 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -17,6 +18,7 @@
 #include <boost/beast/websocket.hpp>
 #include <nlohmann/json.hpp>
 
+#include "selene/hmi/foxglove_protocol.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/log.h"
 
@@ -84,7 +86,12 @@ struct FoxgloveServer::Impl : std::enable_shared_from_this<FoxgloveServer::Impl>
 class WsSession : public std::enable_shared_from_this<WsSession> {
  public:
   WsSession(std::shared_ptr<FoxgloveServer::Impl> server, tcp::socket socket)
-      : s_(std::move(server)), ws_(std::move(socket)), id_(s_->next_client++) {}
+      : s_(std::move(server)),
+        ws_(std::move(socket)),
+        id_(s_->next_client++),
+        state_(
+            s_->channels.size(), id_, [this](int level, const std::string& message) { Status(level, message); },
+            [this](uint32_t channel, int delta) { s_->Subscribed(channel, delta); }) {}
 
   void Start(http::request<http::string_body> req) {
     ws_.read_message_max(s_->o.max_message_bytes);
@@ -124,10 +131,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   }
 
   void Publish(uint32_t channel, uint64_t t_ns, const std::shared_ptr<const std::string>& payload) {
-    std::vector<uint32_t> to;  // Send may close the session and clear subs_
-    for (const auto& [sub, ch] : subs_)
-      if (ch == channel) to.push_back(sub);
-    for (const uint32_t sub : to) {
+    // a copy: Send may close the session and end its subscriptions
+    for (const uint32_t sub : state_.SubscriptionsTo(channel)) {
       if (!open_) return;
       auto msg = std::make_shared<std::string>();
       msg->reserve(13 + payload->size());
@@ -142,8 +147,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   void Close() {
     if (!open_) return;
     open_ = false;
-    for (const auto& [sub, ch] : subs_) s_->Subscribed(ch, -1);
-    subs_.clear();
+    state_.UnsubscribeAll();
     s_->sessions.erase(shared_from_this());
     --s_->c.clients_now;
     beast::error_code ec;
@@ -217,94 +221,21 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     });
   }
 
-  void OnText(const std::string& text) {
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::exception& e) {
-      Status(2, std::string("malformed JSON: ") + e.what());
-      return;
-    }
-    if (!j.is_object() || !j.contains("op") || !j["op"].is_string()) {
-      Status(2, "a JSON message needs a string field 'op'");
-      return;
-    }
-    const std::string op = j["op"];
-    try {
-      if (op == "subscribe") {
-        for (const auto& s : j.at("subscriptions")) {
-          const uint32_t id = s.at("id").get<uint32_t>(), ch = s.at("channelId").get<uint32_t>();
-          if (ch == 0 || ch > s_->channels.size()) {
-            Status(2, "subscribe: unknown channel " + std::to_string(ch));
-            continue;
-          }
-          if (subs_.count(id)) {
-            Status(2, "subscribe: subscription id " + std::to_string(id) + " is in use");
-            continue;
-          }
-          subs_[id] = ch;
-          s_->Subscribed(ch, +1);
-        }
-      } else if (op == "unsubscribe") {
-        for (const auto& id : j.at("subscriptionIds")) {
-          auto it = subs_.find(id.get<uint32_t>());
-          if (it == subs_.end()) {
-            Status(1, "unsubscribe: no subscription " + id.dump());
-            continue;
-          }
-          s_->Subscribed(it->second, -1);
-          subs_.erase(it);
-        }
-      } else if (op == "advertise") {
-        for (const auto& c : j.at("channels")) {
-          ClientChannel cc{c.at("topic").get<std::string>(), c.value("schemaName", ""), c.at("encoding").get<std::string>()};
-          if (cc.encoding != "json") {
-            Status(2, "advertise: encoding '" + cc.encoding + "' is not supported (json)");
-            continue;
-          }
-          client_channels_[c.at("id").get<uint32_t>()] = cc;
-        }
-      } else if (op == "unadvertise") {
-        for (const auto& id : j.at("channelIds")) client_channels_.erase(id.get<uint32_t>());
-      } else {
-        Status(1, "unsupported op '" + op + "'");
-      }
-    } catch (const nlohmann::json::exception& e) {
-      Status(2, op + ": " + e.what());
-    }
-  }
+  void OnText(const std::string& text) { state_.OnText(text); }
 
   void OnBinary(const std::string& data) {
-    if (data.size() < 5 || static_cast<uint8_t>(data[0]) != 0x01) {
-      Status(2, "binary message: expected opcode 0x01 (client message data) and a channel id");
-      return;
-    }
-    uint32_t ch = 0;
-    for (int k = 0; k < 4; ++k) ch |= static_cast<uint32_t>(static_cast<uint8_t>(data[1 + k])) << (8 * k);
-    auto it = client_channels_.find(ch);
-    if (it == client_channels_.end()) {
-      Status(2, "client message on channel " + std::to_string(ch) + ", which was not advertised");
-      return;
-    }
-    ClientMessage m;
-    m.client = id_;
-    m.topic = it->second.topic;
-    m.schema_name = it->second.schema_name;
-    m.encoding = it->second.encoding;
-    m.payload = data.substr(5);
+    std::optional<ClientMessage> m = state_.OnBinary(data);
+    if (!m) return;
     ++s_->c.client_messages;
     if (s_->on_message) {
       try {
-        s_->on_message(m);
+        s_->on_message(*m);
       } catch (const std::exception& e) {
         Status(2, std::string("rejected: ") + e.what());
       }
     }
   }
 
-  struct ClientChannel {
-    std::string topic, schema_name, encoding;
-  };
   std::shared_ptr<FoxgloveServer::Impl> s_;
   websocket::stream<beast::tcp_stream> ws_;
   uint64_t id_;
@@ -313,8 +244,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   std::deque<Out> out_;
   size_t queued_ = 0;
   std::optional<std::chrono::steady_clock::time_point> over_since_;
-  std::map<uint32_t, uint32_t> subs_;  // subscription -> channel
-  std::map<uint32_t, ClientChannel> client_channels_;
+  FoxgloveClientState state_;  // subscriptions and advertised channels
 };
 
 // One HTTP connection: a static file, or the upgrade to a WebSocket.
