@@ -95,6 +95,19 @@ DdsParticipant::~DdsParticipant() {
 
 // ---- command source --------------------------------------------------------
 
+std::string TwistRejection(const TwistValues& f, const CommandLimits& limits) {
+  static const char* kNames[6] = {"linear.x", "linear.y", "linear.z", "angular.x", "angular.y", "angular.z"};
+  for (int i = 0; i < 6; ++i)
+    if (!std::isfinite(f[i])) return fmt::format("{} = {}", kNames[i], f[i]);
+  if (std::abs(f[0]) > limits.max_linear_m_s)
+    return fmt::format("linear.x = {} m/s beyond +-{}", f[0], limits.max_linear_m_s);
+  if (std::abs(f[1]) > limits.max_linear_m_s)
+    return fmt::format("linear.y = {} m/s beyond +-{}", f[1], limits.max_linear_m_s);
+  if (std::abs(f[5]) > limits.max_angular_rad_s)
+    return fmt::format("angular.z = {} rad/s beyond +-{}", f[5], limits.max_angular_rad_s);
+  return {};
+}
+
 struct DdsCommandSource::Impl {
   struct Valid {
     double v = 0, w = 0, arrival_s = -1;
@@ -122,17 +135,8 @@ struct DdsCommandSource::Impl {
         if (!infos[k].valid_data) continue;
         ++received;
         const auto* t = static_cast<const geometry_msgs_msg_dds__Twist_*>(samples[k]);
-        const double f[6] = {t->linear.x, t->linear.y, t->linear.z, t->angular.x, t->angular.y, t->angular.z};
-        static const char* kNames[6] = {"linear.x", "linear.y", "linear.z", "angular.x", "angular.y", "angular.z"};
-        std::string why;
-        for (int i = 0; i < 6 && why.empty(); ++i)
-          if (!std::isfinite(f[i])) why = fmt::format("{} = {}", kNames[i], f[i]);
-        if (why.empty() && std::abs(t->linear.x) > limits.max_linear_m_s)
-          why = fmt::format("linear.x = {} m/s beyond +-{}", t->linear.x, limits.max_linear_m_s);
-        if (why.empty() && std::abs(t->linear.y) > limits.max_linear_m_s)
-          why = fmt::format("linear.y = {} m/s beyond +-{}", t->linear.y, limits.max_linear_m_s);
-        if (why.empty() && std::abs(t->angular.z) > limits.max_angular_rad_s)
-          why = fmt::format("angular.z = {} rad/s beyond +-{}", t->angular.z, limits.max_angular_rad_s);
+        const TwistValues f = {t->linear.x, t->linear.y, t->linear.z, t->angular.x, t->angular.y, t->angular.z};
+        std::string why = TwistRejection(f, limits);
         if (!why.empty()) {
           ++rejected;
           std::lock_guard<std::mutex> lock(reason_mutex);

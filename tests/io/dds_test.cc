@@ -132,6 +132,18 @@ TEST(Dds, BadCommandsAreRejectedAndCounted) {
   EXPECT_DOUBLE_EQ(l.v, 0.5);  // the last valid one stands
 }
 
+// The listener's check, on its own (the DDS command fuzz target's subject).
+TEST(Dds, TwistRejectionNamesTheFirstBadValue) {
+  const CommandLimits lim{2.0, 0.5};
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(TwistRejection({0.5, 0, 0, 0, 0, 0.1}, lim), "");
+  EXPECT_EQ(TwistRejection({0.5, 0, 9, 9, 9, 0.1}, lim), "");  // unused axes: finite is enough
+  EXPECT_EQ(TwistRejection({0, 0, nan, 0, 0, 0}, lim), "linear.z = nan");
+  EXPECT_EQ(TwistRejection({0, 0, 0, 0, 0, -inf}, lim), "angular.z = -inf");
+  EXPECT_EQ(TwistRejection({-2.5, 0, 0, 0, 0, 0}, lim), "linear.x = -2.5 m/s beyond +-2");
+  EXPECT_EQ(TwistRejection({0, 0, 0, 0, 0, 0.75}, lim), "angular.z = 0.75 rad/s beyond +-0.5");
+}
+
 // The rules CAN commands obey apply to DDS commands too: here a speed step
 // beyond the acceleration limit (period and jerk rules opened wide, so that
 // the test's own send timing cannot trip them).

@@ -14,6 +14,7 @@
 //                      thread writes; a full queue drops and counts
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
@@ -57,6 +58,13 @@ struct CommandLimits {
   double max_linear_m_s = 3.0;     // |linear.x|, |linear.y|
   double max_angular_rad_s = 1.0;  // |angular.z|
 };
+
+// A received geometry_msgs/Twist: linear x, y, z, angular x, y, z.
+using TwistValues = std::array<double, 6>;
+// Why a received Twist is not a command: a value that is not finite, or
+// |linear.x|, |linear.y| or |angular.z| beyond the limits; empty when it is
+// one. DdsCommandSource's listener checks every sample Cyclone decodes.
+std::string TwistRejection(const TwistValues& twist, const CommandLimits& limits);
 
 struct LatchedCommand {
   double v = 0, w = 0;      // chassis linear (x) and angular (z) velocity to use this tick
