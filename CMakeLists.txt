@@ -19,6 +19,7 @@ endif()
 
 option(SELENE_BUILD_TESTS "Build the test suite" ON)
 option(SELENE_WERROR "Treat warnings as errors" OFF)
+option(SELENE_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; the fuzz preset)" OFF)
 
 # The executables land at the top of the build tree: build/selene is part of
 # the command-line contract (ARCHITECTURE.md).
@@ -53,4 +54,9 @@ add_subdirectory(tools)
 if(SELENE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+if(SELENE_FUZZ)
+  enable_testing()
+  add_subdirectory(tests/fuzz)
 endif()

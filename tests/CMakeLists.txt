@@ -9,7 +9,8 @@ function(selene_add_test name)
   target_compile_definitions(${name} PRIVATE
     SELENE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SELENE_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  # labelled by executable: the tsan preset runs the threaded ones by label
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS ${name})
 endfunction()
 
 selene_add_test(runtime_test
@@ -65,7 +66,7 @@ selene_add_test(render_test
 
 find_package(Boost 1.74 REQUIRED)
 selene_add_test(hmi_test
-  SOURCES hmi/foxglove_server_test.cc hmi/joystick_test.cc
+  SOURCES hmi/foxglove_protocol_test.cc hmi/foxglove_server_test.cc hmi/joystick_test.cc
   LIBS selene::hmi Boost::headers nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs)
 target_include_directories(hmi_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
