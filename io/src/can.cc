@@ -225,6 +225,10 @@ std::optional<CanFrame> ParseCandumpLine(const std::string& line, std::string* e
     *error = "bad timestamp";
     return std::nullopt;
   }
+  if (!std::isfinite(f.timestamp_s)) {  // stod reads "nan" and "inf"
+    *error = "bad timestamp: not a finite number";
+    return std::nullopt;
+  }
   std::istringstream rest(line.substr(close + 1));
   std::string iface, frame;
   if (!(rest >> iface >> frame)) {
@@ -272,7 +276,9 @@ std::optional<CanFrame> ParseCandumpLine(const std::string& line, std::string* e
 
 std::string FormatCandumpLine(const CanFrame& f, const std::string& iface) {
   std::string data;
-  for (int k = 0; k < f.dlc; ++k) data += fmt::format("{:02X}", f.data[k]);
+  // a frame holds 8 bytes whatever its DLC says (the validator flags a DLC
+  // beyond 8 with this text)
+  for (int k = 0; k < std::min<int>(f.dlc, 8); ++k) data += fmt::format("{:02X}", f.data[k]);
   const uint32_t id = f.id | (f.error ? 0x20000000u : 0u);
   return fmt::format("({:.6f}) {} {}#{}", f.timestamp_s, iface,
                      f.extended || f.error ? fmt::format("{:08X}", id) : fmt::format("{:03X}", id),

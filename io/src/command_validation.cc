@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 
 #include <fmt/format.h>
 
@@ -64,6 +65,18 @@ CommandValidator::CommandValidator(const ValidationRules& rules, size_t max_kept
   kept_.reserve(std::min<size_t>(max_kept, 1024));
 }
 
+namespace {
+// From a stamp to now in ns, saturated: a log's or a recording's stamps may
+// be anything (a double beyond int64's range must not be converted).
+int64_t LatencyNs(double now_s, double stamp_s) {
+  const double ns = (now_s - stamp_s) * 1e9;
+  if (std::isnan(ns)) return std::numeric_limits<int64_t>::max();
+  return ns >= 0x1p63 ? std::numeric_limits<int64_t>::max()
+         : ns <= -0x1p63 ? std::numeric_limits<int64_t>::min()
+                         : static_cast<int64_t>(ns);
+}
+}  // namespace
+
 void CommandValidator::Flag(ValidationRule r, const CanFrame& f, double t, std::string detail) {
   ++counts_[static_cast<int>(r)];
   ++total_;
@@ -81,14 +94,14 @@ void CommandValidator::OnMalformed(double t, const std::string& what) {
 
 void CommandValidator::OnFrame(const CanFrame& f, double now) {
   ++frames_;
-  latency_.Record(static_cast<int64_t>((now - f.timestamp_s) * 1e9));
+  latency_.Record(LatencyNs(now, f.timestamp_s));
   const double t = f.timestamp_s;
   if (f.error) return Flag(ValidationRule::kErrorFrame, f, t, "error frame");
   const CanMessageSpec* spec = f.extended || f.remote ? nullptr : FindCanMessage(f.id);
   if (!spec) return Flag(ValidationRule::kUnknownId, f, t, fmt::format("id 0x{:X} is not in selene.dbc", f.id));
   if (f.dlc != spec->dlc)
     return Flag(ValidationRule::kDlc, f, t, fmt::format("{}: DLC {}, expected {}", spec->name, f.dlc, spec->dlc));
-  if (now - t > r_.max_age_s)
+  if (!(now - t <= r_.max_age_s))  // a stamp that is not a number is stale too
     return Flag(ValidationRule::kStale, f, t, fmt::format("received {:.6f} s before now", now - t));
   if (t - now > r_.max_future_s)
     return Flag(ValidationRule::kFuture, f, t, fmt::format("stamped {:.6f} s in the future", t - now));
@@ -180,11 +193,11 @@ void CommandValidator::CheckTimingAndRates(const CanFrame& f, double t, double v
 
 void CommandValidator::OnVelocityCommand(double v, double w, double stamp_s, double now_s, uint32_t source_id) {
   ++frames_;
-  latency_.Record(static_cast<int64_t>((now_s - stamp_s) * 1e9));
+  latency_.Record(LatencyNs(now_s, stamp_s));
   CanFrame tag;  // the violation list names the source by id, with no frame bytes
   tag.id = source_id;
   tag.timestamp_s = stamp_s;
-  if (now_s - stamp_s > r_.max_age_s)
+  if (!(now_s - stamp_s <= r_.max_age_s))
     return Flag(ValidationRule::kStale, tag, stamp_s, fmt::format("sent {:.6f} s before now", now_s - stamp_s));
   if (stamp_s - now_s > r_.max_future_s)
     return Flag(ValidationRule::kFuture, tag, stamp_s, fmt::format("stamped {:.6f} s in the future", stamp_s - now_s));

@@ -31,7 +31,9 @@ void LatencyHistogram::Record(int64_t v) {
   v = std::max<int64_t>(v, 0);
   ++buckets_[BucketOf(v)];
   ++count_;
-  sum_ += v;
+  // saturated: a few samples near INT64_MAX (a validator's stale frame from
+  // a log whose clock jumps) must not overflow the sum
+  if (__builtin_add_overflow(sum_, v, &sum_)) sum_ = INT64_MAX;
   min_ = std::min(min_, v);
   max_ = std::max(max_, v);
 }

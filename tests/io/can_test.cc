@@ -217,6 +217,43 @@ size_t NthCmd(const std::vector<CanFrame>& f, int n) {
   return 0;
 }
 
+// Found by the can_fuzz target (ASan + UBSan): a frame whose DLC says more
+// than 8 had its text formatted from bytes beyond its 8 (out of bounds),
+// and stamps that are not finite, or far apart, made the latency
+// conversion to int64 ns undefined; a NaN stamp also passed the stale and
+// future rules.
+TEST(CanValidation, ImpossibleDlcsAndStampsAreFlaggedNotMisread) {
+  CanFrame f = EncodeCmdVel({0.5, 0, 0, 0, 1});
+  f.timestamp_s = 1.0;
+  f.dlc = 49;
+  const std::string text = FormatCandumpLine(f, "x");
+  EXPECT_EQ(text.substr(text.find('#') + 1).size(), 16u) << text;  // the 8 bytes there are
+  CommandValidator v(ValidationRules{});
+  v.OnFrame(f, 1.0);
+  EXPECT_EQ(v.count(ValidationRule::kDlc), 1u);
+
+  std::string err;
+  for (const char* bad : {"(nan) vcan0 100#00", "(inf) vcan0 100#00", "(-inf) vcan0 100#00", "(1e999) vcan0 100#00"}) {
+    EXPECT_FALSE(ParseCandumpLine(bad, &err)) << bad;
+    EXPECT_EQ(err.rfind("bad timestamp", 0), 0u) << err;
+  }
+
+  CanFrame g = EncodeHeartbeat(0x05);
+  g.timestamp_s = std::nan("");
+  v.OnFrame(g, 2.0);
+  EXPECT_EQ(v.count(ValidationRule::kStale), 1u);
+  g.timestamp_s = -1e300;  // 1e309 ns old: beyond int64
+  v.OnFrame(g, 2.0);
+  EXPECT_EQ(v.count(ValidationRule::kStale), 2u);
+  v.OnVelocityCommand(0, 0, 0, 1.8e10, 1);  // a recording's publish time 0, log time 2^64 ns
+  EXPECT_EQ(v.count(ValidationRule::kStale), 3u);
+
+  // a log whose clock jumps to 1e300 s and back
+  const ValidationReport r = Validate({}, "(1e300) vcan0 710#05\n(1.000000) vcan0 710#05\n");
+  EXPECT_EQ(r.frames, 2u);
+  EXPECT_EQ(Count(r, ValidationRule::kStale), 1u);
+}
+
 TEST(CanValidation, EachRuleCatchesItsFault) {
   ExpectOnly(ValidationRule::kErrorFrame, [](auto* f) {
     CanFrame e;

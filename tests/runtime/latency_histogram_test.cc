@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <random>
 #include <vector>
 
@@ -53,6 +54,21 @@ TEST(LatencyHistogram, QuantilesMatchSortedSampleWithinBucketWidth) {
     EXPECT_LE(static_cast<double>(est - exact), static_cast<double>(exact) / 64 + 1) << q;
   }
   EXPECT_EQ(h.max(), sample.back());
+}
+
+// Found by the can_fuzz target (UBSan): the command validator records a
+// saturated latency for a frame stamped far from now, and two of them
+// overflowed the sum (signed overflow).
+TEST(LatencyHistogram, HugeValuesSaturateTheSum) {
+  LatencyHistogram h;
+  h.Record(INT64_MAX);
+  h.Record(INT64_MAX);
+  h.Record(5);
+  EXPECT_EQ(h.count(), 3);
+  EXPECT_EQ(h.max(), INT64_MAX);
+  EXPECT_EQ(h.min(), 5);
+  EXPECT_DOUBLE_EQ(h.mean(), static_cast<double>(INT64_MAX) / 3);
+  EXPECT_EQ(h.Quantile(1.0), INT64_MAX);
 }
 
 TEST(LatencyHistogram, EmptyAndNegative) {

@@ -16,7 +16,8 @@ class LatencyHistogram {
   static constexpr int kLinear = 2 * kSub;             // exact buckets [0, 128)
   static constexpr int kBuckets = kLinear + 56 * kSub; // up to 2^62 ns
 
-  // Negative values are recorded as 0.
+  // Negative values are recorded as 0. The sum behind mean() saturates at
+  // INT64_MAX.
   void Record(int64_t value_ns);
   void Reset() { *this = LatencyHistogram{}; }
 
