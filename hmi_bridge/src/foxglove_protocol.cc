@@ -2,9 +2,27 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
+#include <stdexcept>
 #include <utility>
 
 namespace selene::hmi {
+namespace {
+
+struct BadField : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// A subscription or channel id: a JSON integer in [0, 2^32). Not
+// get<uint32_t>(), which converts any number: -1 wraps, 2.5 truncates, and
+// 1e20 is undefined behaviour (a float beyond the target type's range).
+uint32_t Id(const nlohmann::json& v, const char* name) {
+  if (!v.is_number_unsigned() || v.get<uint64_t>() > UINT32_MAX)
+    throw BadField(std::string(name) + " must be an integer in [0, 4294967295], got " + v.dump());
+  return static_cast<uint32_t>(v.get<uint64_t>());
+}
+
+}  // namespace
 
 FoxgloveClientState::FoxgloveClientState(size_t server_channels, uint64_t client_id, StatusFn status,
                                          SubscribedFn subscribed)
@@ -29,7 +47,7 @@ void FoxgloveClientState::OnText(const std::string& text) {
   try {
     if (op == "subscribe") {
       for (const auto& s : j.at("subscriptions")) {
-        const uint32_t id = s.at("id").get<uint32_t>(), ch = s.at("channelId").get<uint32_t>();
+        const uint32_t id = Id(s.at("id"), "id"), ch = Id(s.at("channelId"), "channelId");
         if (ch == 0 || ch > server_channels_) {
           status_(2, "subscribe: unknown channel " + std::to_string(ch));
           continue;
@@ -43,7 +61,7 @@ void FoxgloveClientState::OnText(const std::string& text) {
       }
     } else if (op == "unsubscribe") {
       for (const auto& id : j.at("subscriptionIds")) {
-        auto it = subs_.find(id.get<uint32_t>());
+        auto it = subs_.find(Id(id, "a subscription id"));
         if (it == subs_.end()) {
           status_(1, "unsubscribe: no subscription " + id.dump());
           continue;
@@ -59,14 +77,16 @@ void FoxgloveClientState::OnText(const std::string& text) {
           status_(2, "advertise: encoding '" + cc.encoding + "' is not supported (json)");
           continue;
         }
-        client_channels_[c.at("id").get<uint32_t>()] = cc;
+        client_channels_[Id(c.at("id"), "id")] = cc;
       }
     } else if (op == "unadvertise") {
-      for (const auto& id : j.at("channelIds")) client_channels_.erase(id.get<uint32_t>());
+      for (const auto& id : j.at("channelIds")) client_channels_.erase(Id(id, "a channel id"));
     } else {
       status_(1, "unsupported op '" + op + "'");
     }
   } catch (const nlohmann::json::exception& e) {
+    status_(2, op + ": " + e.what());
+  } catch (const BadField& e) {
     status_(2, op + ": " + e.what());
   }
 }

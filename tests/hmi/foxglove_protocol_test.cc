@@ -75,5 +75,29 @@ TEST(FoxgloveClientState, MalformedMessagesAreReportedNotThrown) {
   EXPECT_TRUE(r.state.subscriptions().empty());
 }
 
+// Found with the ws_fuzz target (UBSan): an id that is a number but not a uint32
+// went through nlohmann's get<uint32_t>(), where 1e20 is undefined
+// behaviour (UBSan: outside the range of 'unsigned int'), -1 wrapped to
+// 4294967295 and 2.5 became 2.
+TEST(FoxgloveClientState, IdsMustBeUnsigned32BitIntegers) {
+  Recorder r;
+  r.state.OnText(R"({"op":"subscribe","subscriptions":[{"id":1e20,"channelId":1}]})");
+  r.state.OnText(R"({"op":"subscribe","subscriptions":[{"id":-1,"channelId":1}]})");
+  r.state.OnText(R"({"op":"subscribe","subscriptions":[{"id":3,"channelId":2.5}]})");
+  r.state.OnText(R"({"op":"subscribe","subscriptions":[{"id":4294967296,"channelId":1}]})");
+  r.state.OnText(R"({"op":"advertise","channels":[{"id":-5,"topic":"/t","encoding":"json"}]})");
+  r.state.OnText(R"({"op":"unsubscribe","subscriptionIds":[1e300]})");
+  r.state.OnText(R"({"op":"unadvertise","channelIds":[-1]})");
+  ASSERT_EQ(r.statuses.size(), 7u);
+  EXPECT_EQ(r.statuses[0].second, "subscribe: id must be an integer in [0, 4294967295], got 1e+20");
+  EXPECT_EQ(r.statuses[2].second, "subscribe: channelId must be an integer in [0, 4294967295], got 2.5");
+  EXPECT_EQ(r.statuses[5].second, "unsubscribe: a subscription id must be an integer in [0, 4294967295], got 1e+300");
+  EXPECT_TRUE(r.state.subscriptions().empty());
+  EXPECT_TRUE(r.state.client_channels().empty());
+  // the largest id is fine
+  r.state.OnText(R"({"op":"subscribe","subscriptions":[{"id":4294967295,"channelId":1}]})");
+  EXPECT_EQ(r.state.subscriptions().count(4294967295u), 1u);
+}
+
 }  // namespace
 }  // namespace selene::hmi
