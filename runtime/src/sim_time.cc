@@ -142,6 +142,8 @@ int64_t ParseUtcIso8601(std::string_view text) {
     fail("the date must be YYYY-MM-DD");
   if (month < 1 || month > 12) fail("month out of range 01..12");
   if (day < 1 || day > DaysInMonth(year, month)) fail("day out of range for the month");
+  // int64 nanoseconds since 1970 end in April 2262
+  if (year > 2261) fail("instants after 2261 are not supported");
   int64_t frac_ns = 0;
   int offset_s = 0;
   if (!c.Done()) {

@@ -94,6 +94,20 @@ TEST(SimTime, RejectsBadTextWithTheText) {
   }
 }
 
+// Found by the scenario_fuzz target (UBSan): a year such as 6499 in
+// time.epoch_utc overflowed the int64 nanoseconds (signed overflow).
+TEST(SimTime, YearsBeyondInt64NanosecondsAreRejected) {
+  EXPECT_GT(ParseUtcIso8601("2261-12-31T23:59:59.999999999Z"), ParseUtcIso8601("2261-01-01T00:00:00Z"));
+  for (const char* late : {"2262-01-01T00:00:00Z", "6499-01-01T00:00:00Z", "9999-12-31T23:59:59Z"}) {
+    try {
+      ParseUtcIso8601(late);
+      ADD_FAILURE() << "accepted '" << late << "'";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("after 2261"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(SimTime, StepMustBeWholeNanoseconds) {
   EXPECT_EQ(StepNsFromSeconds(0.01), 10'000'000);
   EXPECT_EQ(StepNsFromSeconds(1e-3), 1'000'000);
