@@ -217,11 +217,11 @@ size_t NthCmd(const std::vector<CanFrame>& f, int n) {
   return 0;
 }
 
-// Found by the can_fuzz target (ASan + UBSan): a frame whose DLC says more
-// than 8 had its text formatted from bytes beyond its 8 (out of bounds),
-// and stamps that are not finite, or far apart, made the latency
-// conversion to int64 ns undefined; a NaN stamp also passed the stale and
-// future rules.
+// A frame whose DLC says more than 8 had its text formatted from bytes
+// beyond its 8 (out of bounds; found by the can_fuzz target under UBSan).
+// Seen in the same code while fixing it: stamps that are not finite, or
+// far apart, made the latency conversion to int64 ns undefined, and a NaN
+// stamp passed the stale and future rules.
 TEST(CanValidation, ImpossibleDlcsAndStampsAreFlaggedNotMisread) {
   CanFrame f = EncodeCmdVel({0.5, 0, 0, 0, 1});
   f.timestamp_s = 1.0;
