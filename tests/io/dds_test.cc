@@ -155,7 +155,9 @@ TEST(Dds, CommandsAreCheckedAgainstTheSharedRules) {
   rules.period_jitter_s = 10;
   rules.max_jerk_m_s3 = 1e9;
   rules.max_age_s = 5;
-  DdsCommandSource source(sim, topic, {}, 0.25, &rules);
+  // a watchdog of 2 s: the last command must still be fresh at the end on
+  // a loaded machine or under ThreadSanitizer (the watchdog has its own test)
+  DdsCommandSource source(sim, topic, {}, 2.0, &rules);
   TwistPeer peer(peer_participant, topic);
   ASSERT_TRUE(WaitFor([&] { return peer.Matched(); }));
   for (const double v : {0.0, 0.01, 0.02, 2.0, 2.0}) {
