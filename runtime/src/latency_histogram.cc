@@ -24,7 +24,9 @@ int64_t LatencyHistogram::BucketLow(int b) {
 int64_t LatencyHistogram::BucketHigh(int b) {
   if (b < kLinear) return b;
   const int shift = (b - kLinear) / kSub + 1;
-  return BucketLow(b) + (int64_t{1} << shift) - 1;
+  // low + (width - 1): the top bucket ends at INT64_MAX, and low + width
+  // would overflow there (found by UBSan under the asan preset)
+  return BucketLow(b) + ((int64_t{1} << shift) - 1);
 }
 
 void LatencyHistogram::Record(int64_t v) {
