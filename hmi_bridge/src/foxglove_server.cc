@@ -65,8 +65,10 @@ struct FoxgloveServer::Impl : std::enable_shared_from_this<FoxgloveServer::Impl>
   ServerOptions o;
   std::vector<ChannelSpec> channels;
   OnClientMessage on_message;
-  asio::io_context ioc{1};
-  tcp::acceptor acceptor{ioc};
+  // Owned apart so that the destructor can destroy it first (see there).
+  std::unique_ptr<asio::io_context> ioc_owner = std::make_unique<asio::io_context>(1);
+  asio::io_context& ioc = *ioc_owner;
+  std::optional<tcp::acceptor> acceptor{std::in_place, ioc};
   uint16_t port = 0;
   std::set<std::shared_ptr<WsSession>> sessions;  // io thread only
   std::mutex subscribed_mutex;
@@ -360,9 +362,9 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 };
 
 void FoxgloveServer::Impl::Accept() {
-  acceptor.async_accept([self = shared_from_this()](beast::error_code ec, tcp::socket socket) {
+  acceptor->async_accept([self = shared_from_this()](beast::error_code ec, tcp::socket socket) {
     if (!ec) std::make_shared<HttpSession>(self, std::move(socket))->Start();
-    if (self->acceptor.is_open()) self->Accept();
+    if (self->acceptor->is_open()) self->Accept();
   });
 }
 
@@ -376,25 +378,35 @@ FoxgloveServer::FoxgloveServer(const ServerOptions& o, std::vector<ChannelSpec> 
   const auto address = asio::ip::make_address(o.bind_address, ec);
   SELENE_THROW_UNLESS(!ec, "console: bad bind address '{}': {}", o.bind_address, ec.message());
   const tcp::endpoint ep(address, o.port);
-  m.acceptor.open(ep.protocol(), ec);
-  if (!ec) m.acceptor.set_option(asio::socket_base::reuse_address(true), ec);
-  if (!ec) m.acceptor.bind(ep, ec);
-  if (!ec) m.acceptor.listen(asio::socket_base::max_listen_connections, ec);
+  m.acceptor->open(ep.protocol(), ec);
+  if (!ec) m.acceptor->set_option(asio::socket_base::reuse_address(true), ec);
+  if (!ec) m.acceptor->bind(ep, ec);
+  if (!ec) m.acceptor->listen(asio::socket_base::max_listen_connections, ec);
   SELENE_THROW_UNLESS(!ec, "console: cannot listen on {}:{}: {}", o.bind_address, o.port, ec.message());
-  m.port = m.acceptor.local_endpoint().port();
+  m.port = m.acceptor->local_endpoint().port();
   m.Accept();
   m.thread = std::thread([&m] { m.ioc.run(); });
 }
 
 FoxgloveServer::~FoxgloveServer() {
   Impl& m = *impl_;
+  // Close, then stop, on the io thread (a stop() from here could come
+  // first and leave the connections open).
   asio::post(m.ioc, [&m] {
     beast::error_code ec;
-    m.acceptor.close(ec);
+    m.acceptor->close(ec);
     for (auto s : std::set<std::shared_ptr<WsSession>>(m.sessions)) s->Close();
+    m.ioc.stop();
   });
-  m.ioc.stop();
   if (m.thread.joinable()) m.thread.join();
+  // The stopped io_context still holds each connection's pending handler,
+  // which holds its session, which holds this Impl: a cycle that leaked
+  // every server with a client (LeakSanitizer, asan preset). Destroying
+  // the io_context destroys those handlers (Asio's way of releasing
+  // shared_ptr-owned connections); the acceptor goes first, as it uses it.
+  m.acceptor.reset();
+  m.sessions.clear();
+  m.ioc_owner.reset();
 }
 
 uint16_t FoxgloveServer::port() const { return impl_->port; }
