@@ -24,14 +24,18 @@ int64_t LatencyHistogram::BucketLow(int b) {
 int64_t LatencyHistogram::BucketHigh(int b) {
   if (b < kLinear) return b;
   const int shift = (b - kLinear) / kSub + 1;
-  return BucketLow(b) + (int64_t{1} << shift) - 1;
+  // low + (width - 1): the top bucket ends at INT64_MAX, and low + width
+  // would overflow there (found by UBSan under the asan preset)
+  return BucketLow(b) + ((int64_t{1} << shift) - 1);
 }
 
 void LatencyHistogram::Record(int64_t v) {
   v = std::max<int64_t>(v, 0);
   ++buckets_[BucketOf(v)];
   ++count_;
-  sum_ += v;
+  // saturated: a few samples near INT64_MAX (a validator's stale frame from
+  // a log whose clock jumps) must not overflow the sum
+  if (__builtin_add_overflow(sum_, v, &sum_)) sum_ = INT64_MAX;
   min_ = std::min(min_, v);
   max_ = std::max(max_, v);
 }
