@@ -74,10 +74,11 @@ struct FakeRover {
       }
     });
   }
-  ~FakeRover() {
+  void Stop() {
     stop = true;
     if (thread.joinable()) thread.join();
   }
+  ~FakeRover() { Stop(); }
 };
 
 TEST(FoxgloveServer, RealFoxgloveClientSubscribesDecodesAndDrives) {
@@ -90,6 +91,11 @@ TEST(FoxgloveServer, RealFoxgloveClientSubscribesDecodesAndDrives) {
     rover.w = w;
   });
   rover.Run(&server);
+  // the rover publishes to the server: it stops before the server goes (declared after it, destroyed before)
+  struct StopFirst {
+    FakeRover* r;
+    ~StopFirst() { r->Stop(); }
+  } stop_first{&rover};
   const std::string out = RunNode(fmt::format("ws://127.0.0.1:{}", server.port()));
   nlohmann::json j;
   ASSERT_NO_THROW(j = nlohmann::json::parse(out)) << out;

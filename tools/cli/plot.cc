@@ -11,9 +11,7 @@
 #include "selene/runtime/check.h"
 
 namespace selene::cli {
-namespace {
 
-// A round tick step giving about n ticks over span (1, 2 or 5 x 10^k).
 double NiceStep(double span, int n) {
   const double raw = span / n, mag = std::pow(10.0, std::floor(std::log10(raw)));
   const double f = raw / mag;
@@ -22,10 +20,8 @@ double NiceStep(double span, int n) {
 
 std::string TickLabel(double v, double step) {
   const int decimals = std::max(0, static_cast<int>(-std::floor(std::log10(step))));
-  return fmt::format("{:.{}f}", v, decimals);
+  return fmt::format("{:.{}f}", std::abs(v) < 1e-12 * step ? 0.0 : v, decimals);  // no "-0.0"
 }
-
-}  // namespace
 
 void WriteLinePlot(const std::filesystem::path& png, const std::string& title, const std::string& x_label,
                    const std::string& y_label, const std::vector<double>& x, const std::vector<double>& y) {

@@ -11,6 +11,11 @@
 
 namespace selene::cli {
 
+// A round tick step giving about n ticks over span (1, 2 or 5 x 10^k), and
+// a tick's label with as many decimals as the step needs.
+double NiceStep(double span, int n);
+std::string TickLabel(double v, double step);
+
 // One series y(x) with axes, ticks at round numbers, labels and a title.
 // Throws selene::Error if the file cannot be written.
 void WriteLinePlot(const std::filesystem::path& png, const std::string& title, const std::string& x_label,

@@ -9,6 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "cli/plot.h"
 #include "cli/sweep_stats.h"
 #include "selene/runtime/check.h"
 
@@ -17,18 +18,6 @@ namespace {
 
 constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
 const cv::Scalar kBlack(0, 0, 0), kGrey(215, 215, 215), kBlue(180, 90, 20), kRed(40, 40, 200), kGreen(60, 150, 40);
-
-// A round step giving about n ticks over span (1, 2 or 5 x 10^k).
-double RoundStep(double span, int n) {
-  const double raw = span / n, mag = std::pow(10.0, std::floor(std::log10(raw)));
-  const double f = raw / mag;
-  return (f < 1.5 ? 1 : f < 3.5 ? 2 : f < 7.5 ? 5 : 10) * mag;
-}
-
-std::string Label(double v, double step) {
-  const int decimals = std::max(0, static_cast<int>(-std::floor(std::log10(step))));
-  return fmt::format("{:.{}f}", std::abs(v) < 1e-12 * step ? 0.0 : v, decimals);
-}
 
 void PutText(cv::Mat& img, const std::string& text, cv::Point at, double scale, int thickness = 1) {
   cv::putText(img, text, at, kFont, scale, kBlack, thickness, cv::LINE_AA);
@@ -108,15 +97,15 @@ void WriteScatter(const std::filesystem::path& png, const std::string& title, co
   const auto [y0, y1] = range(y);
   const auto px = [&](double v) { return static_cast<int>(std::lround(kLeft + (v - x0) / (x1 - x0) * (kW - kLeft - kRight))); };
   const auto py = [&](double v) { return static_cast<int>(std::lround(kH - kBottom - (v - y0) / (y1 - y0) * (kH - kTop - kBottom))); };
-  const double xs = RoundStep(x1 - x0, 8), ys = RoundStep(y1 - y0, 6);
+  const double xs = NiceStep(x1 - x0, 8), ys = NiceStep(y1 - y0, 6);
   for (double v = std::ceil(x0 / xs) * xs; v <= x1 + 1e-9 * xs; v += xs) {
     cv::line(img, {px(v), kTop}, {px(v), kH - kBottom}, kGrey, 1);
-    const std::string t = Label(v, xs);
+    const std::string t = TickLabel(v, xs);
     PutText(img, t, {px(v) - TextWidth(t, 0.45) / 2, kH - kBottom + 22}, 0.45);
   }
   for (double v = std::ceil(y0 / ys) * ys; v <= y1 + 1e-9 * ys; v += ys) {
     cv::line(img, {kLeft, py(v)}, {kW - kRight, py(v)}, kGrey, 1);
-    const std::string t = Label(v, ys);
+    const std::string t = TickLabel(v, ys);
     PutText(img, t, {kLeft - 8 - TextWidth(t, 0.45), py(v) + 5}, 0.45);
   }
   cv::rectangle(img, {kLeft, kTop}, {kW - kRight, kH - kBottom}, kBlack, 1);
