@@ -85,7 +85,6 @@ void CommandValidator::Flag(ValidationRule r, const CanFrame& f, double t, std::
 }
 
 void CommandValidator::OnMalformed(double t, const std::string& what) {
-  CanFrame none;
   ++counts_[static_cast<int>(ValidationRule::kMalformed)];
   ++total_;
   last_rule_ = ValidationRule::kMalformed;

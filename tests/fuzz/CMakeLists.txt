@@ -37,11 +37,13 @@ selene_add_fuzzer(can_fuzz SOURCES can_fuzz.cc LIBS selene::io)
 selene_add_fuzzer(dds_command_fuzz SOURCES dds_command_fuzz.cc LIBS selene::io selene_io_msgs)
 selene_add_fuzzer(scenario_fuzz
   SOURCES scenario_fuzz.cc ${PROJECT_SOURCE_DIR}/tools/cli/scenario_schema.cc
+    ${PROJECT_SOURCE_DIR}/tools/cli/mission_report.cc
     ${PROJECT_SOURCE_DIR}/render/src/render_params.cc ${PROJECT_SOURCE_DIR}/render/src/camera.cc
     ${PROJECT_SOURCE_DIR}/render/src/photometry.cc
   LIBS selene::runtime selene::vehicle selene::io nlohmann_json::nlohmann_json)
 # the scenario schema without the GL renderer: render_params.cc adds the
-# render keys and checks them with camera.cc's geometry and photometry.cc
+# render keys and checks them with camera.cc's geometry and photometry.cc;
+# mission_report.cc the report.reference keys
 target_compile_definitions(scenario_fuzz PRIVATE
   SELENE_PHOTOMETRY_FILE="${PROJECT_SOURCE_DIR}/render/data/photometry.json")
 target_include_directories(scenario_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/tools ${PROJECT_SOURCE_DIR}/render/include)

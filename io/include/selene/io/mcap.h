@@ -72,7 +72,6 @@ class McapWriter {
   std::map<uint16_t, uint32_t> sequence_;
   uint64_t message_count_ = 0, first_time_ = UINT64_MAX, last_time_ = 0;
   uint32_t chunk_count_ = 0;
-  uint32_t data_crc_ = 0;
   bool closed_ = false;
   double max_chunk_age_s_ = 1.0;
   std::chrono::steady_clock::time_point chunk_opened_;
