@@ -118,6 +118,16 @@ size_t EditDistance(std::string_view a, std::string_view b) {
   return row[b.size()];
 }
 
+std::string DidYouMean(const std::vector<std::string>& options, std::string_view got) {
+  std::string best;
+  size_t best_d = std::max<size_t>(2, got.size() / 3) + 1;
+  for (const auto& o : options) {
+    const size_t d = EditDistance(got, o);
+    if (d < best_d) best_d = d, best = o;
+  }
+  return best.empty() ? "" : fmt::format("; did you mean '{}'?", best);
+}
+
 std::string Schema::Suggest(std::string_view key) const {
   const auto last = [](std::string_view k) { return k.substr(k.rfind('.') + 1); };
   std::string best;
@@ -198,15 +208,6 @@ std::string Join(const std::vector<std::string>& v) {
   return out;
 }
 
-std::string DidYouMean(const std::vector<std::string>& options, std::string_view got) {
-  std::string best;
-  size_t best_d = std::max<size_t>(2, got.size() / 3) + 1;
-  for (const auto& o : options) {
-    const size_t d = EditDistance(got, o);
-    if (d < best_d) best_d = d, best = o;
-  }
-  return best.empty() ? "" : fmt::format("; did you mean '{}'?", best);
-}
 
 }  // namespace
 

@@ -172,6 +172,21 @@ struct DriveSession::Impl {
     ApplyRenderScene(scene, rp, r);
   }
   // a render thread's set-up, with the terrain cache it owns
+  // the link's counters, each under its own lock: commands on the uplink, images dropped on the downlink
+  struct LinkCounts {
+    size_t commands_in_flight = 0;
+    int64_t images_dropped = 0;
+  };
+  LinkCounts Counts() {
+    LinkCounts c;
+    {
+      std::lock_guard<std::mutex> lock(uplink_mutex);
+      c.commands_in_flight = uplink->in_flight();
+    }
+    std::lock_guard<std::mutex> lock(image_mutex);
+    c.images_dropped = image_link->dropped();
+    return c;
+  }
   render::RenderThread::Setup SetupFn() {
     return [this, tiles = std::make_shared<std::unique_ptr<terrain::TileCache>>(),
             query = std::make_shared<std::unique_ptr<terrain::TerrainQuery>>()](render::Renderer* r) {
@@ -446,44 +461,27 @@ void DriveSession::Service() {
     }
     // the caption: what the operator is looking at, how old its basis is, the link
     {
-      size_t in_flight = 0;
-      {
-        std::lock_guard<std::mutex> lock(m.uplink_mutex);
-        in_flight = m.uplink->in_flight();
-      }
-      int64_t dropped = 0;
-      {
-        std::lock_guard<std::mutex> lock(m.image_mutex);
-        dropped = m.image_link->dropped();
-      }
+      const Impl::LinkCounts link = m.Counts();
       const double age = m.last_telemetry ? now - m.last_telemetry->t_s : -1.0;
       s.caption.push_back(fmt::format("PREDICTED  +{:.2f} s ahead of telemetry", arrive - (m.last_telemetry ? m.last_telemetry->t_s : now)));
       s.caption.push_back(fmt::format("link  up {:.2f} s  down {:.2f} s  telemetry age {:.2f} s",
                                       m.lp.uplink.delay_s + m.lp.uplink.processing_s,
                                       m.lp.downlink.delay_s + m.lp.downlink.processing_s, age));
-      s.caption.push_back(fmt::format("commands in flight {}  images dropped {}{}", in_flight, dropped,
+      s.caption.push_back(fmt::format("commands in flight {}  images dropped {}{}", link.commands_in_flight,
+                                      link.images_dropped,
                                       m.los_now ? (*m.los_now ? "  LOS base: visible" : "  LOS base: BLOCKED") : ""));
     }
     m.predicted_view->Publish(s);
   }
   if (now >= m.next_link_status) {
     m.next_link_status = now + 0.5;
-    int64_t dropped = 0;
-    {
-      std::lock_guard<std::mutex> lock(m.image_mutex);
-      dropped = m.image_link->dropped();
-    }
-    size_t in_flight = 0;
-    {
-      std::lock_guard<std::mutex> lock(m.uplink_mutex);
-      in_flight = m.uplink->in_flight();
-    }
+    const Impl::LinkCounts link = m.Counts();
     const nlohmann::json j = {{"timestamp", {{"sec", Ns(now) / 1000000000ULL}, {"nsec", Ns(now) % 1000000000ULL}}},
                               {"uplink_delay_s", m.lp.uplink.delay_s + m.lp.uplink.processing_s},
                               {"downlink_delay_s", m.lp.downlink.delay_s + m.lp.downlink.processing_s},
                               {"telemetry_age_s", m.last_telemetry ? now - m.last_telemetry->t_s : -1.0},
-                              {"commands_in_flight", in_flight},
-                              {"images_dropped", dropped}};
+                              {"commands_in_flight", link.commands_in_flight},
+                              {"images_dropped", link.images_dropped}};
     m.server->Publish(m.ch_link, Ns(now), j.dump());
   }
   if (m.mp.comms && m.last_telemetry && now >= m.next_los) {

@@ -79,16 +79,6 @@ std::string Where(const std::filesystem::path& file, const YAML::Node& n) {
   return fmt::format("{}:{}:{}", file.string(), n.Mark().line + 1, n.Mark().column + 1);
 }
 
-std::string DidYouMean(const std::vector<std::string>& options, const std::string& got) {
-  std::string best;
-  size_t best_d = std::max<size_t>(2, got.size() / 3) + 1;
-  for (const auto& o : options) {
-    const size_t d = EditDistance(got, o);
-    if (d < best_d) best_d = d, best = o;
-  }
-  return best.empty() ? "" : fmt::format("; did you mean '{}'?", best);
-}
-
 std::string Join(const std::vector<std::string>& v) {
   std::string out;
   for (const auto& s : v) out += (out.empty() ? "" : ", ") + s;

@@ -93,6 +93,9 @@ Config LoadConfigFromString(const Schema& schema, std::string_view yaml, const s
 
 // Edit distance (Levenshtein), for suggestions.
 size_t EditDistance(std::string_view a, std::string_view b);
+// "; did you mean 'X'?" for the option nearest to got (within about a third
+// of its length), or "" when none is near.
+std::string DidYouMean(const std::vector<std::string>& options, std::string_view got);
 
 // A human-readable listing of the schema: key, type, default, unit, range.
 std::string DescribeSchema(const Schema& schema);
