@@ -154,6 +154,7 @@ TEST(Renderer, OppositionHighlightAtZeroPhase) {
     const Eigen::Vector3d c = cam.camera_to_world.inverse() * p;
     const int u = static_cast<int>(std::floor(cam.intrinsics.fx * c.x() / c.z() + cam.intrinsics.cx));
     const int v = static_cast<int>(std::floor(cam.intrinsics.fy * c.y() / c.z() + cam.intrinsics.cy));
+    SELENE_DEMAND(c.z() > 0 && u >= 0 && u < 256 && v >= 0 && v < 256);  // in view
     return static_cast<size_t>(v) * 256 + u;
   };
   auto model_at = [&](size_t px) {
@@ -187,15 +188,33 @@ TEST(Renderer, OppositionHighlightAtZeroPhase) {
   EXPECT_LT(errors[errors.size() * 99 / 100], 0.02);
   EXPECT_LE(std::abs(static_cast<int>(brightest % 256) - static_cast<int>(a % 256)), 2);
   EXPECT_LE(std::abs(static_cast<int>(brightest / 256) - static_cast<int>(a / 256)), 2);
-  // and the box casts its shadow: the plane point behind it, away from the Sun, is dark
-  const Eigen::Vector3d behind(-1.5, 0, 0);
-  const Eigen::Vector3d cb = cam.camera_to_world.inverse() * behind;
-  if (cb.z() > 0) {
-    const size_t pb = pixel_of(behind);
-    if (f.position[3 * pb + 2] < 0.01) {
-      EXPECT_LT(f.sun_visibility[pb], 0.5);
+  // and the box casts its shadow: every plane pixel whose ray to the Sun
+  // passes through the box (shrunk by 5 cm, clear of the penumbra) is dark
+  const auto in_shadow = [&](const Eigen::Vector3d& p) {
+    const Eigen::Vector3d lo(-0.25, -0.25, 0.05), hi(0.25, 0.25, 1.95);
+    double t0 = 0, t1 = 1e9;  // slab test of p + t sun_dir against the box
+    for (int k = 0; k < 3; ++k) {
+      if (light.sun_dir[k] == 0) {
+        if (p[k] < lo[k] || p[k] > hi[k]) return false;
+        continue;
+      }
+      double ta = (lo[k] - p[k]) / light.sun_dir[k], tb = (hi[k] - p[k]) / light.sun_dir[k];
+      if (ta > tb) std::swap(ta, tb);
+      t0 = std::max(t0, ta);
+      t1 = std::min(t1, tb);
     }
+    return t0 <= t1;
+  };
+  int shadowed = 0, dark = 0;
+  for (size_t px = 0; px < f.sun_visibility.size(); ++px) {
+    if (std::isnan(f.position[3 * px]) || std::abs(f.position[3 * px + 2]) > 0.01) continue;
+    if (!in_shadow({f.position[3 * px], f.position[3 * px + 1], 0.0})) continue;
+    ++shadowed;
+    dark += f.sun_visibility[px] < 0.5;
   }
+  std::printf("box shadow: %d of %d plane pixels inside the analytic shadow are dark\n", dark, shadowed);
+  EXPECT_GT(shadowed, 50);  // the shadow is in view
+  EXPECT_EQ(dark, shadowed);
 }
 
 // The analytic crater of seed 000 with 4x vertical exaggeration under a low

@@ -1,7 +1,9 @@
 // The `selene` command line, run as a user runs it.
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <csignal>
@@ -9,46 +11,35 @@
 #include <fstream>
 #include <iostream>
 #include <functional>
+#include <future>
 #include <numbers>
 #include <string>
+#include <thread>
 
+#include <dds/dds.h>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+
+#include "cli/run_command.h"
+#include "cli_support.h"
+#include "ros2.h"
+#include "selene/io/dds.h"
+#include "selene/terrain/terrain_query.h"
+#include "selene/terrain/tile_cache.h"
+
+// after Selene's headers: termios.h defines macros such as B0 (a Hapke
+// parameter's name in render/photometry.h)
+#include <pty.h>
 
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code = -1;
-  std::string output;
-};
-
-// stdout and stderr together, or stdout alone (stderr carries the log).
-Result Selene(const std::string& args, bool stdout_only = false) {
-  const std::string cmd = std::string(SELENE_BINARY) + " " + args + (stdout_only ? " 2>/dev/null" : " 2>&1");
-  Result r;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) r.output.append(buf, n);
-  const int status = pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-fs::path TempDir(const std::string& name) {
-  const fs::path d = fs::path(::testing::TempDir()) / ("selene_cli_" + name);
-  fs::remove_all(d);
-  return d;
-}
-
-nlohmann::json ReadJson(const fs::path& p) {
-  std::ifstream in(p);
-  return nlohmann::json::parse(in);
-}
+using selene_test::ReadJson;
+using selene_test::Result;
+using selene_test::Selene;
+using selene_test::TempDir;
 
 const std::string kDefault = std::string(SELENE_SOURCE_DIR) + "/tools/scenarios/default.yaml";
 
@@ -381,13 +372,6 @@ TEST(CliMission, TraverseOverSyntheticTerrain) {
   EXPECT_NE(j["final_position_m"][2].get<double>(), 0.0);  // z from the terrain
 }
 
-}  // namespace
-
-#include "cli/run_command.h"
-#include "selene/terrain/terrain_query.h"
-#include "selene/terrain/tile_cache.h"
-
-namespace {
 
 TEST(CliProgress, LineShowsFractionSimTimeFactorAndEta) {
   EXPECT_EQ(selene::cli::ProgressLine(0.5, 3600, 10),
@@ -531,19 +515,6 @@ TEST(CliMission, MultibodyRoverStaysOnRoughTerrain) {
   }
 }
 
-}  // namespace
-
-#include <dds/dds.h>
-#include <unistd.h>
-
-#include <chrono>
-#include <future>
-#include <thread>
-
-#include "ros2.h"
-#include "selene/io/dds.h"
-
-namespace {
 
 // Teleoperation over DDS end to end: a ROS 2-style peer (its own Cyclone
 // participant, on loopback through the shipped configuration) publishes
@@ -1007,9 +978,6 @@ TEST(CliDrive, ConsoleInHeadlessChromiumDrivesAndStops) {
 }  // namespace
 
 // Issue 11: the LSOS traverse analogs, shortened, and the keys they use.
-#include <pty.h>
-#include <unistd.h>
-
 namespace {
 
 const std::string kScenarios = std::string(SELENE_SOURCE_DIR) + "/tools/scenarios/";

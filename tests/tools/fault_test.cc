@@ -26,28 +26,16 @@
 #include "selene/io/dds.h"
 #include "selene/io/mcap.h"
 #include "selene/io/telemetry_log.h"
+#include "cli_support.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-fs::path TempDir(const std::string& name) {
-  const fs::path d = fs::path(::testing::TempDir()) / ("selene_fault_" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
-nlohmann::json ReadJson(const fs::path& p) {
-  std::ifstream in(p);
-  return nlohmann::json::parse(in);
-}
-
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
+using selene_test::ReadJson;
+using selene_test::Slurp;
+using selene_test::TempDir;
 
 // `selene ARGS` in the background through bash (so a test can set ulimits),
 // output to log; returns the pid of selene itself (bash execs it).

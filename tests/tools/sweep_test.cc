@@ -19,6 +19,7 @@
 #include "cli/sweep_spec.h"
 #include "cli/sweep_stats.h"
 #include "selene/runtime/check.h"
+#include "cli_support.h"
 
 namespace {
 
@@ -340,35 +341,10 @@ TEST(SweepFile, EveryShippedSweepIsValid) {
 
 // ------------------------------------------------------------ the command line
 
-struct Result {
-  int code = -1;
-  std::string output;
-};
-
-Result Selene(const std::string& args) {
-  const std::string cmd = std::string(SELENE_BINARY) + " " + args + " 2>&1";
-  Result r;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) r.output.append(buf, n);
-  const int status = pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-fs::path TempDir(const std::string& name) {
-  const fs::path d = fs::path(::testing::TempDir()) / ("selene_sweep_" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
-nlohmann::json ReadJson(const fs::path& p) {
-  std::ifstream in(p);
-  return nlohmann::json::parse(in);
-}
+using selene_test::ReadJson;
+using selene_test::Result;
+using selene_test::Selene;
+using selene_test::TempDir;
 
 // A short sweep file of the south-pole power traverse, written into dir.
 fs::path WriteSweep(const fs::path& dir, int runs, const std::string& parameters) {

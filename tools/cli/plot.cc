@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "cli/plot_frame.h"
 #include "selene/runtime/check.h"
 
 namespace selene::cli {
@@ -23,11 +24,71 @@ std::string TickLabel(double v, double step) {
   return fmt::format("{:.{}f}", std::abs(v) < 1e-12 * step ? 0.0 : v, decimals);  // no "-0.0"
 }
 
+void PutText(cv::Mat& img, const std::string& text, cv::Point at, double scale, int thickness,
+             const cv::Scalar& colour) {
+  cv::putText(img, text, at, cv::FONT_HERSHEY_SIMPLEX, scale, colour, thickness, cv::LINE_AA);
+}
+
+int TextWidth(const std::string& text, double scale, int thickness) {
+  int base = 0;
+  return cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, scale, thickness, &base).width;
+}
+
+void WritePng(const std::filesystem::path& png, const cv::Mat& img) {
+  SELENE_THROW_UNLESS(cv::imwrite(png.string(), img), "{}: cannot write the plot", png.string());
+}
+
+PlotFrame::PlotFrame(double x0, double x1, double y0, double y1)
+    : img_(kH, kW, CV_8UC3, cv::Scalar(255, 255, 255)), x0_(x0), x1_(x1), y0_(y0), y1_(y1) {
+  SELENE_DEMAND(x1 > x0 && y1 > y0);
+}
+
+void PlotFrame::XTicks(bool grid) {
+  const double step = NiceStep(x1_ - x0_, 8);
+  for (double v = std::ceil(x0_ / step) * step; v <= x1_ + 1e-9 * step; v += step) {
+    if (grid) {
+      cv::line(img_, {X(v), kTop}, {X(v), kH - kBottom}, kPlotGrey, 1);
+    } else {
+      cv::line(img_, {X(v), kH - kBottom}, {X(v), kH - kBottom + 5}, kPlotBlack, 1);
+    }
+    const std::string text = TickLabel(v, step);
+    PutText(img_, text, {X(v) - TextWidth(text, 0.45) / 2, kH - kBottom + 22}, 0.45);
+  }
+}
+
+void PlotFrame::YTicks() {
+  const double step = NiceStep(y1_ - y0_, 6);
+  for (double v = std::ceil(y0_ / step) * step; v <= y1_ + 1e-9 * step; v += step) {
+    cv::line(img_, {kLeft, Y(v)}, {kW - kRight, Y(v)}, kPlotGrey, 1);
+    const std::string text = TickLabel(v, step);
+    PutText(img_, text, {kLeft - 6 - TextWidth(text, 0.45), Y(v) + 5}, 0.45);
+  }
+}
+
+void PlotFrame::Box() { cv::rectangle(img_, {kLeft, kTop}, {kW - kRight, kH - kBottom}, kPlotBlack, 1); }
+
+void PlotFrame::Title(const std::string& title) {
+  const double scale = std::min(0.7, 0.7 * (kW - kLeft - 10) / std::max(1, TextWidth(title, 0.7, 2)));
+  PutText(img_, title, {kLeft, 32}, scale, 2);
+}
+
+void PlotFrame::XLabel(const std::string& label) {
+  PutText(img_, label, {kW / 2 - TextWidth(label, 0.55) / 2, kH - 26}, 0.55);
+}
+
+void PlotFrame::YLabel(const std::string& label) {
+  cv::Mat strip(30, kH - kTop - kBottom, CV_8UC3, cv::Scalar(255, 255, 255));
+  PutText(strip, label, {5, 22}, 0.55);
+  cv::Mat turned;
+  cv::rotate(strip, turned, cv::ROTATE_90_COUNTERCLOCKWISE);
+  turned.copyTo(img_(cv::Rect(2, kTop, turned.cols, turned.rows)));
+}
+
+void PlotFrame::Write(const std::filesystem::path& png) const { WritePng(png, img_); }
+
 void WriteLinePlot(const std::filesystem::path& png, const std::string& title, const std::string& x_label,
                    const std::string& y_label, const std::vector<double>& x, const std::vector<double>& y) {
   SELENE_DEMAND(x.size() == y.size());
-  constexpr int kW = 900, kH = 560, kLeft = 100, kRight = 30, kTop = 50, kBottom = 70;
-  cv::Mat img(kH, kW, CV_8UC3, cv::Scalar(255, 255, 255));
   double x0 = 0, x1 = 1, y0 = 0, y1 = 1;
   if (!x.empty()) {
     x0 = *std::min_element(x.begin(), x.end());
@@ -37,47 +98,19 @@ void WriteLinePlot(const std::filesystem::path& png, const std::string& title, c
   }
   if (x1 <= x0) x1 = x0 + 1;
   if (y1 <= y0) y1 = y0 + 1;
-  y1 += 0.05 * (y1 - y0);
-  const auto px = [&](double v) { return kLeft + (v - x0) / (x1 - x0) * (kW - kLeft - kRight); };
-  const auto py = [&](double v) { return kH - kBottom - (v - y0) / (y1 - y0) * (kH - kTop - kBottom); };
-  const cv::Scalar black(0, 0, 0), grey(215, 215, 215), blue(180, 90, 20);
-  const int font = cv::FONT_HERSHEY_SIMPLEX;
-  // grid and ticks
-  const double xs = NiceStep(x1 - x0, 8), ys = NiceStep(y1 - y0, 6);
-  for (double v = std::ceil(x0 / xs) * xs; v <= x1 + 1e-9 * xs; v += xs) {
-    const int X = static_cast<int>(std::lround(px(v)));
-    cv::line(img, {X, kTop}, {X, kH - kBottom}, grey, 1);
-    cv::putText(img, TickLabel(v, xs), {X - 18, kH - kBottom + 22}, font, 0.45, black, 1, cv::LINE_AA);
-  }
-  for (double v = std::ceil(y0 / ys) * ys; v <= y1 + 1e-9 * ys; v += ys) {
-    const int Y = static_cast<int>(std::lround(py(v)));
-    cv::line(img, {kLeft, Y}, {kW - kRight, Y}, grey, 1);
-    const std::string text = TickLabel(v, ys);
-    int base = 0;
-    const cv::Size size = cv::getTextSize(text, font, 0.45, 1, &base);
-    cv::putText(img, text, {kLeft - 6 - size.width, Y + 5}, font, 0.45, black, 1, cv::LINE_AA);
-  }
-  cv::rectangle(img, {kLeft, kTop}, {kW - kRight, kH - kBottom}, black, 1);
-  // the series
+  PlotFrame f(x0, x1, y0, y1 + 0.05 * (y1 - y0));
+  f.XTicks(/*grid=*/true);
+  f.YTicks();
+  f.Box();
   std::vector<cv::Point> pts;
   pts.reserve(x.size());
-  for (size_t k = 0; k < x.size(); ++k)
-    pts.emplace_back(static_cast<int>(std::lround(px(x[k]))), static_cast<int>(std::lround(py(y[k]))));
-  if (pts.size() >= 2) cv::polylines(img, pts, false, blue, 2, cv::LINE_AA);
-  cv::putText(img, title, {kLeft, 32}, font, 0.7, black, 2, cv::LINE_AA);
-  cv::putText(img, x_label, {kW / 2 - 40, kH - 20}, font, 0.55, black, 1, cv::LINE_AA);
-  cv::Mat label(30, 300, CV_8UC3, cv::Scalar(255, 255, 255));
-  cv::putText(label, y_label, {5, 22}, font, 0.55, black, 1, cv::LINE_AA);
-  cv::Mat rotated;
-  cv::rotate(label, rotated, cv::ROTATE_90_COUNTERCLOCKWISE);
-  const int h = std::min(rotated.rows, kH - kTop - kBottom);
-  rotated(cv::Rect(0, rotated.rows - h, rotated.cols, h)).copyTo(img(cv::Rect(2, kTop, rotated.cols, h)));
-  SELENE_THROW_UNLESS(cv::imwrite(png.string(), img), "{}: cannot write the plot", png.string());
+  for (size_t k = 0; k < x.size(); ++k) pts.emplace_back(f.X(x[k]), f.Y(y[k]));
+  if (pts.size() >= 2) cv::polylines(f.image(), pts, false, kPlotBlue, 2, cv::LINE_AA);
+  f.Title(title);
+  f.XLabel(x_label);
+  f.YLabel(y_label);
+  f.Write(png);
 }
-
-}  // namespace selene::cli
-
-namespace selene::cli {
 
 void WriteHistogram(const std::filesystem::path& png, const std::string& title, const std::string& x_label,
                     const std::vector<double>& values, int bins, const std::optional<HistogramMarks>& marks,
@@ -105,69 +138,40 @@ void WriteHistogram(const std::filesystem::path& png, const std::string& title, 
     const int b = std::clamp(static_cast<int>((v - lo) / (hi - lo) * bins), 0, bins - 1);
     frac[b] += per_sample;
   }
-  constexpr int kW = 900, kH = 560, kLeft = 100, kRight = 30, kTop = 50, kBottom = 70;
-  cv::Mat img(kH, kW, CV_8UC3, cv::Scalar(255, 255, 255));
-  const double y1 = std::max(1e-9, *std::max_element(frac.begin(), frac.end())) * 1.05;
-  const auto px = [&](double v) { return kLeft + (v - lo) / (hi - lo) * (kW - kLeft - kRight); };
-  const auto py = [&](double v) { return kH - kBottom - v / y1 * (kH - kTop - kBottom); };
-  const cv::Scalar black(0, 0, 0), grey(215, 215, 215), bar(180, 90, 20);
-  const int font = cv::FONT_HERSHEY_SIMPLEX;
-  const double xs = NiceStep(hi - lo, 8), ys = NiceStep(y1, 6);
-  for (double v = std::ceil(lo / xs) * xs; v <= hi + 1e-9 * xs; v += xs) {
-    const int X = static_cast<int>(std::lround(px(v)));
-    cv::line(img, {X, kH - kBottom}, {X, kH - kBottom + 5}, black, 1);
-    cv::putText(img, TickLabel(v, xs), {X - 18, kH - kBottom + 22}, font, 0.45, black, 1, cv::LINE_AA);
-  }
-  for (double v = 0; v <= y1 + 1e-9 * ys; v += ys) {
-    const int Y = static_cast<int>(std::lround(py(v)));
-    cv::line(img, {kLeft, Y}, {kW - kRight, Y}, grey, 1);
-    const std::string text = TickLabel(v, ys);
-    int base = 0;
-    const cv::Size size = cv::getTextSize(text, font, 0.45, 1, &base);
-    cv::putText(img, text, {kLeft - 6 - size.width, Y + 5}, font, 0.45, black, 1, cv::LINE_AA);
-  }
+  // headroom above the tallest bar for the legend and the count
+  PlotFrame f(lo, hi, 0, std::max(1e-9, *std::max_element(frac.begin(), frac.end())) * 1.12);
+  constexpr int kTop = PlotFrame::kTop, kBottom = PlotFrame::kH - PlotFrame::kBottom;
+  cv::Mat& img = f.image();
+  f.XTicks(/*grid=*/false);
+  f.YTicks();
   for (int b = 0; b < bins; ++b) {
     if (frac[b] <= 0) continue;
-    const cv::Point p0(static_cast<int>(std::lround(px(lo + (hi - lo) * b / bins))) + 1,
-                       static_cast<int>(std::lround(py(frac[b]))));
-    const cv::Point p1(static_cast<int>(std::lround(px(lo + (hi - lo) * (b + 1) / bins))) - 1, kH - kBottom);
-    cv::rectangle(img, p0, p1, bar, cv::FILLED);
+    const cv::Point p0(f.X(lo + (hi - lo) * b / bins) + 1, f.Y(frac[b]));
+    const cv::Point p1(f.X(lo + (hi - lo) * (b + 1) / bins) - 1, kBottom);
+    cv::rectangle(img, p0, p1, kPlotBlue, cv::FILLED);
   }
   if (marks && !finite.empty()) {
-    const auto x = [&](double v) { return static_cast<int>(std::lround(px(std::clamp(v, lo, hi)))); };
-    cv::line(img, {x(marks->mean), kTop}, {x(marks->mean), kH - kBottom}, cv::Scalar(40, 40, 200), 2, cv::LINE_AA);
+    const auto x = [&](double v) { return f.X(std::clamp(v, lo, hi)); };
+    cv::line(img, {x(marks->mean), kTop}, {x(marks->mean), kBottom}, kPlotRed, 2, cv::LINE_AA);
     for (const double q : {marks->p5, marks->p95})
-      for (int y = kTop; y < kH - kBottom; y += 12) cv::line(img, {x(q), y}, {x(q), y + 6}, cv::Scalar(60, 150, 40), 2);
-    const std::string legend =
-        fmt::format("mean {:.5g} (red)   p5 {:.5g}  p95 {:.5g} (green)", marks->mean, marks->p5, marks->p95);
-    cv::putText(img, legend, {kLeft + 90, kTop - 12}, font, 0.45, black, 1, cv::LINE_AA);
+      for (int y = kTop; y < kBottom; y += 12) cv::line(img, {x(q), y}, {x(q), y + 6}, kPlotGreen, 2);
+    PutText(img, fmt::format("mean {:.5g} (red)   p5 {:.5g}  p95 {:.5g} (green)", marks->mean, marks->p5, marks->p95),
+            {PlotFrame::kLeft + 8, kTop + 20}, 0.45);  // inside the frame, top left
   }
-  cv::rectangle(img, {kLeft, kTop}, {kW - kRight, kH - kBottom}, black, 1);
-  {
-    // a long title is scaled to fit
-    int base = 0;
-    const int width = cv::getTextSize(title, font, 0.7, 2, &base).width;
-    cv::putText(img, title, {kLeft, 32}, font, std::min(0.7, 0.7 * (kW - kLeft - 10) / std::max(1, width)), black, 2,
-                cv::LINE_AA);
-  }
-  {
-    // the sample count inside the frame, top right (clear of a long title)
-    const std::string n = fmt::format("{} samples", finite.size());
-    int base = 0;
-    const cv::Size size = cv::getTextSize(n, font, 0.5, 1, &base);
-    cv::putText(img, n, {kW - kRight - 8 - size.width, kTop + 20}, font, 0.5, black, 1, cv::LINE_AA);
-  }
-  if (finite.empty())
-    cv::putText(img, "no samples", {kW / 2 - 60, kH / 2}, font, 0.8, black, 2, cv::LINE_AA);
-  cv::putText(img, x_label, {kW / 2 - 60, kH - 20}, font, 0.55, black, 1, cv::LINE_AA);
-  cv::putText(img, counted_as.empty() ? "fraction" : counted_as, {8, kTop - 12}, font, 0.5, black, 1, cv::LINE_AA);
-  SELENE_THROW_UNLESS(cv::imwrite(png.string(), img), "{}: cannot write the plot", png.string());
+  f.Box();
+  f.Title(title);
+  // the sample count inside the frame, top right (clear of a long title)
+  const std::string n = fmt::format("{} samples", finite.size());
+  PutText(img, n, {PlotFrame::kW - PlotFrame::kRight - 8 - TextWidth(n, 0.5), kTop + 20}, 0.5);
+  if (finite.empty()) PutText(img, "no samples", {PlotFrame::kW / 2 - 60, PlotFrame::kH / 2}, 0.8, 2);
+  f.XLabel(x_label);
+  PutText(img, counted_as.empty() ? "fraction" : counted_as, {8, kTop - 12}, 0.5);
+  f.Write(png);
 }
 
 void WritePlanView(const std::filesystem::path& png, const PlanView& v) {
   SELENE_DEMAND(v.x.size() == v.y.size() && (v.ok.empty() || v.ok.size() == v.x.size()));
   constexpr int kMap = 1000, kTop = 50, kBottom = 40, kMargin = 20;
-  const int font = cv::FONT_HERSHEY_SIMPLEX;
   const cv::Scalar black(0, 0, 0), green(40, 170, 40), red(40, 40, 220), blue(180, 90, 20);
   cv::Mat map;
   // world -> map pixel
@@ -224,25 +228,25 @@ void WritePlanView(const std::filesystem::path& png, const PlanView& v) {
   for (const auto& [p, label] : spots) {
     cv::circle(map, p, 6, black, 2, cv::LINE_AA);
     cv::circle(map, p, 4, cv::Scalar(0, 220, 255), cv::FILLED, cv::LINE_AA);
-    cv::putText(map, label, p + cv::Point(8, -6), font, 0.5, black, 2, cv::LINE_AA);
-    cv::putText(map, label, p + cv::Point(8, -6), font, 0.5, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+    PutText(map, label, p + cv::Point(8, -6), 0.5, 2);
+    PutText(map, label, p + cv::Point(8, -6), 0.5, 1, cv::Scalar(255, 255, 255));
   }
   if (!v.x.empty()) cv::drawMarker(map, P(v.x.front(), v.y.front()), black, cv::MARKER_TRIANGLE_UP, 14, 2);
   cv::Mat img(map.rows + kTop + kBottom, map.cols + 2 * kMargin, CV_8UC3, cv::Scalar(255, 255, 255));
   map.copyTo(img(cv::Rect(kMargin, kTop, map.cols, map.rows)));
-  cv::putText(img, v.title, {kMargin, 32}, font, 0.7, black, 2, cv::LINE_AA);
+  PutText(img, v.title, {kMargin, 32}, 0.7, 2);
   // scale bar: a round length near a fifth of the map
   const double bar_m = NiceStep(map.cols / sx, 5);
   const int bar_px = static_cast<int>(std::lround(bar_m * sx));
   const int by = kTop + map.rows + 22;
   cv::line(img, {kMargin, by}, {kMargin + bar_px, by}, black, 3);
-  cv::putText(img, bar_m >= 1000 ? fmt::format("{:g} km", bar_m / 1000) : fmt::format("{:g} m", bar_m),
-              {kMargin + bar_px + 8, by + 5}, font, 0.5, black, 1, cv::LINE_AA);
+  PutText(img, bar_m >= 1000 ? fmt::format("{:g} km", bar_m / 1000) : fmt::format("{:g} m", bar_m),
+          {kMargin + bar_px + 8, by + 5}, 0.5);
   int lx = kMargin + bar_px + 120;
   const auto legend = [&](const cv::Scalar& c, const std::string& text) {
     if (text.empty()) return;
     cv::line(img, {lx, by}, {lx + 30, by}, c, 3);
-    cv::putText(img, text, {lx + 36, by + 5}, font, 0.5, black, 1, cv::LINE_AA);
+    PutText(img, text, {lx + 36, by + 5}, 0.5);
     lx += 60 + 9 * static_cast<int>(text.size());
   };
   if (v.ok.empty()) {
@@ -251,9 +255,8 @@ void WritePlanView(const std::filesystem::path& png, const PlanView& v) {
     legend(green, v.ok_legend);
     legend(red, v.not_ok_legend);
   }
-  cv::putText(img, "north up (terrain frame: x east, y north)", {img.cols - 330, 32}, font, 0.45, black, 1,
-              cv::LINE_AA);
-  SELENE_THROW_UNLESS(cv::imwrite(png.string(), img), "{}: cannot write the plot", png.string());
+  PutText(img, "north up (terrain frame: x east, y north)", {img.cols - 330, 32}, 0.45);
+  WritePng(png, img);
 }
 
 }  // namespace selene::cli

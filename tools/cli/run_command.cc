@@ -417,6 +417,10 @@ int RunScenario(const RunOptions& options) {
       failure = std::current_exception();
       failed.store(true);
     }
+    // the batch camera's GL context is current on this thread: freed here,
+    // before the thread ends (a context current on an ended thread is never
+    // freed)
+    if (camera) camera->EndOfSimThread();
     finished.store(true, std::memory_order_release);
   });
 

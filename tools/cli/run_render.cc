@@ -156,6 +156,11 @@ void RunRender::OnTick(int64_t tick, const vehicle::RoverState* state) {
   m.Sink(s, f);
 }
 
+void RunRender::EndOfSimThread() noexcept {
+  impl_->renderer.reset();
+  impl_->ctx.reset();
+}
+
 nlohmann::json RunRender::Finish() {
   Impl& m = *impl_;
   nlohmann::json j = {{"rate_hz", m.p.rate_hz},

@@ -30,6 +30,10 @@ class RunRender {
   // Sim thread, once per tick after the models stepped; state may be null
   // (no multibody rover: the rover stands at the start).
   void OnTick(int64_t tick, const vehicle::RoverState* state);
+  // Sim thread, after its last tick: frees the batch renderer and its GL
+  // context on the thread they are current on. Idempotent; OnTick after it
+  // opens them again.
+  void EndOfSimThread() noexcept;
   // Stops the render thread; the report's "render" section (with "error"
   // when the render thread failed: the run itself went on).
   nlohmann::json Finish();

@@ -1,0 +1,56 @@
+// Helpers of the command-line tests (cli_test, fault_test, sweep_test): run
+// the `selene` binary as a user runs it, and read what it wrote.
+#pragma once
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+namespace selene_test {
+
+struct Result {
+  int code = -1;  // exit status; -1 when selene did not exit (a signal)
+  std::string output;
+};
+
+// `selene ARGS`; stdout and stderr together, or stdout alone (stderr carries
+// the log).
+inline Result Selene(const std::string& args, bool stdout_only = false) {
+  const std::string cmd = std::string(SELENE_BINARY) + " " + args + (stdout_only ? " 2>/dev/null" : " 2>&1");
+  Result r;
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) return r;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) r.output.append(buf, n);
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+// An empty folder `selene_NAME` under the test's temporary directory.
+inline std::filesystem::path TempDir(const std::string& name) {
+  const std::filesystem::path d = std::filesystem::path(::testing::TempDir()) / ("selene_" + name);
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+inline nlohmann::json ReadJson(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  return nlohmann::json::parse(in);
+}
+
+inline std::string Slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+}  // namespace selene_test
