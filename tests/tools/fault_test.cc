@@ -121,27 +121,39 @@ TEST(Fault, SigkillLeavesTheRecordingsReadableUpToTheLastSecond) {
   EXPECT_FALSE(fs::exists(dir / "out/report.json"));  // nothing ran at exit: the files alone survived
 }
 
-// SIGTERM (and SIGINT): a clean stop — the loop ends, the telemetry log is
+// SIGTERM and SIGINT: a clean stop — the loop ends, the telemetry log is
 // complete to the last tick, the report is written and says so.
-TEST(Fault, SigtermStopsCleanlyWithFilesClosed) {
-  const fs::path dir = TempDir("term");
-  const pid_t pid = Spawn("run " + RealTimeScenario(dir).string() + " --out " + (dir / "out").string(), dir / "log");
-  ASSERT_GE(WaitForFirstSample(dir / "out/telemetry.csv", pid), 0) << Slurp(dir / "log");
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  kill(pid, SIGTERM);
-  EXPECT_EQ(Wait(pid), 130) << Slurp(dir / "log");
-  const auto j = ReadJson(dir / "out/report.json");
-  EXPECT_TRUE(j["interrupted"].get<bool>());
-  const auto r = selene::io::ReadTelemetryLog(dir / "out/telemetry.csv");
-  EXPECT_FALSE(r.truncated);
-  ASSERT_FALSE(r.rows.empty());
-  EXPECT_EQ(j["telemetry_log"]["samples_written"].get<size_t>(), r.rows.size());
-  EXPECT_EQ(j["telemetry_log"]["samples_dropped"], 0);
-  // the last sample is of the last tick's 20 ms period
-  const double end = j["sim_time_s"].get<double>();
-  EXPECT_LE(r.rows.back()[0], end + 1e-9);
-  EXPECT_GT(r.rows.back()[0], end - 0.02 - 1e-9);
-  EXPECT_NEAR(r.rows.back()[1], j["final_position_m"][0].get<double>(), 0.05);
+TEST(Fault, SigtermAndSigintStopCleanlyWithFilesClosed) {
+  for (const int sig : {SIGTERM, SIGINT}) {
+    SCOPED_TRACE(sig == SIGTERM ? "SIGTERM" : "SIGINT");
+    const fs::path dir = TempDir(sig == SIGTERM ? "term" : "int");
+    const int domain = 1 + (getpid() + 37 + sig) % 200;
+    const fs::path scenario =
+        RealTimeScenario(dir, ", dds: {enabled: true, record: true, domain_id: " + std::to_string(domain) +
+                                  ", namespace: stop" + std::to_string(getpid()) + "}");
+    const pid_t pid = Spawn("run " + scenario.string() + " --out " + (dir / "out").string(), dir / "log");
+    ASSERT_GE(WaitForFirstSample(dir / "out/telemetry.csv", pid), 0) << Slurp(dir / "log");
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    kill(pid, sig);
+    EXPECT_EQ(Wait(pid), 130) << Slurp(dir / "log");
+    const auto j = ReadJson(dir / "out/report.json");
+    EXPECT_TRUE(j["interrupted"].get<bool>());
+    const auto r = selene::io::ReadTelemetryLog(dir / "out/telemetry.csv");
+    EXPECT_FALSE(r.truncated);
+    ASSERT_FALSE(r.rows.empty());
+    EXPECT_EQ(j["telemetry_log"]["samples_written"].get<size_t>(), r.rows.size());
+    EXPECT_EQ(j["telemetry_log"]["samples_dropped"], 0);
+    // the last sample is of the last tick's 20 ms period
+    const double end = j["sim_time_s"].get<double>();
+    EXPECT_LE(r.rows.back()[0], end + 1e-9);
+    EXPECT_GT(r.rows.back()[0], end - 0.02 - 1e-9);
+    EXPECT_NEAR(r.rows.back()[1], j["final_position_m"][0].get<double>(), 0.05);
+    // the DDS recording was closed: it reads back whole, without recovery
+    selene::io::McapContents m;
+    ASSERT_NO_THROW(m = selene::io::ReadMcap(dir / "out/dds.mcap")) << Slurp(dir / "log");
+    EXPECT_FALSE(m.truncated);
+    EXPECT_GT(m.messages.size(), 50u);
+  }
 }
 
 // The disk fills while recording (here the file size limit, which fails the
