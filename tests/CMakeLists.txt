@@ -111,8 +111,11 @@ add_dependencies(fastdds_interop_test selene)
 # Debian's libfastrtps 2.9 frees its RTPSReader with a sized delete of the
 # wrong size (inside the library, on DataReader deletion); AddressSanitizer
 # would abort the peer there, so that one check is off for this test only.
+# ThreadSanitizer leaves it out (the tsan test preset): Fast DDS 2.9 takes its
+# timed mutexes with pthread_mutex_clocklock, which GCC 12's TSan does not
+# intercept, so each of its unlocks reads as an unlock of an unlocked mutex.
 gtest_discover_tests(fastdds_interop_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120
-  ENVIRONMENT "ASAN_OPTIONS=new_delete_type_mismatch=0")
+  ENVIRONMENT "ASAN_OPTIONS=new_delete_type_mismatch=0" LABELS fastdds_interop_test)
 
 # SocketCAN end to end inside a user-mode-linux guest with vcan0
 # (the flood comes from selene can flood linked lean: the guest loads it fast)

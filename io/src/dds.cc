@@ -125,12 +125,13 @@ struct DdsCommandSource::Impl {
   std::string reason;
   std::unique_ptr<CommandValidator> validator;  // guarded by reason_mutex
 
-  // On Cyclone's listener thread.
-  void OnData() {
+  // On Cyclone's listener thread, for reader rd (the member `reader` may not
+  // be assigned yet: the listener can run before dds_create_reader returns).
+  void OnData(dds_entity_t rd) {
     void* samples[16] = {nullptr};
     dds_sample_info_t infos[16];
     for (;;) {
-      const dds_return_t n = dds_take(reader, samples, infos, 16, 16);
+      const dds_return_t n = dds_take(rd, samples, infos, 16, 16);
       if (n <= 0) break;
       for (int k = 0; k < n; ++k) {
         if (!infos[k].valid_data) continue;
@@ -152,10 +153,10 @@ struct DdsCommandSource::Impl {
           validator->OnVelocityCommand(t->linear.x, t->angular.z, stamp, now, 0);
         }
       }
-      dds_return_loan(reader, samples, n);
+      dds_return_loan(rd, samples, n);
     }
   }
-  static void OnDataAvailable(dds_entity_t, void* arg) { static_cast<Impl*>(arg)->OnData(); }
+  static void OnDataAvailable(dds_entity_t rd, void* arg) { static_cast<Impl*>(arg)->OnData(rd); }
 };
 
 DdsCommandSource::DdsCommandSource(DdsParticipant& p, const std::string& topic, const CommandLimits& limits,
@@ -363,12 +364,14 @@ struct DdsRecorder::Impl {
   std::vector<dds_listener_t*> listeners;
   std::atomic<uint64_t> recorded{0};
 
-  static void OnData(dds_entity_t, void* arg) {
+  // On Cyclone's listener thread, for reader rd (s->reader may not be
+  // assigned yet: the listener can run before dds_create_reader returns).
+  static void OnData(dds_entity_t rd, void* arg) {
     Stream* s = static_cast<Stream*>(arg);
     struct ddsi_serdata* data[16];
     dds_sample_info_t infos[16];
     for (;;) {
-      const dds_return_t n = dds_takecdr(s->reader, data, 16, infos, 0);
+      const dds_return_t n = dds_takecdr(rd, data, 16, infos, 0);
       if (n <= 0) break;
       const uint64_t now = static_cast<uint64_t>(
           std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
@@ -442,9 +445,13 @@ uint64_t DdsRecorder::recorded() const { return impl_->recorded.load(); }
 
 std::vector<RecordedTwist> ReadMcapTwists(const std::filesystem::path& recording) {
   const McapContents rec = ReadMcap(recording, /*recover=*/true);
-  if (rec.truncated)
+  if (rec.truncated) {
     log::Warn("{}: the recording ends inside a record at offset {} (its writer never closed it): the {} messages "
               "before it are used", recording.string(), rec.truncated_at, rec.messages.size());
+  } else if (!rec.closed) {
+    log::Warn("{}: the recording was never closed (its writer stopped after a whole record): its {} messages are "
+              "used", recording.string(), rec.messages.size());
+  }
   std::vector<RecordedTwist> out;
   for (const McapMessage& m : rec.messages) {
     const McapChannelInfo& ch = rec.channels.at(m.channel_id);

@@ -325,10 +325,11 @@ struct Cursor {
   }
 };
 
-void ReadRecords(Cursor c, McapContents* out, std::map<uint16_t, std::pair<std::string, std::string>>* schemas,
-                 std::map<uint16_t, std::string>* schema_names, bool top_level, bool recover = false) {
+// Returns the offset just past the DataEnd record, or 0 where the records
+// ended without one.
+uint64_t ReadRecords(Cursor c, McapContents* out, std::map<uint16_t, std::pair<std::string, std::string>>* schemas,
+                     std::map<uint16_t, std::string>* schema_names, bool recover = false) {
   while (c.p < c.end) {
-    if (top_level && static_cast<size_t>(c.end - c.p) == 8) break;  // trailing magic
     const uint64_t at = c.Offset();
     if (recover) {
       // a record the file ends inside: the writer was stopped before it finished
@@ -338,7 +339,7 @@ void ReadRecords(Cursor c, McapContents* out, std::map<uint16_t, std::pair<std::
       if (left < 9 || len > left - 9) {
         out->truncated = true;
         out->truncated_at = at;
-        return;
+        return 0;
       }
     }
     const uint8_t op = static_cast<uint8_t>(c.Int(1, "record opcode"));
@@ -414,15 +415,16 @@ void ReadRecords(Cursor c, McapContents* out, std::map<uint16_t, std::pair<std::
         SELENE_THROW_UNLESS(crc == 0 || Crc32(records.data(), records.size()) == crc,
                             "{}: offset {}: chunk CRC mismatch", *c.file, at);
         const auto* b = reinterpret_cast<const uint8_t*>(records.data());
-        ReadRecords(Cursor{c.file, b, b + records.size(), 0, b}, out, schemas, schema_names, false);
+        ReadRecords(Cursor{c.file, b, b + records.size(), 0, b}, out, schemas, schema_names);
         break;
       }
       case kDataEnd:
-        return;  // the summary repeats what the data section said
+        return c.Offset();  // the summary repeats what the data section said
       default:
         break;  // records this reader does not need (indexes, attachments, metadata)
     }
   }
+  return 0;
 }
 
 }  // namespace
@@ -438,7 +440,13 @@ McapContents ReadMcap(const std::filesystem::path& file, bool recover) {
   std::map<uint16_t, std::pair<std::string, std::string>> schemas;
   std::map<uint16_t, std::string> schema_names;
   const auto* b = reinterpret_cast<const uint8_t*>(bytes.data());
-  ReadRecords(Cursor{&name, b + 8, b + bytes.size(), 8, b + 8}, &out, &schemas, &schema_names, true, recover);
+  const uint64_t data_end = ReadRecords(Cursor{&name, b + 8, b + bytes.size(), 8, b + 8}, &out, &schemas, &schema_names,
+                                       recover);
+  out.closed = data_end > 0 && bytes.size() >= data_end + 8 &&
+               std::memcmp(bytes.data() + bytes.size() - 8, kMagic, 8) == 0;
+  SELENE_THROW_UNLESS(out.closed || recover, "{}: {} at byte {}: its writer never closed it (read it with recovery)",
+                      name, data_end > 0 ? "no closing magic" : "the data section ends without its DataEnd record",
+                      bytes.size());
   return out;
 }
 

@@ -42,9 +42,9 @@ bool Have(const char* tool) { return std::system((std::string("command -v ") + t
 
 // Why the guest cannot run here, or empty.
 std::string WhyNoGuest() {
-#if defined(__SANITIZE_ADDRESS__)
-  return "an AddressSanitizer build of selene cannot run in the user-mode-linux guest (no room for ASan's shadow "
-         "memory in its address space); the Release suite runs this test";
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  return "a sanitizer build of selene cannot run in the user-mode-linux guest (no room for the sanitizer's shadow "
+         "memory in the guest's address space); the Release suite runs this test";
 #endif
   if (!Have("linux.uml") || !Have("canplayer") || !Have("candump") || !Have("insmod"))
     return "user-mode-linux, can-utils or kmod are missing (tools/setup-deps installs them)";

@@ -122,21 +122,39 @@ TEST(Mcap, AKilledWritersFileReadsBackToWithinTheChunkAge) {
   const fs::path cut = Temp("killed_copy.mcap");
   std::ofstream(cut, std::ios::binary) << on_disk;
   const McapContents m = ReadMcap(cut, /*recover=*/true);
+  EXPECT_FALSE(m.closed);
   EXPECT_FALSE(m.truncated);  // chunks are written whole
   ASSERT_FALSE(m.messages.empty());
   // every message older than the chunk age is there: 0.2 s at >= 2 ms a message is at most 100, with room
   EXPECT_GE(static_cast<int>(m.messages.size()), written - 150) << "of " << written;
   for (size_t k = 0; k < m.messages.size(); ++k) ASSERT_EQ(m.messages[k].log_time_ns, 1'000'000ULL * k);
   std::printf("killed writer: %zu of %d messages on disk\n", m.messages.size(), written);
-  // cut in the middle (inside a chunk or the index after one): read up to the cut, marked
-  std::ofstream(cut, std::ios::binary | std::ios::trunc) << on_disk.substr(0, on_disk.size() / 2);
+  // the strict reader refuses a file its writer never closed, and says so
+  try {
+    ReadMcap(cut);
+    FAIL() << "an unclosed recording was read as complete";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("never closed"), std::string::npos) << e.what();
+  }
+  // one byte short: the file ends inside its last record: read up to it, marked
+  std::ofstream(cut, std::ios::binary | std::ios::trunc) << on_disk.substr(0, on_disk.size() - 1);
   const McapContents c = ReadMcap(cut, true);
   EXPECT_TRUE(c.truncated);
+  EXPECT_FALSE(c.closed);
   EXPECT_GT(c.truncated_at, 8u);
-  EXPECT_LT(c.messages.size(), m.messages.size());
+  EXPECT_LT(c.truncated_at, on_disk.size());
+  EXPECT_LE(c.messages.size(), m.messages.size());
+  EXPECT_THROW(ReadMcap(cut), Error);
+  // cut in the middle (inside a record or between two): fewer messages, never closed
+  std::ofstream(cut, std::ios::binary | std::ios::trunc) << on_disk.substr(0, on_disk.size() / 2);
+  const McapContents h = ReadMcap(cut, true);
+  EXPECT_FALSE(h.closed);
+  EXPECT_LT(h.messages.size(), m.messages.size());
   EXPECT_THROW(ReadMcap(cut), Error);
   w.Close();
-  EXPECT_EQ(ReadMcap(f).messages.size(), static_cast<size_t>(written));
+  const McapContents whole = ReadMcap(f);
+  EXPECT_TRUE(whole.closed);
+  EXPECT_EQ(whole.messages.size(), static_cast<size_t>(written));
 }
 
 // The independent reader: @mcap/core's indexed reader (summary, chunk and

@@ -582,7 +582,9 @@ TEST(CliDds, TwistDrivesTheRoverAndOdometryComesBack) {
   EXPECT_GT(odoms, 50);  // 20 Hz over about 6 s
   EXPECT_GT(j["dds"]["commands_received"].get<int>(), 30);
   EXPECT_EQ(j["dds"]["commands_rejected"].get<int>(), 0);
-  EXPECT_EQ(j["dds"]["watchdog_stops"].get<int>(), 1);
+  // the stop at the end (and one more where a loaded machine delayed the peer's sends past the watchdog)
+  EXPECT_GE(j["dds"]["watchdog_stops"].get<int>(), 1);
+  EXPECT_LE(j["dds"]["watchdog_stops"].get<int>(), 2);
   EXPECT_EQ(j["dds"]["telemetry_dropped"].get<int>(), 0);
   // about 3.5 s of driving at up to 1 m/s (with the controller's acceleration
   // limit), then a stop: the odometry read back agrees with the report

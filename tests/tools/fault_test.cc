@@ -26,6 +26,7 @@
 #include "selene/io/dds.h"
 #include "selene/io/mcap.h"
 #include "selene/io/telemetry_log.h"
+#include "selene/runtime/check.h"
 #include "cli_support.h"
 
 namespace {
@@ -107,6 +108,8 @@ TEST(Fault, SigkillLeavesTheRecordingsReadableUpToTheLastSecond) {
   // the recording: no summary, no footer, but its chunks up to the last second
   const selene::io::McapContents m = selene::io::ReadMcap(dir / "out/dds.mcap", /*recover=*/true);
   ASSERT_FALSE(m.messages.empty());
+  EXPECT_FALSE(m.closed);
+  EXPECT_THROW(selene::io::ReadMcap(dir / "out/dds.mcap"), selene::Error);  // and the strict reader says so
   uint64_t lo = UINT64_MAX, hi = 0;
   for (const auto& msg : m.messages) {
     lo = std::min(lo, msg.log_time_ns);
@@ -151,7 +154,7 @@ TEST(Fault, SigtermAndSigintStopCleanlyWithFilesClosed) {
     // the DDS recording was closed: it reads back whole, without recovery
     selene::io::McapContents m;
     ASSERT_NO_THROW(m = selene::io::ReadMcap(dir / "out/dds.mcap")) << Slurp(dir / "log");
-    EXPECT_FALSE(m.truncated);
+    EXPECT_TRUE(m.closed);
     EXPECT_GT(m.messages.size(), 50u);
   }
 }

@@ -93,6 +93,9 @@ struct McapContents {
   std::string profile;
   std::map<uint16_t, McapChannelInfo> channels;
   std::vector<McapMessage> messages;  // in file order
+  // the data section ended with its DataEnd record and the file with the
+  // closing magic: the writer closed it (always so without recover)
+  bool closed = false;
   // recover only: the file ends inside a record (a writer that never
   // closed it); what came before that offset was read
   bool truncated = false;
@@ -100,10 +103,11 @@ struct McapContents {
 };
 
 // Reads the whole data section (chunks decompressed, CRCs checked). Throws
-// selene::Error naming the file, the byte offset and what is wrong. With
-// recover, a file that ends inside a record (cut short, as a killed writer
-// leaves it) is read up to that record and marked truncated; damage inside
-// complete records is still an error.
+// selene::Error naming the file, the byte offset and what is wrong, also
+// for a file that was never closed (no DataEnd record or closing magic).
+// With recover, such a file (as a killed writer leaves it) is read up to
+// its last whole record: `closed` is false, and `truncated` says whether it
+// ends inside a record; damage inside complete records is still an error.
 McapContents ReadMcap(const std::filesystem::path& file, bool recover = false);
 
 }  // namespace selene::io
