@@ -4,6 +4,7 @@
 #include <EGL/eglext.h>
 
 #include <cstring>
+#include <mutex>
 #include <vector>
 
 #define GL_GLEXT_PROTOTYPES
@@ -29,6 +30,16 @@ std::string EglErrorName(EGLint e) {
     case EGL_BAD_PARAMETER: return "EGL_BAD_PARAMETER";
     default: return fmt::format("EGL error 0x{:x}", e);
   }
+}
+
+// EGL set-up and tear-down, one thread at a time: EGL hands every context
+// of the process the same display, and Mesa's eglInitialize rewrites that
+// display's extension string while another thread may be reading it (two
+// render threads opening their contexts at once, as `selene drive` does;
+// ThreadSanitizer saw it).
+std::mutex& EglSetupMutex() {
+  static std::mutex m;
+  return m;
 }
 
 bool HasExtension(const char* list, const char* name) {
@@ -80,6 +91,7 @@ std::string TryDisplay(EGLDisplay display, GlContext::Impl* out) {
 }  // namespace
 
 GlContext::GlContext(const GlContextOptions& o) : impl_(std::make_unique<Impl>()) {
+  std::lock_guard<std::mutex> lock(EglSetupMutex());
   std::vector<std::string> tried;
   const char* client_ext = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
   auto get_platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
@@ -131,6 +143,7 @@ GlContext::GlContext(const GlContextOptions& o) : impl_(std::make_unique<Impl>()
 }
 
 GlContext::~GlContext() {
+  std::lock_guard<std::mutex> lock(EglSetupMutex());
   if (impl_->display != EGL_NO_DISPLAY) {
     eglMakeCurrent(impl_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
     eglDestroyContext(impl_->display, impl_->context);

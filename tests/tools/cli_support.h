@@ -15,6 +15,19 @@
 
 namespace selene_test {
 
+// Built with ThreadSanitizer: the real-time end-to-end tests still run, so
+// TSan checks every thread of a whole `selene` process, but a build 5-15x
+// slower cannot keep their wall-clock pace (the loop skips cycles, a peer
+// sends less often); what they assert about distance driven in that time
+// is checked by the Release suite, and their waits are longer.
+#if defined(__SANITIZE_THREAD__)
+inline constexpr bool kPaceChecked = false;
+inline constexpr int kWaitScale = 3;
+#else
+inline constexpr bool kPaceChecked = true;
+inline constexpr int kWaitScale = 1;
+#endif
+
 struct Result {
   int code = -1;  // exit status; -1 when selene did not exit (a signal)
   std::string output;

@@ -13,6 +13,7 @@
 #include <functional>
 #include <future>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -526,7 +527,7 @@ TEST(CliDds, TwistDrivesTheRoverAndOdometryComesBack) {
   fs::create_directories(dir);
   const int domain = 1 + getpid() % 200;
   const std::string ns = "cli" + std::to_string(getpid());
-  std::ofstream(dir / "s.yaml") << "time: {step_s: 0.01, duration_s: 6}\nloop: {mode: realtime}\n"
+  std::ofstream(dir / "s.yaml") << "time: {step_s: 0.01, duration_s: 7}\nloop: {mode: realtime}\n"
                                    "rover: {model: multibody, command: external, vehicle_file: " +
                                        std::string(SELENE_SOURCE_DIR) + "/vehicle/models/ler.yaml}\n"
                                    "io: {dds: {enabled: true, record: true, domain_id: " +
@@ -549,12 +550,15 @@ TEST(CliDds, TwistDrivesTheRoverAndOdometryComesBack) {
   auto run = std::async(std::launch::async, [&] {
     return Selene("run " + (dir / "s.yaml").string() + " --out " + (dir / "out").string());
   });
-  // 1 m/s for 3.5 s of wall time, then silence
+  // 1 m/s for 3.5 s of wall time from the first odometry (the run is up and
+  // matched; a slow start, as under a sanitizer, takes nothing from it),
+  // then silence
   const auto start = std::chrono::steady_clock::now();
+  std::optional<std::chrono::steady_clock::time_point> first_odom;
   double last_x = -1e9, max_x = -1e9;
   int odoms = 0;
-  while (std::chrono::steady_clock::now() - start < std::chrono::milliseconds(7000)) {
-    if (std::chrono::steady_clock::now() - start < std::chrono::milliseconds(3500)) {
+  while (std::chrono::steady_clock::now() - start < std::chrono::seconds(30)) {
+    if (first_odom && std::chrono::steady_clock::now() - *first_odom < std::chrono::milliseconds(3500)) {
       geometry_msgs_msg_dds__Twist_ m{};
       m.linear.x = 1.0;
       dds_write(writer, &m);
@@ -570,6 +574,7 @@ TEST(CliDds, TwistDrivesTheRoverAndOdometryComesBack) {
       ++odoms;
     }
     if (n > 0) dds_return_loan(reader, samples, n);
+    if (odoms > 0 && !first_odom) first_odom = std::chrono::steady_clock::now();
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
     if (run.wait_for(std::chrono::seconds(0)) == std::future_status::ready) break;
   }
@@ -579,7 +584,7 @@ TEST(CliDds, TwistDrivesTheRoverAndOdometryComesBack) {
   std::printf("DDS run: %d odometry messages, x up to %.2f m; report distance %.2f m, %d commands, %d watchdog stops\n",
               odoms, max_x, j["distance_m"].get<double>(), j["dds"]["commands_received"].get<int>(),
               j["dds"]["watchdog_stops"].get<int>());
-  EXPECT_GT(odoms, 50);  // 20 Hz over about 6 s
+  EXPECT_GT(odoms, 50);  // 20 Hz over about 7 s
   EXPECT_GT(j["dds"]["commands_received"].get<int>(), 30);
   EXPECT_EQ(j["dds"]["commands_rejected"].get<int>(), 0);
   // the stop at the end (and one more where a loaded machine delayed the peer's sends past the watchdog)
@@ -588,15 +593,19 @@ TEST(CliDds, TwistDrivesTheRoverAndOdometryComesBack) {
   EXPECT_EQ(j["dds"]["telemetry_dropped"].get<int>(), 0);
   // about 3.5 s of driving at up to 1 m/s (with the controller's acceleration
   // limit), then a stop: the odometry read back agrees with the report
-  EXPECT_GT(j["distance_m"].get<double>(), 1.5);
-  EXPECT_LT(j["distance_m"].get<double>(), 4.0);
+  if (selene_test::kPaceChecked) {
+    EXPECT_GT(j["distance_m"].get<double>(), 1.5);
+    EXPECT_LT(j["distance_m"].get<double>(), 4.0);
+  } else {
+    EXPECT_GT(j["distance_m"].get<double>(), 0.2);
+  }
   EXPECT_NEAR(max_x, j["final_position_m"][0].get<double>(), 0.1);
 
   // the recording holds the commands and the telemetry; replayed in batch
   // (faster than real time), the commands drive the rover the same way
   ASSERT_TRUE(j.contains("recording")) << j.dump();
   EXPECT_GT(j["recording"]["messages"].get<int>(), j["dds"]["commands_received"].get<int>());
-  std::ofstream(dir / "replay.yaml") << "time: {step_s: 0.01, duration_s: 6}\nloop: {mode: batch}\n"
+  std::ofstream(dir / "replay.yaml") << "time: {step_s: 0.01, duration_s: 7}\nloop: {mode: batch}\n"
                                         "rover: {model: multibody, command: external, vehicle_file: " +
                                             std::string(SELENE_SOURCE_DIR) + "/vehicle/models/ler.yaml}\n";
   const Result rr = Selene("replay " + (dir / "out/dds.mcap").string() + " --scenario " +
@@ -606,7 +615,8 @@ TEST(CliDds, TwistDrivesTheRoverAndOdometryComesBack) {
   std::printf("replay: %d commands, distance %.2f m (live run %.2f m)\n", jr["replay"]["commands"].get<int>(),
               jr["distance_m"].get<double>(), j["distance_m"].get<double>());
   EXPECT_EQ(jr["replay"]["commands"], j["dds"]["commands_received"]);
-  EXPECT_NEAR(jr["distance_m"].get<double>(), j["distance_m"].get<double>(), 0.15 * j["distance_m"].get<double>());
+  if (selene_test::kPaceChecked)  // a live run that skipped cycles saw less of each command than the replay
+    EXPECT_NEAR(jr["distance_m"].get<double>(), j["distance_m"].get<double>(), 0.15 * j["distance_m"].get<double>());
   // the same recording through the validation rules: the peer's 20 Hz
   // stream breaks the 50 Hz period rule on every command but the first
   const Result val = Selene("validate " + (dir / "out/dds.mcap").string() + " --out " + (dir / "v").string(), true);
@@ -928,7 +938,8 @@ TEST(CliDrive, ConsoleInHeadlessChromiumDrivesAndStops) {
   const fs::path dir = TempDir("drive");
   fs::create_directories(dir);
   const std::string log = (dir / "drive.log").string();
-  const std::string cmd = std::string(SELENE_BINARY) + " drive --duration 120 --port 0 --out " + (dir / "out").string() +
+  const std::string cmd = std::string(SELENE_BINARY) + " drive --duration " + std::to_string(120 * selene_test::kWaitScale) +
+                          " --port 0 --out " + (dir / "out").string() +
                           " --set link.uplink_delay_s=0.4 --set link.downlink_delay_s=0.4 --set render.width=320"
                           " --set render.height=240 --set render.window_m=256 > " + log + " 2>&1 & echo $!";
   FILE* p = popen(cmd.c_str(), "r");
@@ -947,7 +958,8 @@ TEST(CliDrive, ConsoleInHeadlessChromiumDrivesAndStops) {
   const fs::path shot = dir / "console.png";
   std::string out;
   {
-    FILE* n = popen(("node " SELENE_SOURCE_DIR "/tests/hmi/console_check/check.mjs " + url + " " + shot.string() +
+    FILE* n = popen(("SELENE_CHECK_TIMEOUT_MS=" + std::to_string(30000 * selene_test::kWaitScale) +
+                     " node " SELENE_SOURCE_DIR "/tests/hmi/console_check/check.mjs " + url + " " + shot.string() +
                      " 2>&1").c_str(), "r");
     char buf[4096];
     for (size_t k; n && (k = fread(buf, 1, sizeof buf, n)) > 0;) out.append(buf, k);
@@ -957,7 +969,7 @@ TEST(CliDrive, ConsoleInHeadlessChromiumDrivesAndStops) {
   for (int k = 0; k < 200 && kill(pid, 0) == 0; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   nlohmann::json j;
   ASSERT_NO_THROW(j = nlohmann::json::parse(out.substr(out.find('{')))) << out;
-  ASSERT_TRUE(j["error"].is_null()) << out;
+  ASSERT_TRUE(j["error"].is_null()) << out << "\nselene drive's log:\n" << selene_test::Slurp(log);
   EXPECT_TRUE(j["loaded"].get<bool>());
   EXPECT_GE(j["frames"]["delayed"].get<int>(), 3);
   EXPECT_GE(j["frames"]["predicted"].get<int>(), 3);

@@ -338,7 +338,9 @@ TEST(Fault, DdsFloodWithGarbageThenSilence) {
   ASSERT_FALSE(r.rows.empty());
   for (const auto& row : r.rows) ASSERT_TRUE(std::isfinite(row[7]) && std::abs(row[7]) < 1.5) << row[0];
   EXPECT_GT(j["distance_m"].get<double>(), 0.5);  // the valid commands drove it
-  EXPECT_EQ(d["watchdog_stops"].get<int>(), 1);   // and the silence stopped it
+  // and the silence stopped it (once more where a loaded machine stalled the
+  // flood's delivery past the watchdog: a stop as it should be)
+  EXPECT_GE(d["watchdog_stops"].get<int>(), 1);
   EXPECT_LT(std::abs(r.rows.back()[7]), 0.05);
 }
 

@@ -14,6 +14,8 @@ const browser = await chromium.launch({
   args: ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"],
 });
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+// each wait's limit (a sanitizer build of selene renders and drives slower)
+const timeout = Number(process.env.SELENE_CHECK_TIMEOUT_MS ?? 30000);
 try {
   const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
   await page.goto(url);
@@ -21,14 +23,14 @@ try {
   const state = () => page.evaluate(() => JSON.parse(JSON.stringify(window.selene)));
   // both views update
   await page.waitForFunction(() => window.selene.frames.delayed >= 3 && window.selene.frames.predicted >= 3 &&
-                                   window.selene.odom !== null, null, { timeout: 30000 });
+                                   window.selene.odom !== null, null, { timeout });
   const before = await state();
   out.frames = before.frames;
   const x0 = before.odom.x;
   // drive: hold the deadman and forward until the delayed telemetry shows motion
   await page.keyboard.down("Space");
   await page.keyboard.down("ArrowUp");
-  await page.waitForFunction((x) => window.selene.odom.x > x + 0.3, x0, { timeout: 30000 });
+  await page.waitForFunction((x) => window.selene.odom.x > x + 0.3, x0, { timeout });
   const driving = await state();
   out.moved = { x0, x: driving.odom.x, v: driving.odom.v, predicted_x: driving.predicted?.x ?? null };
   await page.screenshot({ path: shot });
@@ -36,7 +38,7 @@ try {
   await page.keyboard.up("ArrowUp");
   await page.keyboard.up("Space");
   const released = Date.now();
-  await page.waitForFunction(() => Math.abs(window.selene.odom.v) < 0.05, null, { timeout: 30000 });
+  await page.waitForFunction(() => Math.abs(window.selene.odom.v) < 0.05, null, { timeout });
   const after = await state();
   out.stopped = { after_s: (Date.now() - released) / 1000, v: after.odom.v, x: after.odom.x };
   out.frames = after.frames;
