@@ -615,8 +615,9 @@ TEST(CliDds, TwistDrivesTheRoverAndOdometryComesBack) {
   std::printf("replay: %d commands, distance %.2f m (live run %.2f m)\n", jr["replay"]["commands"].get<int>(),
               jr["distance_m"].get<double>(), j["distance_m"].get<double>());
   EXPECT_EQ(jr["replay"]["commands"], j["dds"]["commands_received"]);
-  if (selene_test::kPaceChecked)  // a live run that skipped cycles saw less of each command than the replay
+  if (selene_test::kPaceChecked) {  // a live run that skipped cycles saw less of each command than the replay
     EXPECT_NEAR(jr["distance_m"].get<double>(), j["distance_m"].get<double>(), 0.15 * j["distance_m"].get<double>());
+  }
   // the same recording through the validation rules: the peer's 20 Hz
   // stream breaks the 50 Hz period rule on every command but the first
   const Result val = Selene("validate " + (dir / "out/dds.mcap").string() + " --out " + (dir / "v").string(), true);
