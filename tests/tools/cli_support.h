@@ -33,12 +33,10 @@ struct Result {
   std::string output;
 };
 
-// `selene ARGS`; stdout and stderr together, or stdout alone (stderr carries
-// the log).
-inline Result Selene(const std::string& args, bool stdout_only = false) {
-  const std::string cmd = std::string(SELENE_BINARY) + " " + args + (stdout_only ? " 2>/dev/null" : " 2>&1");
+// A shell command line; its stdout (redirect stderr in the line to have it).
+inline Result Run(const std::string& command_line) {
   Result r;
-  FILE* pipe = popen(cmd.c_str(), "r");
+  FILE* pipe = popen(command_line.c_str(), "r");
   if (!pipe) return r;
   char buf[4096];
   size_t n;
@@ -46,6 +44,12 @@ inline Result Selene(const std::string& args, bool stdout_only = false) {
   const int status = pclose(pipe);
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
+}
+
+// `selene ARGS`; stdout and stderr together, or stdout alone (stderr carries
+// the log).
+inline Result Selene(const std::string& args, bool stdout_only = false) {
+  return Run(std::string(SELENE_BINARY) + " " + args + (stdout_only ? " 2>/dev/null" : " 2>&1"));
 }
 
 // An empty folder `selene_NAME` under the test's temporary directory.

@@ -40,6 +40,7 @@ namespace fs = std::filesystem;
 using selene_test::ReadJson;
 using selene_test::Result;
 using selene_test::Selene;
+using selene_test::Slurp;
 using selene_test::TempDir;
 
 const std::string kDefault = std::string(SELENE_SOURCE_DIR) + "/tools/scenarios/default.yaml";
@@ -816,15 +817,11 @@ TEST(CliRender, BatchRunRendersReproducibleFramesWithLineOfSight) {
   EXPECT_EQ(rj["saved"], 12);
   EXPECT_EQ(rj["line_of_sight"]["queries"], 12);
   EXPECT_GE(rj["line_of_sight"]["agree_with_terrain_ray"].get<int>(), 11);
-  auto bytes = [](const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), {});
-  };
   const fs::path first = dir / "a/frames/frame_00000000.png", last = dir / "a/frames/frame_00000550.png";
   ASSERT_TRUE(fs::exists(last));
-  EXPECT_EQ(bytes(first), bytes(dir / "b/frames/frame_00000000.png"));
-  EXPECT_EQ(bytes(last), bytes(dir / "b/frames/frame_00000550.png"));
-  EXPECT_NE(bytes(first), bytes(last));  // the rover (and its chase camera) moved
+  EXPECT_EQ(Slurp(first), Slurp(dir / "b/frames/frame_00000000.png"));
+  EXPECT_EQ(Slurp(last), Slurp(dir / "b/frames/frame_00000550.png"));
+  EXPECT_NE(Slurp(first), Slurp(last));  // the rover (and its chase camera) moved
 }
 
 // In real time the renderer runs on its own thread from the newest state;
@@ -957,20 +954,14 @@ TEST(CliDrive, ConsoleInHeadlessChromiumDrivesAndStops) {
   }
   ASSERT_FALSE(url.empty()) << "no console URL printed";
   const fs::path shot = dir / "console.png";
-  std::string out;
-  {
-    FILE* n = popen(("SELENE_CHECK_TIMEOUT_MS=" + std::to_string(30000 * selene_test::kWaitScale) +
-                     " node " SELENE_SOURCE_DIR "/tests/hmi/console_check/check.mjs " + url + " " + shot.string() +
-                     " 2>&1").c_str(), "r");
-    char buf[4096];
-    for (size_t k; n && (k = fread(buf, 1, sizeof buf, n)) > 0;) out.append(buf, k);
-    if (n) pclose(n);
-  }
+  const std::string out = selene_test::Run("SELENE_CHECK_TIMEOUT_MS=" + std::to_string(30000 * selene_test::kWaitScale) +
+                                           " node " SELENE_SOURCE_DIR "/tests/hmi/console_check/check.mjs " + url +
+                                           " " + shot.string() + " 2>&1").output;
   kill(pid, SIGINT);
   for (int k = 0; k < 200 && kill(pid, 0) == 0; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   nlohmann::json j;
   ASSERT_NO_THROW(j = nlohmann::json::parse(out.substr(out.find('{')))) << out;
-  ASSERT_TRUE(j["error"].is_null()) << out << "\nselene drive's log:\n" << selene_test::Slurp(log);
+  ASSERT_TRUE(j["error"].is_null()) << out << "\nselene drive's log:\n" << Slurp(log);
   EXPECT_TRUE(j["loaded"].get<bool>());
   EXPECT_GE(j["frames"]["delayed"].get<int>(), 3);
   EXPECT_GE(j["frames"]["predicted"].get<int>(), 3);
@@ -1002,11 +993,6 @@ bool IsPng(const fs::path& p) {
   char magic[8] = {};
   in.read(magic, 8);
   return in.gcount() == 8 && std::string(magic + 1, 3) == "PNG" && fs::file_size(p) > 1000;
-}
-
-std::string ReadText(const fs::path& p) {
-  std::ifstream in(p);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
 // A kinematic traverse on flat ground ends after traverse.stop_after_m, or
@@ -1080,15 +1066,15 @@ TEST(CliAnalog, ShackletonMalapertFirstKilometresWriteTheReport) {
   EXPECT_GE(j["los_fraction"].get<double>(), 0.0);
   EXPECT_LE(j["los_fraction"].get<double>(), 1.0);
   EXPECT_EQ(j["reference"]["energy_kWh"], 451.82);
-  const std::string md = ReadText(dir / "out/report.md");
+  const std::string md = Slurp(dir / "out/report.md");
   for (const char* s : {"LSOS (seed 000) Table 2", "570.07 km", "172.4 h", "451.820 kWh", "real-time factor",
                         "Malapert massif", "![plan.png](plan.png)"})
     EXPECT_NE(md.find(s), std::string::npos) << s;
   for (const char* p : {"plan.png", "energy.png", "soc.png", "speed.png", "slope.png", "los.png"})
     EXPECT_TRUE(IsPng(dir / "out" / p)) << p;
   EXPECT_FALSE(fs::exists(dir / "out/slip.png"));  // the kinematic rover has no wheels
-  EXPECT_GT(ReadText(dir / "out/series.csv").size(), 100000u);
-  EXPECT_GT(ReadText(dir / "out/route.csv").size(), 100u);
+  EXPECT_GT(Slurp(dir / "out/series.csv").size(), 100000u);
+  EXPECT_GT(Slurp(dir / "out/route.csv").size(), 100u);
   // a second run finds the terrain in the cache
   const Result again = Selene(common + (dir / "out2").string());
   ASSERT_EQ(again.code, 0) << again.output;
@@ -1117,7 +1103,7 @@ TEST(CliAnalog, FieldTrialReplaysTheJoystickTrace) {
   EXPECT_GT(j["energy_consumed_Wh"].get<double>(), 300.0 * 120 / 3600);
   EXPECT_GT(j["rover_drive_energy_Wh"].get<double>(), 0.0);
   EXPECT_EQ(j["energy_generated_Wh"], 0.0);
-  const std::string md = ReadText(dir / "out/report.md");
+  const std::string md = Slurp(dir / "out/report.md");
   for (const char* s : {"LSOS (seed 000) Table 1", "2.900 km", "56.0 min", "5.374 kWh"})
     EXPECT_NE(md.find(s), std::string::npos) << s;
   for (const char* p : {"plan.png", "energy.png", "speed.png", "slip.png", "slope.png"})

@@ -400,8 +400,7 @@ TEST(SweepCli, LocalPoolRunsRecordsAndAggregates) {
   for (const char* f : {"summary.md", "summary.csv", "hist_energy_consumed_Wh.png", "tornado_energy_consumed_Wh.png",
                         "scatter_energy_consumed_Wh.png"})
     EXPECT_TRUE(fs::exists(dir / "out" / f)) << f;
-  std::ifstream md(dir / "out/summary.md");
-  const std::string table((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+  const std::string table = selene_test::Slurp(dir / "out/summary.md");
   EXPECT_NE(table.find("| figure | mean | sd | p5 | p50 | p95 | n ok / failed |"), std::string::npos) << table;
   EXPECT_NE(table.find("| energy_consumed_Wh | "), std::string::npos) << table;
   EXPECT_NE(table.find("| 5 / 0 |"), std::string::npos) << table;
@@ -468,17 +467,10 @@ TEST(SweepCli, BadInputIsOneClearError) {
   EXPECT_EQ(missing.output, "selene: error: /no/such/sweep.yaml: sweep file not found\n");
   // the Slurm backend without Slurm's commands on PATH
   const fs::path good = WriteSweep(dir, 2, "  power.consumer.hotel_load_w: {distribution: uniform, low: 200, high: 300}\n");
-  const std::string cmd = "env PATH=/nonexistent " + std::string(SELENE_BINARY) + " sweep " + good.string() +
-                          " --backend slurm --out " + (dir / "s").string() + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  std::string out;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.append(buf, n);
-  const int status = pclose(pipe);
-  EXPECT_EQ(WEXITSTATUS(status), 1) << out;
-  EXPECT_NE(out.find("backend slurm: sbatch is not on PATH"), std::string::npos) << out;
+  const Result slurm = selene_test::Run("env PATH=/nonexistent " + std::string(SELENE_BINARY) + " sweep " +
+                                        good.string() + " --backend slurm --out " + (dir / "s").string() + " 2>&1");
+  EXPECT_EQ(slurm.code, 1) << slurm.output;
+  EXPECT_NE(slurm.output.find("backend slurm: sbatch is not on PATH"), std::string::npos) << slurm.output;
 }
 
 }  // namespace
