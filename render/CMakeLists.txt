@@ -19,5 +19,8 @@ target_include_directories(selene_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/incl
 target_link_libraries(selene_render
   PUBLIC selene::runtime selene::terrain selene::vehicle ${OpenCV_LIBS}
   PRIVATE Threads::Threads OpenGL::OpenGL OpenGL::EGL nlohmann_json::nlohmann_json selene_warnings)
-target_compile_definitions(selene_render PRIVATE
+# Paths of this checkout go to the one file that reads them, not to the
+# whole target: the other objects stay independent of the folder, so that
+# ccache reuses them across clones (tools/build).
+set_property(SOURCE src/photometry.cc APPEND PROPERTY COMPILE_DEFINITIONS
   SELENE_PHOTOMETRY_FILE="${CMAKE_CURRENT_SOURCE_DIR}/data/photometry.json")

@@ -1,14 +1,21 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# What every suite shares (tests/support): the paths of this checkout live
+# in one generated file, so that no other test object depends on the folder
+# and ccache reuses them across clones (CI builds a fresh clone).
+configure_file(support/paths.cc.in ${CMAKE_CURRENT_BINARY_DIR}/paths.cc.in @ONLY)
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/paths.cc INPUT ${CMAKE_CURRENT_BINARY_DIR}/paths.cc.in)
+add_library(selene_test_support STATIC support/support.cc ${CMAKE_CURRENT_BINARY_DIR}/paths.cc)
+target_include_directories(selene_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(selene_test_support PUBLIC GTest::gtest PRIVATE selene_warnings)
+
 # One test executable per module; test files mirror the module's sources.
 function(selene_add_test name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
-  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main selene_warnings)
-  target_compile_definitions(${name} PRIVATE
-    SELENE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    SELENE_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+  target_link_libraries(${name} PRIVATE ${T_LIBS} selene_test_support GTest::gtest GTest::gtest_main
+    selene_warnings)
   # labelled by executable: the tsan preset runs the threaded ones by label
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS ${name})
 endfunction()
@@ -34,13 +41,17 @@ selene_add_test(tools_test
   SOURCES tools/cli_test.cc tools/fault_test.cc
   LIBS selene_cli selene_io_msgs nlohmann_json::nlohmann_json)
 add_dependencies(tools_test selene)
-target_compile_definitions(tools_test PRIVATE SELENE_BINARY="$<TARGET_FILE:selene>")
 
 selene_add_test(sweep_test
   SOURCES tools/sweep_test.cc
   LIBS selene_cli nlohmann_json::nlohmann_json)
 add_dependencies(sweep_test selene)
-target_compile_definitions(sweep_test PRIVATE SELENE_BINARY="$<TARGET_FILE:selene>")
+
+# The suite is self-contained: a bare clone holds every data file it reads.
+add_test(NAME self_contained_data
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/support/clone_check.sh ${PROJECT_SOURCE_DIR}
+    $<TARGET_FILE:runtime_test> $<TARGET_FILE:terrain_test> $<TARGET_FILE:hmi_test>)
+set_tests_properties(self_contained_data PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 240)
 
 # A sweep through a real single-node Slurm (munged, slurmctld and slurmd
 # started in a private directory for the test, torn down after it); skipped
@@ -103,10 +114,8 @@ add_custom_command(
 add_executable(fastdds_interop_test interop/fastdds_peer_test.cc
   ${SELENE_FASTDDS_GEN}/ros2.cxx ${SELENE_FASTDDS_GEN}/ros2PubSubTypes.cxx)
 target_include_directories(fastdds_interop_test PRIVATE ${SELENE_FASTDDS_GEN})
-target_link_libraries(fastdds_interop_test PRIVATE fastrtps fastcdr GTest::gtest GTest::gtest_main
-  nlohmann_json::nlohmann_json)
-target_compile_definitions(fastdds_interop_test PRIVATE
-  SELENE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SELENE_BINARY="$<TARGET_FILE:selene>")
+target_link_libraries(fastdds_interop_test PRIVATE fastrtps fastcdr selene_test_support GTest::gtest
+  GTest::gtest_main nlohmann_json::nlohmann_json)
 add_dependencies(fastdds_interop_test selene)
 # Debian's libfastrtps 2.9 frees its RTPSReader with a sized delete of the
 # wrong size (inside the library, on DataReader deletion); AddressSanitizer
@@ -122,9 +131,7 @@ gtest_discover_tests(fastdds_interop_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOU
 add_executable(can_flood_sender interop/can_flood_sender.cc)
 target_link_libraries(can_flood_sender PRIVATE selene_can_command CLI11::CLI11 selene_warnings)
 add_executable(vcan_test interop/vcan_test.cc)
-target_link_libraries(vcan_test PRIVATE selene::io GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
-target_compile_definitions(vcan_test PRIVATE
-  SELENE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SELENE_BINARY="$<TARGET_FILE:selene>"
-  SELENE_CAN_FLOOD="$<TARGET_FILE:can_flood_sender>")
+target_link_libraries(vcan_test PRIVATE selene::io selene_test_support GTest::gtest GTest::gtest_main
+  nlohmann_json::nlohmann_json)
 add_dependencies(vcan_test selene can_flood_sender)
 gtest_discover_tests(vcan_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 240)

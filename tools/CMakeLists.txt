@@ -31,7 +31,10 @@ add_library(selene_cli STATIC
   cli/validate_command.cc
 )
 target_include_directories(selene_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(selene_cli PRIVATE SELENE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# (only in the files that read it: see render/CMakeLists.txt)
+set_property(SOURCE cli/bench_predict.cc cli/bench_render.cc cli/drive_session.cc cli/render_command.cc
+  cli/run_render.cc cli/validate_command.cc APPEND PROPERTY COMPILE_DEFINITIONS
+  SELENE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(selene_cli
   PUBLIC selene::runtime selene::terrain selene::vehicle selene::render selene::io selene::hmi selene_can_command nlohmann_json::nlohmann_json
   PRIVATE opencv_core opencv_imgproc opencv_imgcodecs selene_warnings)

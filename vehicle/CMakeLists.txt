@@ -26,5 +26,6 @@ target_link_libraries(selene_vehicle
   PUBLIC selene::runtime selene::terrain
   PRIVATE PkgConfig::BULLET64 selene_warnings)
 # The soil sets shipped with the sources: the default of soil.classes_file.
-target_compile_definitions(selene_vehicle PRIVATE
+# (only in the file that reads it: see render/CMakeLists.txt)
+set_property(SOURCE src/soil_contact.cc APPEND PROPERTY COMPILE_DEFINITIONS
   SELENE_REFERENCE_SOILS="${PROJECT_SOURCE_DIR}/terrain_cache/soils/reference_sets.json")

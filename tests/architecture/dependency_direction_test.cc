@@ -14,6 +14,8 @@
 
 #include <gtest/gtest.h>
 
+#include "support.h"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -91,9 +93,9 @@ std::vector<std::string> CheckTree(const fs::path& root) {
 }
 
 TEST(DependencyDirection, SeleneSourcesFollowTheOneDirection) {
-  const auto problems = CheckTree(SELENE_SOURCE_DIR);
+  const auto problems = CheckTree(selene_test::SourceDir());
   for (const auto& p : problems) ADD_FAILURE() << p;
-  EXPECT_TRUE(fs::is_directory(fs::path(SELENE_SOURCE_DIR) / "runtime"));
+  EXPECT_TRUE(fs::is_directory(fs::path(selene_test::SourceDir()) / "runtime"));
 }
 
 // The checker itself must catch violations, or the test above proves nothing.

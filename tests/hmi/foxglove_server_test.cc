@@ -24,6 +24,7 @@
 #include "selene/hmi/console_messages.h"
 #include "selene/hmi/foxglove_server.h"
 #include "selene/runtime/check.h"
+#include "support.h"
 
 namespace selene::hmi {
 namespace {
@@ -35,7 +36,7 @@ namespace websocket = beast::websocket;
 using tcp = asio::ip::tcp;
 
 std::string RunNode(const std::string& args) {
-  const std::string cmd = "node " SELENE_SOURCE_DIR "/tests/hmi/foxglove_check/check.mjs " + args + " 2>&1";
+  const std::string cmd = std::string("node ") + selene_test::SourceDir() + "/tests/hmi/foxglove_check/check.mjs " + args + " 2>&1";
   std::string out;
   FILE* p = popen(cmd.c_str(), "r");
   char buf[4096];
@@ -156,7 +157,7 @@ TEST(FoxgloveServer, BadInputIsCountedAndTheServerStaysUp) {
   o.max_message_bytes = 64 * 1024;
   o.client_queue_bytes = 256 * 1024;
   o.slow_client_timeout_s = 0.5;
-  o.web_root = SELENE_SOURCE_DIR "/hmi_bridge/config";  // any folder with a file in it
+  o.web_root = selene_test::SourceDir() + "/hmi_bridge/config";  // any folder with a file in it
   FoxgloveServer server(o, ConsoleChannels(), [&](const ClientMessage& m) {
     double v, w;
     ParseTwistJson(m.payload, &v, &w);  // throws on bad payloads: reported to the client

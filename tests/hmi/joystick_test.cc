@@ -10,14 +10,15 @@
 
 #include "selene/hmi/joystick.h"
 #include "selene/runtime/check.h"
+#include "support.h"
 
 namespace selene::hmi {
 namespace {
 
-const std::string kRecording = SELENE_SHARED_DIR "/data/joystick/MadCatz_Wired_Xbox360_Controller.evemu";
+std::string Recording() { return selene_test::DataFile("joystick/MadCatz_Wired_Xbox360_Controller.evemu").string(); }
 
 TEST(Evemu, ParsesTheRecordedPad) {
-  const EvemuRecording r = ParseEvemu(kRecording);
+  const EvemuRecording r = ParseEvemu(Recording());
   EXPECT_EQ(r.device.name, "Mad Catz Wired Xbox 360 Controller");
   ASSERT_EQ(r.device.axes.size(), 8u);  // X Y Z RX RY RZ HAT0X HAT0Y
   EXPECT_EQ(r.device.axes[0].min, -32768);
@@ -46,7 +47,7 @@ TEST(Evemu, MalformedLinesNameTheLine) {
 // live-device reader: the same states as feeding them directly, and the
 // pad's one button press (B) and D-pad press seen.
 TEST(Evdev, RecordingReplaysThroughTheDevicePath) {
-  const EvemuRecording r = ParseEvemu(kRecording);
+  const EvemuRecording r = ParseEvemu(Recording());
   int fds[2];
   ASSERT_EQ(pipe(fds), 0);
   std::vector<input_event> raw;

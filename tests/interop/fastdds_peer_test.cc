@@ -32,6 +32,7 @@
 #include <nlohmann/json.hpp>
 
 #include "ros2PubSubTypes.h"
+#include "support.h"
 
 namespace {
 
@@ -39,7 +40,7 @@ namespace fs = std::filesystem;
 using namespace eprosima::fastdds::dds;
 
 std::string RunSelene(const std::string& args) {
-  const std::string cmd = std::string(SELENE_BINARY) + " " + args + " 2>&1";
+  const std::string cmd = selene_test::SeleneBinary() + " " + args + " 2>&1";
   std::string out;
   FILE* pipe = popen(cmd.c_str(), "r");
   if (!pipe) return "popen failed";
@@ -58,7 +59,7 @@ TEST(FastDdsInterop, RosTwistFromFastDdsDrivesTheRoverAndOdometryComesBack) {
   fs::create_directories(dir);
   std::ofstream(dir / "s.yaml") << "time: {step_s: 0.01, duration_s: 8}\nloop: {mode: realtime}\n"
                                    "rover: {model: multibody, command: external, vehicle_file: " +
-                                       std::string(SELENE_SOURCE_DIR) + "/vehicle/models/ler.yaml}\n"
+                                       selene_test::SourceDir() + "/vehicle/models/ler.yaml}\n"
                                    "io: {dds: {enabled: true, domain_id: " +
                                        std::to_string(domain) + ", namespace: " + ns + "}}\n";
 

@@ -33,6 +33,7 @@
 
 #include "selene/io/can.h"
 #include "selene/io/can_flood.h"
+#include "support.h"
 
 namespace {
 
@@ -88,7 +89,7 @@ TEST(Vcan, CanPlayerDrivesTheRoverAndCandumpSeesTelemetry) {
   if (const std::string why = WhyNoGuest(); !why.empty()) GTEST_SKIP() << why;
   const fs::path work = WorkDir("drive");
   std::ofstream(work / "s.yaml") << "time: {step_s: 0.01, duration_s: 10}\nloop: {mode: realtime}\n"
-                                    "rover: {model: multibody, command: external, vehicle_file: " SELENE_SOURCE_DIR
+                                    "rover: {model: multibody, command: external, vehicle_file: " + selene_test::SourceDir() +
                                     "/vehicle/models/ler.yaml}\n"
                                     "io: {can: {enabled: true, interface: vcan0, rules_file: rules.yaml}}\n";
   // The guest kernel runs under ptrace and stalls for up to ~100 ms now and
@@ -99,11 +100,11 @@ TEST(Vcan, CanPlayerDrivesTheRoverAndCandumpSeesTelemetry) {
                                         "  max_age_s: 0.5\n  max_accel_m_s2: 20\n  max_jerk_m_s3: 10000\n";
   const int rc = RunGuest(work,
                           "candump -L vcan0 > dump.log 2> candump.err &\n"
-                          "DUMP=$!\n"
-                          SELENE_BINARY " run s.yaml --out out > selene.log 2>&1 &\n"
+                          "DUMP=$!\n" +
+                          selene_test::SeleneBinary() + " run s.yaml --out out > selene.log 2>&1 &\n"
                           "SIM=$!\n"
                           "for i in $(seq 300); do grep -q 'CAN: vcan0' selene.log && break; sleep 0.1; done\n"
-                          "canplayer -I " SELENE_SOURCE_DIR "/tests/interop/data/drive.log > canplayer.log 2>&1\n"
+                          "canplayer -I " + selene_test::SourceDir() + "/tests/interop/data/drive.log > canplayer.log 2>&1\n"
                           "wait $SIM; echo $? > selene.rc\n"
                           "kill $DUMP\n");
   ASSERT_TRUE(fs::exists(work / "done")) << "the guest did not finish (rc " << rc << "); see " << work / "uml.log";
@@ -184,7 +185,7 @@ TEST(Vcan, FloodAtTheFullBusRateIsCountedAndTheLoopKeepsItsRate) {
   constexpr double kRunS = 6, kStepS = 0.01, kFloodS = 3;
   std::ofstream(work / "s.yaml") << "time: {step_s: " << kStepS << ", duration_s: " << kRunS
                                  << "}\nloop: {mode: realtime}\n"
-                                    "rover: {model: multibody, command: external, vehicle_file: " SELENE_SOURCE_DIR
+                                    "rover: {model: multibody, command: external, vehicle_file: " + selene_test::SourceDir() +
                                     "/vehicle/models/ler.yaml}\n"
                                     "io: {can: {enabled: true, interface: vcan0, rules_file: rules.yaml}}\n";
   // Exact counts need rules whose outcome does not hang on the guest's
@@ -202,7 +203,7 @@ TEST(Vcan, FloodAtTheFullBusRateIsCountedAndTheLoopKeepsItsRate) {
                        "cat /proc/net/softnet_stat > softnet_before\n";
   for (const auto& [kb, bus] : runs) {
     const std::string b = std::to_string(kb);
-    script += SELENE_BINARY " run s.yaml --out out_" + b + " --set io.can.receive_buffer_kb=" + b +
+    script += selene_test::SeleneBinary() + " run s.yaml --out out_" + b + " --set io.can.receive_buffer_kb=" + b +
               " --set io.can.interface=" + bus + " > selene_" + b + ".log 2>&1 &\necho $! > sim_" + b + "\n";
   }
   // each flood as soon as its own run is up (the CAN line comes just before
@@ -211,7 +212,7 @@ TEST(Vcan, FloodAtTheFullBusRateIsCountedAndTheLoopKeepsItsRate) {
   for (const auto& [kb, bus] : runs) {
     const std::string b = std::to_string(kb);
     script += "(for i in $(seq 300); do grep -q 'CAN: " + bus + "' selene_" + b + ".log && break; sleep 0.1; done\n" +
-              SELENE_CAN_FLOOD " --iface " + bus + " --seconds " + std::to_string(kFloodS) + " > flood_" + b +
+              selene_test::CanFloodBinary() + " --iface " + bus + " --seconds " + std::to_string(kFloodS) + " > flood_" + b +
               ".json 2> flood_" + b + ".err\n[ -e out_" + b + "/report.json ] || echo 1 > overlap_" + b +
               ") &\necho $! > flood_pid_" + b + "\n";
   }

@@ -18,13 +18,14 @@
 #include "selene/io/can_flood.h"
 #include "selene/io/command_validation.h"
 #include "selene/runtime/check.h"
+#include "support.h"
 
 namespace selene::io {
 namespace {
 
 namespace fs = std::filesystem;
-const fs::path kDbc = fs::path(SELENE_SOURCE_DIR) / "io/can/selene.dbc";
-const fs::path kRules = fs::path(SELENE_SOURCE_DIR) / "io/can/rules.yaml";
+const fs::path kDbc = fs::path(selene_test::SourceDir()) / "io/can/selene.dbc";
+const fs::path kRules = fs::path(selene_test::SourceDir()) / "io/can/rules.yaml";
 
 // ---- a small DBC parser: BO_, SG_ and the GenMsgCycleTime attribute ----
 struct DbcSignal {

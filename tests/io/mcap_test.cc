@@ -17,6 +17,7 @@
 #include "ros2.h"
 #include "selene/io/dds.h"
 #include "selene/runtime/check.h"
+#include "support.h"
 
 namespace selene::io {
 namespace {
@@ -160,7 +161,7 @@ TEST(Mcap, AKilledWritersFileReadsBackToWithinTheChunkAge) {
 // The independent reader: @mcap/core's indexed reader (summary, chunk and
 // message indexes) and its stream reader must both find what was written.
 nlohmann::json ReadWithMcapCore(const fs::path& file) {
-  const std::string cmd = "node " + std::string(SELENE_SOURCE_DIR) + "/tests/io/mcap_check/check.mjs " +
+  const std::string cmd = "node " + selene_test::SourceDir() + "/tests/io/mcap_check/check.mjs " +
                           file.string() + " 2>&1";
   std::string out;
   FILE* pipe = popen(cmd.c_str(), "r");

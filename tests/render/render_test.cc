@@ -25,6 +25,7 @@
 
 #include <filesystem>
 #include <unistd.h>
+#include "support.h"
 
 namespace selene::render {
 namespace {
@@ -364,7 +365,7 @@ TEST(ChunkedTerrain, SelectionKeepsTheBudgetAndCulls) {
 // reproducible); a different rover pose gives a different image.
 TEST(Renderer, FramesAreReproducibleAndFollowTheRover) {
   const terrain::SyntheticTerrain t = RoughTerrain(257, 4);
-  const vehicle::VehicleDescription ler = vehicle::LoadVehicle(SELENE_SOURCE_DIR "/vehicle/models/ler.yaml");
+  const vehicle::VehicleDescription ler = vehicle::LoadVehicle(selene_test::SourceDir() + "/vehicle/models/ler.yaml");
   Illumination light;
   light.sun_dir = Eigen::Vector3d(0.5, 0.3, 0.4).normalized();
   light.earth_irradiance = 0.1;

@@ -15,6 +15,7 @@
 
 #include "selene/runtime/check.h"
 #include "selene/runtime/sim_time.h"
+#include "support.h"
 
 namespace selene {
 namespace {
@@ -28,7 +29,7 @@ std::vector<Row> ReadSvsTable() {
   static const std::map<std::string, int> kMonth = {{"Jan", 1}, {"Feb", 2}, {"Mar", 3}, {"Apr", 4},
                                                     {"May", 5}, {"Jun", 6}, {"Jul", 7}, {"Aug", 8},
                                                     {"Sep", 9}, {"Oct", 10}, {"Nov", 11}, {"Dec", 12}};
-  std::ifstream in(std::string(SELENE_SHARED_DIR) + "/data/ephemeris/nasa_svs_mooninfo_2020.txt");
+  std::ifstream in(selene_test::DataFile("ephemeris/nasa_svs_mooninfo_2020.txt"));
   std::vector<Row> rows;
   std::string line;
   std::getline(in, line);  // header

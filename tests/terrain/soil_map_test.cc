@@ -8,12 +8,13 @@
 
 #include "selene/runtime/check.h"
 #include "selene/terrain/dem.h"
+#include "support.h"
 
 namespace selene::terrain {
 namespace {
 
 namespace fs = std::filesystem;
-const fs::path kTable = fs::path(SELENE_SOURCE_DIR) / "terrain_cache/soils/lunar.json";
+const fs::path kTable = fs::path(selene_test::SourceDir()) / "terrain_cache/soils/lunar.json";
 
 fs::path Temp(const std::string& name) {
   const fs::path d = fs::path(::testing::TempDir()) / "selene_soil_test";

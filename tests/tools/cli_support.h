@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include "support.h"
 
 namespace selene_test {
 
@@ -49,7 +50,7 @@ inline Result Run(const std::string& command_line) {
 // `selene ARGS`; stdout and stderr together, or stdout alone (stderr carries
 // the log).
 inline Result Selene(const std::string& args, bool stdout_only = false) {
-  return Run(std::string(SELENE_BINARY) + " " + args + (stdout_only ? " 2>/dev/null" : " 2>&1"));
+  return Run(selene_test::SeleneBinary() + " " + args + (stdout_only ? " 2>/dev/null" : " 2>&1"));
 }
 
 // An empty folder `selene_NAME` under the test's temporary directory.

@@ -28,6 +28,7 @@
 #include "selene/io/telemetry_log.h"
 #include "selene/runtime/check.h"
 #include "cli_support.h"
+#include "support.h"
 
 namespace {
 
@@ -43,7 +44,7 @@ using selene_test::TempDir;
 pid_t Spawn(const std::string& args, const fs::path& log, const std::string& before = "") {
   const pid_t pid = fork();
   if (pid == 0) {
-    const std::string cmd = before + "exec " + SELENE_BINARY + " " + args + " > " + log.string() + " 2>&1";
+    const std::string cmd = before + "exec " + selene_test::SeleneBinary() + " " + args + " > " + log.string() + " 2>&1";
     execl("/bin/bash", "bash", "-c", cmd.c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
@@ -72,7 +73,7 @@ double WaitForFirstSample(const fs::path& file, pid_t pid) {
   return -1;
 }
 
-const std::string kVehicle = std::string(SELENE_SOURCE_DIR) + "/vehicle/models/ler.yaml";
+const std::string kVehicle = selene_test::SourceDir() + "/vehicle/models/ler.yaml";
 
 // A rover driving across a small field in real time, its telemetry logged.
 fs::path RealTimeScenario(const fs::path& dir, const std::string& more_io = "") {
@@ -227,7 +228,7 @@ TEST(Fault, AStalledRendererDoesNotHoldTheLoop) {
 // the multibody rover and the renderer; another seed gives another run.
 TEST(Determinism, SameScenarioAndSeedGiveTheSameBits) {
   const fs::path dir = TempDir("determinism");
-  const std::string synth = std::string(SELENE_BINARY) +
+  const std::string synth = selene_test::SeleneBinary() +
                             " terrain synth --size 129 --spacing 0.5 --seed 5 --fbm-rms 0.2 --rock-density 0.2 "
                             "--crater-density 0.01 --site -20,30 --cache " + (dir / "cache").string() + " > /dev/null 2>&1";
   ASSERT_EQ(std::system(synth.c_str()), 0);

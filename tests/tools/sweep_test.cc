@@ -20,6 +20,7 @@
 #include "cli/sweep_stats.h"
 #include "selene/runtime/check.h"
 #include "cli_support.h"
+#include "support.h"
 
 namespace {
 
@@ -207,7 +208,7 @@ TEST(SweepDistributions, InvalidBoundsAreClearErrors) {
 
 // ------------------------------------------------------------ sweep files
 
-const fs::path kScenarios = fs::path(SELENE_SOURCE_DIR) / "tools/scenarios";
+const fs::path kScenarios = fs::path(selene_test::SourceDir()) / "tools/scenarios";
 const fs::path kSweepFile = kScenarios / "sweeps/test.yaml";  // stands for the file in messages
 
 std::string Sweep(const std::string& parameters, const std::string& extra = "") {
@@ -467,7 +468,7 @@ TEST(SweepCli, BadInputIsOneClearError) {
   EXPECT_EQ(missing.output, "selene: error: /no/such/sweep.yaml: sweep file not found\n");
   // the Slurm backend without Slurm's commands on PATH
   const fs::path good = WriteSweep(dir, 2, "  power.consumer.hotel_load_w: {distribution: uniform, low: 200, high: 300}\n");
-  const Result slurm = selene_test::Run("env PATH=/nonexistent " + std::string(SELENE_BINARY) + " sweep " +
+  const Result slurm = selene_test::Run("env PATH=/nonexistent " + selene_test::SeleneBinary() + " sweep " +
                                         good.string() + " --backend slurm --out " + (dir / "s").string() + " 2>&1");
   EXPECT_EQ(slurm.code, 1) << slurm.output;
   EXPECT_NE(slurm.output.find("backend slurm: sbatch is not on PATH"), std::string::npos) << slurm.output;

@@ -13,11 +13,12 @@
 
 #include "selene/runtime/check.h"
 #include "selene/vehicle/velocity_controller.h"
+#include "support.h"
 
 namespace selene::vehicle {
 namespace {
 
-const std::string kLer = std::string(SELENE_SOURCE_DIR) + "/vehicle/models/ler.yaml";
+const std::string kLer = selene_test::SourceDir() + "/vehicle/models/ler.yaml";
 
 std::array<std::unique_ptr<WheelContact>, 6> FlatContacts() { return RigidContacts(TerrainGround(nullptr)); }
 

@@ -16,6 +16,7 @@
 #include "selene/runtime/check.h"
 #include "selene/vehicle/multibody_rover.h"
 #include "selene/vehicle/velocity_controller.h"
+#include "support.h"
 
 namespace selene::vehicle {
 namespace {
@@ -23,8 +24,8 @@ namespace {
 namespace fs = std::filesystem;
 using terrain::SoilClass;
 
-const fs::path kSets = fs::path(SELENE_SOURCE_DIR) / "terrain_cache/soils/reference_sets.json";
-const std::string kLer = std::string(SELENE_SOURCE_DIR) + "/vehicle/models/ler.yaml";
+const fs::path kSets = fs::path(selene_test::SourceDir()) / "terrain_cache/soils/reference_sets.json";
+const std::string kLer = selene_test::SourceDir() + "/vehicle/models/ler.yaml";
 constexpr double kMoonG = 1.625, kEarthG = 9.81;
 constexpr double kPi = std::numbers::pi;
 

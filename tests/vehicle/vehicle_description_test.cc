@@ -8,12 +8,13 @@
 #include <gtest/gtest.h>
 
 #include "selene/runtime/check.h"
+#include "support.h"
 
 namespace selene::vehicle {
 namespace {
 
 namespace fs = std::filesystem;
-const fs::path kModels = fs::path(SELENE_SOURCE_DIR) / "vehicle/models";
+const fs::path kModels = fs::path(selene_test::SourceDir()) / "vehicle/models";
 
 std::string ErrorOf(const std::string& yaml) {
   const fs::path dir = fs::path(::testing::TempDir()) / "selene_vehicle_file_test" /

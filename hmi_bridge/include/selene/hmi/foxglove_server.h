@@ -1,5 +1,5 @@
 // The operator-console server: the Foxglove WebSocket protocol v1
-// (subprotocol foxglove.websocket.v1; ../shared/data/protocols) and, on the
+// (subprotocol foxglove.websocket.v1; tests/data/protocols) and, on the
 // same port, the console page over HTTP. Built on Boost.Beast.
 //
 // Server channels carry JSON messages (encoding "json", JSON Schema), so
