@@ -14,3 +14,6 @@ target_link_libraries(selene_hmi
 # (only in the file that reads it: see render/CMakeLists.txt)
 set_property(SOURCE src/joystick.cc APPEND PROPERTY COMPILE_DEFINITIONS
   SELENE_TELEOP_DEFAULT="${CMAKE_CURRENT_SOURCE_DIR}/config/teleop_xbox360.yaml")
+
+# batch compilation in the sanitizer presets (CMakeLists.txt)
+selene_unity(selene_hmi)

@@ -33,3 +33,6 @@ set_property(SOURCE src/dds.cc APPEND PROPERTY COMPILE_DEFINITIONS
   SELENE_DDS_LOOPBACK_CONFIG="${CMAKE_CURRENT_SOURCE_DIR}/config/cyclonedds-loopback.xml")
 set_property(SOURCE src/io_params.cc APPEND PROPERTY COMPILE_DEFINITIONS
   SELENE_CAN_RULES="${CMAKE_CURRENT_SOURCE_DIR}/can/rules.yaml")
+
+# batch compilation in the sanitizer presets (CMakeLists.txt)
+selene_unity(selene_io)

@@ -24,3 +24,6 @@ target_link_libraries(selene_render
 # ccache reuses them across clones (tools/build).
 set_property(SOURCE src/photometry.cc APPEND PROPERTY COMPILE_DEFINITIONS
   SELENE_PHOTOMETRY_FILE="${CMAKE_CURRENT_SOURCE_DIR}/data/photometry.json")
+
+# batch compilation in the sanitizer presets (CMakeLists.txt)
+selene_unity(selene_render)

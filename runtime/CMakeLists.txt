@@ -16,3 +16,6 @@ target_include_directories(selene_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc
 target_link_libraries(selene_runtime
   PUBLIC fmt::fmt Threads::Threads
   PRIVATE yaml-cpp spdlog::spdlog selene_warnings)
+
+# batch compilation in the sanitizer presets (CMakeLists.txt)
+selene_unity(selene_runtime)

@@ -15,3 +15,6 @@ target_include_directories(selene_terrain PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc
 target_link_libraries(selene_terrain
   PUBLIC selene::runtime Eigen3::Eigen
   PRIVATE GDAL::GDAL nlohmann_json::nlohmann_json selene_warnings)
+
+# batch compilation in the sanitizer presets (CMakeLists.txt)
+selene_unity(selene_terrain)

@@ -14,6 +14,7 @@ target_link_libraries(selene_test_support PUBLIC GTest::gtest PRIVATE selene_war
 function(selene_add_test name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
+  selene_unity(${name})
   target_link_libraries(${name} PRIVATE ${T_LIBS} selene_test_support GTest::gtest GTest::gtest_main
     selene_warnings)
   # labelled by executable: the tsan preset runs the threaded ones by label

@@ -35,6 +35,7 @@ target_include_directories(selene_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_property(SOURCE cli/bench_predict.cc cli/bench_render.cc cli/drive_session.cc cli/render_command.cc
   cli/run_render.cc cli/validate_command.cc APPEND PROPERTY COMPILE_DEFINITIONS
   SELENE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+selene_unity(selene_cli)
 target_link_libraries(selene_cli
   PUBLIC selene::runtime selene::terrain selene::vehicle selene::render selene::io selene::hmi selene_can_command nlohmann_json::nlohmann_json
   PRIVATE opencv_core opencv_imgproc opencv_imgcodecs selene_warnings)

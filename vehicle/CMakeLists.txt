@@ -29,3 +29,6 @@ target_link_libraries(selene_vehicle
 # (only in the file that reads it: see render/CMakeLists.txt)
 set_property(SOURCE src/soil_contact.cc APPEND PROPERTY COMPILE_DEFINITIONS
   SELENE_REFERENCE_SOILS="${PROJECT_SOURCE_DIR}/terrain_cache/soils/reference_sets.json")
+
+# batch compilation in the sanitizer presets (CMakeLists.txt)
+selene_unity(selene_vehicle)

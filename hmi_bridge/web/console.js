@@ -10,7 +10,8 @@
     connected: false, frames: { delayed: 0, predicted: 0 }, odom: null, predicted: null, link: null,
     power: null, los: null, violations: 0, published: 0, command: { v: 0, w: 0 }, deadman: false, speeds: [],
     // rendered -> shown on this page (decoded into the <img>), ms, the newest 600 of each view; for the
-    // delayed view less the link's downlink delay
+    // delayed view less the link's downlink delay (its stamp is its snapshot's time, which the link's
+    // delay runs from, rendering included)
     shown_ms: { delayed: [], predicted: [] },
   });
   const ws = new WebSocket(`ws://${location.host}/${location.search}`, ["foxglove.websocket.v1"]);

@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "selene/runtime/check.h"
+#include "selene/runtime/random.h"
 #include "selene/terrain/synthetic.h"
 
 namespace selene::terrain {
@@ -12,23 +13,15 @@ namespace {
 
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
 
-// SplitMix64 finaliser: a well-mixed 64-bit hash of a few integers.
-uint64_t Mix(uint64_t z) {
-  z += 0x9e3779b97f4a7c15ULL;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
-
 uint64_t Hash(uint64_t seed, int64_t a, int64_t b, uint64_t salt) {
-  return Mix(Mix(Mix(seed ^ (salt * 0xd1b54a32d192ed03ULL)) ^ static_cast<uint64_t>(a)) ^ static_cast<uint64_t>(b));
+  return SplitMix64(SplitMix64(SplitMix64(seed ^ (salt * 0xd1b54a32d192ed03ULL)) ^ static_cast<uint64_t>(a)) ^ static_cast<uint64_t>(b));
 }
 
 // A small counter-based stream for one lattice cell.
 class CellRandom {
  public:
   explicit CellRandom(uint64_t h) : state_(h) {}
-  double Uniform() { return static_cast<double>(Mix(state_++) >> 11) * 0x1.0p-53; }
+  double Uniform() { return static_cast<double>(SplitMix64(state_++) >> 11) * 0x1.0p-53; }
   // Knuth's product method; fine for the small means used here.
   int Poisson(double mean) {
     const double limit = std::exp(-mean);

@@ -37,11 +37,6 @@ double& Param(SoilClass& s, int k) {
   return *p[k];
 }
 
-uint64_t Mix64(uint64_t z) {  // splitmix64's finaliser
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
 
 }  // namespace
 
@@ -130,7 +125,7 @@ const SoilClass& FindSoilClass(const std::vector<SoilClass>& classes, const std:
 
 SoilClass PerturbSoilClass(const SoilClass& soil, uint64_t seed) {
   SoilClass s = soil;
-  Random rng(Mix64(seed ^ Mix64(0x5011ULL + static_cast<uint64_t>(soil.id))));
+  Random rng(SplitMix64Finaliser(seed ^ SplitMix64Finaliser(0x5011ULL + static_cast<uint64_t>(soil.id))));
   for (int f = 0; f < kSoilParamCount; ++f) {
     const SoilSpread& d = soil.spread[f];
     if (d.kind == SoilSpread::Kind::kNone || d.width == 0) continue;

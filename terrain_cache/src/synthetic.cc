@@ -41,19 +41,12 @@ constexpr double kMaxExpectedRocks = 5e7;
 // Independent random streams per stage.
 enum Stream : uint64_t { kStreamFbm = 1, kStreamCraters = 2, kStreamRocks = 3 };
 
-// SplitMix64 finaliser (Steele, Lea, Flood 2014), used to derive stream seeds.
-uint64_t Mix64(uint64_t z) {
-  z += 0x9E3779B97F4A7C15ull;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
 
 // The seeded generator of the runtime (portable across platforms), with the
 // distributions the terrain draws from on top.
 class Rng : public Random {
  public:
-  Rng(uint64_t seed, Stream stream) : Random(Mix64(seed ^ Mix64(stream))) {}
+  Rng(uint64_t seed, Stream stream) : Random(SplitMix64(seed ^ SplitMix64(stream))) {}
 
   // Poisson with mean mu >= 0. Knuth's product method below 10; above, the
   // transformed rejection method PTRS of Hormann (1993), "The transformed

@@ -100,7 +100,7 @@ TEST(DependencyDirection, SeleneSourcesFollowTheOneDirection) {
 
 // The checker itself must catch violations, or the test above proves nothing.
 TEST(DependencyDirection, CheckerFindsViolations) {
-  const fs::path root = fs::path(::testing::TempDir()) / "selene_arch_test";
+  const fs::path root = selene_test::TempDir("tree");
   fs::remove_all(root);
   fs::create_directories(root / "runtime/include/selene/runtime");
   fs::create_directories(root / "render/src");

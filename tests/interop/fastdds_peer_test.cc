@@ -54,9 +54,7 @@ std::string RunSelene(const std::string& args) {
 TEST(FastDdsInterop, RosTwistFromFastDdsDrivesTheRoverAndOdometryComesBack) {
   const int domain = 1 + getpid() % 200;
   const std::string ns = "fastdds" + std::to_string(getpid());
-  const fs::path dir = fs::path(::testing::TempDir()) / ("selene_fastdds_" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = selene_test::TempDir("run");
   std::ofstream(dir / "s.yaml") << "time: {step_s: 0.01, duration_s: 8}\nloop: {mode: realtime}\n"
                                    "rover: {model: multibody, command: external, vehicle_file: " +
                                        selene_test::SourceDir() + "/vehicle/models/ler.yaml}\n"

@@ -177,7 +177,7 @@ std::vector<CanFrame> CleanSession(double seconds = 3) {
 }
 
 ValidationReport Validate(const std::vector<CanFrame>& frames, const std::string& extra_lines = "") {
-  const fs::path p = fs::path(::testing::TempDir()) / ("selene_can_" + std::to_string(getpid()) + ".log");
+  const fs::path p = selene_test::TempPath("frames.log");
   {
     std::ofstream out(p);
     for (const CanFrame& f : frames) out << FormatCandumpLine(f, "vcan0") << "\n";
@@ -609,7 +609,7 @@ TEST(CanValidation, TenSecondsOfFloodAtTheBusRateAreCountedExactly) {
 }
 
 TEST(CanValidation, BadRuleFilesNameTheKey) {
-  const fs::path p = fs::path(::testing::TempDir()) / ("selene_rules_" + std::to_string(getpid()) + ".yaml");
+  const fs::path p = selene_test::TempPath("rules.yaml");
   std::ofstream(p) << "validation:\n  cmd_period: 0.02\n";
   try {
     LoadValidationRules(p);

@@ -25,9 +25,7 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path Temp(const std::string& name) {
-  const fs::path d = fs::path(::testing::TempDir()) / ("selene_mcap_" + std::to_string(getpid()));
-  fs::create_directories(d);
-  return d / name;
+  return selene_test::TempPath(name);
 }
 
 // Writes 3 channels x n messages at 1 ms steps, small chunks so that there

@@ -45,6 +45,61 @@ terrain::HeightGrid FlatGrid(int n, double spacing, double z = 0) {
   return g;
 }
 
+// ---- photometric references, written from the publications ---------------
+// (never photometry.cc's Reflectance(), which the shader follows term by
+// term: comparing the two would only show that they agree with each other).
+// Both as the bidirectional reflectance r (1/sr): radiance = r x E for a
+// collimated beam of irradiance E; mu0 = cos i, mu = cos e, g the phase angle.
+
+// Hapke's bidirectional reflectance with isotropic multiple scattering
+// (Hapke 1981, JGR 86, 3039; his approximation to Chandrasekhar's H
+// function), the shadow-hiding opposition surge of Hapke 1986 (Icarus 67,
+// 264) with amplitude B0 and width h, and a one-term Henyey-Greenstein
+// single-particle phase function of asymmetry xi (< 0: back-scattering),
+// written in the scattering angle theta = pi - g; no macroscopic roughness:
+//   r = w / (4 pi) mu0 / (mu0 + mu) {[1 + B(g)] P(g) + H(mu0) H(mu) - 1}
+//   B(g) = B0 / (1 + tan(g / 2) / h)
+//   P(theta) = (1 - xi^2) / (1 - 2 xi cos theta + xi^2)^(3/2)
+//   H(x) = (1 + 2 x) / (1 + 2 gamma x),  gamma = sqrt(1 - w)
+double HapkeReference(double w, double xi, double B0, double h, double mu0, double mu, double g) {
+  const double gamma = std::sqrt(1 - w);
+  const auto H = [gamma](double x) { return (1 + 2 * x) / (1 + 2 * gamma * x); };
+  const double theta = kPi - g;
+  const double P = (1 - xi * xi) / std::pow(1 - 2 * xi * std::cos(theta) + xi * xi, 1.5);
+  const double B = B0 / (1 + std::tan(g / 2) / h);
+  return w / (4 * kPi) * mu0 / (mu0 + mu) * ((1 + B) * P + H(mu0) * H(mu) - 1);
+}
+
+// McEwen's Lunar-Lambert function (McEwen 1991, Icarus 92, 298) as the
+// radiance factor I/F = A [2 L mu0 / (mu0 + mu) + (1 - L) mu0], with his
+// cubic for the Moon's limb-darkening weight, g in degrees (McEwen 1996,
+// LPSC 27, 841; the ISIS "LunarLambertMcEwen" model):
+//   L(g) = 1 - 0.019 g + 0.000242 g^2 - 0.00000146 g^3.
+// I/F is pi times the bidirectional reflectance.
+double LunarLambertReference(double A, double mu0, double mu, double g_rad) {
+  const double g = g_rad * 180 / kPi;
+  const double L = 1 + (-0.019) * g + 0.000242 * g * g + (-0.00000146) * g * g * g;
+  const double i_over_f = A * (2 * L * mu0 / (mu0 + mu) + (1 - L) * mu0);
+  return i_over_f / kPi;
+}
+
+// The values render/data/photometry.json holds, from its cited sources:
+// Helfenstein & Veverka (1987, Icarus 72, 342) average lunar nearside Hapke
+// solution, and a typical lunar normal albedo (Lucey et al. 2006). The
+// renderer is given them through LoadPhotometry; that they arrive intact
+// is checked where they are used.
+struct PhotometryValues {
+  double albedo = 0.12, w = 0.21, b = -0.29, B0 = 2.01, h = 0.07;
+};
+
+void ExpectLoaded(const Photometry& p, const PhotometryValues& v) {
+  EXPECT_DOUBLE_EQ(p.albedo, v.albedo);
+  EXPECT_DOUBLE_EQ(p.hapke.w, v.w);
+  EXPECT_DOUBLE_EQ(p.hapke.b, v.b);
+  EXPECT_DOUBLE_EQ(p.hapke.B0, v.B0);
+  EXPECT_DOUBLE_EQ(p.hapke.h, v.h);
+}
+
 TEST(GlContext, OpensHeadlessGl45) {
   GlContext& ctx = Context();
   EXPECT_FALSE(ctx.renderer().empty());
@@ -121,14 +176,15 @@ TEST(Renderer, LambertPlaneFollowsCosineOfIncidence) {
 
 // Seed 000 section IV.B's box-and-plane scene with the Hapke model: the
 // opposition highlight at the zero-phase point. The brightness there over
-// that of a point 10 deg of phase away must be within +-10 % of the model's
-// analytic ratio for the same two points; and every sunlit plane pixel
-// within 2 % of the CPU model (the shader and photometry.cc agree).
+// that of a point 10 deg of phase away, and every sunlit plane pixel,
+// against Hapke's equations written above with photometry.json's values.
 TEST(Renderer, OppositionHighlightAtZeroPhase) {
   RendererOptions o;
   o.photometry = LoadPhotometry(DefaultPhotometryFile());
   o.photometry.model = ReflectanceModel::kHapke;
   o.terrain_bounce = false;
+  const PhotometryValues pv;
+  ExpectLoaded(o.photometry, pv);
   Renderer r(&Context(), o);
   r.SetTerrain(FlatGrid(161, 0.25));  // 40 m square
   SceneBox box;
@@ -162,15 +218,17 @@ TEST(Renderer, OppositionHighlightAtZeroPhase) {
     const Eigen::Vector3d p(f.position[3 * px], f.position[3 * px + 1], f.position[3 * px + 2]);
     const Eigen::Vector3d v = (eye - p).normalized();
     const double g = std::acos(std::clamp(v.dot(light.sun_dir), -1.0, 1.0));
-    return Reflectance(o.photometry, light.sun_dir.z(), v.z(), g) * light.sun_irradiance;
+    return HapkeReference(pv.w, pv.b, pv.B0, pv.h, light.sun_dir.z(), v.z(), g) * light.sun_irradiance;
   };
   const size_t a = pixel_of(p0), b = pixel_of(p1);
   ASSERT_EQ(f.sun_visibility[a], 1.0f);
   ASSERT_EQ(f.sun_visibility[b], 1.0f);
   const double measured = f.radiance[a] / f.radiance[b], analytic = model_at(a) / model_at(b);
-  std::printf("opposition: L(0 deg) / L(10 deg) rendered %.4f, model %.4f (%.2f %%)\n", measured, analytic,
-              100 * (measured / analytic - 1));
-  EXPECT_NEAR(measured / analytic, 1.0, 0.10);
+  std::printf("opposition: L(0 deg) / L(10 deg) rendered %.6f, Hapke %.6f (%+.1e)\n", measured, analytic,
+              measured / analytic - 1);
+  // 3.5e-5 apart (printed): the zero-phase pixel carries the shader's
+  // single-precision tan(g/2) near g = 0, the scene's largest error
+  EXPECT_NEAR(measured / analytic, 1.0, 5e-4);
   EXPECT_GT(analytic, 1.3);  // the surge is there to be seen
   // the brightest sunlit plane pixel is at the zero-phase point (within 2 px)
   size_t brightest = 0;
@@ -186,7 +244,9 @@ TEST(Renderer, OppositionHighlightAtZeroPhase) {
   std::sort(errors.begin(), errors.end());
   std::printf("opposition scene: %zu sunlit plane pixels, relative error p50 %.2e p99 %.2e max %.2e\n", errors.size(),
               errors[errors.size() / 2], errors[errors.size() * 99 / 100], worst);
-  EXPECT_LT(errors[errors.size() * 99 / 100], 0.02);
+  // 2.7e-6 at p99, 2.5e-4 at worst (near zero phase), as measured: ten times that
+  EXPECT_LT(errors[errors.size() * 99 / 100], 3e-5);
+  EXPECT_LT(worst, 2.5e-3);
   EXPECT_LE(std::abs(static_cast<int>(brightest % 256) - static_cast<int>(a % 256)), 2);
   EXPECT_LE(std::abs(static_cast<int>(brightest / 256) - static_cast<int>(a / 256)), 2);
   // and the box casts its shadow: every plane pixel whose ray to the Sun
@@ -216,6 +276,96 @@ TEST(Renderer, OppositionHighlightAtZeroPhase) {
   std::printf("box shadow: %d of %d plane pixels inside the analytic shadow are dark\n", dark, shadowed);
   EXPECT_GT(shadowed, 50);  // the shadow is in view
   EXPECT_EQ(dark, shadowed);
+}
+
+// Both lunar models on a flat plane against the references above: the Sun
+// at four elevations and azimuths, seen from three viewpoints (oblique with
+// the Sun behind, so the antisolar point is in view; halfway; straight
+// down), every plane pixel's radiance against r(i, e, g) E at that pixel's
+// own incidence, emission and phase angles (i 20..70, e 0.6..88, g
+// 0.14..132 deg). The shader works in single precision: Hapke agrees to
+// 9.0e-7 at p99 and 7.7e-5 at worst (near zero phase, where tan(g/2) is
+// taken from cos g), relative. Lunar-Lambert's L(g) takes g in degrees
+// from the shader's single-precision acos of cos g, and at high phase its
+// negative L drives r through zero, so it is compared as a fraction of a
+// Lambert surface of the same albedo under the same Sun (E A cos i / pi):
+// 1.6e-4 at p99, 2.3e-4 at worst. About ten times those is allowed, far
+// below what a wrong term gives (g in radians, B(g) in tan g, mu0 and mu
+// swapped, a sign of the asymmetry: percent to orders of magnitude).
+TEST(Renderer, PhotometryFollowsThePublishedEquations) {
+  const PhotometryValues pv;
+  struct View {
+    Eigen::Vector3d eye, target;
+  };
+  const View views[] = {{{-12, 0, 3}, {2, 0, 0}}, {{-3, -8, 9}, {1, 1, 0}}, {{0, 0, 14}, {0, 0, 0}}};
+  const double suns_deg[][2] = {{20, 180}, {45, 0}, {70, 90}, {35, 210}};  // elevation, azimuth from +x
+  for (const ReflectanceModel model : {ReflectanceModel::kHapke, ReflectanceModel::kLunarLambert}) {
+    const bool hapke = model == ReflectanceModel::kHapke;
+    RendererOptions o;
+    o.photometry = LoadPhotometry(DefaultPhotometryFile());
+    ExpectLoaded(o.photometry, pv);
+    o.photometry.model = model;
+    o.terrain_bounce = false;
+    o.shadows = false;  // a flat plane casts none
+    Renderer r(&Context(), o);
+    r.SetTerrain(FlatGrid(241, 0.5));  // 120 m square
+    std::vector<double> errors;
+    double worst = 0, worst_i = 0, worst_e = 0, worst_g = 0;
+    double g_lo = 1e9, g_hi = 0, e_lo = 1e9, e_hi = 0;
+    for (const auto& sd : suns_deg) {
+      const double el = sd[0] * kPi / 180, az = sd[1] * kPi / 180;
+      Illumination light;
+      light.sun_dir = Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+      light.sun_irradiance = 1361;
+      r.SetIllumination(light);
+      for (const View& view : views) {
+        Camera cam;
+        cam.intrinsics = Intrinsics::FromHorizontalFov(96, 96, 70);
+        const bool down = std::abs((view.target - view.eye).normalized().z()) > 0.99;
+        cam.camera_to_world = LookAt(view.eye, view.target, down ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitZ());
+        const Frame f = r.Render(cam, FrameRequest{false, true, true});
+        for (size_t px = 0; px < f.radiance.size(); ++px) {
+          if (std::isnan(f.position[3 * px])) continue;
+          const Eigen::Vector3d p(f.position[3 * px], f.position[3 * px + 1], f.position[3 * px + 2]);
+          const Eigen::Vector3d v = (view.eye - p).normalized();
+          const double mu0 = light.sun_dir.z(), mu = v.z();
+          const double g = std::acos(std::clamp(v.dot(light.sun_dir), -1.0, 1.0));
+          const double E = light.sun_irradiance;
+          const double want = E * (hapke ? HapkeReference(pv.w, pv.b, pv.B0, pv.h, mu0, mu, g)
+                                         : LunarLambertReference(pv.albedo, mu0, mu, g));
+          const double scale = hapke ? want : E * pv.albedo * mu0 / kPi;
+          const double err = std::abs(f.radiance[px] - want) / scale;
+          errors.push_back(err);
+          if (err > worst) {
+            worst = err;
+            worst_i = std::acos(mu0);
+            worst_e = std::acos(mu);
+            worst_g = g;
+          }
+          g_lo = std::min(g_lo, g);
+          g_hi = std::max(g_hi, g);
+          e_lo = std::min(e_lo, std::acos(mu));
+          e_hi = std::max(e_hi, std::acos(mu));
+        }
+      }
+    }
+    ASSERT_GT(errors.size(), 50000u);
+    std::sort(errors.begin(), errors.end());
+    const double p99 = errors[errors.size() * 99 / 100];
+    constexpr double d = 180 / kPi;
+    std::printf("%s: %zu pixels, e %.1f..%.1f, g %.2f..%.1f deg; error (%s) p50 %.2e p99 %.2e max %.2e (at i %.1f e "
+                "%.1f g %.2f)\n",
+                ReflectanceModelName(model), errors.size(), e_lo * d, e_hi * d, g_lo * d, g_hi * d,
+                hapke ? "relative" : "of the Lambert radiance", errors[errors.size() / 2], p99, worst, worst_i * d,
+                worst_e * d, worst_g * d);
+    // the angles the scenes were built to cover
+    EXPECT_LT(g_lo * d, 0.5);
+    EXPECT_GT(g_hi * d, 120);
+    EXPECT_LT(e_lo * d, 2);
+    EXPECT_GT(e_hi * d, 80);
+    EXPECT_LT(p99, hapke ? 1e-5 : 1.5e-3) << ReflectanceModelName(model);
+    EXPECT_LT(worst, hapke ? 1e-3 : 2.5e-3) << ReflectanceModelName(model);
+  }
 }
 
 // The analytic crater of seed 000 with 4x vertical exaggeration under a low

@@ -7,6 +7,7 @@
 
 #include "selene/runtime/check.h"
 #include "selene/runtime/runtime_params.h"
+#include "support.h"
 
 namespace selene {
 namespace {
@@ -18,9 +19,7 @@ class ConfigTest : public ::testing::Test {
   ConfigTest() { AddRuntimeSchema(&schema_); }
 
   fs::path Write(const std::string& name, const std::string& text) {
-    const fs::path dir = fs::path(::testing::TempDir()) / "selene_config_test";
-    fs::create_directories(dir);
-    const fs::path p = dir / name;
+    const fs::path p = selene_test::TempPath(name);
     std::ofstream(p) << text;
     return p;
   }

@@ -13,13 +13,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The process's own folder, removed at exit (tests that fail keep nothing
-// worth more than their log).
+// The process's own folder, removed at exit by the process that made it
+// (not by a forked child that exits).
 class ProcessDir {
  public:
   ProcessDir() : pid_(getpid()), path_(fs::path(::testing::TempDir()) / ("selene-" + std::to_string(pid_))) {}
   ~ProcessDir() {
-    // only the process that made it (a forked child exiting must not)
     std::error_code ec;
     if (getpid() == pid_ && !std::getenv("SELENE_TEST_KEEP_TMP")) fs::remove_all(path_, ec);
   }
@@ -35,6 +34,18 @@ std::string Sanitise(std::string s) {
     if (c == '/' || c == ' ') c = '_';
   }
   return s;
+}
+
+// The running test's own folder (created, not emptied).
+fs::path TestDir() {
+  static ProcessDir process;
+  std::string test = "no_test";
+  if (const auto* info = ::testing::UnitTest::GetInstance()->current_test_info()) {
+    test = std::string(info->test_suite_name()) + "." + info->name();
+  }
+  const fs::path d = process.path() / Sanitise(test);
+  fs::create_directories(d);
+  return d;
 }
 
 }  // namespace
@@ -54,16 +65,12 @@ fs::path DataFile(const std::string& relative) {
 }
 
 fs::path TempDir(const std::string& name) {
-  static ProcessDir process;
-  std::string test = "no_test";
-  if (const auto* info = ::testing::UnitTest::GetInstance()->current_test_info()) {
-    test = std::string(info->test_suite_name()) + "." + info->name();
-  }
-  fs::path d = process.path() / Sanitise(test);
-  if (!name.empty()) d /= Sanitise(name);
+  const fs::path d = TestDir() / Sanitise(name);
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
 }
+
+fs::path TempPath(const std::string& name) { return TestDir() / name; }
 
 }  // namespace selene_test

@@ -29,9 +29,14 @@ std::filesystem::path DataFile(const std::string& relative);
 std::filesystem::path DataDir();
 
 // An empty folder for the running test: under the process's own folder
-// (testing::TempDir()/selene-<pid>, removed when the process exits), named
-// after the test suite, the test and NAME. Two tests, or two processes of
-// one test under parallel ctest, never share one.
-std::filesystem::path TempDir(const std::string& name = "");
+// (testing::TempDir()/selene-<pid>, removed when the process exits unless
+// SELENE_TEST_KEEP_TMP is set), named after the test suite, the test and
+// NAME; emptied on each call. Two tests, or two processes of one test under
+// parallel ctest, never share one.
+std::filesystem::path TempDir(const std::string& name);
+
+// A path NAME in the running test's own folder (created; NAME itself is not
+// created or removed), for tests that write a few files side by side.
+std::filesystem::path TempPath(const std::string& name);
 
 }  // namespace selene_test

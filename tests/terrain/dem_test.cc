@@ -3,6 +3,8 @@
 // command-line tools run beside our code.
 #include "selene/terrain/dem.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -34,12 +36,6 @@ std::string Shell(const std::string& cmd) {
   while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
   pclose(p);
   return out;
-}
-
-fs::path Temp(const std::string& name) {
-  const fs::path d = fs::path(::testing::TempDir()) / "selene_dem_test";
-  fs::create_directories(d);
-  return d / name;
 }
 
 std::string ErrorOf(const fs::path& p) {
@@ -196,7 +192,7 @@ TEST(Dem, WholeGlobeNeedsAnAreaOfInterest) {
 TEST(Dem, NoDataHolesStayHolesThroughImportCacheAndQueries) {
   const Dem dem = ReadDem(NoData());
   EXPECT_NEAR(dem.info.valid_fraction, 0.9773, 0.00005);
-  const fs::path asc = Temp("nodata.asc");
+  const fs::path asc = selene_test::TempPath("nodata.asc");
   Shell("gdal_translate -q -of AAIGrid " + NoData().string() + " " + asc.string());
   std::ifstream in(asc);
   std::string key;
@@ -212,7 +208,7 @@ TEST(Dem, NoDataHolesStayHolesThroughImportCacheAndQueries) {
   ASSERT_EQ(ncols, 65);
   ASSERT_EQ(nrows, 65);
 
-  const fs::path cache_dir = Temp("nodata_cache");
+  const fs::path cache_dir = selene_test::TempPath("nodata_cache");
   WriteCache(dem.grid, CacheIndex{}, cache_dir, 16);
   TileCache cache(cache_dir, 64 << 20);
   TerrainQuery q(&cache);
@@ -261,7 +257,7 @@ TEST(Dem, NoDataHolesStayHolesThroughImportCacheAndQueries) {
 // The same DEMs written by GDAL's own translator into planetary (ISIS3,
 // PDS4) and ASCII grid formats read back to the same figures.
 TEST(Dem, ReadsPlanetaryAndAsciiGridFormats) {
-  const fs::path dir = Temp("formats");
+  const fs::path dir = selene_test::TempPath("formats");
   fs::remove_all(dir);
   fs::create_directories(dir / "isis3");
   fs::create_directories(dir / "pds4");
@@ -292,28 +288,48 @@ TEST(Dem, HoleFillingIsOptInAndMarked) {
   o.fill_nodata = true;
   const Dem dem = ReadDem(NoData(), o);
   const Dem raw = ReadDem(NoData());
-  int filled = 0;
+  ASSERT_EQ(dem.grid.width(), raw.grid.width());
+  ASSERT_EQ(dem.grid.height(), raw.grid.height());
+  // the valid heights' range: inverse-distance weighting is a weighted
+  // mean of valid posts, so every filled height lies inside it
+  float lo = INFINITY, hi = -INFINITY;
+  for (int j = 0; j < raw.grid.height(); ++j) {
+    for (int i = 0; i < raw.grid.width(); ++i) {
+      if (!raw.grid.valid(i, j)) continue;
+      lo = std::min(lo, raw.grid.z(i, j));
+      hi = std::max(hi, raw.grid.z(i, j));
+    }
+  }
+  int holes = 0, filled = 0;
   for (int j = 0; j < dem.grid.height(); ++j) {
     for (int i = 0; i < dem.grid.width(); ++i) {
       if (raw.grid.valid(i, j)) {
-        EXPECT_EQ(dem.grid.flags(i, j), kValid);
-        EXPECT_EQ(dem.grid.z(i, j), raw.grid.z(i, j));
-      } else if (dem.grid.valid(i, j)) {
-        EXPECT_EQ(dem.grid.flags(i, j), kValid | kFilled);
-        ++filled;
+        EXPECT_EQ(dem.grid.flags(i, j), kValid) << i << "," << j;
+        EXPECT_EQ(dem.grid.z(i, j), raw.grid.z(i, j)) << i << "," << j;
+        continue;
       }
+      // every hole is within fill_max_distance_posts (100) of data in a
+      // 65-post grid: each one is filled, marked, and holds a height
+      ++holes;
+      EXPECT_EQ(dem.grid.flags(i, j), kValid | kFilled) << "hole " << i << "," << j;
+      EXPECT_TRUE(std::isfinite(dem.grid.z(i, j))) << "hole " << i << "," << j;
+      EXPECT_GE(dem.grid.z(i, j), lo) << "hole " << i << "," << j;
+      EXPECT_LE(dem.grid.z(i, j), hi) << "hole " << i << "," << j;
+      filled += (dem.grid.flags(i, j) & kFilled) != 0;
     }
   }
-  EXPECT_GT(filled, 0);
+  // 2.27 % of 65 x 65 posts are holes (valid_fraction 0.9773 above)
+  EXPECT_EQ(holes, 96);
+  EXPECT_EQ(filled, holes);
 }
 
 TEST(Dem, BadInputGivesClearErrors) {
   EXPECT_EQ(ErrorOf("/no/such/dem.tif"), "/no/such/dem.tif: DEM file not found");
-  const fs::path empty = Temp("empty.tif");
+  const fs::path empty = selene_test::TempPath("empty.tif");
   std::ofstream(empty).close();
   EXPECT_EQ(ErrorOf(empty), empty.string() + ": the DEM file is empty");
 
-  const fs::path junk = Temp("junk.tif");
+  const fs::path junk = selene_test::TempPath("junk.tif");
   {
     std::ofstream out(junk, std::ios::binary);
     for (int k = 0; k < 4096; ++k) out.put(static_cast<char>((k * 7919) & 0xff));
@@ -321,7 +337,7 @@ TEST(Dem, BadInputGivesClearErrors) {
   EXPECT_EQ(ErrorOf(junk).rfind(junk.string() + ": not a DEM that GDAL can read", 0), 0u) << ErrorOf(junk);
 
   // The LOLA file cut in half: the header reads, the strips do not.
-  const fs::path cut = Temp("truncated.tif");
+  const fs::path cut = selene_test::TempPath("truncated.tif");
   {
     std::ifstream in(Lola(), std::ios::binary);
     std::string bytes((std::istreambuf_iterator<char>(in)), {});
@@ -341,18 +357,18 @@ TEST(Dem, BadInputGivesClearErrors) {
   HeightGrid grid(g);
   for (int j = 0; j < 8; ++j)
     for (int i = 0; i < 8; ++i) grid.Set(i, j, 1.0f * i);
-  const fs::path no_crs = Temp("no_crs.tif");
+  const fs::path no_crs = selene_test::TempPath("no_crs.tif");
   WriteGeoTiff(grid, "", no_crs);
   EXPECT_EQ(ErrorOf(no_crs),
             no_crs.string() + ": unknown CRS: the DEM names no coordinate reference system, so it cannot be placed");
 
   const Dem tile = ReadDem(MoonTile());
   HeightGrid holes(g);
-  const fs::path all_nodata = Temp("all_nodata.tif");
+  const fs::path all_nodata = selene_test::TempPath("all_nodata.tif");
   WriteGeoTiff(holes, tile.info.crs_wkt, all_nodata);
   EXPECT_EQ(ErrorOf(all_nodata), all_nodata.string() + ": the DEM holds no valid post (all 8x8 are NoData)");
   // importing it into a folder that holds other files leaves them alone
-  const fs::path folder = Temp("user_folder");
+  const fs::path folder = selene_test::TempPath("user_folder");
   fs::create_directories(folder);
   std::ofstream(folder / "notes.txt") << "mine";
   EXPECT_THROW(ImportDem(all_nodata, folder), Error);
@@ -362,7 +378,7 @@ TEST(Dem, BadInputGivesClearErrors) {
 
 TEST(Dem, GeoTiffRoundTrip) {
   const Dem tile = ReadDem(MoonTile());
-  const fs::path out = Temp("roundtrip.tif");
+  const fs::path out = selene_test::TempPath("roundtrip.tif");
   WriteGeoTiff(tile.grid, tile.info.crs_wkt, out);
   const Dem back = ReadDem(out);
   EXPECT_EQ(back.grid.geometry(), tile.grid.geometry());
@@ -385,8 +401,8 @@ std::string Bytes(const fs::path& p) {
 // Streaming (a row of tiles at a time) and reading whole give the same cache.
 TEST(Dem, StreamedImportEqualsInMemoryImport) {
   for (const fs::path& dem : {NoData(), MoonTile()}) {
-    const fs::path streamed = Temp("streamed_" + dem.stem().string());
-    const fs::path whole = Temp("whole_" + dem.stem().string());
+    const fs::path streamed = selene_test::TempPath("streamed_" + dem.stem().string());
+    const fs::path whole = selene_test::TempPath("whole_" + dem.stem().string());
     const DemInfo info = ImportDem(dem, streamed, {}, 16);
     const Dem read = ReadDem(dem);
     WriteCache(read.grid, CacheIndex{}, whole, 16);

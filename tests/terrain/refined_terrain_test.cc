@@ -8,6 +8,7 @@
 
 #include "selene/runtime/check.h"
 #include "selene/terrain/tile_cache.h"
+#include "support.h"
 
 namespace selene::terrain {
 namespace {
@@ -32,8 +33,7 @@ class RefinedTerrainTest : public ::testing::Test {
       for (int i = 0; i < kPosts; ++i)
         grid_.Set(i, j, static_cast<float>(20 * std::sin(i / 6.0) * std::cos(j / 9.0) + noise(rng)));
     // one directory per test: ctest runs tests in parallel processes
-    dir_ = fs::path(::testing::TempDir()) / "selene_refined_test" /
-           ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    dir_ = selene_test::TempDir("cache");
     WriteCache(grid_, CacheIndex{}, dir_, 16);
     cache_ = std::make_unique<TileCache>(dir_, 64 << 20);
     query_ = std::make_unique<TerrainQuery>(cache_.get());

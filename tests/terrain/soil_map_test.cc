@@ -16,12 +16,6 @@ namespace {
 namespace fs = std::filesystem;
 const fs::path kTable = fs::path(selene_test::SourceDir()) / "terrain_cache/soils/lunar.json";
 
-fs::path Temp(const std::string& name) {
-  const fs::path d = fs::path(::testing::TempDir()) / "selene_soil_test";
-  fs::create_directories(d);
-  return d / name;
-}
-
 TEST(SoilClasses, ShippedTableHoldsWongsLunarSoil) {
   const auto classes = LoadSoilClasses(kTable);
   ASSERT_GE(classes.size(), 3u);
@@ -37,7 +31,7 @@ TEST(SoilClasses, ShippedTableHoldsWongsLunarSoil) {
 }
 
 TEST(SoilClasses, BadTablesNameTheField) {
-  const fs::path p = Temp("bad.json");
+  const fs::path p = selene_test::TempPath("bad.json");
   std::ofstream(p) << R"({"format":"selene-soil-classes","version":1,"classes":[{"id":0,"name":"x","n":1,
     "k_c_N_per_m_n1":1,"k_phi_N_per_m_n2":1,"cohesion_Pa":1,"friction_angle_deg":95,"shear_modulus_m":0.01,
     "density_kg_m3":1500}]})";
@@ -47,7 +41,7 @@ TEST(SoilClasses, BadTablesNameTheField) {
   } catch (const Error& e) {
     EXPECT_EQ(std::string(e.what()), p.string() + ": class 0: 'friction_angle_deg' = 95 is out of range [0, 80]");
   }
-  EXPECT_THROW(LoadSoilClasses(Temp("missing.json")), Error);
+  EXPECT_THROW(LoadSoilClasses(selene_test::TempPath("missing.json")), Error);
 }
 
 TEST(SoilMap, ClassesVaryInSpace) {
@@ -82,7 +76,7 @@ TEST(SoilMap, FromARasterOfClassIds) {
   const float v[2][3] = {{0, 1, 2}, {2, 2, 0}};  // j = 0 (south), j = 1
   for (int j = 0; j < 2; ++j)
     for (int i = 0; i < 3; ++i) ids.Set(i, j, v[j][i]);
-  const fs::path p = Temp("soil.tif");
+  const fs::path p = selene_test::TempPath("soil.tif");
   WriteGeoTiff(ids, "", p);
   const SoilMap map = LoadSoilMap(p, classes);
   EXPECT_EQ(map.IdAt(0, 0), 0);

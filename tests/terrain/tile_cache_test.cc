@@ -9,6 +9,7 @@
 
 #include "selene/runtime/check.h"
 #include "selene/terrain/terrain_query.h"
+#include "support.h"
 
 namespace selene::terrain {
 namespace {
@@ -17,8 +18,7 @@ namespace fs = std::filesystem;
 
 fs::path TempDir(const std::string& name) {
   // one directory per test: ctest runs tests in parallel processes
-  const fs::path d = fs::path(::testing::TempDir()) / "selene_tile_cache_test" /
-                     ::testing::UnitTest::GetInstance()->current_test_info()->name() / name;
+  const fs::path d = selene_test::TempPath(name);
   fs::remove_all(d);
   return d;
 }

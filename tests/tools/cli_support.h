@@ -53,13 +53,7 @@ inline Result Selene(const std::string& args, bool stdout_only = false) {
   return Run(selene_test::SeleneBinary() + " " + args + (stdout_only ? " 2>/dev/null" : " 2>&1"));
 }
 
-// An empty folder `selene_NAME` under the test's temporary directory.
-inline std::filesystem::path TempDir(const std::string& name) {
-  const std::filesystem::path d = std::filesystem::path(::testing::TempDir()) / ("selene_" + name);
-  std::filesystem::remove_all(d);
-  std::filesystem::create_directories(d);
-  return d;
-}
+// TempDir(NAME): support.h (one folder per process and test).
 
 inline nlohmann::json ReadJson(const std::filesystem::path& p) {
   std::ifstream in(p);

@@ -614,11 +614,19 @@ TEST(CliDds, TwistDrivesTheRoverAndOdometryComesBack) {
                            (dir / "replay.yaml").string() + " --out " + (dir / "replayed").string());
   ASSERT_EQ(rr.code, 0) << rr.output;
   const auto jr = ReadJson(dir / "replayed/report.json");
-  std::printf("replay: %d commands, distance %.2f m (live run %.2f m)\n", jr["replay"]["commands"].get<int>(),
-              jr["distance_m"].get<double>(), j["distance_m"].get<double>());
+  std::printf("replay: %d commands, distance %.6f m (live run %.6f m, %+.4f %%)\n", jr["replay"]["commands"].get<int>(),
+              jr["distance_m"].get<double>(), j["distance_m"].get<double>(),
+              100 * (jr["distance_m"].get<double>() / j["distance_m"].get<double>() - 1));
   EXPECT_EQ(jr["replay"]["commands"], j["dds"]["commands_received"]);
+  // not bit for bit: the replay takes each command at the wall time the
+  // recorder logged it (the first at t = 0), the live run at the 10 ms tick
+  // its own reader saw it, so the two start and stop driving a tick or two
+  // apart at up to 1 m/s. Measured over 12 runs, 9 idle and 3 with both
+  // cores loaded: 0.002 to 0.021 m of about 3.5 m (0.05 to 0.6 %); four ticks'
+  // worth is allowed, less than the 0.05 m that losing the last 20 Hz
+  // command would take off the replay
   if (selene_test::kPaceChecked) {  // a live run that skipped cycles saw less of each command than the replay
-    EXPECT_NEAR(jr["distance_m"].get<double>(), j["distance_m"].get<double>(), 0.15 * j["distance_m"].get<double>());
+    EXPECT_NEAR(jr["distance_m"].get<double>(), j["distance_m"].get<double>(), 0.04);
   }
   // the same recording through the validation rules: the peer's 20 Hz
   // stream breaks the 50 Hz period rule on every command but the first
@@ -974,6 +982,12 @@ TEST(CliDrive, ConsoleInHeadlessChromiumDrivesAndStops) {
   EXPECT_GT(j["shown"]["predicted"]["n"].get<int>(), 0) << out;
   EXPECT_GT(j["shown"]["delayed"]["n"].get<int>(), 0) << out;
   std::cout << "rendered -> shown in the browser: " << j["shown"].dump() << "\n";
+  // a frame is shown after it exists (the delayed view's after its link
+  // delay too), and within a second: a clock or unit error fails one of them
+  for (const char* view : {"predicted", "delayed"}) {
+    EXPECT_GT(j["shown"][view]["min_ms"].get<double>(), 0.0) << view << ": " << out;
+    EXPECT_LT(j["shown"][view]["p95_ms"].get<double>(), 1000.0 * selene_test::kWaitScale) << view << ": " << out;
+  }
   // the run ended on SIGINT and still wrote its report
   const auto r = ReadJson(dir / "out/report.json");
   EXPECT_TRUE(r["interrupted"].get<bool>());

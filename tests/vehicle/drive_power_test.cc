@@ -7,7 +7,7 @@
 namespace selene::vehicle {
 namespace {
 
-DcMotorParams Motor() {
+DcMotorParams DriveMotor() {
   DcMotorParams m;
   m.resistance_ohm = 0.3;
   m.torque_constant = m.back_emf_constant = 0.08;
@@ -20,7 +20,7 @@ DcMotorParams Motor() {
 }
 
 TEST(DrivePower, MatchesTheMotorEquationsAndNeverRecoversBraking) {
-  const DcMotorParams m = Motor();
+  const DcMotorParams m = DriveMotor();
   DrivePowerOutput flat, up, down, steep;
   DrivePower(m, {1.0, 0.0, 3000, 1.625, 0.05, 0.45}, &flat);
   // by hand: F = 40.625 N per wheel, tau_m = 0.2539 N m, w_m = 177.78 rad/s

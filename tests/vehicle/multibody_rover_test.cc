@@ -269,7 +269,7 @@ TEST(MultibodyRover, HalvingTheStepChangesA100mDriveByLessThan1Percent) {
   // (a wheel meets a rock or just misses it); the rock tests check them
   sp.rocks = false;
   const terrain::SyntheticTerrain t = terrain::GenerateSynthetic(sp);
-  const fs::path dir = fs::path(::testing::TempDir()) / "selene_multibody_rough";
+  const fs::path dir = selene_test::TempDir("rough");
   terrain::WriteCache(t.grid, terrain::CacheIndex{}, dir, 64);
   terrain::TileCache cache(dir, 64 << 20);
   terrain::TerrainQuery q(&cache);
@@ -465,7 +465,7 @@ struct RoughGround {
     sp.spacing_m = 0.5;
     sp.seed = 8;
     sp.fbm_rms_m = 1.0;
-    const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / "selene_multibody_rougher";
+    const std::filesystem::path dir = selene_test::TempDir("rougher");
     terrain::WriteCache(terrain::GenerateSynthetic(sp).grid, terrain::CacheIndex{}, dir, 64);
     cache = std::make_unique<terrain::TileCache>(dir, 64 << 20);
     query = std::make_unique<terrain::TerrainQuery>(cache.get());

@@ -94,8 +94,17 @@ TEST(Battery, ChargesDischargesAndClampsAsTheClosedFormSays) {
   }
   EXPECT_NEAR(seconds, 2880, 1);
   EXPECT_GE(s.energy_Wh, 0.0);
+  // nothing was short while the cells could serve the load
+  EXPECT_NEAR(s.unmet_Wh, 0.0, 1e-9);
+  // one more second on empty cells: by conservation, the load asked for
+  // 800 W x (seconds + 1) s since the 800 Wh level and got 800 Wh x 0.8 =
+  // 640 Wh; the rest, 800 Wh / 3600 = 0.2222 Wh at 2880 s, is unmet at the
+  // load (counted at the cells, /0.8, it would read 0.2778 Wh)
   StepBattery(p, {0.0, 800.0, 1.0}, &s, &out);
-  EXPECT_NEAR(s.unmet_Wh, 800.0 / 3600.0, 0.25);
+  const double unmet = 800.0 * (seconds + 1) / 3600.0 - 800.0 * 0.8;
+  EXPECT_GT(s.unmet_Wh, 0.2);
+  EXPECT_NEAR(s.unmet_Wh, unmet, 1e-9);
+  EXPECT_NEAR(s.energy_Wh, 0.0, 1e-9);
 }
 
 TEST(Battery, BadParamsNameTheParameter) {

@@ -1,7 +1,9 @@
 // The predictive display's predictor.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "selene/runtime/check.h"
@@ -19,21 +21,66 @@ PredictorParams Params() {
   return p;
 }
 
+// The jerk-limited ramp ("S-curve") from rest to V under acceleration
+// limit A and jerk limit J, with V >= A^2 / J so the acceleration reaches
+// A: jerk J for tj = A / J, constant A, jerk -J for tj, done at
+// T = V / A + A / J. Speed and distance at t (closed forms; the profile is
+// point-symmetric about T / 2, so x(T) = V T / 2).
+struct Ramp {
+  double v, x;
+};
+Ramp SCurve(double V, double A, double J, double t) {
+  const double tj = A / J, T = V / A + tj;
+  if (t <= tj) return {J * t * t / 2, J * t * t * t / 6};
+  if (t <= T - tj) {
+    const double v1 = A * tj / 2, x1 = J * tj * tj * tj / 6, u = t - tj;
+    return {v1 + A * u, x1 + v1 * u + A * u * u / 2};
+  }
+  if (t <= T) {
+    const double u = T - t;
+    return {V - J * u * u / 2, V * T / 2 - V * u + J * u * u * u / 6};
+  }
+  return {V, V * T / 2 + V * (t - T)};
+}
+
 // From rest, a 1 m/s command: the prediction follows the controller's
-// acceleration and jerk limits (not a jump to 1 m/s) and reaches the
-// distance a limited ramp covers.
+// acceleration (0.5 m/s^2) and jerk limits along the analytic S-curve. At
+// the vehicle's 2 m/s^3, 1 m/s after T = 1 / 0.5 + 0.5 / 2 = 2.25 s and
+// 3.875 m at 5 s; at a soft 0.5 m/s^3, T = 3 s and 3.5 m. Without the jerk
+// limit the ramp ends at 2 s, 4.0 m at 5 s, and 0.0625 m/s (0.25 m/s)
+// faster a jerk phase in; without the acceleration limit (2 m/s^3 only)
+// 4.29 m: each many times the tolerances below. The discrete controller
+// sets each step's rate before moving by it, and the predictor advances by
+// the end-of-step speed: speed leads the closed form by half a 20 ms step,
+// distance by a whole one (1 m/s x 20 ms = 2 cm at 5 s), so each is read
+// off the curve that much later.
 TEST(Predictor, FollowsTheControllerLimits) {
-  Predictor p(Params(), nullptr);
-  p.OnCommand(0.0, 1.0, 0.0);
-  p.OnTelemetry({0.0, 0, 0, 0, 0, 0, 0});
-  std::vector<PredictedPose> path;
-  const PredictedPose at = p.Predict(5.0, &path, 0.5);
-  ASSERT_EQ(path.size(), 11u);
-  EXPECT_GT(at.x, 3.0);   // 1 m/s reached after ~2 s of 0.5 m/s^2 ramps
-  EXPECT_LT(at.x, 4.2);   // well short of 5 m
-  EXPECT_NEAR(at.v, 1.0, 1e-6);
-  EXPECT_NEAR(at.y, 0.0, 1e-12);
-  for (size_t k = 1; k < path.size(); ++k) EXPECT_GE(path[k].x, path[k - 1].x);
+  for (const double jerk : {2.0, 0.5}) {
+    PredictorParams params = Params();
+    params.controller.max_jerk = jerk;
+    const double A = params.controller.max_accel, h = params.step_s;
+    Predictor p(params, nullptr);
+    p.OnCommand(0.0, 1.0, 0.0);
+    p.OnTelemetry({0.0, 0, 0, 0, 0, 0, 0});
+    std::vector<PredictedPose> path;
+    const PredictedPose at = p.Predict(5.0, &path, 0.05);
+    ASSERT_EQ(path.size(), 101u);
+    double worst_v = 0, worst_x = 0;
+    for (const PredictedPose& q : path) {
+      if (q.t_s == 0) continue;  // the telemetry itself
+      worst_v = std::max(worst_v, std::abs(q.v - SCurve(1.0, A, jerk, q.t_s + h / 2).v));
+      worst_x = std::max(worst_x, std::abs(q.x - SCurve(1.0, A, jerk, q.t_s + h).x));
+    }
+    std::printf("jerk %.1f m/s^3: speed within %.4f m/s, distance within %.4f m of the S-curve; at 5 s %.4f m "
+                "(S-curve %.4f m, a step later %.4f m)\n",
+                jerk, worst_v, worst_x, at.x, SCurve(1.0, A, jerk, 5.0).x, SCurve(1.0, A, jerk, 5.0 + h).x);
+    EXPECT_NEAR(SCurve(1.0, A, jerk, 5.0).x, jerk == 2.0 ? 3.875 : 3.5, 1e-12);  // the figures above
+    EXPECT_LT(worst_v, 0.01) << "jerk " << jerk;   // measured 0.0050
+    EXPECT_LT(worst_x, 0.01) << "jerk " << jerk;   // measured 0.0006 (2 m/s^3), 0.0030 (0.5 m/s^3)
+    EXPECT_NEAR(at.v, 1.0, 1e-6);
+    EXPECT_NEAR(at.y, 0.0, 1e-12);
+    for (size_t k = 1; k < path.size(); ++k) EXPECT_GE(path[k].x, path[k - 1].x);
+  }
 }
 
 // A turn: heading grows with the yaw rate; commands in flight take effect

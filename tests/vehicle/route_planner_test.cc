@@ -11,6 +11,7 @@
 
 #include "selene/runtime/check.h"
 #include "selene/terrain/tile_cache.h"
+#include "support.h"
 
 namespace selene::vehicle {
 namespace {
@@ -35,8 +36,7 @@ class WallTest : public ::testing::Test {
         if (pit && std::abs(std::hypot(x - 300, y - 300) - 100) < 25) z = 30;
         grid.Set(i, j, static_cast<float>(z));
       }
-    dir_ = fs::path(::testing::TempDir()) / "selene_route_test" /
-           ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    dir_ = selene_test::TempDir("cache");
     terrain::WriteCache(grid, terrain::CacheIndex{}, dir_, 64);
     cache_ = std::make_unique<terrain::TileCache>(dir_, 16 << 20);
     q_ = std::make_unique<terrain::TerrainQuery>(cache_.get());
@@ -102,13 +102,13 @@ TEST_F(WallTest, StopInsideAPitMovesOutToTheConnectedGround) {
 }
 
 TEST(Stops, FileErrorsNameTheLine) {
-  const fs::path f = fs::path(::testing::TempDir()) / "selene_route_stops.csv";
+  const fs::path f = selene_test::TempPath("route_stops.csv");
   std::ofstream(f) << "lat_deg,lon_deg,dwell_s,name\n-89.9,0,0,start\n-86,0,x,Malapert\n";
   try {
     LoadStops(f);
     FAIL();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("selene_route_stops.csv:3: field 3 'x' is not a number"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("/route_stops.csv:3: field 3 'x' is not a number"), std::string::npos)
         << e.what();
   }
   std::ofstream(f) << "-89.9,0,0,start\n-95,0,10\n";

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "selene/terrain/tile_cache.h"
+#include "support.h"
 
 namespace selene::vehicle {
 namespace {
@@ -31,8 +32,7 @@ class RidgeTest : public ::testing::Test {
     for (int j = 0; j < g.height; ++j)
       for (int i = 0; i < g.width; ++i)
         grid.Set(i, j, static_cast<float>(std::max(0.0, kRidgeH * (1 - std::abs(i - kRidgeX) / 2.0))));
-    dir_ = fs::path(::testing::TempDir()) / "selene_sight_test" /
-           ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    dir_ = selene_test::TempDir("cache");
     terrain::WriteCache(grid, terrain::CacheIndex{}, dir_, 32);
     cache_ = std::make_unique<terrain::TileCache>(dir_, 16 << 20);
     q_ = std::make_unique<terrain::TerrainQuery>(cache_.get());
@@ -100,7 +100,7 @@ TEST(SightOnSphere, MastsSeeEachOtherUpToTheirHorizonDistance) {
   terrain::HeightGrid grid(g);
   for (int j = 0; j < g.height; ++j)
     for (int i = 0; i < g.width; ++i) grid.Set(i, j, 0.0f);
-  const fs::path dir = fs::path(::testing::TempDir()) / "selene_sight_test" / "sphere";
+  const fs::path dir = selene_test::TempDir("sphere");
   terrain::WriteCache(grid, terrain::CacheIndex{}, dir, 64);
   terrain::TileCache cache(dir, 16 << 20);
   terrain::TerrainQuery q(&cache);
@@ -139,7 +139,7 @@ TEST(SightOnSphere, CurvatureLowersADistantHill) {
   for (int j = 0; j < g.height; ++j)
     for (int i = 0; i < g.width; ++i)
       grid.Set(i, j, static_cast<float>(std::abs(i * 50.0 - kHillX) < 101 ? kHillH : 0.0));
-  const fs::path dir = fs::path(::testing::TempDir()) / "selene_sight_test" / "hill";
+  const fs::path dir = selene_test::TempDir("hill");
   terrain::WriteCache(grid, terrain::CacheIndex{}, dir, 64);
   terrain::TileCache cache(dir, 16 << 20);
   terrain::TerrainQuery q(&cache);

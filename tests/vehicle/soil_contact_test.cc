@@ -161,7 +161,7 @@ TEST(SoilSets, PerturbationFollowsTheSpreadAndTheSeed) {
 }
 
 TEST(SoilSets, BadSpreadsNameTheField) {
-  const fs::path p = fs::path(::testing::TempDir()) / "selene_soil_spread_bad.json";
+  const fs::path p = selene_test::TempPath("soil_spread_bad.json");
   std::ofstream(p) << R"({"format":"selene-soil-classes","version":1,"classes":[{"id":0,"name":"x","n":1,
     "k_c_N_per_m_n1":1,"k_phi_N_per_m_n2":1,"cohesion_Pa":1,"friction_angle_deg":30,"shear_modulus_m":0.01,
     "density_kg_m3":1500,"spread":{"friction_angle_deg":{"gamma":2}}}]})";
@@ -246,10 +246,13 @@ TEST(SoilModel, DrawbarPullAndTorqueMatchTheWongReeceIntegrals) {
       st.sinkage_m = SoilSinkageForLoad(s, {}, r, b, load, i, 0);
       const SoilWheelForces f = SoilStresses(s, {}, r, b, st);
       EXPECT_NEAR(f.vertical / load, 1.0, 1e-6);
-      // 5 % of the value, or 0.5 % of the load where the pull crosses zero
-      EXPECT_NEAR(f.drawbar_pull, ref.drawbar, std::max(0.05 * std::abs(ref.drawbar), 0.005 * load))
+      // the two quadratures of the same integrals agree to 2.2e-5 of the
+      // pull (or of 10 % of the load where the pull crosses zero) and 1.3e-5
+      // of the torque, worst over the sets and slips (printed below; exact
+      // at n = 1): about ten times that is allowed
+      EXPECT_NEAR(f.drawbar_pull, ref.drawbar, 2.5e-4 * std::max(std::abs(ref.drawbar), 0.1 * load))
           << s.name << " i " << i;
-      EXPECT_NEAR(f.torque, ref.torque, 0.05 * std::abs(ref.torque)) << s.name << " i " << i;
+      EXPECT_NEAR(f.torque, ref.torque, 1.5e-4 * std::abs(ref.torque)) << s.name << " i " << i;
       worst_dp = std::max(worst_dp, std::abs(f.drawbar_pull - ref.drawbar) / std::max(std::abs(ref.drawbar), 0.1 * load));
       worst_t = std::max(worst_t, std::abs(f.torque - ref.torque) / std::abs(ref.torque));
       // monotonic where the reference is: the torque always grows with
@@ -266,16 +269,21 @@ TEST(SoilModel, DrawbarPullAndTorqueMatchTheWongReeceIntegrals) {
       last_t = f.torque;
       last_ref_dp = ref.drawbar;
     }
-    std::printf("%-15s slip 0..0.9: pull within %.4f %% (of the larger of the pull and 10 %% of the load), torque "
-                "within %.4f %% of the reference quadrature\n",
+    std::printf("%-15s slip 0..0.9: pull within %.5f %% (of the larger of the pull and 10 %% of the load), torque "
+                "within %.5f %% of the reference quadrature\n",
                 s.name.c_str(), 100 * worst_dp, 100 * worst_t);
   }
 }
 
 // The same through the dynamic contact: a wheel on a carriage at 1 m/s with
 // its spin set for the slip, sinking freely under its load, settles on the
-// reference's pull, torque and sinkage.
+// reference's pull, torque and sinkage. After 6 s the last of the vertical
+// ringing leaves the load within 6e-4 of the weight, and pull (of the
+// larger of it and 10 % of the load), torque and sinkage within 6.7e-4 of
+// the reference (worst over sets and slips, printed): 0.5 % is allowed.
+// The slip is imposed (spin and travel speed), so it is exact.
 TEST(SoilModel, DynamicContactSettlesOnTheSteadyStateIntegrals) {
+  double worst = 0;
   for (const SoilClass& s : Sets()) {
     for (const double i : {0.05, 0.2, 0.5, 0.8}) {
       Rig rig;
@@ -285,15 +293,20 @@ TEST(SoilModel, DynamicContactSettlesOnTheSteadyStateIntegrals) {
       SoilWheelContact c(TerrainGround(nullptr), [&s](double, double) { return &s; }, {});
       const double v = 1.0, spin = v / (rig.r * (1 - i));
       for (int k = 0; k < 12000; ++k) StepRig(c, rig, v, spin, 5e-4);
-      const Reference ref = WongReece(s, rig.r, rig.b, ReferenceSinkage(s, rig.r, rig.b, rig.load, i), i);
-      EXPECT_NEAR(rig.out.slip, i, 0.002) << s.name;
-      EXPECT_NEAR(rig.out.normal_force / rig.load, 1.0, 0.01) << s.name << " i " << i;
-      EXPECT_NEAR(rig.out.force.x(), ref.drawbar, std::max(0.05 * std::abs(ref.drawbar), 0.005 * rig.load))
+      const double sinkage = ReferenceSinkage(s, rig.r, rig.b, rig.load, i);
+      const Reference ref = WongReece(s, rig.r, rig.b, sinkage, i);
+      EXPECT_NEAR(rig.out.slip, i, 1e-9) << s.name;
+      EXPECT_NEAR(rig.out.normal_force / rig.load, 1.0, 0.005) << s.name << " i " << i;
+      EXPECT_NEAR(rig.out.force.x(), ref.drawbar, 0.005 * std::max(std::abs(ref.drawbar), 0.1 * rig.load))
           << s.name << " i " << i;
-      EXPECT_NEAR(-rig.out.torque.y(), ref.torque, 0.05 * ref.torque) << s.name << " i " << i;
-      EXPECT_NEAR(rig.r - rig.z, ReferenceSinkage(s, rig.r, rig.b, rig.load, i), 0.03 * (rig.r - rig.z)) << s.name;
+      EXPECT_NEAR(-rig.out.torque.y(), ref.torque, 0.005 * ref.torque) << s.name << " i " << i;
+      EXPECT_NEAR(rig.r - rig.z, sinkage, 0.005 * sinkage) << s.name;
+      worst = std::max({worst, std::abs(rig.out.normal_force / rig.load - 1),
+                        std::abs(rig.out.force.x() - ref.drawbar) / std::max(std::abs(ref.drawbar), 0.1 * rig.load),
+                        std::abs(-rig.out.torque.y() / ref.torque - 1), std::abs((rig.r - rig.z) / sinkage - 1)});
     }
   }
+  std::printf("dynamic contact after 6 s: load, pull, torque and sinkage within %.2e of the reference\n", worst);
 }
 
 // Grousers shear the soil at r + h: more pull and more torque at the same
@@ -453,21 +466,28 @@ double PredictedStallAngle(const SoilClass& s, double mass, double g) {
   return 0.5 * (lo + hi);
 }
 
+// The rover's mean slip passes 0.9 at 0.3 deg (lunar_classic, predicted
+// 22.2 deg) and 0.45 deg (GRC-1, 13.1 deg) above the predicted stall, from a
+// sweep in 0.5 deg steps (slip 0.84 / 0.95 and 0.76 / 0.91 either side;
+// unequal wheel loads on the grade and the climb's own speed move it): the
+// slip-0.9 grade must lie within 1 deg of the prediction. One degree below
+// it the rover still makes 0.20 and 0.23 m/s of its 0.5 m/s at slip 0.59
+// and 0.53; one above it creeps at 3 and 5 mm/s at slip 0.98 and 0.97.
 TEST(SoilRover, GradeabilityMatchesTheTractionBalance) {
   const VehicleDescription v = LoadVehicle(kLer);
   for (const char* name : {"lunar_classic", "grc1"}) {
     const SoilClass s = terrain::FindSoilClass(Sets(), name);
     const double predicted = PredictedStallAngle(s, v.total_mass_kg(), kMoonG);
-    const double band = 4 * kPi / 180;
+    const double band = 1 * kPi / 180;
     const Climb below = DriveUphill(s, predicted - band, 0.5, 16, kMoonG);
     const Climb above = DriveUphill(s, predicted + band, 0.5, 16, kMoonG);
-    std::printf("%-15s predicted stall %.1f deg; at %.1f deg: %.2f m/s, slip %.2f; at %.1f deg: %.2f m/s, slip %.2f\n",
+    std::printf("%-15s predicted stall %.2f deg; at %.2f deg: %.3f m/s, slip %.3f; at %.2f deg: %.3f m/s, slip %.3f\n",
                 name, predicted * 180 / kPi, (predicted - band) * 180 / kPi, below.mean_speed, below.mean_slip,
                 (predicted + band) * 180 / kPi, above.mean_speed, above.mean_slip);
     ASSERT_TRUE(below.finite && above.finite);
-    EXPECT_GT(below.mean_speed, 0.2) << name << ": should still climb below the predicted stall";
+    EXPECT_GT(below.mean_speed, 0.1) << name << ": should still climb below the predicted stall";
     EXPECT_LT(below.mean_slip, 0.9) << name;
-    EXPECT_LT(above.mean_speed, 0.05) << name << ": should stall above the predicted angle";
+    EXPECT_LT(above.mean_speed, 0.02) << name << ": should stall above the predicted angle";
     EXPECT_GT(above.mean_slip, 0.9) << name;
   }
 }

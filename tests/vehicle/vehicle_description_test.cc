@@ -17,9 +17,7 @@ namespace fs = std::filesystem;
 const fs::path kModels = fs::path(selene_test::SourceDir()) / "vehicle/models";
 
 std::string ErrorOf(const std::string& yaml) {
-  const fs::path dir = fs::path(::testing::TempDir()) / "selene_vehicle_file_test" /
-                       ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  fs::create_directories(dir);
+  const fs::path dir = selene_test::TempDir("vehicle_file");
   const fs::path p = dir / "v.yaml";
   std::ofstream(p) << yaml;
   try {

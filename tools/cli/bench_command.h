@@ -2,8 +2,10 @@
 // step of a given busy time and prints wake-up jitter, step time and misses.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -22,5 +24,13 @@ struct BenchLoopOptions {
 
 // Runs the benchmark and returns its figures (jitter and step time in us).
 nlohmann::json BenchLoop(const BenchLoopOptions& options);
+
+// The median of a benchmark's samples (the upper one of an even count; 0
+// for none), as every `selene bench` reports it.
+inline double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
 
 }  // namespace selene::cli

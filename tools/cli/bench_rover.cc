@@ -7,6 +7,7 @@
 #include <numbers>
 #include <vector>
 
+#include "cli/bench_command.h"
 #include "selene/runtime/check.h"
 #include "selene/terrain/synthetic.h"
 #include "selene/terrain/terrain_query.h"
@@ -18,12 +19,6 @@
 
 namespace selene::cli {
 namespace {
-
-
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
 
 using Clock = std::chrono::steady_clock;
 double Seconds(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }

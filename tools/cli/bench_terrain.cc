@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "cli/bench_command.h"
 #include "selene/runtime/check.h"
 #include "selene/terrain/dem.h"
 #include "selene/terrain/terrain_query.h"
@@ -28,11 +29,6 @@ float Surface(int i, int j) {
   const double x = i, y = j;
   return static_cast<float>(40.0 * std::sin(x / 311.0) * std::cos(y / 197.0) + 3.0 * std::sin(x / 7.3 + y / 5.1) +
                             0.001 * (x + y));
-}
-
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0.0 : v[v.size() / 2];
 }
 
 void DropFromPageCache(const std::filesystem::path& dir) {

@@ -1,6 +1,7 @@
 #include "cli/drive_session.h"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -80,8 +81,12 @@ int64_t UnixNs() {
       .count();
 }
 
-// foxglove.CompressedImage JSON plus the wall time the frame finished
-// rendering, so a client can measure rendered -> shown
+// foxglove.CompressedImage JSON plus the wall time the frame was rendered,
+// so a client can measure rendered -> shown: for the predicted view when
+// it finished (it is published at once); for the delayed view when its
+// snapshot was taken, the instant the image link's delay runs from (the
+// rendering happens within that delay), so that shown - rendered - the
+// downlink delay is what the bridge and the browser add
 std::string ImageJson(uint64_t t_ns, const std::string& frame_id, const std::string& jpeg, int64_t rendered_unix_ns) {
   std::string j = hmi::CompressedImageJson(t_ns, frame_id, "jpeg", jpeg);
   j.insert(j.size() - 1, fmt::format(",\"rendered_unix_ns\":{}", rendered_unix_ns));
@@ -148,6 +153,17 @@ struct DriveSession::Impl {
   std::unique_ptr<render::RenderThread> real_view, predicted_view;
   std::atomic<int64_t> predicted_frames{0};
   int64_t real_period_ticks = 1;
+  // the wall time of each real-view snapshot, by snapshot (sim thread
+  // writes, the render thread reads); a ring far longer than the render
+  // thread ever lags
+  static constexpr int64_t kSnapshotRing = 16;
+  std::array<std::atomic<int64_t>, kSnapshotRing> snapshot_tick{}, snapshot_unix_ns{};
+  int64_t SnapshotUnixNs(int64_t tick) const {
+    const auto k = static_cast<size_t>((tick / real_period_ticks) % kSnapshotRing);
+    if (snapshot_tick[k].load(std::memory_order_acquire) == tick)
+      return snapshot_unix_ns[k].load(std::memory_order_relaxed);
+    return UnixNs();  // already overwritten (never seen): when it finished
+  }
   // the operator's commands through the console rules, and line of sight
   std::unique_ptr<io::CommandValidator> validator;
   uint64_t violations_published = 0;
@@ -286,7 +302,9 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
       rp.renderer, rp.rate_hz, m.SetupFn(), camera,
       [&m](const render::RenderSnapshot& s, const render::Frame& f) {
         io::LinkImage im;
-        im.id = UnixNs();  // when it was rendered (the frame's own tick is in sent_s)
+        // when it was rendered, as the image link counts: at its snapshot
+        // (the frame's own tick is in sent_s)
+        im.id = m.SnapshotUnixNs(s.tick);
         im.data = Jpeg(f, 80);
         std::lock_guard<std::mutex> lock(m.image_mutex);
         ++m.images_rendered;
@@ -337,6 +355,9 @@ void DriveSession::OnTick(int64_t tick, const vehicle::RoverState* state, double
   const double t = m.clock.ElapsedS(tick + 1);
   if (tick % m.sample_every == 0) m.sample_box.TrySet({t, *state, soc});
   if (tick % m.real_period_ticks == 0) {
+    const auto k = static_cast<size_t>((tick / m.real_period_ticks) % Impl::kSnapshotRing);
+    m.snapshot_unix_ns[k].store(UnixNs(), std::memory_order_relaxed);
+    m.snapshot_tick[k].store(tick, std::memory_order_release);
     render::RenderSnapshot s;
     s.tick = tick;
     s.sim_time_s = t;

@@ -43,11 +43,12 @@ try {
   out.stopped = { after_s: (Date.now() - released) / 1000, v: after.odom.v, x: after.odom.x };
   out.frames = after.frames;
   out.published = after.published;
-  // frame rendered -> decoded on the page, ms (median, p95, n)
+  // frame rendered -> decoded on the page, ms (median, p95, extremes, n)
   const stats = (v) => {
     const s = [...v].sort((a, b) => a - b);
     const q = (p) => s[Math.min(s.length - 1, Math.floor(p * s.length))];
-    return { n: s.length, p50_ms: s.length ? q(0.5) : null, p95_ms: s.length ? q(0.95) : null };
+    return { n: s.length, p50_ms: s.length ? q(0.5) : null, p95_ms: s.length ? q(0.95) : null,
+             min_ms: s.length ? s[0] : null, max_ms: s.length ? s[s.length - 1] : null };
   };
   out.shown = { delayed: stats(after.shown_ms.delayed), predicted: stats(after.shown_ms.predicted) };
 } catch (e) {

@@ -10,6 +10,18 @@
 
 namespace selene {
 
+// SplitMix64's finaliser (Steele, Lea, Flood 2014, "Fast splittable
+// pseudorandom number generators"): a well-mixed 64-bit hash of z.
+constexpr uint64_t SplitMix64Finaliser(uint64_t z) {
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+// SplitMix64's output for state z: the golden-ratio increment, then the
+// finaliser. Derives seeds of independent streams from a few integers.
+constexpr uint64_t SplitMix64(uint64_t z) { return SplitMix64Finaliser(z + 0x9e3779b97f4a7c15ULL); }
+
 class Random {
  public:
   explicit Random(uint64_t seed = 1) : engine_(seed) {}
