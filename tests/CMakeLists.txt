@@ -11,14 +11,24 @@ target_include_directories(selene_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR
 target_link_libraries(selene_test_support PUBLIC GTest::gtest PRIVATE selene_warnings)
 
 # One test executable per module; test files mirror the module's sources.
+# SERIAL: gtest patterns of tests that run alone (RUN_SERIAL), never beside
+# another test: real-time end-to-end runs whose render threads (below the
+# loop's priority) a neighbouring test would starve of CPU.
 function(selene_add_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;SERIAL" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   selene_unity(${name})
   target_link_libraries(${name} PRIVATE ${T_LIBS} selene_test_support GTest::gtest GTest::gtest_main
     selene_warnings)
   # labelled by executable: the tsan preset runs the threaded ones by label
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS ${name})
+  if(T_SERIAL)
+    list(JOIN T_SERIAL ":" serial)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${serial}" PROPERTIES TIMEOUT 300 LABELS ${name})
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "${serial}"
+      PROPERTIES TIMEOUT 600 LABELS ${name} RUN_SERIAL TRUE)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS ${name})
+  endif()
 endfunction()
 
 selene_add_test(runtime_test
@@ -40,7 +50,8 @@ selene_add_test(architecture_test
 
 selene_add_test(tools_test
   SOURCES tools/cli_test.cc tools/fault_test.cc
-  LIBS selene_cli selene_io_msgs nlohmann_json::nlohmann_json)
+  LIBS selene_cli selene_io_msgs nlohmann_json::nlohmann_json
+  SERIAL CliDrive.*)
 add_dependencies(tools_test selene)
 
 selene_add_test(sweep_test

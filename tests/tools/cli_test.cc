@@ -954,23 +954,46 @@ TEST(CliDrive, ConsoleInHeadlessChromiumDrivesAndStops) {
   int pid = 0;
   ASSERT_EQ(fscanf(p, "%d", &pid), 1);
   pclose(p);
+  // whatever fails below, selene does not outlive the test (a leftover
+  // sanitizer build keeps a core busy for the tests after it)
+  struct Stopper {
+    int pid;
+    void Stop() {
+      if (pid <= 0) return;
+      kill(pid, SIGINT);
+      for (int k = 0; k < 200 * selene_test::kWaitScale && kill(pid, 0) == 0; ++k)
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      if (kill(pid, 0) == 0) {
+        ADD_FAILURE() << "selene drive did not stop on SIGINT within " << 10 * selene_test::kWaitScale << " s";
+        kill(pid, SIGKILL);
+      }
+      pid = 0;
+    }
+    ~Stopper() { Stop(); }
+  } stopper{pid};
+  // on a failure: what the run itself says (frames rendered, render errors,
+  // the console server's connections and slow clients)
+  const auto diagnosis = [&] {
+    std::string d = "\nselene drive's log:\n" + Slurp(log);
+    if (fs::exists(dir / "out/report.json")) d += "\nreport.json drive: " + ReadJson(dir / "out/report.json")["drive"].dump();
+    return d;
+  };
   std::string url;
-  for (int k = 0; k < 200 && url.empty(); ++k) {
+  for (int k = 0; k < 200 * selene_test::kWaitScale && url.empty(); ++k) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
     std::ifstream in(log);
     for (std::string line; std::getline(in, line);)
       if (line.rfind("console: ", 0) == 0) url = line.substr(9);
   }
-  ASSERT_FALSE(url.empty()) << "no console URL printed";
+  ASSERT_FALSE(url.empty()) << "no console URL printed" << diagnosis();
   const fs::path shot = dir / "console.png";
   const std::string out = selene_test::Run("SELENE_CHECK_TIMEOUT_MS=" + std::to_string(30000 * selene_test::kWaitScale) +
                                            std::string(" node ") + selene_test::SourceDir() + "/tests/hmi/console_check/check.mjs " + url +
                                            " " + shot.string() + " 2>&1").output;
-  kill(pid, SIGINT);
-  for (int k = 0; k < 200 && kill(pid, 0) == 0; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  stopper.Stop();
   nlohmann::json j;
-  ASSERT_NO_THROW(j = nlohmann::json::parse(out.substr(out.find('{')))) << out;
-  ASSERT_TRUE(j["error"].is_null()) << out << "\nselene drive's log:\n" << Slurp(log);
+  ASSERT_NO_THROW(j = nlohmann::json::parse(out.substr(out.find('{')))) << out << diagnosis();
+  ASSERT_TRUE(j["error"].is_null()) << out << diagnosis();
   EXPECT_TRUE(j["loaded"].get<bool>());
   EXPECT_GE(j["frames"]["delayed"].get<int>(), 3);
   EXPECT_GE(j["frames"]["predicted"].get<int>(), 3);

@@ -7,7 +7,8 @@
 import { chromium } from "playwright-core";
 
 const [url, shot] = process.argv.slice(2);
-const out = { loaded: false, frames: null, moved: null, stopped: null, error: null, published: 0 };
+const out = { loaded: false, frames: null, moved: null, stopped: null, error: null, published: 0, waiting_for: null,
+              state: null, console: [] };
 const browser = await chromium.launch({
   executablePath: process.env.CHROMIUM ?? "/usr/bin/chromium",
   headless: true,
@@ -21,16 +22,27 @@ try {
   await page.goto(url);
   out.loaded = (await page.title()) === "Selene operator console";
   const state = () => page.evaluate(() => JSON.parse(JSON.stringify(window.selene)));
-  // both views update
-  await page.waitForFunction(() => window.selene.frames.delayed >= 3 && window.selene.frames.predicted >= 3 &&
-                                   window.selene.odom !== null, null, { timeout });
+  // what failed to come, when a wait times out: one wait per condition, and
+  // the page's state and warnings with the error
+  page.on("console", (m) => { if (out.console.length < 50) out.console.push(`${m.type()}: ${m.text()}`); });
+  page.on("websocket", (ws) => ws.on("close", () => out.console.push("websocket closed")));
+  const until = async (what, fn, arg) => {
+    out.waiting_for = what;
+    await page.waitForFunction(fn, arg, { timeout });
+    out.waiting_for = null;
+  };
+  // the connection, odometry and both views update
+  await until("connection", () => window.selene.connected);
+  await until("odometry", () => window.selene.odom !== null);
+  await until("3 delayed frames", () => window.selene.frames.delayed >= 3);
+  await until("3 predicted frames", () => window.selene.frames.predicted >= 3);
   const before = await state();
   out.frames = before.frames;
   const x0 = before.odom.x;
   // drive: hold the deadman and forward until the delayed telemetry shows motion
   await page.keyboard.down("Space");
   await page.keyboard.down("ArrowUp");
-  await page.waitForFunction((x) => window.selene.odom.x > x + 0.3, x0, { timeout });
+  await until("the delayed odometry to show motion", (x) => window.selene.odom.x > x + 0.3, x0);
   const driving = await state();
   out.moved = { x0, x: driving.odom.x, v: driving.odom.v, predicted_x: driving.predicted?.x ?? null };
   await page.screenshot({ path: shot });
@@ -38,7 +50,7 @@ try {
   await page.keyboard.up("ArrowUp");
   await page.keyboard.up("Space");
   const released = Date.now();
-  await page.waitForFunction(() => Math.abs(window.selene.odom.v) < 0.05, null, { timeout });
+  await until("the rover to stop", () => Math.abs(window.selene.odom.v) < 0.05);
   const after = await state();
   out.stopped = { after_s: (Date.now() - released) / 1000, v: after.odom.v, x: after.odom.x };
   out.frames = after.frames;
@@ -53,6 +65,17 @@ try {
   out.shown = { delayed: stats(after.shown_ms.delayed), predicted: stats(after.shown_ms.predicted) };
 } catch (e) {
   out.error = String(e);
+  try {
+    const page = browser.contexts()[0]?.pages()[0];
+    if (page) {
+      out.state = await page.evaluate(() => {
+        const s = window.selene;
+        return s ? { connected: s.connected, frames: s.frames, odom: s.odom, published: s.published, link: s.link } : null;
+      });
+    }
+  } catch (e2) {
+    out.state = `unreadable: ${e2}`;
+  }
 }
 await browser.close();
 console.log(JSON.stringify(out));
