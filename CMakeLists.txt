@@ -93,6 +93,11 @@ function(selene_unity target)
     math(EXPR k "${k} + 1")
   endforeach()
   set_property(TARGET ${target} PROPERTY SOURCES ${kept})
+  # a class of one file that holds a type of that file's anonymous
+  # namespace is fine in that file; GCC only warns once it is included
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(${target} PRIVATE -Wno-subobject-linkage)
+  endif()
 endfunction()
 
 # Modules, left to right in ARCHITECTURE.md's picture. A module folder joins
