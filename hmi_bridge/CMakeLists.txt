@@ -4,6 +4,7 @@ add_library(selene_hmi
   src/console_messages.cc
   src/foxglove_protocol.cc
   src/foxglove_server.cc
+  src/http_route.cc
   src/joystick.cc
 )
 add_library(selene::hmi ALIAS selene_hmi)

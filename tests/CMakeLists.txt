@@ -13,9 +13,10 @@ target_link_libraries(selene_test_support PUBLIC GTest::gtest PRIVATE selene_war
 # One test executable per module; test files mirror the module's sources.
 # SERIAL: gtest patterns of tests that run alone (RUN_SERIAL), never beside
 # another test: real-time end-to-end runs whose render threads (below the
-# loop's priority) a neighbouring test would starve of CPU.
+# loop's priority) a neighbouring test would starve of CPU. LABELS: ctest
+# labels beside the executable's own.
 function(selene_add_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS;SERIAL" ${ARGN})
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;SERIAL;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   selene_unity(${name})
   target_link_libraries(${name} PRIVATE ${T_LIBS} selene_test_support GTest::gtest GTest::gtest_main
@@ -23,11 +24,21 @@ function(selene_add_test name)
   # labelled by executable: the tsan preset runs the threaded ones by label
   if(T_SERIAL)
     list(JOIN T_SERIAL ":" serial)
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${serial}" PROPERTIES TIMEOUT 300 LABELS ${name})
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${serial}" TEST_LIST ${name}_PARALLEL
+      PROPERTIES TIMEOUT 300 LABELS ${name})
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "${serial}"
       PROPERTIES TIMEOUT 600 LABELS ${name} RUN_SERIAL TRUE)
   else()
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS ${name})
+  endif()
+  if(T_LABELS)
+    # a list cannot pass through gtest_discover_tests' PROPERTIES (it is
+    # split on the way): set on the discovered tests, by their TEST_LIST
+    # variables, from a file ctest reads after the discovery's own
+    set(labels ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
+    file(WRITE ${labels} "foreach(t IN LISTS ${name}_PARALLEL ${name}_TESTS)\n"
+      "  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${name};${T_LABELS}\")\nendforeach()\n")
+    set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${labels})
   endif()
 endfunction()
 
@@ -51,7 +62,7 @@ selene_add_test(architecture_test
 selene_add_test(tools_test
   SOURCES tools/cli_test.cc tools/fault_test.cc
   LIBS selene_cli selene_io_msgs nlohmann_json::nlohmann_json
-  SERIAL CliDrive.*)
+  SERIAL CliDrive.*:CliRender.RealTimeRunRendersOnItsOwnThread)
 add_dependencies(tools_test selene)
 
 selene_add_test(sweep_test
@@ -80,6 +91,8 @@ selene_add_test(terrain_test
     terrain/synthetic_test.cc
     terrain/tile_cache_test.cc
   LIBS selene::terrain)
+# the DemImport cases run `selene terrain import` under ulimits
+add_dependencies(terrain_test selene)
 
 selene_add_test(vehicle_test
   SOURCES
@@ -103,7 +116,7 @@ selene_add_test(render_test
 
 find_package(Boost 1.74 REQUIRED)
 selene_add_test(hmi_test
-  SOURCES hmi/foxglove_protocol_test.cc hmi/foxglove_server_test.cc hmi/joystick_test.cc
+  SOURCES hmi/foxglove_protocol_test.cc hmi/foxglove_server_test.cc hmi/http_route_test.cc hmi/joystick_test.cc
   LIBS selene::hmi Boost::headers nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs)
 target_include_directories(hmi_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
@@ -147,3 +160,4 @@ target_link_libraries(vcan_test PRIVATE selene::io selene_test_support GTest::gt
   nlohmann_json::nlohmann_json)
 add_dependencies(vcan_test selene can_flood_sender)
 gtest_discover_tests(vcan_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 240)
+

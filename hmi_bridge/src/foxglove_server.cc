@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "selene/hmi/foxglove_protocol.h"
+#include "selene/hmi/http_route.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/log.h"
 
@@ -31,8 +32,6 @@ namespace websocket = beast::websocket;
 using tcp = asio::ip::tcp;
 
 namespace {
-
-constexpr const char* kSubprotocol = "foxglove.websocket.v1";
 
 struct Counters {
   std::atomic<int64_t> connections{0}, clients_now{0}, messages_sent{0}, bytes_sent{0}, dropped{0}, slow_closed{0},
@@ -99,7 +98,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     ws_.read_message_max(s_->o.max_message_bytes);
     ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
     ws_.set_option(websocket::stream_base::decorator([](websocket::response_type& res) {
-      res.set(http::field::sec_websocket_protocol, kSubprotocol);
+      res.set(http::field::sec_websocket_protocol, kFoxgloveSubprotocol);
       res.set(http::field::server, "selene");
     }));
     ws_.async_accept(req, [self = shared_from_this()](beast::error_code ec) {
@@ -267,27 +266,6 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   }
 
  private:
-  bool OriginAllowed(const http::request<http::string_body>& req) const {
-    const auto origin = req[http::field::origin];
-    if (origin.empty()) return true;  // not a browser (Foxglove's node client, tools)
-    const std::string o(origin);
-    const std::string port = std::to_string(s_->port);
-    for (const std::string host : {"127.0.0.1", "localhost", "[::1]"})
-      if (o == "http://" + host + ":" + port) return true;
-    for (const auto& a : s_->o.allowed_origins)
-      if (o == a) return true;
-    return false;
-  }
-
-  static std::string QueryValue(const std::string& target, const std::string& key) {
-    const size_t q = target.find('?');
-    if (q == std::string::npos) return {};
-    std::istringstream in(target.substr(q + 1));
-    for (std::string kv; std::getline(in, kv, '&');)
-      if (kv.rfind(key + "=", 0) == 0) return kv.substr(key.size() + 1);
-    return {};
-  }
-
   void Reply(http::status status, std::string body, const std::string& type, bool keep = false) {
     auto res = std::make_shared<http::response<http::string_body>>(status, 11);
     res->set(http::field::server, "selene");
@@ -304,55 +282,35 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 
   void OnRequest(http::request<http::string_body> req) {
     ++s_->c.http_requests;
-    const std::string target(req.target());
-    if (websocket::is_upgrade(req)) {
-      const std::string offered(req[http::field::sec_websocket_protocol]);
-      if (offered.find(kSubprotocol) == std::string::npos) {
-        ++s_->c.upgrades_rejected;
-        Reply(http::status::bad_request, "subprotocol foxglove.websocket.v1 required\n", "text/plain");
+    HttpRequestView view;
+    view.method = std::string(req.method_string());
+    view.target = std::string(req.target());
+    view.upgrade = websocket::is_upgrade(req);
+    view.subprotocols = std::string(req[http::field::sec_websocket_protocol]);
+    view.origin = std::string(req[http::field::origin]);
+    HttpPolicy policy;
+    policy.port = s_->port;
+    policy.allowed_origins = s_->o.allowed_origins;
+    policy.token = s_->o.token;
+    policy.web_root = s_->o.web_root;
+    const HttpRoute route = RouteHttpRequest(view, policy);
+    switch (route.kind) {
+      case HttpRoute::Kind::kUpgrade:
+        stream_.expires_never();
+        std::make_shared<WsSession>(s_, stream_.release_socket())->Start(std::move(req));
+        return;
+      case HttpRoute::Kind::kRefuse:
+        ++(route.upgrade_refused ? s_->c.upgrades_rejected : s_->c.http_rejected);
+        Reply(static_cast<http::status>(route.status), route.body, "text/plain");
+        return;
+      case HttpRoute::Kind::kFile: {
+        std::ifstream in(route.file, std::ios::binary);
+        std::stringstream ss;
+        ss << in.rdbuf();
+        Reply(http::status::ok, ss.str(), ContentType(route.file));
         return;
       }
-      if (!OriginAllowed(req)) {
-        ++s_->c.upgrades_rejected;
-        Reply(http::status::forbidden, "origin not allowed\n", "text/plain");
-        return;
-      }
-      if (!s_->o.token.empty() && QueryValue(target, "token") != s_->o.token) {
-        ++s_->c.upgrades_rejected;
-        Reply(http::status::unauthorized, "token required\n", "text/plain");
-        return;
-      }
-      stream_.expires_never();
-      std::make_shared<WsSession>(s_, stream_.release_socket())->Start(std::move(req));
-      return;
     }
-    if (req.method() != http::verb::get && req.method() != http::verb::head) {
-      ++s_->c.http_rejected;
-      Reply(http::status::method_not_allowed, "GET only\n", "text/plain");
-      return;
-    }
-    std::string path = target.substr(0, target.find('?'));
-    if (path == "/") path = "/index.html";
-    // no traversal: plain names only, resolved inside the root
-    if (s_->o.web_root.empty() || path.find("..") != std::string::npos || path.find('\\') != std::string::npos ||
-        path.find('%') != std::string::npos || path.find("//") != std::string::npos) {
-      ++s_->c.http_rejected;
-      Reply(http::status::not_found, "not found\n", "text/plain");
-      return;
-    }
-    std::error_code ec;
-    const std::filesystem::path root = std::filesystem::canonical(s_->o.web_root, ec);
-    const std::filesystem::path file = std::filesystem::weakly_canonical(root / path.substr(1), ec);
-    const auto rel = file.lexically_relative(root);
-    if (ec || rel.empty() || rel.native().rfind("..", 0) == 0 || !std::filesystem::is_regular_file(file, ec)) {
-      ++s_->c.http_rejected;
-      Reply(http::status::not_found, "not found\n", "text/plain");
-      return;
-    }
-    std::ifstream in(file, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    Reply(http::status::ok, ss.str(), ContentType(file));
   }
 
   std::shared_ptr<FoxgloveServer::Impl> s_;

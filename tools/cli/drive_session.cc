@@ -45,6 +45,17 @@ struct RoverSample {
 };
 
 std::string Jpeg(const cv::Mat& img, int quality) {
+  // OpenCV builds its codec registry on first use, in a function-local
+  // static of its own library; the other view's render thread then reads
+  // it through the static's inline guard check, an ordering that is real
+  // but invisible to ThreadSanitizer (OpenCV is not instrumented). The
+  // first encode happens inside this static of Selene's instead, whose
+  // guard both threads take, so the hand-off is seen.
+  static const bool codecs_ready = [] {
+    std::vector<uchar> warm;
+    return cv::imencode(".jpg", cv::Mat(8, 8, CV_8UC3, cv::Scalar::all(0)), warm);
+  }();
+  (void)codecs_ready;
   std::vector<uchar> out;
   cv::imencode(".jpg", img, out, {cv::IMWRITE_JPEG_QUALITY, quality});
   return std::string(out.begin(), out.end());
