@@ -287,6 +287,14 @@ int main(int argc, char** argv) {
   import_cmd->add_flag("--local-frame", import.read.local_frame,
                        "reproject a projected DEM into the local frame centred on it (true scale at its centre)");
   import_cmd->add_option("--tile-size", import.tile_size, "cells per tile side")->capture_default_str();
+  int64_t import_memory_mb = terrain::kDefaultImportMemoryBytes >> 20;
+  import_cmd
+      ->add_option("--memory-mb", import_memory_mb,
+                   "memory budget of the import in MiB: a projected DEM is read in windows and its levels built "
+                   "within it, whatever its width (GDAL's 64 MiB block cache comes on top); a DEM held whole "
+                   "(reprojected, --fill-nodata) must fit it")
+      ->check(CLI::Range(int64_t{1}, int64_t{1} << 30))
+      ->capture_default_str();
   std::string info_path;
   auto* info_cmd = terrain_cmd->add_subcommand("info", "describe a cache directory or a DEM file (JSON)");
   info_cmd->add_option("path", info_path, "cache directory or DEM file")->required();
@@ -418,6 +426,7 @@ int main(int argc, char** argv) {
       }
       if (import_cmd->count("--half-extent")) import.read.half_extent_m = half_extent;
       if (import_cmd->count("--spacing")) import.read.spacing_m = spacing;
+      import.read.memory_budget_bytes = import_memory_mb << 20;
       std::cout << cli::TerrainImport(import) << "\n";
       return 0;
     }

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <new>
 #include <numbers>
 #include <vector>
 
@@ -20,6 +21,34 @@ namespace selene::terrain {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
+
+// Memory per post of a read window: the Float64 heights and the mask byte
+// GDAL fills, the grid (float height, flag byte) they become, and the
+// buffer GDAL's NoData mask band reads the band into (up to 8 bytes).
+constexpr int64_t kWindowBytesPerPost = 8 + 1 + 5 + 8;
+// A grid held whole (reprojection, hole filling) costs its window read
+// (kWindowBytesPerPost) and, when reprojected, the Float64 MEM raster
+// gdalwarp writes into, alive while the grid is read from it.
+constexpr int64_t kWarpedBytesPerPost = 8;
+// Hole filling's own copies beside the grid: GDAL's Float32 and mask
+// rasters, our mask and the filled heights read back.
+constexpr int64_t kFillBytesPerPost = 4 + 1 + 1 + 4;
+// The cache index reads levels of at most this many posts a side.
+constexpr int kMaxCacheSide = 1 << 24;
+
+double Mib(double bytes) { return bytes / (1 << 20); }
+
+// A byte count for messages, in the unit that suits it.
+std::string Bytes(double bytes) {
+  static constexpr const char* kUnits[] = {"B", "KiB", "MiB", "GiB", "TiB", "PiB"};
+  int u = 0;
+  double v = bytes;
+  while (v >= 1024 && u < 5) {
+    v /= 1024;
+    ++u;
+  }
+  return u == 0 ? fmt::format("{:.0f} B", bytes) : fmt::format("{:.0f} bytes ({:.1f} {})", bytes, v, kUnits[u]);
+}
 
 struct GeoTransform {
   double gt[6];
@@ -37,9 +66,10 @@ GeoTransform ReadGeoTransform(GDALDataset* ds, const std::string& path) {
 }
 
 // Reads band 1 into grids whose j grows north (GDAL's row 0 is the top
-// row), a window of rows at a time. Heights get scale and offset; posts
+// row), a window of posts at a time. Heights get scale and offset; posts
 // masked by GDAL (NoData, alpha, per-dataset masks) or not finite are
-// missing. xy_scale converts CRS units to the grid's units.
+// missing. xy_scale converts CRS units to the grid's units. The window
+// buffers are kept between reads (windows come in few sizes).
 class BandReader {
  public:
   BandReader(GDALDataset* ds, const std::string& path, double xy_scale)
@@ -68,32 +98,77 @@ class BandReader {
     info->nodata = has_nodata_ ? std::optional<double>(nodata_) : std::nullopt;
   }
 
-  // Posts j in [j0, j0 + rows) into rows 0.. of strip (width w).
-  void Read(int j0, int rows, HeightGrid* strip) {
-    const bool flip = g_.gt[5] < 0;
-    const int row0 = flip ? h_ - j0 - rows : j0;
-    raw_.resize(static_cast<size_t>(w_) * rows);
-    mask_.resize(raw_.size());
-    GdalErrors errors;
-    SELENE_THROW_UNLESS(
-        band_->RasterIO(GF_Read, 0, row0, w_, rows, raw_.data(), w_, rows, GDT_Float64, 0, 0) == CE_None,
-        "{}: cannot read the heights (truncated or corrupt file?): {}", path_, errors.Last());
-    SELENE_THROW_UNLESS(
-        band_->GetMaskBand()->RasterIO(GF_Read, 0, row0, w_, rows, mask_.data(), w_, rows, GDT_Byte, 0, 0) == CE_None,
-        "{}: cannot read the validity mask: {}", path_, errors.Last());
-    for (int r = 0; r < rows; ++r) {
-      const int j = flip ? rows - 1 - r : r;
-      for (int col = 0; col < w_; ++col) {
-        const int i = g_.gt[1] > 0 ? col : w_ - 1 - col;
-        const size_t k = static_cast<size_t>(r) * w_ + col;
-        const double v = raw_[k];
-        if (mask_[k] != 0 && std::isfinite(v) && !(has_nodata_ && v == nodata_)) {
-          strip->Set(i, j, static_cast<float>(v * scale_ + offset_));
-        } else {
-          strip->SetMissing(i, j);
+  // The import's memory budget, named when a window cannot be allocated.
+  void set_budget(int64_t bytes) { budget_ = bytes; }
+
+  // Posts i in [i0, i0 + cols), j in [j0, j0 + rows), as a grid of their
+  // own (its post (0, 0) is post (i0, j0)). Running out of memory, here or
+  // in GDAL, says so and what the window needed: it is not a damaged file.
+  HeightGrid ReadWindow(int i0, int cols, int j0, int rows) {
+    const bool flip_y = g_.gt[5] < 0, flip_x = g_.gt[1] < 0;
+    const int row0 = flip_y ? h_ - j0 - rows : j0;
+    const int col0 = flip_x ? w_ - i0 - cols : i0;
+    const size_t n = static_cast<size_t>(cols) * rows;
+    // GDAL's own failure names what it could not allocate; the file's
+    // block size says why (GDAL holds at least one block whole).
+    const auto out_of_memory = [&](const std::string& gdal) {
+      int bx = 0, by = 0;
+      band_->GetBlockSize(&bx, &by);
+      const double block = static_cast<double>(bx) * by * GDALGetDataTypeSizeBytes(band_->GetRasterDataType());
+      return Error(fmt::format(
+          "out of memory while reading {} rows {}..{}{}: needs {:.1f} MiB for a window of {}x{} posts{}{}{}", path_,
+          row0, row0 + rows - 1, cols < w_ ? fmt::format(" columns {}..{}", col0, col0 + cols - 1) : "",
+          Mib(static_cast<double>(n) * kWindowBytesPerPost), cols, rows,
+          gdal.empty() ? ""
+                       : fmt::format(", and GDAL reads the file in blocks of {}x{} posts ({:.1f} MiB each)", bx, by,
+                                     Mib(block)),
+          budget_ > 0 ? fmt::format(" (the import's memory budget is {:.0f} MiB; lower it, or free memory)",
+                                    Mib(static_cast<double>(budget_)))
+                      : "",
+          gdal.empty() ? "" : ": " + gdal));
+    };
+    try {
+      GridGeometry sg = geo_;
+      sg.width = cols;
+      sg.height = rows;
+      if (i0 != 0) sg.origin_x = geo_.X(i0);  // post (0, 0) keeps the grid's own origin, bit for bit
+      if (j0 != 0) sg.origin_y = geo_.Y(j0);
+      HeightGrid strip(sg);
+      raw_.resize(n);
+      mask_.resize(n);
+      GdalErrors errors;
+      if (band_->RasterIO(GF_Read, col0, row0, cols, rows, raw_.data(), cols, rows, GDT_Float64, 0, 0) != CE_None) {
+        if (errors.OutOfMemory()) throw out_of_memory(errors.Last());
+        throw Error(fmt::format("{}: cannot read the heights (truncated or corrupt file?): {}", path_, errors.Last()));
+      }
+      if (band_->GetMaskBand()->RasterIO(GF_Read, col0, row0, cols, rows, mask_.data(), cols, rows, GDT_Byte, 0, 0) !=
+          CE_None) {
+        if (errors.OutOfMemory()) throw out_of_memory(errors.Last());
+        throw Error(fmt::format("{}: cannot read the validity mask: {}", path_, errors.Last()));
+      }
+      for (int r = 0; r < rows; ++r) {
+        const int j = flip_y ? rows - 1 - r : r;
+        for (int col = 0; col < cols; ++col) {
+          const int i = flip_x ? cols - 1 - col : col;
+          const size_t k = static_cast<size_t>(r) * cols + col;
+          const double v = raw_[k];
+          if (mask_[k] != 0 && std::isfinite(v) && !(has_nodata_ && v == nodata_)) {
+            strip.Set(i, j, static_cast<float>(v * scale_ + offset_));
+          } else {
+            strip.SetMissing(i, j);
+          }
         }
       }
+      return strip;
+    } catch (const std::bad_alloc&) {
+      throw out_of_memory("");
     }
+  }
+
+  // Frees the window buffers (before the next phase of an import).
+  void Release() {
+    std::vector<double>().swap(raw_);
+    std::vector<uint8_t>().swap(mask_);
   }
 
  private:
@@ -104,6 +179,7 @@ class BandReader {
   GridGeometry geo_;
   double scale_ = 1.0, offset_ = 0.0, nodata_ = 0.0;
   int has_nodata_ = 0;
+  int64_t budget_ = 0;  // 0: none given
   std::vector<double> raw_;
   std::vector<uint8_t> mask_;
 };
@@ -128,10 +204,38 @@ void CountValid(const HeightGrid& grid, const std::string& path, DemInfo* info) 
 HeightGrid ReadBand(GDALDataset* ds, const std::string& path, double xy_scale, DemInfo* info) {
   BandReader reader(ds, path, xy_scale);
   reader.FillInfo(info);
-  HeightGrid grid(reader.geometry());
-  reader.Read(0, grid.height(), &grid);
+  HeightGrid grid = reader.ReadWindow(0, reader.geometry().width, 0, reader.geometry().height);
   CountValid(grid, path, info);
   return grid;
+}
+
+// CountValid over band 1 without holding it: windows of whole rows, or of
+// part of a row when one row is more than budget_bytes, so that a source
+// that is only resampled (reprojection) never has to fit memory whole.
+void ScanValid(GDALDataset* ds, const std::string& path, int64_t budget_bytes, DemInfo* info) {
+  BandReader reader(ds, path, 1.0);
+  reader.FillInfo(info);
+  const int w = reader.geometry().width, h = reader.geometry().height;
+  const int64_t posts = std::max<int64_t>(1, budget_bytes / kWindowBytesPerPost);
+  const int rows = static_cast<int>(std::clamp<int64_t>(posts / w, 1, h));
+  const int cols = static_cast<int>(std::min<int64_t>(posts, w));
+  size_t valid = 0;
+  double zmin = INFINITY, zmax = -INFINITY;
+  for (int j0 = 0; j0 < h; j0 += rows) {
+    for (int i0 = 0; i0 < w; i0 += cols) {
+      const HeightGrid window = reader.ReadWindow(i0, std::min(cols, w - i0), j0, std::min(rows, h - j0));
+      for (size_t k = 0; k < window.size(); ++k) {
+        if (!(window.flags_data()[k] & kValid)) continue;
+        ++valid;
+        zmin = std::min<double>(zmin, window.data()[k]);
+        zmax = std::max<double>(zmax, window.data()[k]);
+      }
+    }
+  }
+  SELENE_THROW_UNLESS(valid > 0, "{}: the DEM holds no valid post (all {}x{} are NoData)", path, w, h);
+  info->valid_fraction = static_cast<double>(valid) / static_cast<double>(static_cast<size_t>(w) * h);
+  info->min_z = zmin;
+  info->max_z = zmax;
 }
 
 const OGRSpatialReference* RequireCrs(GDALDataset* ds, const std::string& path) {
@@ -214,8 +318,14 @@ std::string LocalFrame(const OGRSpatialReference& source, double lat0, double lo
   return fmt::format("{} +x_0={} +y_0={}", polar, -x, -y);
 }
 
-Dem Reproject(GDALDataset* src, const std::string& path, const DemReadOptions& o,
-              DemInfo info) {
+// The local grid a reprojection makes: centre, spacing, half extent and
+// posts per side, checked, before anything is read.
+struct WarpPlan {
+  double lat0 = 0, lon0 = 0, spacing = 0, half = 0;
+  long posts = 0;
+};
+
+WarpPlan PlanWarp(GDALDataset* src, const std::string& path, const DemReadOptions& o, const DemInfo& info) {
   const GeoTransform g = ReadGeoTransform(src, path);
   const double lat0 = o.center_lat_deg.value_or(info.center_lat_deg);
   const double lon0 = o.center_lon_deg.value_or(info.center_lon_deg);
@@ -253,10 +363,14 @@ Dem Reproject(GDALDataset* src, const std::string& path, const DemReadOptions& o
                       path, half);
   const long posts = std::lround(2 * half / spacing);
   SELENE_THROW_UNLESS(posts <= 65536, "{}: {} posts per side is too many; raise the spacing", path, posts);
+  return {lat0, lon0, spacing, half, posts};
+}
 
+Dem Reproject(GDALDataset* src, const std::string& path, const WarpPlan& plan, DemInfo info) {
+  const double lat0 = plan.lat0, lon0 = plan.lon0, half = plan.half, r = info.body_radius_m;
   const std::string frame = LocalFrame(*src->GetSpatialRef(), lat0, lon0, r, path);
   const std::string te = fmt::format("{}", half), nte = fmt::format("{}", -half);
-  const std::string ts = fmt::format("{}", posts);
+  const std::string ts = fmt::format("{}", plan.posts);
   std::vector<const char*> argv = {"-t_srs", frame.c_str(), "-te", nte.c_str(), nte.c_str(), te.c_str(), te.c_str(),
                                    "-ts", ts.c_str(), ts.c_str(), "-r", "bilinear", "-ot", "Float64", "-of", "MEM",
                                    "-dstnodata", "nan", nullptr};
@@ -267,6 +381,12 @@ Dem Reproject(GDALDataset* src, const std::string& path, const DemReadOptions& o
   GDALDatasetH src_h = GDALDataset::ToHandle(src);
   int usage_error = 0;
   GdalDataset warped(GDALDataset::FromHandle(GDALWarp("", nullptr, 1, &src_h, opts.get(), &usage_error)));
+  SELENE_THROW_UNLESS(warped != nullptr || !errors.OutOfMemory(),
+                      "out of memory while reprojecting {} to the local frame: needs {:.1f} MiB for a grid of {}x{} "
+                      "posts: {}",
+                      path,
+                      Mib(static_cast<double>(plan.posts) * plan.posts * (kWarpedBytesPerPost + kWindowBytesPerPost)),
+                      plan.posts, plan.posts, errors.Last());
   SELENE_THROW_UNLESS(warped != nullptr, "{}: reprojection to the local frame failed: {}", path, errors.Last());
 
   // gdalwarp moves raw values; the source band's scale and offset apply
@@ -288,17 +408,27 @@ Dem Reproject(GDALDataset* src, const std::string& path, const DemReadOptions& o
 void FillHoles(HeightGrid* grid, double max_distance, const std::string& path) {
   const int w = grid->width(), h = grid->height();
   GDALDriver* mem = GetGDALDriverManager()->GetDriverByName("MEM");
+  GdalErrors errors;
   GdalDataset z(mem->Create("", w, h, 1, GDT_Float32, nullptr));
   GdalDataset m(mem->Create("", w, h, 1, GDT_Byte, nullptr));
+  const auto out_of_memory = [&] {
+    return Error(fmt::format("out of memory while filling the holes of {}: needs {:.1f} MiB beside the grid of {}x{} "
+                             "posts: {}",
+                             path, Mib(static_cast<double>(grid->size()) * kFillBytesPerPost), w, h, errors.Last()));
+  };
+  if (!z || !m) {
+    if (errors.OutOfMemory()) throw out_of_memory();
+    throw Error(fmt::format("{}: hole filling failed: {}", path, errors.Last()));
+  }
   std::vector<uint8_t> mask(grid->size());
   for (size_t k = 0; k < mask.size(); ++k) mask[k] = (grid->flags_data()[k] & kValid) ? 1 : 0;
-  GdalErrors errors;
   bool ok = z->GetRasterBand(1)->RasterIO(GF_Write, 0, 0, w, h, grid->data(), w, h, GDT_Float32, 0, 0) == CE_None &&
             m->GetRasterBand(1)->RasterIO(GF_Write, 0, 0, w, h, mask.data(), w, h, GDT_Byte, 0, 0) == CE_None;
   ok = ok && GDALFillNodata(z->GetRasterBand(1), m->GetRasterBand(1), max_distance, 0, 0, nullptr, nullptr,
                             nullptr) == CE_None;
   std::vector<float> filled(grid->size());
   ok = ok && z->GetRasterBand(1)->RasterIO(GF_Read, 0, 0, w, h, filled.data(), w, h, GDT_Float32, 0, 0) == CE_None;
+  if (!ok && errors.OutOfMemory()) throw out_of_memory();
   SELENE_THROW_UNLESS(ok, "{}: hole filling failed: {}", path, errors.Last());
   for (size_t k = 0; k < filled.size(); ++k) {
     if (!mask[k] && std::isfinite(filled[k])) {
@@ -332,6 +462,98 @@ std::string Wkt(const OGRSpatialReference& srs) {
   return s;
 }
 
+// What the file says about itself: name, driver, size, CRS, footprint.
+DemInfo SourceInfo(GDALDataset* ds, const OGRSpatialReference& srs, const std::string& p) {
+  DemInfo info;
+  info.path = p;
+  info.driver = ds->GetDriver() ? ds->GetDriver()->GetDescription() : "";
+  info.source_width = ds->GetRasterXSize();
+  info.source_height = ds->GetRasterYSize();
+  info.source_crs_wkt = Wkt(srs);
+  FillFootprint(ds, srs, p, &info);
+  return info;
+}
+
+// ReadDem on an open file; a reprojected DEM's source statistics are read
+// in windows of at most the options' memory budget.
+Dem ReadDemFrom(GDALDataset* ds, const std::string& p, const DemReadOptions& options) {
+  const OGRSpatialReference* srs = RequireCrs(ds, p);
+  DemInfo info = SourceInfo(ds, *srs, p);
+  Dem dem;
+  if (srs->IsGeographic() || options.local_frame) {
+    const WarpPlan plan = PlanWarp(ds, p, options, info);
+    // Source statistics (valid fraction, range) come from the source posts.
+    DemInfo src_info = info;
+    ScanValid(ds, p, options.memory_budget_bytes, &src_info);
+    info.scale = src_info.scale;
+    info.offset = src_info.offset;
+    info.nodata = src_info.nodata;
+    info.valid_fraction = src_info.valid_fraction;
+    dem = Reproject(ds, p, plan, info);
+    dem.info.min_z = src_info.min_z;
+    dem.info.max_z = src_info.max_z;
+  } else {
+    const double unit = srs->GetLinearUnits();
+    dem.grid = ReadBand(ds, p, unit, &info);
+    info.crs_wkt = info.source_crs_wkt;
+    dem.info = info;
+  }
+  if (options.fill_nodata) FillHoles(&dem.grid, options.fill_max_distance_posts, p);
+  return dem;
+}
+
+// Refuses, before anything is read or written, a cache that cannot be
+// stored: the index reads levels of at most 2^24 posts a side, and the
+// level files must fit the free space of the output folder's file system
+// (an old cache there is replaced, so its files count as free). Where the
+// free space cannot be learnt, writing still fails with its own message.
+void RequireCacheRoom(const std::string& p, const GridGeometry& g, int tile_size,
+                      const std::filesystem::path& cache_dir) {
+  namespace fs = std::filesystem;
+  const double posts = static_cast<double>(g.width) * g.height;
+  SELENE_THROW_UNLESS(g.width <= kMaxCacheSide && g.height <= kMaxCacheSide,
+                      "{}: {}x{} posts: a terrain cache holds at most {} posts a side", p, g.width, g.height,
+                      kMaxCacheSide);
+  const double need = CacheFileBytes(g, tile_size);
+  std::error_code ec;
+  fs::path probe = fs::absolute(cache_dir, ec);
+  if (ec) return;
+  while (!fs::exists(probe, ec) && probe.has_parent_path() && probe != probe.parent_path()) probe = probe.parent_path();
+  const fs::space_info space = fs::space(probe, ec);
+  if (ec) return;
+  double available = static_cast<double>(space.available);
+  if (fs::is_directory(cache_dir, ec)) {
+    for (const auto& e : fs::directory_iterator(cache_dir, ec)) {
+      const std::string name = e.path().filename().string();
+      if ((name.rfind("level_", 0) == 0 && e.path().extension() == ".bin") || name.rfind("index.json", 0) == 0)
+        available += static_cast<double>(e.file_size(ec));
+    }
+  }
+  SELENE_THROW_UNLESS(need <= available,
+                      "{}: {}x{} posts ({:.4g} posts) with {}-post tiles: the terrain cache needs {} on disk, but {} "
+                      "has {} available",
+                      p, g.width, g.height, posts, tile_size, Bytes(need), probe.string(), Bytes(available));
+}
+
+// Tiles per read window of a streamed import: a whole row of tiles when it
+// fits the budget, else as many tile columns as do. One tile (a window of
+// (T+1)^2 posts, and the record the writer fills from it) is the least an
+// import can work with: a smaller budget is refused up front.
+int WindowTiles(const std::string& p, const GridGeometry& g, int tile_size, int64_t budget) {
+  const auto rec = static_cast<int64_t>(TileRecordBytes(tile_size));
+  const int64_t rows = std::min(tile_size, g.height - 1) + 1, first_cols = std::min(tile_size, g.width - 1) + 1;
+  const int64_t least = kWindowBytesPerPost * rows * first_cols + rec;
+  SELENE_THROW_UNLESS(least <= budget,
+                      "{}: {}x{} posts: importing with {}-post tiles needs at least {} for a window of {}x{} posts "
+                      "and a tile, more than the import's memory budget of {}; raise the budget (--memory-mb) or "
+                      "lower the tile size",
+                      p, g.width, g.height, tile_size, Bytes(static_cast<double>(least)), first_cols, rows,
+                      Bytes(static_cast<double>(budget)));
+  const int64_t cols = (budget - rec) / (kWindowBytesPerPost * rows);
+  const int tiles_x = std::max(1, static_cast<int>((static_cast<int64_t>(g.width) - 1 + tile_size - 1) / tile_size));
+  return static_cast<int>(std::clamp<int64_t>((cols - 1) / tile_size, 1, tiles_x));
+}
+
 }  // namespace
 
 Dem ReadDemNative(const std::filesystem::path& path) {
@@ -350,36 +572,7 @@ Dem ReadDemNative(const std::filesystem::path& path) {
 
 Dem ReadDem(const std::filesystem::path& path, const DemReadOptions& options) {
   GdalDataset ds = OpenDem(path);
-  const std::string p = path.string();
-  const OGRSpatialReference* srs = RequireCrs(ds.get(), p);
-  DemInfo info;
-  info.path = p;
-  info.driver = ds->GetDriver() ? ds->GetDriver()->GetDescription() : "";
-  info.source_width = ds->GetRasterXSize();
-  info.source_height = ds->GetRasterYSize();
-  info.source_crs_wkt = Wkt(*srs);
-  FillFootprint(ds.get(), *srs, p, &info);
-
-  Dem dem;
-  if (srs->IsGeographic() || options.local_frame) {
-    // Source statistics (valid fraction, range) come from the source posts.
-    DemInfo src_info = info;
-    ReadBand(ds.get(), p, 1.0, &src_info);
-    info.scale = src_info.scale;
-    info.offset = src_info.offset;
-    info.nodata = src_info.nodata;
-    info.valid_fraction = src_info.valid_fraction;
-    dem = Reproject(ds.get(), p, options, info);
-    dem.info.min_z = src_info.min_z;
-    dem.info.max_z = src_info.max_z;
-  } else {
-    const double unit = srs->GetLinearUnits();
-    dem.grid = ReadBand(ds.get(), p, unit, &info);
-    info.crs_wkt = info.source_crs_wkt;
-    dem.info = info;
-  }
-  if (options.fill_nodata) FillHoles(&dem.grid, options.fill_max_distance_posts, p);
-  return dem;
+  return ReadDemFrom(ds.get(), path.string(), options);
 }
 
 DemInfo ImportDem(const std::filesystem::path& path, const std::filesystem::path& cache_dir,
@@ -393,40 +586,91 @@ DemInfo ImportDem(const std::filesystem::path& path, const std::filesystem::path
     meta.ground_height_m = info.ground_height_m;
     return meta;
   };
-  GdalDataset ds = OpenDem(path);
   const std::string p = path.string();
+  const int64_t memory_budget_bytes = options.memory_budget_bytes;
+  SELENE_THROW_UNLESS(tile_size >= 8 && tile_size <= 4096, "tile size {} out of range 8..4096", tile_size);
+  SELENE_THROW_UNLESS(memory_budget_bytes > 0, "{}: the import's memory budget must be positive ({} bytes given)", p,
+                      memory_budget_bytes);
+  GdalDataset ds = OpenDem(path);
   const OGRSpatialReference* srs = RequireCrs(ds.get(), p);
-  if (srs->IsGeographic() || options.fill_nodata || options.local_frame) {
-    ds.reset();
-    const Dem dem = ReadDem(path, options);
-    WriteCache(dem.grid, metadata(dem.info), cache_dir, tile_size);
-    return dem.info;
+  DemInfo info = SourceInfo(ds.get(), *srs, p);
+  const auto rec = static_cast<int64_t>(TileRecordBytes(tile_size));
+  const bool reproject = srs->IsGeographic() || options.local_frame;
+  if (reproject || options.fill_nodata) {
+    // The grid is held whole: refuse up front what cannot fit the disk or
+    // the budget -- the read (and, reprojected, gdalwarp's Float64 raster),
+    // the hole filling beside the grid, or the grid with a full-width strip
+    // being cut and the least tile cache the coarser levels need.
+    GridGeometry g;
+    g.width = info.source_width;
+    g.height = info.source_height;
+    if (reproject) g.width = g.height = static_cast<int>(PlanWarp(ds.get(), p, options, info).posts);
+    RequireCacheRoom(p, g, tile_size, cache_dir);
+    const double posts = static_cast<double>(g.width) * g.height;
+    const double grid_bytes = posts * 5, strip_bytes = 5.0 * g.width * (tile_size + 1);
+    const double need = std::max({posts * (kWindowBytesPerPost + (reproject ? kWarpedBytesPerPost : 0)),
+                                  options.fill_nodata ? grid_bytes + posts * kFillBytesPerPost : 0.0,
+                                  grid_bytes + strip_bytes + 3.0 * static_cast<double>(rec)});
+    SELENE_THROW_UNLESS(need <= static_cast<double>(memory_budget_bytes),
+                        "{}: {} holds the whole grid of {}x{} posts in memory: needs {}, more than the import's "
+                        "memory budget of {}; raise the budget (--memory-mb){}",
+                        p, reproject ? "reprojection to the local frame" : "hole filling", g.width, g.height,
+                        Bytes(need), Bytes(static_cast<double>(memory_budget_bytes)),
+                        reproject ? " or cut a smaller area or a coarser spacing" : "");
+    try {
+      const Dem dem = ReadDemFrom(ds.get(), p, options);
+      ds.reset();
+      WriteCache(dem.grid, metadata(dem.info), cache_dir, tile_size,
+                 std::max<int64_t>(3 * rec, memory_budget_bytes - static_cast<int64_t>(grid_bytes + strip_bytes)));
+      return dem.info;
+    } catch (const std::bad_alloc&) {
+      throw Error(fmt::format("out of memory while importing {} (a grid of {}x{} posts held whole): needs about {:.1f} "
+                              "MiB (the import's memory budget is {:.0f} MiB; lower it, or free memory)",
+                              p, g.width, g.height, Mib(need), Mib(static_cast<double>(memory_budget_bytes))));
+    }
   }
-  DemInfo info;
-  info.path = p;
-  info.driver = ds->GetDriver() ? ds->GetDriver()->GetDescription() : "";
-  info.source_width = ds->GetRasterXSize();
-  info.source_height = ds->GetRasterYSize();
-  info.source_crs_wkt = info.crs_wkt = Wkt(*srs);
-  FillFootprint(ds.get(), *srs, p, &info);
+  info.crs_wkt = info.source_crs_wkt;
   BandReader reader(ds.get(), p, srs->GetLinearUnits());
   reader.FillInfo(&info);
-  CacheWriter writer(cache_dir, reader.geometry(), tile_size);
-  GridGeometry sg = reader.geometry();
-  for (int ty = 0; ty < writer.tile_rows(); ++ty) {
-    const int j0 = ty * tile_size;
-    sg.height = std::min(tile_size, reader.geometry().height - 1 - j0) + 1;
-    sg.origin_y = reader.geometry().Y(j0);
-    HeightGrid strip(sg);
-    reader.Read(j0, sg.height, &strip);
-    writer.AddTileRow(ty, strip);
+  reader.set_budget(memory_budget_bytes);
+  const GridGeometry g = reader.geometry();
+  RequireCacheRoom(p, g, tile_size, cache_dir);
+  // Windows of a row of tiles, or of a block of tile columns when a row
+  // would not fit the budget: the memory never grows with the width.
+  const int block = WindowTiles(p, g, tile_size, memory_budget_bytes);
+  CacheWriter writer(cache_dir, g, tile_size, memory_budget_bytes);
+  CacheIndex index;
+  try {
+    for (int ty = 0; ty < writer.tile_rows(); ++ty) {
+      const int j0 = ty * tile_size, rows = std::min(tile_size, g.height - 1 - j0) + 1;
+      for (int tx0 = 0; tx0 < writer.tile_columns(); tx0 += block) {
+        const int tiles = std::min(block, writer.tile_columns() - tx0), i0 = tx0 * tile_size;
+        const int cols =
+            static_cast<int>(std::min<int64_t>(static_cast<int64_t>(tiles) * tile_size, g.width - 1 - i0)) + 1;
+        writer.AddTiles(ty, tx0, tiles, reader.ReadWindow(i0, cols, j0, rows));
+      }
+    }
+    // the levels phase has the budget to itself: the windows and the
+    // source's cached blocks go
+    reader.Release();
+    ds.reset();
+    if (writer.valid_posts() == 0) {
+      throw Error(fmt::format("{}: the DEM holds no valid post (all {}x{} are NoData)", p, info.source_width,
+                              info.source_height));
+    }
+    try {
+      index = writer.Finish(metadata(info));
+    } catch (const std::bad_alloc&) {
+      throw Error(fmt::format("out of memory while building the coarser levels of {} from {}: the tile cache takes up "
+                              "to {:.0f} MiB (the import's memory budget; lower it, or free memory)",
+                              cache_dir.string(), p, Mib(static_cast<double>(memory_budget_bytes))));
+    }
+  } catch (...) {
+    // a half-written cache has no index and is of no use: remove what the
+    // writer made (only that; the folder may hold the user's files)
+    RemoveCacheFiles(cache_dir);
+    throw;
   }
-  if (writer.valid_posts() == 0) {
-    RemoveCacheFiles(cache_dir);  // only what the writer made; the folder may hold the user's files
-    throw Error(fmt::format("{}: the DEM holds no valid post (all {}x{} are NoData)", p, info.source_width,
-                            info.source_height));
-  }
-  const CacheIndex index = writer.Finish(metadata(info));
   info.valid_fraction = index.valid_fraction;
   info.min_z = index.min_z;
   info.max_z = index.max_z;

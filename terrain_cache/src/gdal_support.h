@@ -4,6 +4,8 @@
 #include <cpl_error.h>
 #include <gdal_priv.h>
 
+#include <algorithm>
+#include <cctype>
 #include <memory>
 #include <string>
 
@@ -33,13 +35,27 @@ class GdalErrors {
   GdalErrors(const GdalErrors&) = delete;
   GdalErrors& operator=(const GdalErrors&) = delete;
   const std::string& Last() const { return last_; }
+  // Whether a failure was GDAL running out of memory: its error number, or
+  // a message that says so (drivers report a failed allocation either way),
+  // so that it is never taken for a damaged file.
+  bool OutOfMemory() const { return out_of_memory_; }
 
  private:
-  static void CPL_STDCALL Handler(CPLErr cls, CPLErrorNum, const char* msg) {
+  static bool SaysOutOfMemory(std::string text) {
+    std::transform(text.begin(), text.end(), text.begin(), [](unsigned char c) { return std::tolower(c); });
+    for (const char* words : {"out of memory", "cannot allocate", "can't allocate", "failed to allocate",
+                              "unable to allocate", "memory allocation failed"})
+      if (text.find(words) != std::string::npos) return true;
+    return false;
+  }
+  static void CPL_STDCALL Handler(CPLErr cls, CPLErrorNum num, const char* msg) {
     auto* self = static_cast<GdalErrors*>(CPLGetErrorHandlerUserData());
-    if (self && cls >= CE_Failure) self->last_ = msg ? msg : "";
+    if (!self || cls < CE_Failure) return;
+    self->last_ = msg ? msg : "";
+    self->out_of_memory_ = self->out_of_memory_ || num == CPLE_OutOfMemory || SaysOutOfMemory(self->last_);
   }
   std::string last_;
+  bool out_of_memory_ = false;
 };
 
 }  // namespace selene::terrain

@@ -24,7 +24,9 @@ size_t RecordBytes(int tile_size) {
   return n * sizeof(float) + n;
 }
 
-int TilesFor(int posts, int tile_size) { return std::max(1, (posts - 1 + tile_size - 1) / tile_size); }
+int TilesFor(int posts, int tile_size) {
+  return std::max(1, static_cast<int>((static_cast<int64_t>(posts) - 1 + tile_size - 1) / tile_size));
+}
 
 std::string LevelFile(int level) { return "level_" + std::to_string(level) + ".bin"; }
 
@@ -80,11 +82,24 @@ void WriteAll(int fd, const void* data, size_t bytes, const std::string& what) {
   }
 }
 
+// WriteAll at a file offset, for tiles written out of file order.
+void WriteAllAt(int fd, const void* data, size_t bytes, off_t at, const std::string& what) {
+  const auto* p = static_cast<const char*>(data);
+  while (bytes > 0) {
+    const ssize_t n = ::pwrite(fd, p, bytes, at);
+    if (n < 0 && errno == EINTR) continue;
+    SELENE_THROW_UNLESS(n > 0, "{}: write failed ({})", what, n < 0 ? std::strerror(errno) : "no progress");
+    p += n;
+    at += n;
+    bytes -= static_cast<size_t>(n);
+  }
+}
+
 // One tile record from a post accessor post(i, j, &z, &flags) over level
 // post indices; posts outside the level are missing.
 template <typename PostFn>
-void WriteTile(int fd, int tile_size, int tx, int ty, const GridGeometry& g, PostFn&& post, std::vector<float>* z,
-               std::vector<uint8_t>* flags, const std::string& what) {
+void FillTile(int tile_size, int tx, int ty, const GridGeometry& g, PostFn&& post, std::vector<float>* z,
+              std::vector<uint8_t>* flags) {
   const int n = tile_size + 1;
   for (int b = 0; b < n; ++b) {
     for (int a = 0; a < n; ++a) {
@@ -101,33 +116,53 @@ void WriteTile(int fd, int tile_size, int tx, int ty, const GridGeometry& g, Pos
       (*flags)[k] = ff;
     }
   }
-  WriteAll(fd, z->data(), z->size() * sizeof(float), what);
-  WriteAll(fd, flags->data(), flags->size(), what);
 }
 
 CacheLevel LevelFor(const GridGeometry& g, int tile_size) {
   return {g, TilesFor(g.width, tile_size), TilesFor(g.height, tile_size)};
 }
 
-// Level n+1 from level n, read back through a bounded TileCache: every
-// other post, a 3x3 tent over the valid posts; valid only where the post
-// under it is valid, so holes stay holes.
-void WriteCoarserLevel(const std::filesystem::path& dir, CacheIndex* index) {
-  static constexpr double kW[3] = {0.25, 0.5, 0.25};
-  const int level = static_cast<int>(index->levels.size()) - 1;
-  const GridGeometry f = index->levels.back().geometry;
+// Every other post of g, at twice the spacing.
+GridGeometry Coarser(const GridGeometry& f) {
   GridGeometry c = f;
   c.width = (f.width - 1) / 2 + 1;
   c.height = (f.height - 1) / 2 + 1;
   c.spacing_x *= 2;
   c.spacing_y *= 2;
+  return c;
+}
+
+// Levels go down to one tile, but never to a side of one post (a level
+// needs 2x2 posts): a raster far wider than tall stops early.
+bool HasCoarserLevel(const CacheLevel& l) {
+  return (l.tiles_x > 1 || l.tiles_y > 1) && l.geometry.width >= 3 && l.geometry.height >= 3;
+}
+
+// Level n+1 from level n, read back through a bounded TileCache: every
+// other post, a 3x3 tent over the valid posts; valid only where the post
+// under it is valid, so holes stay holes.
+void WriteCoarserLevel(const std::filesystem::path& dir, CacheIndex* index, int64_t memory_budget_bytes) {
+  static constexpr double kW[3] = {0.25, 0.5, 0.25};
+  const int level = static_cast<int>(index->levels.size()) - 1;
+  const GridGeometry f = index->levels.back().geometry;
+  const GridGeometry c = Coarser(f);
   const CacheLevel out = LevelFor(c, index->tile_size);
 
   const int ts = index->tile_size;
-  // Output rows are swept in order and each needs four rows of fine tiles:
-  // keep a few rows resident so no fine tile is read twice.
-  const int64_t budget = std::max<int64_t>(32LL << 20, 5LL * (TilesFor(f.width, ts) + 2) * RecordBytes(ts));
-  TileCache fine(dir, *index, budget);  // index.json comes last, when all levels exist
+  const auto rec = static_cast<int64_t>(RecordBytes(ts));
+  // Output tiles are swept south to north over a block of tile columns;
+  // output tile tx reads fine tile columns 2 tx - 1 .. 2 tx + 2 and four
+  // fine rows, the next row of output tiles two of the same rows. Five rows
+  // of the block's fine tiles resident means no fine tile is read twice
+  // but those on a block's edge. The block is the whole width when that
+  // fits the budget (less the record being written), else as wide as fits:
+  // a wide raster's coarser levels must not hold rows of tiles that grow
+  // with its width.
+  const int64_t room = std::max<int64_t>(rec, memory_budget_bytes - rec);
+  const auto resident = [&](int64_t block) { return 5 * (2 * block + 4) * rec; };
+  const int block = static_cast<int>(std::clamp<int64_t>((room / (5 * rec) - 4) / 2, 1, out.tiles_x));
+  const int64_t lru = std::clamp<int64_t>(std::max<int64_t>(32LL << 20, resident(block)), rec, room);
+  TileCache fine(dir, *index, lru);  // index.json comes last, when all levels exist
   std::shared_ptr<const Tile> memo;
   const auto fine_post = [&](int i, int j, float* z, uint8_t* flags) {
     const int tx = std::min(i, std::max(0, f.width - 2)) / ts, ty = std::min(j, std::max(0, f.height - 2)) / ts;
@@ -165,8 +200,17 @@ void WriteCoarserLevel(const std::filesystem::path& dir, CacheIndex* index) {
   std::vector<float> zbuf(static_cast<size_t>(ts + 1) * (ts + 1));
   std::vector<uint8_t> fbuf(zbuf.size());
   try {
-    for (int ty = 0; ty < out.tiles_y; ++ty)
-      for (int tx = 0; tx < out.tiles_x; ++tx) WriteTile(fd, ts, tx, ty, c, coarse_post, &zbuf, &fbuf, file.string());
+    for (int tx0 = 0; tx0 < out.tiles_x; tx0 += block) {
+      for (int ty = 0; ty < out.tiles_y; ++ty) {
+        for (int tx = tx0; tx < std::min(out.tiles_x, tx0 + block); ++tx) {
+          FillTile(ts, tx, ty, c, coarse_post, &zbuf, &fbuf);
+          const auto at = static_cast<off_t>((static_cast<int64_t>(ty) * out.tiles_x + tx) * rec);
+          WriteAllAt(fd, zbuf.data(), zbuf.size() * sizeof(float), at, file.string());
+          WriteAllAt(fd, fbuf.data(), fbuf.size(), at + static_cast<off_t>(zbuf.size() * sizeof(float)),
+                     file.string());
+        }
+      }
+    }
   } catch (...) {
     ::close(fd);
     throw;
@@ -177,8 +221,23 @@ void WriteCoarserLevel(const std::filesystem::path& dir, CacheIndex* index) {
 
 }  // namespace
 
-CacheWriter::CacheWriter(const std::filesystem::path& dir, const GridGeometry& level0, int tile_size)
-    : dir_(dir), level0_(level0), tile_size_(tile_size), min_z_(INFINITY), max_z_(-INFINITY) {
+size_t TileRecordBytes(int tile_size) { return RecordBytes(tile_size); }
+
+double CacheFileBytes(const GridGeometry& level0, int tile_size) {
+  const auto rec = static_cast<double>(RecordBytes(tile_size));
+  CacheLevel l = LevelFor(level0, tile_size);
+  double bytes = static_cast<double>(l.tiles_x) * l.tiles_y * rec;
+  while (HasCoarserLevel(l)) {
+    l = LevelFor(Coarser(l.geometry), tile_size);
+    bytes += static_cast<double>(l.tiles_x) * l.tiles_y * rec;
+  }
+  return bytes;
+}
+
+CacheWriter::CacheWriter(const std::filesystem::path& dir, const GridGeometry& level0, int tile_size,
+                         int64_t memory_budget_bytes)
+    : dir_(dir), level0_(level0), tile_size_(tile_size), budget_(memory_budget_bytes), min_z_(INFINITY),
+      max_z_(-INFINITY) {
   SELENE_THROW_UNLESS(tile_size >= 8 && tile_size <= 4096, "tile size {} out of range 8..4096", tile_size);
   SELENE_THROW_UNLESS(level0.width >= 2 && level0.height >= 2, "a terrain cache needs at least 2x2 posts");
   std::error_code ec;
@@ -194,35 +253,54 @@ CacheWriter::~CacheWriter() {
 
 int CacheWriter::tile_rows() const { return TilesFor(level0_.height, tile_size_); }
 
+int CacheWriter::tile_columns() const { return TilesFor(level0_.width, tile_size_); }
+
 void CacheWriter::AddTileRow(int ty, const HeightGrid& strip) {
-  SELENE_DEMAND_MSG(ty == next_row_, "tile row {} added out of order (expected {})", ty, next_row_);
-  const int j0 = ty * tile_size_;
+  SELENE_DEMAND(strip.width() == level0_.width);
+  AddTiles(ty, 0, tile_columns(), strip);
+}
+
+void CacheWriter::AddTiles(int ty, int tx0, int tiles, const HeightGrid& window) {
+  SELENE_DEMAND_MSG(ty == next_row_ && tx0 == next_col_, "tiles from ({}, {}) added out of order (expected ({}, {}))",
+                    tx0, ty, next_col_, next_row_);
+  const int tx1 = tx0 + tiles;
+  SELENE_DEMAND(tiles >= 1 && tx1 <= tile_columns());
+  const int i0 = tx0 * tile_size_, j0 = ty * tile_size_;
   const int rows = std::min(tile_size_, level0_.height - 1 - j0) + 1;
-  SELENE_DEMAND(strip.width() == level0_.width && strip.height() >= rows);
+  const int cols =
+      static_cast<int>(std::min<int64_t>(static_cast<int64_t>(tiles) * tile_size_, level0_.width - 1 - i0)) + 1;
+  SELENE_DEMAND(window.width() >= cols && window.height() >= rows);
   std::vector<float> zbuf(static_cast<size_t>(tile_size_ + 1) * (tile_size_ + 1));
   std::vector<uint8_t> fbuf(zbuf.size());
   const auto post = [&](int i, int j, float* z, uint8_t* flags) {
-    *z = strip.z(i, j - j0);
-    *flags = strip.flags(i, j - j0);
+    *z = window.z(i - i0, j - j0);
+    *flags = window.flags(i - i0, j - j0);
   };
   const std::string what = (dir_ / LevelFile(0)).string();
-  for (int tx = 0; tx < TilesFor(level0_.width, tile_size_); ++tx)
-    WriteTile(fd_, tile_size_, tx, ty, level0_, post, &zbuf, &fbuf, what);
-  // statistics over the rows this strip owns (its top row is the next strip's bottom)
-  const int own = ty + 1 == tile_rows() ? rows : rows - 1;
-  for (int j = 0; j < own; ++j) {
-    for (int i = 0; i < level0_.width; ++i) {
-      if (!strip.valid(i, j)) continue;
+  for (int tx = tx0; tx < tx1; ++tx) {
+    FillTile(tile_size_, tx, ty, level0_, post, &zbuf, &fbuf);
+    WriteAll(fd_, zbuf.data(), zbuf.size() * sizeof(float), what);
+    WriteAll(fd_, fbuf.data(), fbuf.size(), what);
+  }
+  // statistics over the posts this window owns (its top row is the next
+  // row's bottom, its east column the next block's west)
+  const bool last_row = ty + 1 == tile_rows(), last_col = tx1 == tile_columns();
+  const int own_rows = last_row ? rows : rows - 1, own_cols = last_col ? cols : cols - 1;
+  for (int j = 0; j < own_rows; ++j) {
+    for (int i = 0; i < own_cols; ++i) {
+      if (!window.valid(i, j)) continue;
       ++valid_;
-      min_z_ = std::min<double>(min_z_, strip.z(i, j));
-      max_z_ = std::max<double>(max_z_, strip.z(i, j));
+      min_z_ = std::min<double>(min_z_, window.z(i, j));
+      max_z_ = std::max<double>(max_z_, window.z(i, j));
     }
   }
-  ++next_row_;
+  next_col_ = last_col ? 0 : tx1;
+  next_row_ += last_col ? 1 : 0;
 }
 
 CacheIndex CacheWriter::Finish(const CacheIndex& metadata) {
-  SELENE_DEMAND_MSG(next_row_ == tile_rows(), "cache finished after {} of {} tile rows", next_row_, tile_rows());
+  SELENE_DEMAND_MSG(next_row_ == tile_rows() && next_col_ == 0, "cache finished after {} of {} tile rows", next_row_,
+                    tile_rows());
   ::close(fd_);
   fd_ = -1;
   CacheIndex index = metadata;
@@ -233,14 +311,14 @@ CacheIndex CacheWriter::Finish(const CacheIndex& metadata) {
     index.min_z = min_z_;
     index.max_z = max_z_;
   }
-  while (index.levels.back().tiles_x > 1 || index.levels.back().tiles_y > 1) WriteCoarserLevel(dir_, &index);
+  while (HasCoarserLevel(index.levels.back())) WriteCoarserLevel(dir_, &index, budget_);
   WriteIndex(index, dir_);
   return index;
 }
 
 CacheIndex WriteCache(const HeightGrid& grid, const CacheIndex& metadata, const std::filesystem::path& dir,
-                      int tile_size) {
-  CacheWriter writer(dir, grid.geometry(), tile_size);
+                      int tile_size, int64_t memory_budget_bytes) {
+  CacheWriter writer(dir, grid.geometry(), tile_size, memory_budget_bytes);
   for (int ty = 0; ty < writer.tile_rows(); ++ty) {
     const int j0 = ty * tile_size;
     GridGeometry sg = grid.geometry();

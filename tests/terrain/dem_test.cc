@@ -3,14 +3,21 @@
 // command-line tools run beside our code.
 #include "selene/terrain/dem.h"
 
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <string>
+#include <vector>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include "selene/runtime/check.h"
@@ -398,25 +405,342 @@ std::string Bytes(const fs::path& p) {
   return std::string((std::istreambuf_iterator<char>(in)), {});
 }
 
-// Streaming (a row of tiles at a time) and reading whole give the same cache.
+// Level-0 post (i, j) of a cache, from the tile that holds it.
+bool CachedPost(TileCache* cache, int i, int j, float* z) {
+  const GridGeometry& g = cache->index().levels[0].geometry;
+  const int ts = cache->index().tile_size;
+  const auto tile = cache->Get(0, std::min(i, g.width - 2) / ts, std::min(j, g.height - 2) / ts);
+  if (!tile) {
+    ADD_FAILURE() << "no tile holds post " << i << "," << j;
+    return false;
+  }
+  const size_t k = static_cast<size_t>(j - tile->j0) * tile->posts + (i - tile->i0);
+  *z = tile->z[k];
+  return (tile->flags[k] & kValid) != 0;
+}
+
+// Every level file of two caches, byte for byte.
+void ExpectSameLevels(const fs::path& a_dir, const fs::path& b_dir, const std::string& what) {
+  const CacheIndex a = ReadCacheIndex(a_dir), b = ReadCacheIndex(b_dir);
+  ASSERT_EQ(a.levels.size(), b.levels.size()) << what;
+  for (size_t l = 0; l < a.levels.size(); ++l) {
+    const std::string f = "level_" + std::to_string(l) + ".bin";
+    EXPECT_EQ(Bytes(a_dir / f), Bytes(b_dir / f)) << what << " " << f;
+  }
+}
+
+// Streaming (a row of tiles at a time) and reading whole give the same
+// cache -- and so do budgets that leave room for only one or a few tiles
+// per window (posts read in blocks of tile columns, the coarser levels
+// built a block at a time).
 TEST(Dem, StreamedImportEqualsInMemoryImport) {
   for (const fs::path& dem : {NoData(), MoonTile()}) {
-    const fs::path streamed = selene_test::TempPath("streamed_" + dem.stem().string());
     const fs::path whole = selene_test::TempPath("whole_" + dem.stem().string());
-    const DemInfo info = ImportDem(dem, streamed, {}, 16);
     const Dem read = ReadDem(dem);
     WriteCache(read.grid, CacheIndex{}, whole, 16);
-    const CacheIndex a = ReadCacheIndex(streamed), b = ReadCacheIndex(whole);
-    ASSERT_EQ(a.levels.size(), b.levels.size());
-    for (size_t l = 0; l < a.levels.size(); ++l) {
-      const std::string f = "level_" + std::to_string(l) + ".bin";
-      EXPECT_EQ(Bytes(streamed / f), Bytes(whole / f)) << dem << " " << f;
+    // one 17x17-post window (22 bytes a post) and a tile record need 7803 bytes
+    for (const int64_t budget : {kDefaultImportMemoryBytes, int64_t{20} << 10, int64_t{8} << 10}) {
+      const std::string what = dem.string() + " budget " + std::to_string(budget);
+      const fs::path streamed = selene_test::TempPath("streamed_" + dem.stem().string() + std::to_string(budget));
+      DemReadOptions o;
+      o.memory_budget_bytes = budget;
+      const DemInfo info = ImportDem(dem, streamed, o, 16);
+      ExpectSameLevels(streamed, whole, what);
+      const CacheIndex a = ReadCacheIndex(streamed);
+      EXPECT_DOUBLE_EQ(a.valid_fraction, read.info.valid_fraction) << what;
+      EXPECT_DOUBLE_EQ(info.min_z, read.info.min_z) << what;
+      EXPECT_DOUBLE_EQ(info.max_z, read.info.max_z) << what;
+      EXPECT_EQ(a.source, dem.string()) << what;
     }
-    EXPECT_DOUBLE_EQ(a.valid_fraction, read.info.valid_fraction);
-    EXPECT_DOUBLE_EQ(info.min_z, read.info.min_z);
-    EXPECT_DOUBLE_EQ(info.max_z, read.info.max_z);
-    EXPECT_EQ(a.source, dem.string());
   }
+}
+
+// A raster far wider than tall, with holes: the windows of a small budget
+// (blocks of a few tile columns, the last one partial) give the cache that
+// one full-width window gives, and the pyramid stops before a side of one
+// post (a level needs 2x2 posts; the index refuses less).
+TEST(Dem, WideRasterInColumnBlocksEqualsOneFullWidthWindow) {
+  GridGeometry g;
+  g.width = 3001;
+  g.height = 40;
+  g.spacing_x = g.spacing_y = 2.0;
+  g.origin_x = -3000;
+  g.origin_y = 500;
+  HeightGrid grid(g);
+  for (int j = 0; j < g.height; ++j)
+    for (int i = 0; i < g.width; ++i)
+      if ((i * 7 + j * 13) % 29 != 0) grid.Set(i, j, static_cast<float>(0.37 * (i % 211) - 0.11 * j * j));
+  const std::string wkt = LocalFrameWkt(-85.0, 10.0, 1737400.0);
+  const fs::path tif = selene_test::TempPath("wide.tif");
+  WriteGeoTiff(grid, wkt, tif);
+
+  const fs::path full = selene_test::TempPath("wide_full"), blocks = selene_test::TempPath("wide_blocks");
+  const DemInfo a = ImportDem(tif, full, {}, 16);
+  DemReadOptions o;
+  o.memory_budget_bytes = 64 << 10;  // windows of 10 tiles of 16 posts, 188 tile columns
+  const DemInfo b = ImportDem(tif, blocks, o, 16);
+  ExpectSameLevels(full, blocks, "wide");
+  EXPECT_DOUBLE_EQ(a.valid_fraction, b.valid_fraction);
+  EXPECT_DOUBLE_EQ(a.min_z, b.min_z);
+  EXPECT_DOUBLE_EQ(a.max_z, b.max_z);
+  const CacheIndex index = ReadCacheIndex(blocks);
+  // 40 -> 20 -> 10 -> 5 -> 3 -> 2 posts tall; 188 tiles wide at first
+  ASSERT_EQ(index.levels.size(), 6u);
+  EXPECT_EQ(index.levels.back().geometry.height, 2);
+  EXPECT_GT(index.levels.back().tiles_x, 1);
+  // and the same as cutting the grid read whole
+  const fs::path whole = selene_test::TempPath("wide_whole");
+  WriteCache(ReadDem(tif).grid, CacheIndex{}, whole, 16);
+  ExpectSameLevels(whole, blocks, "wide vs whole");
+  TileCache cache(blocks, 1 << 20);
+  for (const int i : {0, 1, 15, 16, 17, 159, 160, 161, 1500, 2999, 3000}) {
+    for (const int j : {0, 16, 39}) {
+      float z = 0;
+      ASSERT_EQ(CachedPost(&cache, i, j, &z), grid.valid(i, j)) << i << "," << j;
+      if (grid.valid(i, j)) {
+        EXPECT_EQ(z, grid.z(i, j)) << i << "," << j;
+      }
+    }
+  }
+}
+
+TEST(Dem, ImportBudgetBelowOneWindowIsRefusedUpFront) {
+  const fs::path dir = selene_test::TempPath("tiny_budget");
+  DemReadOptions o;
+  o.memory_budget_bytes = 4 << 10;
+  try {
+    ImportDem(NoData(), dir, o, 16);
+    ADD_FAILURE() << "a 4 KiB budget was accepted";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind(NoData().string() + ": 65x65 posts: ", 0), 0u) << m;
+    // 17x17 posts of 22 bytes and a tile record of 17x17x5 bytes
+    EXPECT_NE(m.find("needs at least 7803 bytes (7.6 KiB) for a window of 17x17 posts and a tile"), std::string::npos)
+        << m;
+    EXPECT_NE(m.find("memory budget of 4096 bytes (4.0 KiB)"), std::string::npos) << m;
+  }
+  EXPECT_FALSE(fs::exists(dir / "level_0.bin"));
+  // a DEM held whole (hole filling) must fit the budget whole
+  o.fill_nodata = true;
+  o.memory_budget_bytes = 32 << 10;
+  try {
+    ImportDem(NoData(), dir, o, 16);
+    ADD_FAILURE() << "hole filling 65x65 posts within 32 KiB was accepted";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("hole filling holds the whole grid of 65x65 posts in memory"), std::string::npos) << m;
+  }
+  o.memory_budget_bytes = kDefaultImportMemoryBytes;
+  EXPECT_GT(ImportDem(NoData(), dir, o, 16).valid_fraction, 0.97);
+}
+
+}  // namespace
+}  // namespace selene::terrain
+
+namespace selene::terrain {
+namespace {
+
+// The ulimit -v cases need a Release build: a sanitizer's shadow memory
+// takes terabytes of address space, and its allocator's figures are not
+// the program's.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
+
+struct Child {
+  int code = -1;  // exit status; 128 + signal when killed
+  std::string output;
+  long max_rss_kib = 0;  // the child's peak resident memory (wait4)
+};
+
+// `selene ARGS` in a child process through bash, so that `before` can set
+// limits (bash execs selene: wait4 reports selene's own peak memory). Every
+// run has a 1 GiB file size limit and a timeout, so that an import that is
+// not refused as it should be fails fast instead of filling the disk.
+Child Selene(const std::string& args, const std::string& before = "") {
+  static int runs = 0;
+  const fs::path log = selene_test::TempPath("selene_" + std::to_string(++runs) + ".log");
+  const std::string cmd = "ulimit -f 1048576; " + before + "exec timeout 300 " + selene_test::SeleneBinary() + " " +
+                          args + " > " + log.string() + " 2>&1";
+  Child c;
+  const pid_t pid = fork();
+  if (pid == 0) {
+    execl("/bin/bash", "bash", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  int status = 0;
+  rusage ru{};
+  if (pid > 0 && wait4(pid, &status, 0, &ru) == pid) {
+    c.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    c.max_rss_kib = ru.ru_maxrss;
+  }
+  c.output = Bytes(log);
+  return c;
+}
+
+void RequireSelene() {
+  ASSERT_TRUE(fs::exists(selene_test::SeleneBinary()))
+      << selene_test::SeleneBinary()
+      << " is missing: build the selene target too (tools/build release terrain_test selene)";
+}
+
+// A sparse, tiled GeoTIFF made by gdal_create: no block is written, so it
+// takes almost no disk whatever its size; every post reads as 0.
+fs::path SparseGeoTiff(const std::string& name, long width, long height, int block) {
+  const fs::path tif = selene_test::TempPath(name);
+  Shell(fmt::format("gdal_create -of GTiff -outsize {} {} -bands 1 -ot Float32 -co TILED=YES -co BLOCKXSIZE={} "
+                    "-co BLOCKYSIZE={} -co SPARSE_OK=TRUE -co BIGTIFF=YES -a_srs '+proj=stere +lat_0=-90 "
+                    "+lat_ts=-90 +lon_0=0 +R=1737400 +units=m' -a_ullr 0 {} {} 0 {}",
+                    width, height, block, block, height, width, tif.string()));
+  return tif;
+}
+
+// The raster: 10^6 x 10^6 posts under a 4 GiB address space. Its
+// cache (6 TiB) cannot fit the disk, and the import says so before it
+// reads or writes anything -- not an allocation failure, not "corrupt".
+TEST(DemImport, TeraPostRasterIsRefusedUpFrontForDisk) {
+  RequireSelene();
+  const fs::path tif = SparseGeoTiff("tera.tif", 1'000'000, 1'000'000, 4096);
+  ASSERT_TRUE(fs::exists(tif)) << "gdal_create made no " << tif;
+  ASSERT_LT(fs::file_size(tif), 4u << 20);
+  GridGeometry g;
+  g.width = g.height = 1'000'000;
+  const double need = CacheFileBytes(g, 256);
+  const fs::path out = selene_test::TempPath("tera_cache");
+  if (static_cast<double>(fs::space(out.parent_path()).available) >= need)
+    GTEST_SKIP() << "this disk has room for a " << need << "-byte cache: nothing to refuse";
+  const Child r = Selene("terrain import " + tif.string() + " --out " + out.string(),
+                         kSanitized ? "" : "ulimit -v 4194304; ");
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_EQ(r.output.rfind("selene: error: " + tif.string() + ": 1000000x1000000 posts (1e+12 posts) with 256-post "
+                           "tiles: the terrain cache needs " + fmt::format("{:.0f}", need) + " bytes",
+                           0),
+            0u)
+      << r.output;
+  EXPECT_NE(r.output.find(" TiB) on disk, but "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(" available"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("out of memory"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("corrupt"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out / "level_0.bin"));
+  EXPECT_LT(r.max_rss_kib, 512 << 10) << "refused up front, yet it took " << r.max_rss_kib << " KiB";
+}
+
+// A raster wide enough that a full-width strip of tiles -- what the import
+// used to hold: 400 000 x 65 posts at 14 bytes, 347 MiB, and then a row of
+// 6250 tiles for the next level -- does not fit the 448 MiB of address
+// space allowed, imported under a 32 MiB budget: it completes, the posts
+// checked come back, and its peak resident memory is that of a tiny import
+// plus GDAL's 64 MiB block cache plus the budget (and a little slack for
+// the allocator).
+TEST(DemImport, WideRasterStaysWithinTheBudget) {
+  if (kSanitized) GTEST_SKIP() << "measures memory under ulimit -v: Release only";
+  RequireSelene();
+  const Child help = Selene("terrain import --help");
+  EXPECT_NE(help.output.find("--memory-mb"), std::string::npos) << help.output;
+
+  GridGeometry g;
+  g.width = 400'000;
+  g.height = 65;
+  const auto expected = [](int i, int j, float* z) {
+    if ((i * 7 + j * 13) % 101 == 0) return false;  // holes
+    *z = static_cast<float>(0.5 * (i % 977) + 0.125 * j);
+    return true;
+  };
+  // Written raw (row 0 north) behind a VRT, then turned into a tiled,
+  // compressed GeoTIFF by GDAL's own translator: GDAL writes it a swath at
+  // a time, where a row-by-row writer would thrash the block cache.
+  const fs::path raw = selene_test::TempPath("wide.raw"), vrt = selene_test::TempPath("wide.vrt");
+  {
+    std::ofstream out(raw, std::ios::binary);
+    std::vector<float> row(g.width);
+    for (int r = 0; r < g.height; ++r) {
+      for (int i = 0; i < g.width; ++i)
+        if (!expected(i, g.height - 1 - r, &row[i])) row[i] = std::numeric_limits<float>::quiet_NaN();
+      out.write(reinterpret_cast<const char*>(row.data()), static_cast<std::streamsize>(row.size() * sizeof(float)));
+    }
+    ASSERT_TRUE(static_cast<bool>(out));
+  }
+  std::ofstream(vrt) << fmt::format(
+      "<VRTDataset rasterXSize=\"{}\" rasterYSize=\"{}\">\n  <SRS>{}</SRS>\n  <GeoTransform>0, 1, 0, {}, 0, "
+      "-1</GeoTransform>\n  <VRTRasterBand dataType=\"Float32\" band=\"1\" subClass=\"VRTRawRasterBand\">\n"
+      "    <SourceFilename relativetoVRT=\"1\">wide.raw</SourceFilename>\n    <ImageOffset>0</ImageOffset>\n"
+      "    <PixelOffset>4</PixelOffset>\n    <LineOffset>{}</LineOffset>\n    <ByteOrder>LSB</ByteOrder>\n"
+      "  </VRTRasterBand>\n</VRTDataset>\n",
+      g.width, g.height, LocalFrameWkt(-85.0, 10.0, 1737400.0), g.height, 4 * g.width);
+  const fs::path tif = selene_test::TempPath("wide.tif");
+  Shell("gdal_translate -q -co TILED=YES -co COMPRESS=DEFLATE -co PREDICTOR=3 " + vrt.string() + " " + tif.string());
+  ASSERT_TRUE(fs::exists(tif)) << "gdal_translate made no " << tif;
+  fs::remove(raw);
+  const Child tiny = Selene("terrain import " + NoData().string() + " --out " +
+                            selene_test::TempPath("tiny_cache").string() + " --tile-size 64");
+  ASSERT_EQ(tiny.code, 0) << tiny.output;
+  const fs::path out = selene_test::TempPath("wide_cache");
+  const Child wide = Selene("terrain import " + tif.string() + " --out " + out.string() +
+                                " --tile-size 64 --memory-mb 32",
+                            "ulimit -v 458752; ");  // 448 MiB
+  ASSERT_EQ(wide.code, 0) << wide.output;
+  EXPECT_NE(wide.output.find("400000x65 posts"), std::string::npos) << wide.output;
+  const long allowed_kib = tiny.max_rss_kib + (64 << 10) + (32 << 10) + (16 << 10);
+  EXPECT_LE(wide.max_rss_kib, allowed_kib) << "peak RSS " << wide.max_rss_kib << " KiB; a tiny import takes "
+                                           << tiny.max_rss_kib << " KiB";
+  std::printf("[ figures  ] peak RSS: wide import (400000x65 posts, --memory-mb 32) %ld KiB, tiny import %ld KiB\n",
+              wide.max_rss_kib, tiny.max_rss_kib);
+
+  TileCache cache(out, 64 << 20);
+  ASSERT_EQ(cache.index().levels[0].geometry.width, g.width);
+  int checked = 0, holes = 0;
+  for (int i = 0; i < g.width; i += 997) {
+    for (const int j : {0, 1, 32, 63, 64}) {
+      for (const int ii : {i, i + 64, g.width - 1}) {
+        float want = 0, got = 0;
+        const bool valid = expected(ii, j, &want);
+        ASSERT_EQ(CachedPost(&cache, ii, j, &got), valid) << ii << "," << j;
+        if (valid) {
+          ASSERT_EQ(got, want) << ii << "," << j;
+        }
+        ++checked;
+        holes += !valid;
+      }
+    }
+  }
+  EXPECT_GT(holes, 0);
+  EXPECT_GT(checked, 6000);
+}
+
+// Running out of memory is reported as that, with what was being read and
+// what it needed -- whether our window cannot be allocated (a budget
+// larger than the address space allowed) or GDAL cannot allocate one of
+// the file's blocks (1 GiB blocks here) -- never as a damaged file, and
+// the half-written cache is removed.
+TEST(DemImport, OutOfMemoryIsReportedAsSuchNotAsCorruption) {
+  if (kSanitized) GTEST_SKIP() << "needs ulimit -v: Release only";
+  RequireSelene();
+  const fs::path wide = SparseGeoTiff("wide_sparse.tif", 1'000'000, 257, 256);
+  ASSERT_TRUE(fs::exists(wide));
+  const fs::path out = selene_test::TempPath("oom_cache");
+  const Child ours = Selene("terrain import " + wide.string() + " --out " + out.string() + " --memory-mb 8192",
+                            "ulimit -v 1048576; ");
+  EXPECT_EQ(ours.code, 1) << ours.output;
+  // a full-width window of 1000000x257 posts, 22 bytes each
+  EXPECT_EQ(ours.output, "selene: error: out of memory while reading " + wide.string() +
+                             " rows 0..256: needs 5392.1 MiB for a window of 1000000x257 posts (the import's memory "
+                             "budget is 8192 MiB; lower it, or free memory)\n");
+  EXPECT_FALSE(fs::exists(out / "level_0.bin"));
+
+  const fs::path blocks = SparseGeoTiff("big_blocks.tif", 20'000, 300, 16384);
+  ASSERT_TRUE(fs::exists(blocks));
+  const Child gdal = Selene("terrain import " + blocks.string() + " --out " + out.string() + " --memory-mb 16",
+                            "ulimit -v 1048576; ");
+  EXPECT_EQ(gdal.code, 1) << gdal.output;
+  EXPECT_EQ(gdal.output.rfind("selene: error: out of memory while reading " + blocks.string() + " rows ", 0), 0u)
+      << gdal.output;
+  EXPECT_NE(gdal.output.find("GDAL reads the file in blocks of 16384x16384 posts (1024.0 MiB each)"),
+            std::string::npos)
+      << gdal.output;
+  EXPECT_EQ(gdal.output.find("corrupt"), std::string::npos) << gdal.output;
+  EXPECT_FALSE(fs::exists(out / "level_0.bin"));
 }
 
 }  // namespace

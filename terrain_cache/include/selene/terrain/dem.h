@@ -14,6 +14,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -23,6 +24,10 @@
 #include "selene/terrain/tile_cache.h"
 
 namespace selene::terrain {
+
+// What an import may hold in memory by default (`selene terrain import
+// --memory-mb`).
+inline constexpr int64_t kDefaultImportMemoryBytes = 512LL << 20;
 
 struct DemReadOptions {
   // Geographic DEMs: centre of the local frame (default: the DEM's centre)
@@ -40,6 +45,10 @@ struct DemReadOptions {
   // Opt-in: GDAL's inverse-distance hole filling, marked kFilled.
   bool fill_nodata = false;
   double fill_max_distance_posts = 100.0;
+  // What ImportDem may hold in memory for its own buffers, whatever the
+  // raster's size (see ImportDem). ReadDem reads a reprojected DEM's source
+  // statistics in windows of this size.
+  int64_t memory_budget_bytes = kDefaultImportMemoryBytes;
 };
 
 struct DemInfo {
@@ -77,9 +86,18 @@ Dem ReadDem(const std::filesystem::path& path, const DemReadOptions& options = {
 Dem ReadDemNative(const std::filesystem::path& path);
 
 // Imports a DEM into a terrain cache at cache_dir. A DEM in a projected
-// CRS (no reprojection, no filling) is streamed a row of tiles at a time,
-// so it may be larger than memory; otherwise the DEM is read whole
-// (ReadDem) and then cut. Returns what was read; throws like ReadDem.
+// CRS (no reprojection, no filling) is streamed: read in windows of a row
+// of tiles, or of as many tile columns as fit options.memory_budget_bytes
+// when a row does not, and the coarser levels built through a tile cache
+// bounded by it too -- so neither the raster's size nor its width sets the memory
+// an import takes (GDAL's 64 MiB block cache comes on top). Otherwise the
+// grid to cache (reprojected, or the source for hole filling) is held
+// whole, and must fit the budget. Refused before anything is written, with
+// the sizes in the message: a cache that would not fit the free space of
+// cache_dir's file system, or a budget too small for even one window of a
+// tile. Running out of memory anyway (the budget is more than the process
+// may take) is reported as that, never as a damaged file. Returns what was
+// read; throws like ReadDem.
 DemInfo ImportDem(const std::filesystem::path& path, const std::filesystem::path& cache_dir,
                   const DemReadOptions& options = {}, int tile_size = 256);
 

@@ -19,6 +19,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <list>
 #include <memory>
 #include <string>
@@ -55,24 +56,42 @@ struct Tile {
   size_t bytes() const { return z.size() * sizeof(float) + flags.size(); }
 };
 
-// Writes a cache strip by strip, so that a DEM larger than memory can be
+// Bytes of one tile record ((T+1)^2 heights and flags).
+size_t TileRecordBytes(int tile_size);
+
+// Bytes of the level files a cache of this level-0 grid takes on disk, all
+// levels (a double: a raster of 10^6 x 10^6 posts needs terabytes, and the
+// figure is for comparing with free space and for messages).
+double CacheFileBytes(const GridGeometry& level0, int tile_size);
+
+// Writes a cache window by window, so that a DEM larger than memory can be
 // imported: level 0 arrives one row of tiles at a time (south to north),
-// then Finish builds the coarser levels from the files and writes the
-// index. Memory: one strip plus a bounded tile cache.
+// each row whole or as blocks of tile columns (west to east), then Finish
+// builds the coarser levels from the files and writes the index. Memory:
+// one window, then a tile cache bounded by memory_budget_bytes (the coarser
+// levels are built a block of tile columns at a time when a whole row of
+// tiles would not fit it).
 class CacheWriter {
  public:
   // Creates dir (an existing cache there is replaced).
-  CacheWriter(const std::filesystem::path& dir, const GridGeometry& level0, int tile_size = 256);
+  CacheWriter(const std::filesystem::path& dir, const GridGeometry& level0, int tile_size = 256,
+              int64_t memory_budget_bytes = std::numeric_limits<int64_t>::max());
   ~CacheWriter();
   CacheWriter(const CacheWriter&) = delete;
   CacheWriter& operator=(const CacheWriter&) = delete;
 
   int tile_size() const { return tile_size_; }
   int tile_rows() const;
+  int tile_columns() const;
   int64_t valid_posts() const { return valid_; }
   // Level-0 posts of tile row ty: j in [ty * T, min(ty * T + T, height - 1)],
   // all i; strip(i, j - ty * T). Rows must come in order ty = 0, 1, ...
   void AddTileRow(int ty, const HeightGrid& strip);
+  // Tiles tx0 .. tx0 + tiles - 1 of tile row ty: posts i in [tx0 * T,
+  // min((tx0 + tiles) * T, width - 1)] and the rows AddTileRow takes;
+  // window(i - tx0 * T, j - ty * T). Tiles must come in file order (tx
+  // fastest), each once.
+  void AddTiles(int ty, int tx0, int tiles, const HeightGrid& window);
   // Builds the pyramid and writes index.json (last, so a cache is
   // complete when it has one). Valid fraction and height range are
   // counted from the posts written.
@@ -82,16 +101,19 @@ class CacheWriter {
   std::filesystem::path dir_;
   GridGeometry level0_;
   int tile_size_;
-  int next_row_ = 0;
+  int64_t budget_;
+  int next_row_ = 0, next_col_ = 0;
   int fd_ = -1;
   int64_t valid_ = 0;
   double min_z_, max_z_;
 };
 
 // Cuts a grid into a cache at dir (created; an existing cache there is
-// replaced). Levels are added down to one tile.
+// replaced). Levels are added down to one tile, or until a side would fall
+// below two posts. memory_budget_bytes bounds the tile cache the coarser
+// levels are built through (the grid itself comes on top).
 CacheIndex WriteCache(const HeightGrid& grid, const CacheIndex& metadata, const std::filesystem::path& dir,
-                      int tile_size = 256);
+                      int tile_size = 256, int64_t memory_budget_bytes = std::numeric_limits<int64_t>::max());
 
 // Reads index.json; throws selene::Error naming the file and the problem.
 CacheIndex ReadCacheIndex(const std::filesystem::path& dir);
