@@ -216,10 +216,15 @@ TEST(FoxgloveServer, BadInputIsCountedAndTheServerStaysUp) {
   int status = 0;
   EXPECT_NE(HttpGet(server.port(), "/teleop_xbox360.yaml", &status).find("enable_button"), std::string::npos);
   EXPECT_EQ(status, 200);
-  for (const char* t : {"/../CMakeLists.txt", "/%2e%2e/CMakeLists.txt", "//etc/passwd", "/nothing.html"}) {
+  // a target with no path (only a query) or not starting with '/' once
+  // threw std::out_of_range on the server's thread, which ended the process
+  for (const char* t : {"/../CMakeLists.txt", "/%2e%2e/CMakeLists.txt", "//etc/passwd", "/nothing.html", "?x",
+                        "teleop_xbox360.yaml"}) {
     HttpGet(server.port(), t, &status);
     EXPECT_EQ(status, 404) << t;
   }
+  EXPECT_NE(HttpGet(server.port(), "/teleop_xbox360.yaml", &status).find("enable_button"), std::string::npos)
+      << "the server stopped serving after a bad target";
   // a client that subscribes and stops reading: its data is dropped, then it is let go
   {
     RawClient slow;

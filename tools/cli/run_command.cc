@@ -280,7 +280,10 @@ int RunScenario(const RunOptions& options) {
       recording = std::make_unique<io::McapWriter>(options.out_dir / "dds.mcap", "ros2");
       recorder = std::make_unique<io::DdsRecorder>(*dds, recording.get(), io::RosTopic(iop.dds_config.ns, iop.cmd_topic));
     }
-    if (mp.external_command && replayed.empty() && !can && !options.pilot) {
+    // in `selene drive` the operator's console (and joystick) commands the
+    // rover; DDS carries the telemetry and the recording there: taking the
+    // command source here left the console's Twists counted but driving nothing
+    if (mp.external_command && replayed.empty() && !can && !drive && !options.pilot) {
       const std::string topic = io::RosTopic(iop.dds_config.ns, iop.cmd_topic);
       std::optional<io::ValidationRules> dds_rules;
       if (!iop.dds_rules_file.empty()) dds_rules = io::LoadValidationRules(iop.dds_rules_file);
