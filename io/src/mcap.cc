@@ -18,6 +18,10 @@ enum : uint8_t {
   kMessageIndex = 0x07, kChunkIndex = 0x08, kStatistics = 0x0B, kSummaryOffset = 0x0E, kDataEnd = 0x0F,
 };
 constexpr char kMagic[8] = {'\x89', 'M', 'C', 'A', 'P', '0', '\r', '\n'};
+// The largest chunk the reader inflates: MCAP writers use chunks of a few
+// MiB (Selene's are 1 MiB); a size field past this is
+// corrupt, and is refused before anything is allocated for it.
+constexpr uint64_t kMaxChunkRecordsBytes = uint64_t{1} << 30;
 
 // Little-endian builders.
 void U8(std::string* s, uint8_t v) { s->push_back(static_cast<char>(v)); }
@@ -394,6 +398,13 @@ uint64_t ReadRecords(Cursor c, McapContents* out, std::map<uint16_t, std::pair<s
         const std::string comp = r.Bytes("chunk compression");
         const uint64_t n = r.Int(8, "chunk records length");
         r.Need(n, "chunk records");
+        // the size comes from the file: bounded before it is allocated (a
+        // corrupt field once asked for 2^58 bytes)
+        SELENE_THROW_UNLESS(size <= kMaxChunkRecordsBytes,
+                            "{}: offset {}: chunk says it holds {} bytes uncompressed, more than this reader's limit "
+                            "of {} MiB (a corrupt size field?)", *c.file, at, size, kMaxChunkRecordsBytes >> 20);
+        SELENE_THROW_UNLESS(!comp.empty() || n == size, "{}: offset {}: uncompressed chunk of {} bytes says {}",
+                            *c.file, at, n, size);
         std::string records(size, '\0');
         if (comp == "zstd") {
           const size_t got = ZSTD_decompress(records.data(), size, r.p, n);

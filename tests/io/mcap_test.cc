@@ -87,6 +87,32 @@ TEST(Mcap, CorruptFilesNameTheOffset) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find(f.string() + ": offset "), std::string::npos) << e.what();
   }
+  // a chunk whose uncompressed-size field is corrupt (2^58 bytes): refused
+  // naming it, before anything is allocated for it (mcap_fuzz found it
+  // asking the allocator for that much). The first chunk record follows the
+  // magic and the header record: opcode, record length, then start, end
+  // and the uncompressed size, each 8 bytes.
+  {
+    const auto u64 = [&](size_t at) {
+      uint64_t v = 0;
+      for (int k = 7; k >= 0; --k) v = v << 8 | static_cast<uint8_t>(bytes[at + k]);
+      return v;
+    };
+    const size_t chunk = 8 + 1 + 8 + u64(9);
+    ASSERT_EQ(bytes[chunk], '\x06') << "no chunk after the header";
+    std::string bad = bytes;
+    for (int k = 0; k < 8; ++k) bad[chunk + 1 + 8 + 16 + k] = k == 7 ? '\x04' : '\0';
+    for (const bool recover : {false, true}) {
+      std::ofstream(f, std::ios::binary | std::ios::trunc) << bad;
+      try {
+        ReadMcap(f, recover);
+        FAIL();
+      } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("chunk says it holds 288230376151711744 bytes uncompressed"),
+                  std::string::npos) << e.what();
+      }
+    }
+  }
   std::ofstream(f, std::ios::binary | std::ios::trunc) << "not an mcap file";
   EXPECT_THROW(ReadMcap(f), Error);
   EXPECT_THROW(ReadMcap(Temp("missing.mcap")), Error);
