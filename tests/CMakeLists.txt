@@ -163,11 +163,13 @@ gtest_discover_tests(vcan_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 240)
 
 # The soak (hardening): `selene drive` in real time with a console client
 # reconnecting, DDS telemetry and its recording on, watched from /proc for
-# growth. SELENE_SOAK_S sets its length (120 s by default, for CI; a longer
-# soak runs the binary directly, past ctest's 600 s limit).
+# growth (Release only). SELENE_SOAK_S sets its length (120 s by default,
+# for CI; a longer soak runs the binary directly, past ctest's limit). It
+# runs beside other tests: it judges its own process's memory, descriptors
+# and counters, and asserts deadline misses only under SELENE_SOAK_STRICT=1
+# (run it alone for that).
 selene_add_test(soak_test
   SOURCES tools/soak_test.cc
   LIBS selene_cli nlohmann_json::nlohmann_json
-  SERIAL Soak.*
   LABELS soak)
 add_dependencies(soak_test selene)
