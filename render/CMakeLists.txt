@@ -13,6 +13,7 @@ add_library(selene_render
   src/renderer.cc
   src/render_params.cc
   src/render_thread.cc
+  src/scene.cc
 )
 add_library(selene::render ALIAS selene_render)
 target_include_directories(selene_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -24,6 +25,8 @@ target_link_libraries(selene_render
 # ccache reuses them across clones (tools/build).
 set_property(SOURCE src/photometry.cc APPEND PROPERTY COMPILE_DEFINITIONS
   SELENE_PHOTOMETRY_FILE="${CMAKE_CURRENT_SOURCE_DIR}/data/photometry.json")
+set_property(SOURCE src/scene.cc APPEND PROPERTY COMPILE_DEFINITIONS
+  SELENE_DEFAULT_VEHICLE_FILE="${PROJECT_SOURCE_DIR}/vehicle/models/ler.yaml")
 
 # batch compilation in the sanitizer presets (CMakeLists.txt)
 selene_unity(selene_render)

@@ -3,6 +3,7 @@ find_package(GDAL REQUIRED)
 add_library(selene_terrain
   src/dem.cc
   src/synthetic.cc
+  src/synthetic_cache.cc
   src/refined_terrain.cc
   src/soil_map.cc
   src/terrain_maps.cc

@@ -108,11 +108,19 @@ selene_add_test(vehicle_test
     vehicle/sensors_test.cc
     vehicle/sight_test.cc
     vehicle/soil_contact_test.cc
+    vehicle/stance_test.cc
   LIBS selene::vehicle)
 
 selene_add_test(render_test
   SOURCES render/render_test.cc
   LIBS selene::render)
+
+# each shipped scenario's mast view through the one scene path, and selene render's
+selene_add_test(scene_test
+  SOURCES render/scenario_scene_test.cc
+  LIBS selene_cli opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json)
+target_include_directories(scene_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+add_dependencies(scene_test selene)
 
 find_package(Boost 1.74 REQUIRED)
 selene_add_test(hmi_test

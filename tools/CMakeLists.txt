@@ -25,7 +25,6 @@ add_library(selene_cli STATIC
   cli/sweep_plot.cc
   cli/sweep_spec.cc
   cli/sweep_stats.cc
-  cli/synthetic_cache.cc
   cli/mission_report.cc
   cli/terrain_command.cc
   cli/validate_command.cc

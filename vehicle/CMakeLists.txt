@@ -13,6 +13,7 @@ add_library(selene_vehicle
   src/velocity_controller.cc
   src/sensors.cc
   src/sight.cc
+  src/stance.cc
   src/traverse.cc
   src/route_planner.cc
   src/mission_params.cc

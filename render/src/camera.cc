@@ -51,7 +51,7 @@ Eigen::Isometry3d BodyToWorld(const vehicle::RoverState& s) {
 
 Eigen::Vector3d MastHeadFor(const vehicle::VehicleDescription& v) {
   const double top = v.belly_clearance_m - v.cg_height_m + v.body_height_m;
-  return {0.35 * v.body_length_m, 0.0, top + 0.3};
+  return {0.45 * v.body_length_m, 0.0, top + 0.5};
 }
 
 Eigen::Isometry3d MastCameraPose(const vehicle::RoverState& state, const MastMount& m, Eye eye) {

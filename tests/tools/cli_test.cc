@@ -45,6 +45,8 @@ using selene_test::Slurp;
 using selene_test::TempDir;
 
 const std::string kDefault = selene_test::SourceDir() + "/tools/scenarios/default.yaml";
+// the loop alone: no rover, terrain or power (the loop's timing and report)
+const std::string kBareLoop = selene_test::SourceDir() + "/tests/tools/scenarios/bare_loop.yaml";
 
 TEST(Cli, VersionAndHelp) {
   const Result v = Selene("--version");
@@ -57,11 +59,11 @@ TEST(Cli, VersionAndHelp) {
 
 TEST(Cli, BatchRunWritesTheReport) {
   const fs::path out = TempDir("batch");
-  const Result r = Selene("run " + kDefault + " --batch --duration 2.5 --seed 7 --out " + out.string());
+  const Result r = Selene("run " + kBareLoop + " --batch --duration 2.5 --seed 7 --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.output;
   const auto j = ReadJson(out / "report.json");
   EXPECT_EQ(j["schema_version"], 1);
-  EXPECT_EQ(j["scenario"], "default");
+  EXPECT_EQ(j["scenario"], "bare_loop");
   EXPECT_EQ(j["mode"], "batch");
   EXPECT_EQ(j["seed"], 7);
   EXPECT_EQ(j["ticks"], 250);
@@ -80,7 +82,7 @@ TEST(Cli, BatchRunWritesTheReport) {
 
 TEST(Cli, RealTimeRunReportsJitter) {
   const fs::path out = TempDir("realtime");
-  const Result r = Selene("run " + kDefault + " --realtime --duration 0.4 --set loop.real_time_factor=4 --out " +
+  const Result r = Selene("run " + kBareLoop + " --realtime --duration 0.4 --set loop.real_time_factor=4 --out " +
                           out.string());
   ASSERT_EQ(r.code, 0) << r.output;
   const auto j = ReadJson(out / "report.json");
@@ -778,7 +780,7 @@ TEST(CliRender, WritesAFrameAndItsFigures) {
 TEST(CliRender, BadInputIsOneClearError) {
   const fs::path dir = TempDir("render_bad");
   const std::string out = " --out " + (dir / "x.png").string();
-  const Result cache = Selene("render " + kDefault + " --set terrain.cache=/nonexistent/cache" + out);
+  const Result cache = Selene("render " + kBareLoop + " --set terrain.cache=/nonexistent/cache" + out);
   EXPECT_EQ(cache.code, 1);
   EXPECT_NE(cache.output.find("/nonexistent/cache"), std::string::npos) << cache.output;
   const Result size = Selene("render " + kDefault + " --size 12" + out);

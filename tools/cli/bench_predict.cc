@@ -39,7 +39,7 @@ struct Stats {
 };
 
 struct Pose {
-  double t, x, y, yaw;
+  double t, x, y, yaw, pitch, roll;
 };
 
 // The operator's joystick: about 1 m/s with gentle slowdowns, curving left
@@ -87,6 +87,7 @@ nlohmann::json BenchPredict(const BenchPredictOptions& b) {
   vehicle::VelocityControllerState cs;
   vehicle::PredictorParams pp;
   pp.controller = cp;
+  pp.stance = vehicle::StanceGeometryOf(v);
   vehicle::Predictor predictor(pp, vehicle::TerrainGround(&operator_q));
   // the link, half the round trip each way
   io::LinkParams lp;
@@ -116,7 +117,7 @@ nlohmann::json BenchPredict(const BenchPredictOptions& b) {
   for (int64_t k = 0; k <= steps; ++k) {
     const double now = k * h;
     const vehicle::RoverState& st = rover.state();
-    truth.push_back({now, st.position.x(), st.position.y(), st.yaw});
+    truth.push_back({now, st.position.x(), st.position.y(), st.yaw, st.pitch, st.roll});
     // operator side: telemetry that has come down, then a command, then the prediction
     vehicle::PredictorTelemetry tel;
     while (downlink.Receive(now, &tel)) {
@@ -152,14 +153,18 @@ nlohmann::json BenchPredict(const BenchPredictOptions& b) {
     rover.Step({out.steer, out.wheel_speed, -1});
   }
   const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
-  Stats pos, head, stale_pos, stale_head;
+  Stats pos, head, pitch, roll, stale_pos, stale_head;
   auto truth_at = [&](double time) {
     const size_t i = std::min(truth.size() - 2, static_cast<size_t>(time / h));
     const Pose& a = truth[i];
     const Pose& c = truth[i + 1];
     const double u = std::clamp((time - a.t) / h, 0.0, 1.0);
-    return Pose{time, a.x + u * (c.x - a.x), a.y + u * (c.y - a.y),
-                a.yaw + u * std::remainder(c.yaw - a.yaw, 2 * std::numbers::pi)};
+    return Pose{time,
+                a.x + u * (c.x - a.x),
+                a.y + u * (c.y - a.y),
+                a.yaw + u * std::remainder(c.yaw - a.yaw, 2 * std::numbers::pi),
+                a.pitch + u * (c.pitch - a.pitch),
+                a.roll + u * (c.roll - a.roll)};
   };
   double distance = 0;
   nlohmann::json track = nlohmann::json::array();
@@ -173,6 +178,8 @@ nlohmann::json BenchPredict(const BenchPredictOptions& b) {
     const Pose tr = truth_at(g.t);
     pos.v.push_back(std::hypot(g.predicted.x - tr.x, g.predicted.y - tr.y));
     head.v.push_back(std::abs(std::remainder(g.predicted.yaw - tr.yaw, 2 * std::numbers::pi)));
+    pitch.v.push_back(std::abs(g.predicted.pitch - tr.pitch));
+    roll.v.push_back(std::abs(g.predicted.roll - tr.roll));
     // the unpredicted view: the newest telemetry's pose taken for where the rover is
     stale_pos.v.push_back(std::hypot(g.stale.x - tr.x, g.stale.y - tr.y));
     stale_head.v.push_back(std::abs(std::remainder(g.stale.yaw - tr.yaw, 2 * std::numbers::pi)));
@@ -190,6 +197,8 @@ nlohmann::json BenchPredict(const BenchPredictOptions& b) {
           {"predictions", pos.v.size()},
           {"position_error_m", pos.Json()},
           {"heading_error_deg", head.Json(deg)},
+          {"pitch_error_deg", pitch.Json(deg)},
+          {"roll_error_deg", roll.Json(deg)},
           {"unpredicted_position_error_m", stale_pos.Json()},
           {"unpredicted_heading_error_deg", stale_head.Json(deg)},
           {"learnt_speed_gain", predictor.speed_gain()},

@@ -14,7 +14,6 @@
 #include <opencv2/imgproc.hpp>
 
 #include "cli/loop_summary.h"
-#include "cli/render_command.h"
 #include "selene/hmi/console_messages.h"
 #include "selene/hmi/foxglove_server.h"
 #include "selene/hmi/joystick.h"
@@ -22,6 +21,7 @@
 #include "selene/io/link.h"
 #include "selene/vehicle/sight.h"
 #include "selene/render/render_thread.h"
+#include "selene/render/scene.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/handoff.h"
 #include "selene/runtime/latency_histogram.h"
@@ -155,8 +155,7 @@ struct DriveSession::Impl {
   std::unique_ptr<io::ImageLink> image_link;
   int64_t images_rendered = 0;
   // prediction
-  std::unique_ptr<terrain::TileCache> op_tiles;
-  std::unique_ptr<terrain::TerrainQuery> op_query;
+  render::SceneTerrain op_terrain;
   std::unique_ptr<vehicle::Predictor> predictor;
   double next_command = 0, next_predicted_view = 0, next_link_status = 0, next_power = 0;
   int64_t commands_sent = 0, predictions = 0;
@@ -188,17 +187,13 @@ struct DriveSession::Impl {
   render::Illumination Light(double t_s) const {
     return render::SkyIllumination(clock.TaiNs(0) + Ns(t_s), mp.site_lat_deg, mp.site_lon_deg, mp.site_height_m);
   }
-  void Setup(render::Renderer* r, std::unique_ptr<terrain::TileCache>* tiles,
-             std::unique_ptr<terrain::TerrainQuery>* query) {
-    if (!mp.terrain_cache.empty()) {
-      *tiles = std::make_unique<terrain::TileCache>(mp.terrain_cache, mp.terrain_budget_bytes);
-      *query = std::make_unique<terrain::TerrainQuery>(tiles->get());
-    }
-    const RenderScene scene =
-        LoadRenderScene(mp, rp, query->get(), mp.traverse_params.start_x, mp.traverse_params.start_y, clock.TaiNs(0));
-    ApplyRenderScene(scene, rp, r);
-  }
   // a render thread's set-up, with the terrain cache it owns
+  void Setup(render::Renderer* r, render::SceneTerrain* terrain) {
+    *terrain = render::OpenSceneTerrain(mp);
+    const render::RenderScene scene = render::LoadRenderScene(
+        mp, rp, terrain->query.get(), mp.traverse_params.start_x, mp.traverse_params.start_y, clock.TaiNs(0));
+    render::ApplyRenderScene(scene, rp, r);
+  }
   // the link's counters, each under its own lock: commands on the uplink, images dropped on the downlink
   struct LinkCounts {
     size_t commands_in_flight = 0;
@@ -215,9 +210,8 @@ struct DriveSession::Impl {
     return c;
   }
   render::RenderThread::Setup SetupFn() {
-    return [this, tiles = std::make_shared<std::unique_ptr<terrain::TileCache>>(),
-            query = std::make_shared<std::unique_ptr<terrain::TerrainQuery>>()](render::Renderer* r) {
-      Setup(r, tiles.get(), query.get());
+    return [this, terrain = std::make_shared<render::SceneTerrain>()](render::Renderer* r) {
+      Setup(r, terrain.get());
     };
   }
 };
@@ -250,10 +244,7 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
   m.sample_every = std::max<int64_t>(1, clock.TicksIn(0.05));  // telemetry at 20 Hz
   m.real_period_ticks = std::max<int64_t>(1, clock.TicksIn(1.0 / rp.rate_hz));
   // the operator's copy of the terrain and the predictor
-  if (!mp.terrain_cache.empty()) {
-    m.op_tiles = std::make_unique<terrain::TileCache>(mp.terrain_cache, mp.terrain_budget_bytes);
-    m.op_query = std::make_unique<terrain::TerrainQuery>(m.op_tiles.get());
-  }
+  m.op_terrain = render::OpenSceneTerrain(mp);
   vehicle::PredictorParams pp;
   {
     // the controller the rover runs, from its vehicle file (as ControllerParamsFor)
@@ -271,8 +262,9 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
     c.max_accel = m.vehicle.max_accel_m_s2;
     c.max_jerk = m.vehicle.max_jerk_m_s3;
   }
+  pp.stance = vehicle::StanceGeometryOf(m.vehicle);
   m.predictor = std::make_unique<vehicle::Predictor>(
-      pp, m.op_query ? vehicle::TerrainGround(m.op_query.get()) : vehicle::GroundFn());
+      pp, m.op_terrain.query ? vehicle::TerrainGround(m.op_terrain.query.get()) : vehicle::GroundFn());
   // operator input
   m.teleop = hmi::LoadTeleop(o.teleop_file.empty() ? hmi::DefaultTeleopFile() : o.teleop_file);
   if (!o.joystick.empty()) m.joystick = std::make_unique<hmi::JoystickDevice>(o.joystick);
@@ -486,7 +478,7 @@ void DriveSession::Service() {
     }
     if (m.mp.comms && m.los_now) {
       // the line of sight to the base from the predicted pose, green or red
-      const double base = m.op_query ? m.op_query->Height(m.mp.base_x, m.mp.base_y).value_or(0.0) : 0.0;
+      const double base = m.op_terrain.query ? m.op_terrain.query->Height(m.mp.base_x, m.mp.base_y).value_or(0.0) : 0.0;
       s.overlays.push_back({{Eigen::Vector3d(at_arrival.x, at_arrival.y, ground + m.mp.rover_antenna_height_m),
                              Eigen::Vector3d(m.mp.base_x, m.mp.base_y, base + m.mp.base_antenna_height_m)},
                             *m.los_now ? Eigen::Vector3f(0, 1, 0) : Eigen::Vector3f(1, 0, 0)});
@@ -520,9 +512,9 @@ void DriveSession::Service() {
     // line of sight to the base from the last known pose, on the operator's terrain
     m.next_los = now + 1.0;
     const Eigen::Vector3d& p = m.last_telemetry->state.position;
-    const double ground = m.op_query ? m.op_query->Height(p.x(), p.y()).value_or(p.z()) : p.z() - m.vehicle.cg_height_m;
-    const double base = m.op_query ? m.op_query->Height(m.mp.base_x, m.mp.base_y).value_or(0.0) : 0.0;
-    const bool visible = !m.op_query || vehicle::AntennaLineOfSight(m.op_query.get(),
+    const double ground = m.op_terrain.query ? m.op_terrain.query->Height(p.x(), p.y()).value_or(p.z()) : p.z() - m.vehicle.cg_height_m;
+    const double base = m.op_terrain.query ? m.op_terrain.query->Height(m.mp.base_x, m.mp.base_y).value_or(0.0) : 0.0;
+    const bool visible = !m.op_terrain.query || vehicle::AntennaLineOfSight(m.op_terrain.query.get(),
                                                                     {p.x(), p.y(), ground + m.mp.rover_antenna_height_m},
                                                                     {m.mp.base_x, m.mp.base_y, base + m.mp.base_antenna_height_m},
                                                                     m.mp.comms_clearance_m) == terrain::Visibility::kVisible;

@@ -9,7 +9,6 @@
 #include <fmt/format.h>
 
 #include "cli/plot.h"
-#include "cli/synthetic_cache.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/ephemeris.h"
 #include "selene/runtime/log.h"
@@ -29,7 +28,7 @@ constexpr double kPrefetchRadiusM = 150.0;
 
 Mission::Mission(const vehicle::MissionParams& params, const SimClock& clock, int64_t total_ticks)
     : p_(params), clock_(clock) {
-  if (p_.synthetic) p_.terrain_cache = EnsureSyntheticCache(p_);
+  p_.terrain_cache = vehicle::ScenarioTerrainCache(p_);
   if (!p_.terrain_cache.empty()) {
     tiles_ = std::make_unique<terrain::TileCache>(p_.terrain_cache, p_.terrain_budget_bytes);
     terrain_ = std::make_unique<terrain::TerrainQuery>(tiles_.get());

@@ -4,11 +4,10 @@
 #include <chrono>
 #include <mutex>
 
-#include "cli/render_command.h"
 #include "selene/render/gl_context.h"
+#include "selene/render/scene.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/log.h"
-#include "selene/terrain/tile_cache.h"
 
 namespace selene::cli {
 
@@ -25,8 +24,8 @@ struct RunRender::Impl {
   vehicle::RoverState standing;  // the rover without a multibody model
   bool have_standing = false;
   // owned by the thread that renders (the render thread, or the sim thread in batch)
-  std::unique_ptr<terrain::TileCache> tiles;
-  std::unique_ptr<terrain::TerrainQuery> query;
+  render::SceneTerrain scene_terrain;
+  terrain::TerrainQuery* query = nullptr;
   // batch
   std::unique_ptr<render::GlContext> ctx;
   std::unique_ptr<render::Renderer> renderer;
@@ -42,13 +41,11 @@ struct RunRender::Impl {
   double los_total_us = 0;
 
   void Setup(render::Renderer* r) {
-    if (!mp.terrain_cache.empty()) {
-      tiles = std::make_unique<terrain::TileCache>(mp.terrain_cache, mp.terrain_budget_bytes);
-      query = std::make_unique<terrain::TerrainQuery>(tiles.get());
-    }
-    const RenderScene scene =
-        LoadRenderScene(mp, p, query.get(), mp.traverse_params.start_x, mp.traverse_params.start_y, clock.TaiNs(0));
-    ApplyRenderScene(scene, p, r);
+    scene_terrain = render::OpenSceneTerrain(mp);
+    query = scene_terrain.query.get();
+    const render::RenderScene scene =
+        render::LoadRenderScene(mp, p, query, mp.traverse_params.start_x, mp.traverse_params.start_y, clock.TaiNs(0));
+    render::ApplyRenderScene(scene, p, r);
     if (scene.vehicle) p.mast.head_body = render::MastHeadFor(*scene.vehicle);  // the camera on the mast drawn
   }
 
@@ -104,16 +101,10 @@ RunRender::RunRender(const render::RenderParams& p, const vehicle::MissionParams
   if (p.save_every > 0) std::filesystem::create_directories(m.frames_dir);
   {
     // where the rover stands when no multibody model moves it
-    std::unique_ptr<terrain::TileCache> tiles;
-    std::unique_ptr<terrain::TerrainQuery> query;
-    if (!mp.terrain_cache.empty()) {
-      tiles = std::make_unique<terrain::TileCache>(mp.terrain_cache, mp.terrain_budget_bytes);
-      query = std::make_unique<terrain::TerrainQuery>(tiles.get());
-    }
-    const std::filesystem::path vf = !mp.rover_vehicle_file.empty() ? mp.rover_vehicle_file : mp.vehicle_file;
-    const vehicle::VehicleDescription v =
-        vehicle::LoadVehicle(vf.empty() ? std::filesystem::path(SELENE_SOURCE_DIR "/vehicle/models/ler.yaml") : vf);
-    m.standing = StandingRover(query.get(), &v, mp.traverse_params.start_x, mp.traverse_params.start_y, 0.0);
+    const render::SceneTerrain ground = render::OpenSceneTerrain(mp);
+    const vehicle::VehicleDescription v = vehicle::LoadVehicle(render::SceneVehicleFile(mp));
+    m.standing =
+        render::StandingRover(ground.query.get(), &v, mp.traverse_params.start_x, mp.traverse_params.start_y, 0.0);
   }
   if (realtime) {
     m.thread = std::make_unique<render::RenderThread>(

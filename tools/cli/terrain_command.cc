@@ -7,6 +7,7 @@
 
 #include "selene/runtime/check.h"
 #include "selene/terrain/refined_terrain.h"
+#include "selene/terrain/synthetic_cache.h"
 #include "selene/terrain/terrain_maps.h"
 #include "selene/terrain/terrain_query.h"
 #include "selene/terrain/tile_cache.h"
@@ -105,48 +106,8 @@ std::string TerrainRefine(const std::filesystem::path& cache, double cx, double 
 }
 
 std::string TerrainSynth(const TerrainSynthOptions& o) {
-  SELENE_THROW_UNLESS(!o.geotiff.empty() || !o.cache.empty(), "terrain synth: give --out FILE.tif and/or --cache DIR");
-  const terrain::SyntheticTerrain t = terrain::GenerateSynthetic(o.params);
-  // Centre the grid on the site.
-  terrain::HeightGrid grid = t.grid;
-  terrain::GridGeometry g = grid.geometry();
-  const double ox = -0.5 * g.size_x(), oy = -0.5 * g.size_y();
-  g.origin_x += ox;
-  g.origin_y += oy;
-  terrain::HeightGrid placed(g);
-  std::copy_n(grid.data(), grid.size(), placed.data());
-  std::copy_n(grid.flags_data(), grid.size(), placed.flags_data());
-  const std::string wkt = terrain::LocalFrameWkt(o.site_lat_deg, o.site_lon_deg, o.body_radius_m);
-  std::string summary = fmt::format("synthetic terrain {}x{} posts of {} m, seed {}: {} craters, {} rocks",
-                                    g.width, g.height, g.spacing_x, o.params.seed, t.craters.size(), t.rocks.size());
-  const auto write_lists = [&](const std::filesystem::path& base) {
-    std::ofstream craters(base.string() + ".craters.csv");
-    craters << "x_m,y_m,diameter_m,depth_m,rim_height_m,class\n";
-    for (const auto& c : t.craters)
-      craters << fmt::format("{},{},{},{},{},{}\n", c.x + ox, c.y + oy, c.diameter, c.depth, c.rim_height,
-                             terrain::CraterClassName(c.cls));
-    std::ofstream rocks(base.string() + ".rocks.csv");
-    rocks << "x_m,y_m,diameter_m,height_m\n";
-    for (const auto& r : t.rocks) rocks << fmt::format("{},{},{},{}\n", r.x + ox, r.y + oy, r.diameter, r.height);
-    SELENE_THROW_UNLESS(static_cast<bool>(craters) && static_cast<bool>(rocks), "{}: cannot write the crater and rock lists",
-                        base.string());
-  };
-  if (!o.geotiff.empty()) {
-    terrain::WriteGeoTiff(placed, wkt, o.geotiff);
-    write_lists(o.geotiff);
-    summary += "; " + o.geotiff.string();
-  }
-  if (!o.cache.empty()) {
-    terrain::CacheIndex meta;
-    meta.crs_wkt = wkt;
-    meta.source = fmt::format("synthetic: seed {}, H {}, {} x {} m", o.params.seed, o.params.hurst, g.size_x(),
-                              g.size_y());
-    meta.synthetic = true;
-    terrain::WriteCache(placed, meta, o.cache, o.tile_size);
-    write_lists(o.cache / "terrain");
-    summary += "; cache " + o.cache.string();
-  }
-  return summary;
+  return terrain::WriteSyntheticTerrain(o.params, {o.site_lat_deg, o.site_lon_deg, o.body_radius_m},
+                                        {o.geotiff, o.cache, o.tile_size});
 }
 
 void TerrainSlopePng(const std::filesystem::path& cache, const std::filesystem::path& png, double max_slope_deg,

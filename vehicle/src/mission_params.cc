@@ -1,6 +1,7 @@
 #include "selene/vehicle/mission_params.h"
 
 #include "selene/runtime/check.h"
+#include "selene/terrain/synthetic_cache.h"
 #include "selene/vehicle/soil_contact.h"
 
 namespace selene::vehicle {
@@ -244,6 +245,12 @@ MissionParams MissionParamsFromConfig(const Config& c) {
   m.rover_antenna_height_m = c.GetDouble("comms.rover_antenna_height_m");
   m.comms_clearance_m = c.GetDouble("comms.clearance_m");
   return m;
+}
+
+std::filesystem::path ScenarioTerrainCache(const MissionParams& m) {
+  if (!m.synthetic) return m.terrain_cache;
+  return terrain::EnsureSyntheticCache(m.synthetic_params, {m.site_lat_deg, m.site_lon_deg, m.body_radius_m},
+                                       m.synthetic_cache_root);
 }
 
 }  // namespace selene::vehicle

@@ -67,15 +67,13 @@ PredictedPose Predictor::Predict(double t_end, std::vector<PredictedPose>* path,
   if (path) path->clear();
   double next_sample = s.t_s;
   auto ground = [&](PredictedPose* q) {
-    double z = q->z;
-    Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
-    if (ground_ && ground_(q->x, q->y, &z, &n)) {
-      q->z = z;
-      const Eigen::Vector3d f(std::cos(q->yaw), std::sin(q->yaw), 0), l(-std::sin(q->yaw), std::cos(q->yaw), 0);
-      q->pitch = -std::atan(-n.dot(f) / n.z());  // + nose down, as RoverState
-      q->roll = std::atan(-n.dot(l) / n.z());
+    const Stance st = StanceOnGround(ground_, p_.stance, q->x, q->y, q->yaw);
+    if (st.on_ground) {
+      q->z = st.z;
+      q->pitch = st.pitch;  // + nose down, as RoverState
+      q->roll = st.roll;
     }
-    return n;
+    return st.normal;
   };
   Eigen::Vector3d n = ground(&s);
   while (true) {

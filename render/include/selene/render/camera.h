@@ -46,8 +46,10 @@ struct MastMount {
   double baseline_m = 0.3;  // stereo pair, centred on the head
 };
 
-// The mast of a vehicle as Selene draws it: at the front of the cabin
-// (body box's upper part), its head 0.3 m above the body's top.
+// The mast of a vehicle as Selene draws it: near the front of the body
+// (0.45 of its length ahead of the centre), its head 0.5 m above the body's
+// top, so that the camera at the default tilt (-20 deg) sees the ground in
+// front of the rover, not its own deck.
 Eigen::Vector3d MastHeadFor(const vehicle::VehicleDescription& vehicle);
 
 enum class Eye { kCentre, kLeft, kRight };

@@ -143,6 +143,7 @@ class TileCache {
   TileCache& operator=(const TileCache&) = delete;
 
   const CacheIndex& index() const { return index_; }
+  const std::filesystem::path& dir() const { return dir_; }
   const TileCacheStats& stats() const { return stats_; }
   int64_t budget_bytes() const { return budget_; }
 

@@ -77,4 +77,10 @@ void AddMissionSchema(Schema* schema);
 // naming the key or the file.
 MissionParams MissionParamsFromConfig(const Config& config);
 
+// The terrain a scenario's rover drives on, as a tile cache: terrain.cache,
+// or the cache of terrain.synthetic.* (generated on first use); empty for
+// flat ground. Every command that reads the terrain (the physics, the
+// renderer, the operator's predictor) opens this one folder.
+std::filesystem::path ScenarioTerrainCache(const MissionParams& m);
+
 }  // namespace selene::vehicle

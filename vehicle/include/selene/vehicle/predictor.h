@@ -8,7 +8,8 @@
 // controller (acceleration, jerk and yaw limits of the vehicle file) on the
 // commands in flight, with a kinematic chassis on the operator's copy of the
 // terrain (heading from the yaw rate, ground speed projected onto the slope
-// along the heading, height and attitude from the ground under it).
+// along the heading, height and attitude from the plane through the six
+// wheels' contacts: stance.h).
 //
 // It corrects itself as telemetry comes in: each prediction starts afresh
 // from the newest sample. Beside it runs a shadow of the rover's controller
@@ -21,6 +22,7 @@
 #include <deque>
 #include <vector>
 
+#include "selene/vehicle/stance.h"
 #include "selene/vehicle/velocity_controller.h"
 #include "selene/vehicle/wheel_contact.h"
 
@@ -31,6 +33,9 @@ struct PredictorParams {
   double step_s = 0.02;                 // integration step
   double gain_time_constant_s = 5.0;    // how fast the slip/skid gains follow the measurements
   double min_gain = 0.3, max_gain = 1.2;
+  // the wheels the chassis stands on (StanceGeometryOf the vehicle file);
+  // all zero: attitude from the ground's normal at the one point below
+  StanceGeometry stance;
 };
 
 struct PredictorTelemetry {
