@@ -10,7 +10,7 @@ add_library(selene_hmi
 add_library(selene::hmi ALIAS selene_hmi)
 target_include_directories(selene_hmi PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(selene_hmi
-  PUBLIC selene::runtime selene::io
+  PRIVATE selene::runtime
   PRIVATE yaml-cpp Boost::headers Threads::Threads nlohmann_json::nlohmann_json selene_warnings)
 # (only in the file that reads it: see render/CMakeLists.txt)
 set_property(SOURCE src/joystick.cc APPEND PROPERTY COMPILE_DEFINITIONS

@@ -18,7 +18,8 @@ add_library(selene_render
 add_library(selene::render ALIAS selene_render)
 target_include_directories(selene_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(selene_render
-  PUBLIC selene::runtime selene::terrain selene::vehicle ${OpenCV_LIBS}
+  PUBLIC selene::runtime selene::terrain selene::vehicle
+  PRIVATE ${OpenCV_LIBS}
   PRIVATE Threads::Threads OpenGL::OpenGL OpenGL::EGL nlohmann_json::nlohmann_json selene_warnings)
 # Paths of this checkout go to the one file that reads them, not to the
 # whole target: the other objects stay independent of the folder, so that

@@ -14,7 +14,8 @@ add_library(selene::terrain ALIAS selene_terrain)
 target_include_directories(selene_terrain PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # Eigen appears in public headers (query results); GDAL never does.
 target_link_libraries(selene_terrain
-  PUBLIC selene::runtime Eigen3::Eigen
+  PUBLIC Eigen3::Eigen
+  PRIVATE selene::runtime
   PRIVATE GDAL::GDAL nlohmann_json::nlohmann_json selene_warnings)
 
 # batch compilation in the sanitizer presets (CMakeLists.txt)

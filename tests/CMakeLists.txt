@@ -61,13 +61,21 @@ selene_add_test(architecture_test
 
 selene_add_test(tools_test
   SOURCES tools/cli_test.cc tools/fault_test.cc
-  LIBS selene_cli selene_io_msgs nlohmann_json::nlohmann_json
+  LIBS selene_session selene_io_msgs nlohmann_json::nlohmann_json
   SERIAL CliDrive.*:CliRender.RealTimeRunRendersOnItsOwnThread)
 add_dependencies(tools_test selene)
 
+selene_add_test(session_test
+  SOURCES session/command_source_test.cc
+  LIBS selene_session nlohmann_json::nlohmann_json)
+
+selene_add_test(report_test
+  SOURCES report/json_file_test.cc
+  LIBS selene_report)
+
 selene_add_test(sweep_test
-  SOURCES tools/sweep_test.cc
-  LIBS selene_cli nlohmann_json::nlohmann_json)
+  SOURCES sweep/sweep_test.cc
+  LIBS selene_sweep nlohmann_json::nlohmann_json)
 add_dependencies(sweep_test selene)
 
 # The suite is self-contained: a bare clone holds every data file it reads.
@@ -90,7 +98,7 @@ selene_add_test(terrain_test
     terrain/soil_map_test.cc
     terrain/synthetic_test.cc
     terrain/tile_cache_test.cc
-  LIBS selene::terrain)
+  LIBS selene::terrain selene::runtime)
 # the DemImport cases run `selene terrain import` under ulimits
 add_dependencies(terrain_test selene)
 
@@ -118,14 +126,14 @@ selene_add_test(render_test
 # each shipped scenario's mast view through the one scene path, and selene render's
 selene_add_test(scene_test
   SOURCES render/scenario_scene_test.cc
-  LIBS selene_cli opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json)
+  LIBS selene_session opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json)
 target_include_directories(scene_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 add_dependencies(scene_test selene)
 
 find_package(Boost 1.74 REQUIRED)
 selene_add_test(hmi_test
   SOURCES hmi/foxglove_protocol_test.cc hmi/foxglove_server_test.cc hmi/http_route_test.cc hmi/joystick_test.cc
-  LIBS selene::hmi Boost::headers nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs)
+  LIBS selene::hmi selene::runtime Boost::headers nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs)
 target_include_directories(hmi_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 selene_add_test(io_test
@@ -178,6 +186,6 @@ gtest_discover_tests(vcan_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 240)
 # (run it alone for that).
 selene_add_test(soak_test
   SOURCES tools/soak_test.cc
-  LIBS selene_cli nlohmann_json::nlohmann_json
+  LIBS selene_session nlohmann_json::nlohmann_json
   LABELS soak)
 add_dependencies(soak_test selene)

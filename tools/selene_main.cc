@@ -9,18 +9,18 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
-#include "cli/bench_command.h"
-#include "cli/bench_predict.h"
-#include "cli/bench_render.h"
+#include "bench/bench_command.h"
+#include "bench/bench_predict.h"
+#include "bench/bench_render.h"
 #include "cli/render_command.h"
-#include "cli/bench_rover.h"
+#include "bench/bench_rover.h"
 #include "cli/can_command.h"
 #include "cli/validate_command.h"
-#include "cli/bench_terrain.h"
-#include "cli/pilot.h"
-#include "cli/run_command.h"
-#include "cli/scenario_schema.h"
-#include "cli/sweep_command.h"
+#include "bench/bench_terrain.h"
+#include "session/pilot.h"
+#include "session/run.h"
+#include "session/scenario_schema.h"
+#include "sweep/sweep_command.h"
 #include "cli/terrain_command.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/config.h"
@@ -71,7 +71,7 @@ int main(int argc, char** argv) {
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")->capture_default_str();
 
   // run
-  cli::RunOptions run;
+  session::RunOptions run;
   bool batch = false, realtime = false;
   double duration = -1;
   int64_t seed = -1;
@@ -88,7 +88,7 @@ int main(int argc, char** argv) {
       "pilot", "record a joystick-style command trace: a modelled operator drives the scenario's multibody rover along "
                "a route, the commands go to a plan CSV (rover.command_file)");
   std::filesystem::path pilot_route, pilot_trace;
-  cli::PilotParams pilot_params;
+  session::PilotParams pilot_params;
   pilot_cmd->add_option("scenario", run.scenario, "scenario file (YAML) with rover.command: external")->required();
   pilot_cmd->add_option("--route", pilot_route, "route to follow: CSV x_m,y_m[,dwell_s] (dwell: a stop)")->required();
   pilot_cmd->add_option("--trace", pilot_trace, "command trace to write (CSV t_s,linear_m_s,yaw_rate_rad_s)")->required();
@@ -107,7 +107,7 @@ int main(int argc, char** argv) {
   replay_cmd->add_flag("--batch", batch, "run without sleeping, as fast as possible");
 
   // sweep
-  cli::SweepOptions sweep;
+  sweep::SweepOptions sweep;
   std::string sweep_backend;
   int sweep_workers = 0;
   int64_t sweep_task = -1;
@@ -123,7 +123,7 @@ int main(int argc, char** argv) {
   sweep_cmd->add_flag("--aggregate", sweep.aggregate_only, "summarise OUT/runs as they are, running nothing");
 
   // drive
-  cli::DriveOptions drive_opt;
+  session::DriveOptions drive_opt;
   std::string drive_scenario = std::string(SELENE_SOURCE_DIR) + "/tools/scenarios/default.yaml";
   auto* drive_cmd = app.add_subcommand(
       "drive", "drive the multibody rover in real time from the operator console across the Earth-Moon link");
@@ -158,7 +158,7 @@ int main(int argc, char** argv) {
   // bench loop
   auto* bench_cmd = app.add_subcommand("bench", "benchmarks");
   bench_cmd->require_subcommand(1);
-  cli::BenchLoopOptions bench;
+  bench::BenchLoopOptions bench;
   bool bench_json = false;
   auto* bench_loop = bench_cmd->add_subcommand("loop", "fixed-rate loop jitter on the wall clock");
   bench_loop->add_option("--rate", bench.rate_hz, "loop rate in Hz")->capture_default_str();
@@ -212,7 +212,7 @@ int main(int argc, char** argv) {
   std::string val_scenario;
   validate_cmd->add_option("--scenario", val_scenario, "for a plan (.csv): the scenario to run it on");
   int bc_frames = 2'000'000, bc_repeats = 5;
-  cli::BenchPredictOptions bp;
+  bench::BenchPredictOptions bp;
   bool bp_flat = false;
   auto* bench_predict = bench_cmd->add_subcommand(
       "predict", "predictive-display accuracy: predicted vs true pose when commands arrive over the Earth-Moon link");
@@ -223,7 +223,7 @@ int main(int argc, char** argv) {
   bench_predict->add_option("--seed", bp.seed, "terrain and link seed")->capture_default_str();
   bench_predict->add_flag("--flat", bp_flat, "flat ground instead of rough synthetic terrain");
   std::string brn_sizes = "1280x720,640x480";
-  cli::BenchRenderOptions brn;
+  bench::BenchRenderOptions brn;
   bool brn_no_shadows = false, brn_prepass = false;
   auto* bench_render = bench_cmd->add_subcommand(
       "render", "frames per second of a mast-camera view over rough terrain with shadows, and LOS query latency");
@@ -359,7 +359,7 @@ int main(int argc, char** argv) {
       run.stop = &g_stop;
       std::signal(SIGINT, OnSignal);
       std::signal(SIGTERM, OnSignal);
-      return cli::RunScenario(run);
+      return session::RunScenario(run);
     }
     if (*sweep_cmd) {
       if (sweep_cmd->count("--backend")) sweep.backend = sweep_backend;
@@ -368,7 +368,7 @@ int main(int argc, char** argv) {
       sweep.stop = &g_stop;
       std::signal(SIGINT, OnSignal);
       std::signal(SIGTERM, OnSignal);
-      return cli::SweepCommand(sweep);
+      return sweep::SweepCommand(sweep);
     }
     if (*pilot_cmd) {
       if (pilot_cmd->count("--duration")) run.duration_s = duration;
@@ -376,12 +376,12 @@ int main(int argc, char** argv) {
       run.stop = &g_stop;
       std::signal(SIGINT, OnSignal);
       std::signal(SIGTERM, OnSignal);
-      return cli::RecordPilotTrace(run, pilot_route, pilot_trace, pilot_params);
+      return session::RecordPilotTrace(run, pilot_route, pilot_trace, pilot_params);
     }
     if (*drive_cmd) {
       // the multibody rover, driven from the console, in real time; the
       // scenario's own vehicle file when it names one
-      const Config plain = LoadConfig(cli::ScenarioSchema(), drive_scenario, run.overrides);
+      const Config plain = LoadConfig(session::ScenarioSchema(), drive_scenario, run.overrides);
       std::vector<std::string> sets = {"rover.model=multibody", "rover.command=external", "loop.mode=realtime"};
       if (plain.GetString("rover.vehicle_file").empty())
         sets.push_back(std::string("rover.vehicle_file=") + SELENE_SOURCE_DIR + "/vehicle/models/ler.yaml");
@@ -395,10 +395,10 @@ int main(int argc, char** argv) {
       run.stop = &g_stop;
       std::signal(SIGINT, OnSignal);
       std::signal(SIGTERM, OnSignal);
-      return cli::RunScenario(run);
+      return session::RunScenario(run);
     }
     if (*bench_loop) {
-      const auto j = cli::BenchLoop(bench);
+      const auto j = bench::BenchLoop(bench);
       if (bench_json) {
         std::cout << j.dump(2) << "\n";
       } else {
@@ -460,7 +460,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*bench_rover) {
-      std::cout << cli::BenchRover(br_vehicle, br_step, br_distance, br_repeats, br_contact).dump(2) << "\n";
+      std::cout << bench::BenchRover(br_vehicle, br_step, br_distance, br_repeats, br_contact).dump(2) << "\n";
       return 0;
     }
     auto parse_size = [](const std::string& text, const char* what) {
@@ -488,7 +488,7 @@ int main(int argc, char** argv) {
     }
     if (*bench_predict) {
       bp.rough = !bp_flat;
-      std::cout << cli::BenchPredict(bp).dump(2) << "\n";
+      std::cout << bench::BenchPredict(bp).dump(2) << "\n";
       return 0;
     }
     if (*bench_render) {
@@ -497,7 +497,7 @@ int main(int argc, char** argv) {
       for (std::string part; std::getline(ss, part, ',');) brn.sizes.push_back(parse_size(part, "--sizes"));
       brn.shadows = !brn_no_shadows;
       brn.depth_prepass = brn_prepass;
-      std::cout << cli::BenchRender(brn).dump(2) << "\n";
+      std::cout << bench::BenchRender(brn).dump(2) << "\n";
       return 0;
     }
     if (*validate_cmd) return cli::ValidateCommand(val_log, val_rules, val_out, val_scenario);
@@ -510,19 +510,19 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*bench_soil) {
-      std::cout << cli::BenchSoil(br_vehicle, br_repeats).dump(2) << "\n";
+      std::cout << bench::BenchSoil(br_vehicle, br_repeats).dump(2) << "\n";
       return 0;
     }
     if (*bt_make) {
-      std::cout << cli::BenchTerrainMake(bt_size, bt_spacing, bt_file).dump() << "\n";
+      std::cout << bench::BenchTerrainMake(bt_size, bt_spacing, bt_file).dump() << "\n";
       return 0;
     }
     if (*bt_import) {
-      std::cout << cli::BenchTerrainImport(bt_file, bt_cache).dump() << "\n";
+      std::cout << bench::BenchTerrainImport(bt_file, bt_cache).dump() << "\n";
       return 0;
     }
     if (*bt_traverse) {
-      std::cout << cli::BenchTerrainTraverse(bt_cache, static_cast<int64_t>(bt_budget_mb * 1e6)).dump() << "\n";
+      std::cout << bench::BenchTerrainTraverse(bt_cache, static_cast<int64_t>(bt_budget_mb * 1e6)).dump() << "\n";
       return 0;
     }
     if (*eph_cmd) {
@@ -549,11 +549,11 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*schema_cmd) {
-      std::cout << DescribeSchema(cli::ScenarioSchema());
+      std::cout << DescribeSchema(session::ScenarioSchema());
       return 0;
     }
     if (*check_cmd) {
-      const Config c = LoadConfig(cli::ScenarioSchema(), check_file, check_sets);
+      const Config c = LoadConfig(session::ScenarioSchema(), check_file, check_sets);
       RuntimeParamsFromConfig(c);
       std::cout << check_file << ": ok\n";
       return 0;

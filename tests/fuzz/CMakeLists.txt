@@ -36,8 +36,8 @@ endfunction()
 selene_add_fuzzer(can_fuzz SOURCES can_fuzz.cc LIBS selene::io)
 selene_add_fuzzer(dds_command_fuzz SOURCES dds_command_fuzz.cc LIBS selene::io selene_io_msgs)
 selene_add_fuzzer(scenario_fuzz
-  SOURCES scenario_fuzz.cc ${PROJECT_SOURCE_DIR}/tools/cli/scenario_schema.cc
-    ${PROJECT_SOURCE_DIR}/tools/cli/mission_report.cc
+  SOURCES scenario_fuzz.cc ${PROJECT_SOURCE_DIR}/tools/session/scenario_schema.cc
+    ${PROJECT_SOURCE_DIR}/tools/report/mission_report.cc
     ${PROJECT_SOURCE_DIR}/render/src/render_params.cc ${PROJECT_SOURCE_DIR}/render/src/camera.cc
     ${PROJECT_SOURCE_DIR}/render/src/photometry.cc
   LIBS selene::runtime selene::vehicle selene::io nlohmann_json::nlohmann_json)
@@ -49,8 +49,8 @@ target_compile_definitions(scenario_fuzz PRIVATE
 target_include_directories(scenario_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/tools ${PROJECT_SOURCE_DIR}/render/include)
 selene_add_fuzzer(vehicle_fuzz SOURCES vehicle_fuzz.cc LIBS selene::vehicle)
 find_package(GDAL REQUIRED)
-selene_add_fuzzer(dem_fuzz SOURCES dem_fuzz.cc LIBS selene::terrain GDAL::GDAL)
-selene_add_fuzzer(ws_fuzz SOURCES ws_fuzz.cc LIBS selene::hmi)
+selene_add_fuzzer(dem_fuzz SOURCES dem_fuzz.cc LIBS selene::terrain selene::runtime GDAL::GDAL)
+selene_add_fuzzer(ws_fuzz SOURCES ws_fuzz.cc LIBS selene::hmi selene::runtime)
 selene_add_fuzzer(mcap_fuzz SOURCES mcap_fuzz.cc LIBS selene::io)
 find_package(Boost 1.74 REQUIRED)
-selene_add_fuzzer(http_fuzz SOURCES http_fuzz.cc LIBS selene::hmi Boost::headers)
+selene_add_fuzzer(http_fuzz SOURCES http_fuzz.cc LIBS selene::hmi selene::runtime Boost::headers)

@@ -3,7 +3,7 @@
 // (tools/cli/scenario_schema.cc), from text.
 #include <string_view>
 
-#include "cli/scenario_schema.h"
+#include "session/scenario_schema.h"
 #include "fuzz_support.h"
 #include "selene/runtime/config.h"
 

@@ -19,7 +19,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "cli/scenario_schema.h"
+#include "session/scenario_schema.h"
 #include "selene/render/camera.h"
 #include "selene/render/gl_context.h"
 #include "selene/render/render_params.h"
@@ -95,7 +95,7 @@ TEST_P(ShippedScenario, MastCameraShowsThePhysicsTerrain) {
   const fs::path file = fs::path(selene_test::SourceDir()) / "tools/scenarios" / (GetParam() + ".yaml");
   const fs::path cache = selene_test::TempDir("cache");
   const std::vector<std::string> sets = {"terrain.synthetic.cache_root=" + cache.string()};
-  const Config config = LoadConfig(cli::ScenarioSchema(), file, sets);
+  const Config config = LoadConfig(session::ScenarioSchema(), file, sets);
   const vehicle::MissionParams mp = vehicle::MissionParamsFromConfig(config);
   render::RenderParams rp = render::RenderParamsFromConfig(config);
   rp.camera = "mast";

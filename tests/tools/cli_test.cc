@@ -22,7 +22,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "cli/run_command.h"
+#include "session/run.h"
 #include "cli_support.h"
 #include "ros2.h"
 #include "selene/io/dds.h"
@@ -379,9 +379,9 @@ TEST(CliMission, TraverseOverSyntheticTerrain) {
 
 
 TEST(CliProgress, LineShowsFractionSimTimeFactorAndEta) {
-  EXPECT_EQ(selene::cli::ProgressLine(0.5, 3600, 10),
+  EXPECT_EQ(selene::session::ProgressLine(0.5, 3600, 10),
             "\r[###############...............]  50.0 %  sim 1:00:00  x360  ETA 0:00:10   ");
-  EXPECT_EQ(selene::cli::ProgressLine(1.0, 620640, 1800).substr(0, 44), "\r[##############################] 100.0 %  s");
+  EXPECT_EQ(selene::session::ProgressLine(1.0, 620640, 1800).substr(0, 44), "\r[##############################] 100.0 %  s");
 }
 
 }  // namespace

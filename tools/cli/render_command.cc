@@ -6,8 +6,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "cli/run_command.h"
-#include "cli/scenario_schema.h"
+#include "session/run.h"
+#include "session/scenario_schema.h"
 #include "selene/render/gl_context.h"
 #include "selene/render/scene.h"
 #include "selene/runtime/check.h"
@@ -21,10 +21,10 @@ constexpr double kDeg = std::numbers::pi / 180;
 }
 
 int RenderFrame(const RenderOptions& o) {
-  RunOptions run;
+  session::RunOptions run;
   run.scenario = o.scenario;
   run.overrides = o.overrides;
-  const Config config = LoadConfig(ScenarioSchema(), o.scenario, EffectiveOverrides(run));
+  const Config config = LoadConfig(session::ScenarioSchema(), o.scenario, session::EffectiveOverrides(run));
   const RuntimeParams runtime = RuntimeParamsFromConfig(config);
   const vehicle::MissionParams mp = vehicle::MissionParamsFromConfig(config);
   render::RenderParams rp = render::RenderParamsFromConfig(config);

@@ -10,40 +10,12 @@
 #include <fmt/format.h>
 
 #include "selene/io/command_validation.h"
-#include "cli/run_command.h"
+#include "report/json_file.h"
+#include "report/validation_report.h"
+#include "session/run.h"
 #include "selene/runtime/check.h"
 
 namespace selene::cli {
-
-nlohmann::json ValidationJson(const io::ValidationReport& r) {
-  nlohmann::json j = {{"lines", r.lines},     {"frames", r.frames},     {"violations", r.violations},
-                      {"decoded", r.decoded}, {"rejected", r.rejected}};
-  nlohmann::json counts = nlohmann::json::object(), dropped = nlohmann::json::object();
-  for (int k = 0; k < static_cast<int>(io::ValidationRule::kCount); ++k) {
-    const auto rule = static_cast<io::ValidationRule>(k);
-    counts[io::RuleName(rule)] = r.counts[k];
-    if (io::RuleDropsFrame(rule)) dropped[io::RuleName(rule)] = r.counts[k];
-  }
-  j["by_rule"] = counts;
-  j["rejected_by_reason"] = dropped;
-  nlohmann::json list = nlohmann::json::array();
-  for (const io::Violation& v : r.kept)
-    list.push_back({{"time_s", v.time_s}, {"rule", io::RuleName(v.rule)}, {"frame_id", v.frame_id},
-                    {"frame", v.frame}, {"detail", v.detail}});
-  j["first_violations"] = list;
-  return j;
-}
-
-std::string ValidationSummary(const io::ValidationReport& r, const std::string& source) {
-  std::string s = fmt::format("{}: {} frames ({} decoded, {} rejected), {} violations\n", source, r.frames, r.decoded,
-                              r.rejected, r.violations);
-  for (int k = 0; k < static_cast<int>(io::ValidationRule::kCount); ++k)
-    if (r.counts[k] > 0) s += fmt::format("  {:<13} {}\n", io::RuleName(static_cast<io::ValidationRule>(k)), r.counts[k]);
-  for (size_t k = 0; k < std::min<size_t>(r.kept.size(), 10); ++k)
-    s += fmt::format("  {:.6f} {:<13} {}  {}\n", r.kept[k].time_s, io::RuleName(r.kept[k].rule), r.kept[k].frame,
-                     r.kept[k].detail);
-  return s;
-}
 
 int ValidateCommand(const std::filesystem::path& log, const std::filesystem::path& rules_file,
                     const std::filesystem::path& out_dir, const std::filesystem::path& scenario) {
@@ -52,13 +24,14 @@ int ValidateCommand(const std::filesystem::path& log, const std::filesystem::pat
   if (log.extension() == ".csv") {
     SELENE_THROW_UNLESS(!scenario.empty(), "{}: a plan needs --scenario (a scenario with rover.command: external)",
                         log.string());
-    RunOptions run;
+    session::RunOptions run;
     run.scenario = scenario;
     run.replay_file = log;
     run.plan_rules = rules_path;
+    run.plan_validation_file = "validation.json";  // the one source selene validate checks
     run.batch = true;
     run.out_dir = out_dir;
-    const int rc = RunScenario(run);
+    const int rc = session::RunScenario(run);
     if (rc != 0) return rc;
     std::ifstream in(out_dir / "report.json");
     const nlohmann::json report = nlohmann::json::parse(in);
@@ -88,11 +61,11 @@ int ValidateCommand(const std::filesystem::path& log, const std::filesystem::pat
   const io::ValidationRules rules = io::LoadValidationRules(rules_path);
   const bool mcap = log.extension() == ".mcap";
   const io::ValidationReport r = mcap ? io::ValidateMcapCommands(log, rules) : io::ValidateCandumpLog(log, rules);
-  nlohmann::json j = ValidationJson(r);
+  nlohmann::json j = report::ValidationJson(r);
   j["log"] = log.string();
   std::filesystem::create_directories(out_dir);
-  std::ofstream(out_dir / "validation.json") << j.dump(2) << "\n";
-  std::fputs(ValidationSummary(r, log.string()).c_str(), stdout);
+  report::WriteJsonFile(out_dir / "validation.json", j);
+  std::fputs(report::ValidationSummary(r, log.string()).c_str(), stdout);
   return r.violations == 0 ? 0 : 3;
 }
 

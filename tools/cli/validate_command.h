@@ -14,10 +14,6 @@
 
 namespace selene::cli {
 
-// The validation report as JSON (validation.json), and its readable summary.
-nlohmann::json ValidationJson(const io::ValidationReport& report);
-std::string ValidationSummary(const io::ValidationReport& report, const std::string& source);
-
 // Returns the exit code: 0 when the log is clean, 3 when it has violations.
 // A plan (LOG.csv of t_s,linear_m_s,yaw_rate_rad_s) is run faster than real
 // time on `scenario` (rover.command: external) with the full vehicle: rule

@@ -1,0 +1,569 @@
+#include "session/drive_session.h"
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <numbers>
+#include <optional>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "report/loop_summary.h"
+#include "selene/hmi/console_messages.h"
+#include "selene/hmi/foxglove_server.h"
+#include "selene/hmi/joystick.h"
+#include "selene/io/command_validation.h"
+#include "selene/io/link.h"
+#include "selene/vehicle/sight.h"
+#include "selene/render/render_thread.h"
+#include "selene/render/scene.h"
+#include "selene/runtime/check.h"
+#include "selene/runtime/handoff.h"
+#include "selene/runtime/latency_histogram.h"
+#include "selene/runtime/log.h"
+#include "selene/terrain/tile_cache.h"
+#include "selene/vehicle/predictor.h"
+#include "selene/vehicle/velocity_controller.h"
+
+namespace selene::session {
+
+namespace {
+
+struct Command {
+  double v = 0, w = 0;
+};
+
+struct RoverSample {
+  double t_s = -1;
+  vehicle::RoverState state;
+  double soc = 0;
+};
+
+std::string Jpeg(const cv::Mat& img, int quality) {
+  // OpenCV builds its codec registry on first use, in a function-local
+  // static of its own library; the other view's render thread then reads
+  // it through the static's inline guard check, an ordering that is real
+  // but invisible to ThreadSanitizer (OpenCV is not instrumented). The
+  // first encode happens inside this static of Selene's instead, whose
+  // guard both threads take, so the hand-off is seen.
+  static const bool codecs_ready = [] {
+    std::vector<uchar> warm;
+    return cv::imencode(".jpg", cv::Mat(8, 8, CV_8UC3, cv::Scalar::all(0)), warm);
+  }();
+  (void)codecs_ready;
+  std::vector<uchar> out;
+  cv::imencode(".jpg", img, out, {cv::IMWRITE_JPEG_QUALITY, quality});
+  return std::string(out.begin(), out.end());
+}
+
+std::string Jpeg(const render::Frame& f, int quality) {
+  return Jpeg(cv::Mat(f.height, f.width, CV_8UC3, const_cast<uint8_t*>(f.rgb.data())), quality);
+}
+
+// The predicted view with its caption printed in the top-left corner: white
+// text on a dark band, so it reads over bright regolith and black sky alike.
+std::string CaptionedJpeg(const render::Frame& f, const std::vector<std::string>& caption, int quality) {
+  if (caption.empty()) return Jpeg(f, quality);
+  cv::Mat img = cv::Mat(f.height, f.width, CV_8UC3, const_cast<uint8_t*>(f.rgb.data())).clone();
+  const double scale = std::max(0.3, f.height / 900.0);
+  const int line_h = static_cast<int>(std::lround(26 * scale)) + 4;
+  int width = 0;
+  for (const auto& l : caption) {
+    int base = 0;
+    width = std::max(width, cv::getTextSize(l, cv::FONT_HERSHEY_SIMPLEX, scale, 1, &base).width);
+  }
+  const cv::Rect band(0, 0, std::min(img.cols, width + 12), std::min(img.rows, line_h * static_cast<int>(caption.size()) + 6));
+  img(band) *= 0.35;
+  for (size_t k = 0; k < caption.size(); ++k)
+    cv::putText(img, caption[k], {6, static_cast<int>(line_h * (k + 1))}, cv::FONT_HERSHEY_SIMPLEX, scale,
+                cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+  return Jpeg(img, quality);
+}
+
+uint64_t Ns(double t_s) { return static_cast<uint64_t>(std::llround(std::max(0.0, t_s) * 1e9)); }
+
+int64_t UnixNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+// foxglove.CompressedImage JSON plus the wall time the frame was rendered,
+// so a client can measure rendered -> shown: for the predicted view when
+// it finished (it is published at once); for the delayed view when its
+// snapshot was taken, the instant the image link's delay runs from (the
+// rendering happens within that delay), so that shown - rendered - the
+// downlink delay is what the bridge and the browser add
+std::string ImageJson(uint64_t t_ns, const std::string& frame_id, const std::string& jpeg, int64_t rendered_unix_ns) {
+  std::string j = hmi::CompressedImageJson(t_ns, frame_id, "jpeg", jpeg);
+  j.insert(j.size() - 1, fmt::format(",\"rendered_unix_ns\":{}", rendered_unix_ns));
+  return j;
+}
+
+// The rover's footprint (body box) at a pose, a closed polyline just above the ground.
+render::Renderer::OverlayLine Footprint(const vehicle::VehicleDescription& v, double x, double y, double z, double yaw,
+                                        Eigen::Vector3f rgb) {
+  render::Renderer::OverlayLine l;
+  l.rgb = rgb;
+  const double hl = 0.5 * v.body_length_m, hw = 0.5 * v.track_m + 0.5 * v.wheel_width_m;
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  for (const auto& [a, b] : {std::pair{hl, hw}, {hl, -hw}, {-hl, -hw}, {-hl, hw}, {hl, hw}})
+    l.points.emplace_back(x + c * a - s * b, y + s * a + c * b, z + 0.05);
+  return l;
+}
+
+}  // namespace
+
+struct DriveSession::Impl {
+  explicit Impl(const SimClock& c) : clock(c) {}
+  DriveOptions o;
+  vehicle::MissionParams mp;
+  render::RenderParams rp;
+  SimClock clock;
+  io::LinkParams lp;
+  vehicle::VehicleDescription vehicle;
+  // operator input
+  std::unique_ptr<hmi::FoxgloveServer> server;
+  std::mutex console_mutex;
+  Command console_cmd;
+  std::chrono::steady_clock::time_point console_at{};
+  bool console_fresh = false;           // a Twist not yet on the uplink
+  LatencyHistogram input_to_uplink;     // console Twist received -> sent up the link (wall)
+  int64_t console_twists = 0, console_rejected = 0;
+  std::unique_ptr<hmi::JoystickDevice> joystick;
+  hmi::TeleopParams teleop;
+  // the uplink (operator -> rover): the main thread sends, the sim thread receives
+  std::mutex uplink_mutex;
+  std::unique_ptr<io::DelayLine<Command>> uplink;
+  Command rover_cmd;
+  double rover_cmd_arrived = -1;  // none yet
+  // rover state for the operator's side
+  TryLockBox<RoverSample> sample_box;
+  int64_t sample_every = 1;
+  // the downlink (rover -> operator), main thread only
+  std::unique_ptr<io::DelayLine<RoverSample>> downlink;
+  double last_sample_sent = -1;
+  std::optional<RoverSample> last_telemetry;
+  // images: the real view's frames go through the image link
+  std::mutex image_mutex;
+  std::unique_ptr<io::ImageLink> image_link;
+  int64_t images_rendered = 0;
+  // prediction
+  render::SceneTerrain op_terrain;
+  std::unique_ptr<vehicle::Predictor> predictor;
+  double next_command = 0, next_predicted_view = 0, next_link_status = 0, next_power = 0;
+  int64_t commands_sent = 0, predictions = 0;
+  // views
+  std::unique_ptr<render::RenderThread> real_view, predicted_view;
+  std::atomic<int64_t> predicted_frames{0};
+  int64_t real_period_ticks = 1;
+  // the wall time of each real-view snapshot, by snapshot (sim thread
+  // writes, the render thread reads); a ring far longer than the render
+  // thread ever lags
+  static constexpr int64_t kSnapshotRing = 16;
+  std::array<std::atomic<int64_t>, kSnapshotRing> snapshot_tick{}, snapshot_unix_ns{};
+  int64_t SnapshotUnixNs(int64_t tick) const {
+    const auto k = static_cast<size_t>((tick / real_period_ticks) % kSnapshotRing);
+    if (snapshot_tick[k].load(std::memory_order_acquire) == tick)
+      return snapshot_unix_ns[k].load(std::memory_order_relaxed);
+    return UnixNs();  // already overwritten (never seen): when it finished
+  }
+  // the operator's commands through the console rules, and line of sight
+  std::unique_ptr<io::CommandValidator> validator;
+  uint64_t violations_published = 0;
+  double next_los = 0;
+  int64_t los_samples = 0, los_visible = 0;
+  std::optional<bool> los_now;  // the newest line-of-sight answer
+  // channels
+  uint32_t ch_los = 0, ch_validation = 0;
+  uint32_t ch_delayed = 0, ch_predicted = 0, ch_odom = 0, ch_odom_pred = 0, ch_power = 0, ch_link = 0;
+
+  render::Illumination Light(double t_s) const {
+    return render::SkyIllumination(clock.TaiNs(0) + Ns(t_s), mp.site_lat_deg, mp.site_lon_deg, mp.site_height_m);
+  }
+  // a render thread's set-up, with the terrain cache it owns
+  void Setup(render::Renderer* r, render::SceneTerrain* terrain) {
+    *terrain = render::OpenSceneTerrain(mp);
+    const render::RenderScene scene = render::LoadRenderScene(
+        mp, rp, terrain->query.get(), mp.traverse_params.start_x, mp.traverse_params.start_y, clock.TaiNs(0));
+    render::ApplyRenderScene(scene, rp, r);
+  }
+  // the link's counters, each under its own lock: commands on the uplink, images dropped on the downlink
+  struct LinkCounts {
+    size_t commands_in_flight = 0;
+    int64_t images_dropped = 0;
+  };
+  LinkCounts Counts() {
+    LinkCounts c;
+    {
+      std::lock_guard<std::mutex> lock(uplink_mutex);
+      c.commands_in_flight = uplink->in_flight();
+    }
+    std::lock_guard<std::mutex> lock(image_mutex);
+    c.images_dropped = image_link->dropped();
+    return c;
+  }
+  render::RenderThread::Setup SetupFn() {
+    return [this, terrain = std::make_shared<render::SceneTerrain>()](render::Renderer* r) {
+      Setup(r, terrain.get());
+    };
+  }
+};
+
+DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& mp, const render::RenderParams& rp,
+                           const SimClock& clock, const DriveOptions& o)
+    : impl_(std::make_unique<Impl>(clock)) {
+  Impl& m = *impl_;
+  m.o = o;
+  m.mp = mp;
+  m.rp = rp;
+  m.lp = io::LinkParamsFromConfig(config);
+  m.vehicle = vehicle::LoadVehicle(mp.rover_vehicle_file);
+  m.rp.mast.head_body = render::MastHeadFor(m.vehicle);
+  m.uplink = std::make_unique<io::DelayLine<Command>>(m.lp.uplink, m.lp.seed);
+  m.downlink = std::make_unique<io::DelayLine<RoverSample>>(m.lp.downlink, m.lp.seed + 1);
+  m.image_link = std::make_unique<io::ImageLink>(m.lp, [](io::LinkImage* im, size_t fits) {
+    // re-encode smaller: the same frame at lower JPEG quality until it fits
+    cv::Mat img = cv::imdecode(std::vector<uchar>(im->data.begin(), im->data.end()), cv::IMREAD_COLOR);
+    for (int q = 60; q >= 10 && !img.empty(); q -= 15) {
+      std::vector<uchar> out;
+      cv::imencode(".jpg", img, out, {cv::IMWRITE_JPEG_QUALITY, q});
+      if (out.size() <= fits) {
+        im->data.assign(out.begin(), out.end());
+        return true;
+      }
+    }
+    return false;
+  });
+  m.sample_every = std::max<int64_t>(1, clock.TicksIn(0.05));  // telemetry at 20 Hz
+  m.real_period_ticks = std::max<int64_t>(1, clock.TicksIn(1.0 / rp.rate_hz));
+  // the operator's copy of the terrain and the predictor
+  m.op_terrain = render::OpenSceneTerrain(mp);
+  vehicle::PredictorParams pp;
+  {
+    // the controller the rover runs, from its vehicle file (as ControllerParamsFor)
+    vehicle::VelocityControllerParams& c = pp.controller;
+    const double xs[3] = {0.5 * m.vehicle.wheelbase_m, 0.0, -0.5 * m.vehicle.wheelbase_m};
+    for (int k = 0; k < 6; ++k) {
+      c.wheel_x[k] = xs[k / 2];
+      c.wheel_y[k] = (k % 2 == 0 ? 0.5 : -0.5) * m.vehicle.track_m;
+    }
+    c.wheel_radius = m.vehicle.wheel_radius_m;
+    c.max_steer = m.vehicle.max_steer_rad;
+    c.max_steer_rate = m.vehicle.max_steer_rate_rad_s;
+    c.max_speed = m.vehicle.max_speed_m_s;
+    c.max_yaw_rate = m.vehicle.max_yaw_rate_rad_s;
+    c.max_accel = m.vehicle.max_accel_m_s2;
+    c.max_jerk = m.vehicle.max_jerk_m_s3;
+  }
+  pp.stance = vehicle::StanceGeometryOf(m.vehicle);
+  m.predictor = std::make_unique<vehicle::Predictor>(
+      pp, m.op_terrain.query ? vehicle::TerrainGround(m.op_terrain.query.get()) : vehicle::GroundFn());
+  // operator input
+  m.teleop = hmi::LoadTeleop(o.teleop_file.empty() ? hmi::DefaultTeleopFile() : o.teleop_file);
+  if (!o.joystick.empty()) m.joystick = std::make_unique<hmi::JoystickDevice>(o.joystick);
+  hmi::ServerOptions so;
+  so.bind_address = o.bind_address;
+  so.port = o.port;
+  so.token = o.token;
+  so.web_root = SELENE_SOURCE_DIR "/hmi_bridge/web";
+  so.name = "selene drive";
+  m.server = std::make_unique<hmi::FoxgloveServer>(so, hmi::ConsoleChannels(), [&m](const hmi::ClientMessage& c) {
+    if (c.topic != "/cmd_vel") return;
+    Command cmd;
+    try {
+      hmi::ParseTwistJson(c.payload, &cmd.v, &cmd.w);
+    } catch (const Error&) {
+      std::lock_guard<std::mutex> lock(m.console_mutex);
+      ++m.console_rejected;
+      throw;  // reported to that client
+    }
+    std::lock_guard<std::mutex> lock(m.console_mutex);
+    m.console_cmd = cmd;
+    m.console_at = std::chrono::steady_clock::now();
+    m.console_fresh = true;
+    ++m.console_twists;
+  });
+  m.ch_delayed = m.server->channel("/camera/delayed");
+  m.ch_predicted = m.server->channel("/camera/predicted");
+  m.ch_odom = m.server->channel("/odom");
+  m.ch_odom_pred = m.server->channel("/odom/predicted");
+  m.ch_power = m.server->channel("/power");
+  m.ch_link = m.server->channel("/link");
+  m.ch_los = m.server->channel("/los");
+  m.ch_validation = m.server->channel("/validation");
+  m.validator = std::make_unique<io::CommandValidator>(io::LoadValidationRules(SELENE_SOURCE_DIR "/hmi_bridge/config/console_rules.yaml"));
+  // the two views, each on its own render thread
+  auto camera = [&m](const render::RenderSnapshot& s) { return render::ScenarioCamera(m.rp, s.state); };
+  m.real_view = std::make_unique<render::RenderThread>(
+      rp.renderer, rp.rate_hz, m.SetupFn(), camera,
+      [&m](const render::RenderSnapshot& s, const render::Frame& f) {
+        io::LinkImage im;
+        // when it was rendered, as the image link counts: at its snapshot
+        // (the frame's own tick is in sent_s)
+        im.id = m.SnapshotUnixNs(s.tick);
+        im.data = Jpeg(f, 80);
+        std::lock_guard<std::mutex> lock(m.image_mutex);
+        ++m.images_rendered;
+        m.image_link->Send(s.sim_time_s, std::move(im));
+      });
+  m.predicted_view = std::make_unique<render::RenderThread>(
+      rp.renderer, rp.rate_hz, m.SetupFn(), camera,
+      [&m](const render::RenderSnapshot& s, const render::Frame& f) {
+        const std::string jpeg = CaptionedJpeg(f, s.caption, 80);
+        m.server->Publish(m.ch_predicted, Ns(s.sim_time_s), ImageJson(Ns(s.sim_time_s), "mast_predicted", jpeg, UnixNs()));
+        ++m.predicted_frames;
+      });
+  log::Info("drive: console at http://{}:{}/ (Foxglove: {}), link {:.2f} s up, {:.2f} s down", o.bind_address,
+            m.server->port(), m.server->url(), m.lp.uplink.delay_s + m.lp.uplink.processing_s,
+            m.lp.downlink.delay_s + m.lp.downlink.processing_s);
+}
+
+DriveSession::~DriveSession() = default;
+
+std::string DriveSession::console_url() const {
+  return fmt::format("http://{}:{}/", impl_->o.bind_address, impl_->server->port());
+}
+
+SourceCommand DriveSession::RoverCommand(double t_s) {
+  Impl& m = *impl_;
+  std::unique_lock<std::mutex> lock(m.uplink_mutex, std::try_to_lock);
+  if (lock.owns_lock()) {
+    Command c;
+    double at = 0;
+    while (m.uplink->Receive(t_s, &c, &at)) {
+      m.rover_cmd = c;
+      m.rover_cmd_arrived = at;
+    }
+  }
+  // the run's watchdog (ConsoleSource: 1 s) stops the rover when the link goes quiet
+  SourceCommand out;
+  out.now_s = t_s;
+  out.arrival_s = m.rover_cmd_arrived;
+  out.cmd = {m.rover_cmd.v, m.rover_cmd.w};
+  return out;
+}
+
+void DriveSession::OnTick(int64_t tick, const vehicle::RoverState* state, double soc) {
+  Impl& m = *impl_;
+  if (state == nullptr) return;
+  const double t = m.clock.ElapsedS(tick + 1);
+  if (tick % m.sample_every == 0) m.sample_box.TrySet({t, *state, soc});
+  if (tick % m.real_period_ticks == 0) {
+    const auto k = static_cast<size_t>((tick / m.real_period_ticks) % Impl::kSnapshotRing);
+    m.snapshot_unix_ns[k].store(UnixNs(), std::memory_order_relaxed);
+    m.snapshot_tick[k].store(tick, std::memory_order_release);
+    render::RenderSnapshot s;
+    s.tick = tick;
+    s.sim_time_s = t;
+    s.state = *state;
+    s.light = m.Light(t);
+    m.real_view->Publish(s);
+  }
+}
+
+void DriveSession::Service() {
+  Impl& m = *impl_;
+  RoverSample sample;
+  uint64_t version = 0;
+  sample = m.sample_box.Get(&version);
+  if (sample.t_s < 0) return;
+  const double now = sample.t_s;  // operator time: the simulation's clock (real time)
+  // rover -> downlink
+  if (sample.t_s > m.last_sample_sent) {
+    m.downlink->Send(sample.t_s, sample);
+    m.last_sample_sent = sample.t_s;
+  }
+  RoverSample tel;
+  while (m.downlink->Receive(now, &tel)) {
+    const vehicle::RoverState& st = tel.state;
+    const double c = std::cos(st.yaw), s = std::sin(st.yaw);
+    vehicle::PredictorTelemetry pt{tel.t_s, st.position.x(), st.position.y(), st.position.z(), st.yaw,
+                                   c * st.velocity.x() + s * st.velocity.y(), st.angular_velocity.z()};
+    m.predictor->OnTelemetry(pt);
+    hmi::OdometryMessage om{Ns(tel.t_s), st.position.x(), st.position.y(), st.position.z(), st.yaw, st.pitch,
+                            st.roll, pt.v, pt.w};
+    m.server->Publish(m.ch_odom, om.t_ns, hmi::OdometryJson(om));
+    m.last_telemetry = tel;
+  }
+  // images that have come down
+  {
+    std::lock_guard<std::mutex> lock(m.image_mutex);
+    io::LinkImage im;
+    double at = 0;
+    while (m.image_link->Receive(now, &im, &at))
+      m.server->Publish(m.ch_delayed, Ns(im.sent_s), ImageJson(Ns(im.sent_s), "mast", im.data, im.id));
+  }
+  // the operator's command at 10 Hz: joystick first, else the console (its
+  // Twists stop counting half a second after the last one: a closed page stops the rover)
+  if (now >= m.next_command) {
+    m.next_command = now + 0.1;
+    Command cmd;
+    bool from_joystick = false;
+    if (m.joystick) {
+      m.joystick->Poll();
+      const hmi::TeleopCommand tc = hmi::Teleop(m.teleop, m.joystick->state());
+      if (tc.enabled) {
+        cmd = {tc.v, tc.w};
+        from_joystick = true;
+      }
+    }
+    if (!from_joystick) {
+      std::lock_guard<std::mutex> lock(m.console_mutex);
+      const auto age = std::chrono::steady_clock::now() - m.console_at;
+      if (age < std::chrono::milliseconds(500)) cmd = m.console_cmd;
+      if (m.console_fresh) {
+        m.input_to_uplink.Record(std::chrono::duration_cast<std::chrono::nanoseconds>(age).count());
+        m.console_fresh = false;
+      }
+    }
+    {
+      std::lock_guard<std::mutex> lock(m.uplink_mutex);
+      m.uplink->Send(now, cmd);
+    }
+    ++m.commands_sent;
+    m.validator->OnVelocityCommand(cmd.v, cmd.w, now, now, 1);
+    if (m.validator->total() > m.violations_published) {
+      const auto& kept = m.validator->violations();
+      const io::Violation* last = kept.empty() ? nullptr : &kept.back();
+      const nlohmann::json j = {{"timestamp", {{"sec", Ns(now) / 1000000000ULL}, {"nsec", Ns(now) % 1000000000ULL}}},
+                                {"rule", io::RuleName(m.validator->last_rule())},
+                                {"detail", last ? last->detail : std::string()},
+                                {"total", m.validator->total()}};
+      m.server->Publish(m.ch_validation, Ns(now), j.dump());
+      m.violations_published = m.validator->total();
+    }
+    m.predictor->OnCommand(now + m.lp.uplink.delay_s + m.lp.uplink.processing_s, cmd.v, cmd.w);
+  }
+  // the prediction: where the rover is when the command sent now arrives
+  if (m.predictor->has_telemetry() && now >= m.next_predicted_view) {
+    m.next_predicted_view = now + 1.0 / m.rp.rate_hz;
+    const double arrive = now + m.lp.uplink.delay_s + m.lp.uplink.processing_s;
+    std::vector<vehicle::PredictedPose> path;
+    m.predictor->Predict(arrive + 15.0, &path, 0.25);  // and 15 s beyond, with the commands held
+    vehicle::PredictedPose at_arrival = path.front();
+    render::Renderer::OverlayLine line;
+    line.rgb = Eigen::Vector3f(1.0f, 0.85f, 0.0f);
+    for (const auto& q : path) {
+      if (q.t_s <= arrive + 1e-9) at_arrival = q;
+      if (q.t_s >= arrive - 1e-9) line.points.emplace_back(q.x, q.y, q.z - m.vehicle.cg_height_m + 0.05);
+    }
+    ++m.predictions;
+    hmi::OdometryMessage om{Ns(arrive), at_arrival.x, at_arrival.y, at_arrival.z, at_arrival.yaw, at_arrival.pitch,
+                            at_arrival.roll, at_arrival.v, at_arrival.w};
+    m.server->Publish(m.ch_odom_pred, om.t_ns, hmi::OdometryJson(om));
+    render::RenderSnapshot s;
+    s.tick = static_cast<int64_t>(m.predictions);
+    s.sim_time_s = arrive;
+    s.state.position = Eigen::Vector3d(at_arrival.x, at_arrival.y, at_arrival.z);
+    s.state.yaw = at_arrival.yaw;
+    s.state.pitch = at_arrival.pitch;
+    s.state.roll = at_arrival.roll;
+    s.light = m.Light(arrive);
+    const double ground = at_arrival.z - m.vehicle.cg_height_m;
+    if (line.points.size() >= 2) s.overlays.push_back(line);
+    s.overlays.push_back(Footprint(m.vehicle, at_arrival.x, at_arrival.y, ground, at_arrival.yaw, {0.2f, 0.9f, 1.0f}));
+    if (m.last_telemetry) {
+      const auto& g = m.last_telemetry->state;
+      s.overlays.push_back(Footprint(m.vehicle, g.position.x(), g.position.y(), g.position.z() - m.vehicle.cg_height_m,
+                                     g.yaw, {1.0f, 0.3f, 0.3f}));  // the ghost: the last known pose
+    }
+    if (m.mp.comms && m.los_now) {
+      // the line of sight to the base from the predicted pose, green or red
+      const double base = m.op_terrain.query ? m.op_terrain.query->Height(m.mp.base_x, m.mp.base_y).value_or(0.0) : 0.0;
+      s.overlays.push_back({{Eigen::Vector3d(at_arrival.x, at_arrival.y, ground + m.mp.rover_antenna_height_m),
+                             Eigen::Vector3d(m.mp.base_x, m.mp.base_y, base + m.mp.base_antenna_height_m)},
+                            *m.los_now ? Eigen::Vector3f(0, 1, 0) : Eigen::Vector3f(1, 0, 0)});
+    }
+    // the caption: what the operator is looking at, how old its basis is, the link
+    {
+      const Impl::LinkCounts link = m.Counts();
+      const double age = m.last_telemetry ? now - m.last_telemetry->t_s : -1.0;
+      s.caption.push_back(fmt::format("PREDICTED  +{:.2f} s ahead of telemetry", arrive - (m.last_telemetry ? m.last_telemetry->t_s : now)));
+      s.caption.push_back(fmt::format("link  up {:.2f} s  down {:.2f} s  telemetry age {:.2f} s",
+                                      m.lp.uplink.delay_s + m.lp.uplink.processing_s,
+                                      m.lp.downlink.delay_s + m.lp.downlink.processing_s, age));
+      s.caption.push_back(fmt::format("commands in flight {}  images dropped {}{}", link.commands_in_flight,
+                                      link.images_dropped,
+                                      m.los_now ? (*m.los_now ? "  LOS base: visible" : "  LOS base: BLOCKED") : ""));
+    }
+    m.predicted_view->Publish(s);
+  }
+  if (now >= m.next_link_status) {
+    m.next_link_status = now + 0.5;
+    const Impl::LinkCounts link = m.Counts();
+    const nlohmann::json j = {{"timestamp", {{"sec", Ns(now) / 1000000000ULL}, {"nsec", Ns(now) % 1000000000ULL}}},
+                              {"uplink_delay_s", m.lp.uplink.delay_s + m.lp.uplink.processing_s},
+                              {"downlink_delay_s", m.lp.downlink.delay_s + m.lp.downlink.processing_s},
+                              {"telemetry_age_s", m.last_telemetry ? now - m.last_telemetry->t_s : -1.0},
+                              {"commands_in_flight", link.commands_in_flight},
+                              {"images_dropped", link.images_dropped}};
+    m.server->Publish(m.ch_link, Ns(now), j.dump());
+  }
+  if (m.mp.comms && m.last_telemetry && now >= m.next_los) {
+    // line of sight to the base from the last known pose, on the operator's terrain
+    m.next_los = now + 1.0;
+    const Eigen::Vector3d& p = m.last_telemetry->state.position;
+    const double ground = m.op_terrain.query ? m.op_terrain.query->Height(p.x(), p.y()).value_or(p.z()) : p.z() - m.vehicle.cg_height_m;
+    const double base = m.op_terrain.query ? m.op_terrain.query->Height(m.mp.base_x, m.mp.base_y).value_or(0.0) : 0.0;
+    const bool visible = !m.op_terrain.query || vehicle::AntennaLineOfSight(m.op_terrain.query.get(),
+                                                                    {p.x(), p.y(), ground + m.mp.rover_antenna_height_m},
+                                                                    {m.mp.base_x, m.mp.base_y, base + m.mp.base_antenna_height_m},
+                                                                    m.mp.comms_clearance_m) == terrain::Visibility::kVisible;
+    ++m.los_samples;
+    m.los_visible += visible;
+    m.los_now = visible;
+    const nlohmann::json j = {{"timestamp", {{"sec", Ns(now) / 1000000000ULL}, {"nsec", Ns(now) % 1000000000ULL}}},
+                              {"visible_terrain_ray", visible}};
+    m.server->Publish(m.ch_los, Ns(now), j.dump());
+  }
+  if (now >= m.next_power && m.last_telemetry) {
+    m.next_power = now + 1.0;
+    const nlohmann::json j = {{"timestamp", {{"sec", Ns(now) / 1000000000ULL}, {"nsec", Ns(now) % 1000000000ULL}}},
+                              {"state_of_charge", m.last_telemetry->soc},
+                              {"energy_Wh", m.last_telemetry->state.electrical_energy_J / 3600.0}};
+    m.server->Publish(m.ch_power, Ns(now), j.dump());
+  }
+}
+
+nlohmann::json DriveSession::Finish() {
+  Impl& m = *impl_;
+  m.real_view->Stop();
+  m.predicted_view->Stop();
+  const hmi::ServerStats ss = m.server->stats();
+  nlohmann::json j = {
+      {"console", {{"url", console_url()},
+                   {"connections", ss.connections},
+                   {"messages_sent", ss.messages_sent},
+                   {"dropped_for_slow_clients", ss.dropped_for_slow_clients},
+                   {"slow_clients_disconnected", ss.slow_clients_disconnected},
+                   {"bad_messages", ss.bad_messages},
+                   {"twists", m.console_twists},
+                   {"twists_rejected", m.console_rejected},
+                   {"input_to_uplink_us", report::HistogramJsonUs(m.input_to_uplink)}}},
+      {"link", {{"uplink_delay_s", m.lp.uplink.delay_s + m.lp.uplink.processing_s},
+                {"downlink_delay_s", m.lp.downlink.delay_s + m.lp.downlink.processing_s},
+                {"commands_sent", m.commands_sent},
+                {"commands_lost", m.uplink->lost()},
+                {"telemetry_sent", m.downlink->sent()},
+                {"telemetry_lost", m.downlink->lost()},
+                {"images_rendered", m.images_rendered},
+                {"images_dropped", m.image_link->dropped()},
+                {"images_degraded", m.image_link->degraded()}}},
+      {"command_violations", m.validator->total()},
+      {"line_of_sight", {{"samples", m.los_samples}, {"visible", m.los_visible}}},
+      {"predictions", m.predictions},
+      {"predicted_frames", m.predicted_frames.load()},
+      {"real_view_frames", m.real_view->stats().frames},
+      {"predictor_speed_gain", m.predictor->speed_gain()},
+      {"predictor_yaw_gain", m.predictor->yaw_gain()}};
+  for (auto* v : {m.real_view.get(), m.predicted_view.get()})
+    if (!v->error().empty()) j["render_error"] = v->error();
+  return j;
+}
+
+}  // namespace selene::session
