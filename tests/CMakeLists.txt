@@ -66,7 +66,7 @@ selene_add_test(tools_test
 add_dependencies(tools_test selene)
 
 selene_add_test(session_test
-  SOURCES session/command_source_test.cc
+  SOURCES session/command_source_test.cc session/command_ramp_test.cc
   LIBS selene_session nlohmann_json::nlohmann_json)
 
 selene_add_test(report_test

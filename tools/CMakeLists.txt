@@ -29,6 +29,7 @@ selene_unity(selene_report)
 # a run: the scenario, the threads, the tick (latch -> advance -> publish),
 # the command sources, telemetry out, the camera, the drive session, the pilot
 add_library(selene_session STATIC
+  session/command_ramp.cc
   session/command_source.cc
   session/drive_session.cc
   session/mission.cc

@@ -992,6 +992,10 @@ TEST(CliDrive, ConsoleInHeadlessChromiumDrivesAndStops) {
   const std::string out = selene_test::Run("SELENE_CHECK_TIMEOUT_MS=" + std::to_string(30000 * selene_test::kWaitScale) +
                                            std::string(" node ") + selene_test::SourceDir() + "/tests/hmi/console_check/check.mjs " + url +
                                            " " + shot.string() + " 2>&1").output;
+  // the page closed with the keys held: the uplink falls silent half a
+  // second later, and the rover's watchdog stops it (uplink 0.4 s + 1 s +
+  // braking from 0.6 m/s at 0.3 m/s^2): give it that, then end the run
+  std::this_thread::sleep_for(std::chrono::milliseconds(6000 * selene_test::kWaitScale));
   stopper.Stop();
   nlohmann::json j;
   ASSERT_NO_THROW(j = nlohmann::json::parse(out.substr(out.find('{')))) << out << diagnosis();
@@ -1025,6 +1029,18 @@ TEST(CliDrive, ConsoleInHeadlessChromiumDrivesAndStops) {
   EXPECT_GT(r["drive"]["console"]["twists"].get<int>(), 10);
   EXPECT_EQ(r["drive"]["console"]["twists_rejected"], 0);
   EXPECT_GT(r["drive"]["link"]["images_rendered"].get<int>(), 3);
+  // the keyboard's steps went up ramped within the console's rules
+  EXPECT_EQ(r["drive"]["command_violations"], 0) << r["drive"].dump();
+  // the cut: the uplink fell silent once, the rover's watchdog stopped it,
+  // and it came to rest within the link, the watchdog and its braking
+  ASSERT_FALSE(j["cut"].is_null()) << out;
+  EXPECT_GT(j["cut"]["v"].get<double>(), 0.1) << out;  // it was driving
+  EXPECT_EQ(r["drive"]["uplink_silences"], 1) << r["drive"].dump();
+  EXPECT_GE(r["drive"]["rover_watchdog_stops"].get<int>(), 1) << r["drive"].dump();
+  ASSERT_TRUE(r["drive"]["stop_after_silence_s"].is_number()) << r["drive"].dump();
+  EXPECT_LT(r["drive"]["stop_after_silence_s"].get<double>(), 0.4 + 1.0 + 3.0) << r["drive"].dump();
+  std::cout << "link cut: at rest " << r["drive"]["stop_after_silence_s"].get<double>()
+            << " s after the uplink fell silent\n";
 }
 
 }  // namespace

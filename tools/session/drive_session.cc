@@ -22,6 +22,7 @@
 #include "selene/vehicle/sight.h"
 #include "selene/render/render_thread.h"
 #include "selene/render/scene.h"
+#include "session/command_ramp.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/handoff.h"
 #include "selene/runtime/latency_histogram.h"
@@ -131,6 +132,7 @@ struct DriveSession::Impl {
   std::mutex console_mutex;
   Command console_cmd;
   std::chrono::steady_clock::time_point console_at{};
+  bool console_seen = false;  // a console Twist has come
   bool console_fresh = false;           // a Twist not yet on the uplink
   LatencyHistogram input_to_uplink;     // console Twist received -> sent up the link (wall)
   int64_t console_twists = 0, console_rejected = 0;
@@ -173,8 +175,19 @@ struct DriveSession::Impl {
     return UnixNs();  // already overwritten (never seen): when it finished
   }
   // the operator's commands through the console rules, and line of sight
+  io::ValidationRules console_rules;
   std::unique_ptr<io::CommandValidator> validator;
   uint64_t violations_published = 0;
+  // the operator's input shaped within the console rules before it goes up
+  CommandRampState ramp;
+  double last_command_sent = -1;  // operator time (-1: none, or the input went stale)
+  int64_t uplink_silences = 0;    // times the input went stale and the uplink fell silent
+  double predictor_last_apply = 0;  // the newest command's time of effect told to the predictor
+  // the rover's stop after the uplink falls silent: when it fell silent
+  // (operator time, main thread; -1: sending), and how long the rover took
+  // to come to rest after that (sim thread)
+  std::atomic<double> silent_since{-1};
+  double stop_measured_for = -1, stop_after_silence_s = -1;
   double next_los = 0;
   int64_t los_samples = 0, los_visible = 0;
   std::optional<bool> los_now;  // the newest line-of-sight answer
@@ -285,6 +298,7 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
     std::lock_guard<std::mutex> lock(m.console_mutex);
     m.console_cmd = cmd;
     m.console_at = std::chrono::steady_clock::now();
+    m.console_seen = true;
     m.console_fresh = true;
     ++m.console_twists;
   });
@@ -296,7 +310,8 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
   m.ch_link = m.server->channel("/link");
   m.ch_los = m.server->channel("/los");
   m.ch_validation = m.server->channel("/validation");
-  m.validator = std::make_unique<io::CommandValidator>(io::LoadValidationRules(SELENE_SOURCE_DIR "/hmi_bridge/config/console_rules.yaml"));
+  m.console_rules = io::LoadValidationRules(SELENE_SOURCE_DIR "/hmi_bridge/config/console_rules.yaml");
+  m.validator = std::make_unique<io::CommandValidator>(m.console_rules);
   // the two views, each on its own render thread
   auto camera = [&m](const render::RenderSnapshot& s) { return render::ScenarioCamera(m.rp, s.state); };
   m.real_view = std::make_unique<render::RenderThread>(
@@ -353,6 +368,11 @@ void DriveSession::OnTick(int64_t tick, const vehicle::RoverState* state, double
   if (state == nullptr) return;
   const double t = m.clock.ElapsedS(tick + 1);
   if (tick % m.sample_every == 0) m.sample_box.TrySet({t, *state, soc});
+  if (const double silent = m.silent_since.load(std::memory_order_relaxed);
+      silent >= 0 && silent != m.stop_measured_for && t > silent && state->velocity.head<2>().norm() < 0.02) {
+    m.stop_after_silence_s = t - silent;  // at rest (2 cm/s)
+    m.stop_measured_for = silent;
+  }
   if (tick % m.real_period_ticks == 0) {
     const auto k = static_cast<size_t>((tick / m.real_period_ticks) % Impl::kSnapshotRing);
     m.snapshot_unix_ns[k].store(UnixNs(), std::memory_order_relaxed);
@@ -398,46 +418,75 @@ void DriveSession::Service() {
     while (m.image_link->Receive(now, &im, &at))
       m.server->Publish(m.ch_delayed, Ns(im.sent_s), ImageJson(Ns(im.sent_s), "mast", im.data, im.id));
   }
-  // the operator's command at 10 Hz: joystick first, else the console (its
-  // Twists stop counting half a second after the last one: a closed page stops the rover)
+  // the operator's command at 10 Hz: joystick first, else the console's
+  // newest Twist while it is under half a second old. With neither (the
+  // page closed, its link cut, the stick released from its deadman) the
+  // uplink falls silent: the rover's watchdog stops it a second after the
+  // last command arrives. What is sent is ramped within the console rules
+  // (command_ramp.h), so ordinary driving breaks none of them.
   if (now >= m.next_command) {
     m.next_command = now + 0.1;
-    Command cmd;
-    bool from_joystick = false;
+    Command target;
+    bool have_input = false;
     if (m.joystick) {
       m.joystick->Poll();
       const hmi::TeleopCommand tc = hmi::Teleop(m.teleop, m.joystick->state());
       if (tc.enabled) {
-        cmd = {tc.v, tc.w};
-        from_joystick = true;
+        target = {tc.v, tc.w};
+        have_input = true;
       }
     }
-    if (!from_joystick) {
+    if (!have_input) {
       std::lock_guard<std::mutex> lock(m.console_mutex);
       const auto age = std::chrono::steady_clock::now() - m.console_at;
-      if (age < std::chrono::milliseconds(500)) cmd = m.console_cmd;
+      if (m.console_seen && age < std::chrono::milliseconds(500)) {
+        target = m.console_cmd;
+        have_input = true;
+      }
       if (m.console_fresh) {
         m.input_to_uplink.Record(std::chrono::duration_cast<std::chrono::nanoseconds>(age).count());
         m.console_fresh = false;
       }
     }
-    {
-      std::lock_guard<std::mutex> lock(m.uplink_mutex);
-      m.uplink->Send(now, cmd);
+    if (!have_input) {
+      // silent: the rover's watchdog stops it a second after the last
+      // command arrives (the predictor knows), and the ramp starts again
+      // from rest
+      if (m.last_command_sent >= 0) {
+        ++m.uplink_silences;
+        m.silent_since.store(now);
+        m.predictor_last_apply = m.last_command_sent + m.lp.uplink.delay_s + m.lp.uplink.processing_s + 1.0;
+        m.predictor->OnCommand(m.predictor_last_apply, 0, 0);
+      }
+      m.last_command_sent = -1;
+      m.ramp = {};
+    } else {
+      const double dt = m.last_command_sent >= 0 ? now - m.last_command_sent : 0.1;
+      m.last_command_sent = now;
+      m.silent_since.store(-1);
+      const vehicle::VelocityCommand shaped =
+          StepCommandRamp(m.console_rules, std::max(dt, 1e-3), {target.v, target.w}, &m.ramp);
+      const Command cmd{shaped.v, shaped.w};
+      {
+        std::lock_guard<std::mutex> lock(m.uplink_mutex);
+        m.uplink->Send(now, cmd);
+      }
+      ++m.commands_sent;
+      m.validator->OnVelocityCommand(cmd.v, cmd.w, now, now, 1);
+      if (m.validator->total() > m.violations_published) {
+        const auto& kept = m.validator->violations();
+        const io::Violation* last = kept.empty() ? nullptr : &kept.back();
+        const nlohmann::json j = {{"timestamp", {{"sec", Ns(now) / 1000000000ULL}, {"nsec", Ns(now) % 1000000000ULL}}},
+                                  {"rule", io::RuleName(m.validator->last_rule())},
+                                  {"detail", last ? last->detail : std::string()},
+                                  {"total", m.validator->total()}};
+        m.server->Publish(m.ch_validation, Ns(now), j.dump());
+        m.violations_published = m.validator->total();
+      }
+      // (after a short silence the stop it predicted may lie ahead still)
+      m.predictor_last_apply = std::max(m.predictor_last_apply, now + m.lp.uplink.delay_s + m.lp.uplink.processing_s);
+      m.predictor->OnCommand(m.predictor_last_apply, cmd.v, cmd.w);
     }
-    ++m.commands_sent;
-    m.validator->OnVelocityCommand(cmd.v, cmd.w, now, now, 1);
-    if (m.validator->total() > m.violations_published) {
-      const auto& kept = m.validator->violations();
-      const io::Violation* last = kept.empty() ? nullptr : &kept.back();
-      const nlohmann::json j = {{"timestamp", {{"sec", Ns(now) / 1000000000ULL}, {"nsec", Ns(now) % 1000000000ULL}}},
-                                {"rule", io::RuleName(m.validator->last_rule())},
-                                {"detail", last ? last->detail : std::string()},
-                                {"total", m.validator->total()}};
-      m.server->Publish(m.ch_validation, Ns(now), j.dump());
-      m.violations_published = m.validator->total();
-    }
-    m.predictor->OnCommand(now + m.lp.uplink.delay_s + m.lp.uplink.processing_s, cmd.v, cmd.w);
   }
   // the prediction: where the rover is when the command sent now arrives
   if (m.predictor->has_telemetry() && now >= m.next_predicted_view) {
@@ -555,6 +604,8 @@ nlohmann::json DriveSession::Finish() {
                 {"images_dropped", m.image_link->dropped()},
                 {"images_degraded", m.image_link->degraded()}}},
       {"command_violations", m.validator->total()},
+      {"uplink_silences", m.uplink_silences},
+      {"stop_after_silence_s", m.stop_after_silence_s >= 0 ? nlohmann::json(m.stop_after_silence_s) : nlohmann::json()},
       {"line_of_sight", {{"samples", m.los_samples}, {"visible", m.los_visible}}},
       {"predictions", m.predictions},
       {"predicted_frames", m.predicted_frames.load()},

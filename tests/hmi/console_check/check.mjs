@@ -1,13 +1,15 @@
 // Opens Selene's console page in headless Chromium (Debian's /usr/bin/chromium
 // driven by playwright-core), waits for both views to update, drives with the
 // keyboard (Space as the deadman, ArrowUp forward) until the delayed odometry
-// shows the rover moving, releases the deadman and waits for it to stop.
-// Keeps a screenshot. Prints one JSON object with what it saw.
+// shows the rover moving, releases the deadman and waits for it to stop;
+// then drives again and cuts the link: the page closes with the keys held
+// (selene's report then says how the rover stopped). Keeps a screenshot.
+// Prints one JSON object with what it saw.
 // Usage: node check.mjs http://127.0.0.1:PORT/ SCREENSHOT.png
 import { chromium } from "playwright-core";
 
 const [url, shot] = process.argv.slice(2);
-const out = { loaded: false, frames: null, moved: null, stopped: null, error: null, published: 0, waiting_for: null,
+const out = { loaded: false, frames: null, moved: null, stopped: null, cut: null, error: null, published: 0, waiting_for: null,
               state: null, console: [] };
 const browser = await chromium.launch({
   executablePath: process.env.CHROMIUM ?? "/usr/bin/chromium",
@@ -63,6 +65,13 @@ try {
              min_ms: s.length ? s[0] : null, max_ms: s.length ? s[s.length - 1] : null };
   };
   out.shown = { delayed: stats(after.shown_ms.delayed), predicted: stats(after.shown_ms.predicted) };
+  // the link cut while driving: keys held, the page gone
+  await page.keyboard.down("Space");
+  await page.keyboard.down("ArrowUp");
+  await until("motion again before the cut", (x) => window.selene.odom.x > x + 0.2, after.odom.x);
+  const cut = await state();
+  out.cut = { x: cut.odom.x, v: cut.odom.v };
+  await page.close();
 } catch (e) {
   out.error = String(e);
   try {
