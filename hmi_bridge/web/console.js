@@ -7,7 +7,7 @@
 (() => {
   const $ = (id) => document.getElementById(id);
   const state = (window.selene = {
-    connected: false, frames: { delayed: 0, predicted: 0 }, odom: null, predicted: null, link: null,
+    connected: false, frames: { delayed: 0, predicted: 0 }, frame_times: { delayed: [], predicted: [] }, fps: { delayed: 0, predicted: 0 }, odom: null, predicted: null, link: null,
     power: null, los: null, violations: 0, published: 0, command: { v: 0, w: 0 }, deadman: false, speeds: [],
     // rendered -> shown on this page (decoded into the <img>), ms, the newest 600 of each view; for the
     // delayed view less the link's downlink delay (its stamp is its snapshot's time, which the link's
@@ -55,6 +55,12 @@
       const img = $(which);
       img.src = "data:image/jpeg;base64," + m.data;
       state.frames[which]++;
+      // frames shown per second, over the last two seconds
+      const times = state.frame_times[which];
+      times.push(performance.now());
+      while (times.length && times[0] < performance.now() - 2000) times.shift();
+      state.fps[which] = times.length / 2;
+      $("rates").textContent = `real view ${fmt(state.fps.delayed, 1)} fps, predicted view ${fmt(state.fps.predicted, 1)} fps`;
       if (m.rendered_unix_ns !== undefined) {
         const rendered_ms = Number(m.rendered_unix_ns) / 1e6;  // a JSON number: to ~0.3 us
         const down = which === "delayed" ? (state.link ? 1000 * state.link.downlink_delay_s : null) : 0;
@@ -82,6 +88,10 @@
       $("link").textContent = `link ↑ ${fmt(m.uplink_delay_s)} s ↓ ${fmt(m.downlink_delay_s)} s, telemetry age ` +
                               `${fmt(m.telemetry_age_s)} s, ${m.commands_in_flight} commands in flight, ` +
                               `${m.images_dropped} images dropped`;
+      if (m.utc !== undefined) {
+        $("sky").textContent = `sim ${fmt(m.sim_time_s, 1)} s, ${m.utc.replace(/\.\d+Z$/, "Z")} UTC; ` +
+                               `Sun ${fmt(m.sun_elevation_deg, 1)}°, Earth ${fmt(m.earth_elevation_deg, 1)}° above the horizon`;
+      }
     } else if (topic === "/los") {
       state.los = m.visible_terrain_ray;
       $("los").textContent = m.visible_terrain_ray ? "base in sight" : "base hidden";

@@ -14,6 +14,7 @@
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "meshes.h"
 #include "selene/render/gl_context.h"
@@ -766,19 +767,37 @@ Frame Renderer::Render(const Camera& camera, const FrameRequest& req) {
     if (m.sight_overlay)
       lines.push_back({{m.sight_overlay->a, m.sight_overlay->b},
                        m.sight_overlay->visible ? Eigen::Vector3f(0, 1, 0) : Eigen::Vector3f(1, 0, 0)});
+    // a ribbon has two vertices a point: either side, level across the
+    // direction of travel there (the mean of the segments' directions)
     size_t n = 0;
-    for (const auto& l : lines) n += l.points.size();
+    for (const auto& l : lines) n += (l.width_m > 0 ? 2 : 1) * l.points.size();
     if (n > m.line_capacity) {
       m.line_capacity = 2 * n;
       glNamedBufferData(m.line_vbo, static_cast<GLsizeiptr>(m.line_capacity * 3 * sizeof(float)), nullptr, GL_STREAM_DRAW);
     }
     std::vector<float> pts;
     pts.reserve(3 * n);
-    for (const auto& l : lines)
-      for (const auto& q : l.points) {
-        const Eigen::Vector3f r = (q - m.origin).cast<float>();
-        pts.insert(pts.end(), {r.x(), r.y(), r.z()});
+    const auto put = [&](const Eigen::Vector3d& q) {
+      const Eigen::Vector3f r = (q - m.origin).cast<float>();
+      pts.insert(pts.end(), {r.x(), r.y(), r.z()});
+    };
+    for (const auto& l : lines) {
+      const size_t np = l.points.size();
+      for (size_t i = 0; i < np; ++i) {
+        if (l.width_m <= 0) {
+          put(l.points[i]);
+          continue;
+        }
+        const Eigen::Vector3d& a = l.points[i > 0 ? i - 1 : i];
+        const Eigen::Vector3d& b = l.points[i + 1 < np ? i + 1 : i];
+        Eigen::Vector2d d = (b - a).head<2>();
+        if (d.norm() < 1e-9) d = Eigen::Vector2d(1, 0);
+        d.normalize();
+        const Eigen::Vector3d side = 0.5 * l.width_m * Eigen::Vector3d(-d.y(), d.x(), 0);
+        put(l.points[i] + side);
+        put(l.points[i] - side);
       }
+    }
     glNamedBufferSubData(m.line_vbo, 0, static_cast<GLsizeiptr>(pts.size() * sizeof(float)), pts.data());
     glUseProgram(m.overlay.id());
     const Eigen::Matrix4f cf = F(clip);
@@ -792,10 +811,26 @@ Frame Renderer::Render(const Camera& camera, const FrameRequest& req) {
     glNamedFramebufferDrawBuffers(fbo, 3, rgb_only);
     glBindVertexArray(m.line_vao);
     GLint first = 0;
+    // ribbons first through everything at 40 % (where terrain hides a
+    // stretch of the path the operator still sees it, dimmed), then all
+    // with the depth test at full colour
+    GLint at = 0;
+    glDisable(GL_DEPTH_TEST);
+    for (const auto& l : lines) {
+      const auto count = static_cast<GLsizei>((l.width_m > 0 ? 2 : 1) * l.points.size());
+      if (l.width_m > 0) {
+        const Eigen::Vector3f dim = 0.4f * l.rgb;
+        glUniform3f(m.overlay.Uniform("u_color"), dim.x(), dim.y(), dim.z());
+        glDrawArrays(GL_TRIANGLE_STRIP, at, count);
+      }
+      at += count;
+    }
+    glEnable(GL_DEPTH_TEST);
     for (const auto& l : lines) {
       glUniform3f(m.overlay.Uniform("u_color"), l.rgb.x(), l.rgb.y(), l.rgb.z());
-      glDrawArrays(GL_LINE_STRIP, first, static_cast<GLsizei>(l.points.size()));
-      first += static_cast<GLint>(l.points.size());
+      const auto count = static_cast<GLsizei>((l.width_m > 0 ? 2 : 1) * l.points.size());
+      glDrawArrays(l.width_m > 0 ? GL_TRIANGLE_STRIP : GL_LINE_STRIP, first, count);
+      first += count;
     }
     if (full) glNamedFramebufferDrawBuffers(fbo, 3, all);
   }
@@ -922,7 +957,11 @@ void WriteImage(const std::filesystem::path& file, const Frame& frame) {
                       file.string());
   SELENE_THROW_UNLESS(frame.rgb.size() == static_cast<size_t>(frame.width) * frame.height * 3,
                       "{}: the frame has no 8-bit image", file.string());
-  Write(file, cv::Mat(frame.height, frame.width, CV_8UC3, const_cast<uint8_t*>(frame.rgb.data())), "image");
+  // the frame is RGB; OpenCV's codecs take BGR
+  cv::Mat bgr;
+  cv::cvtColor(cv::Mat(frame.height, frame.width, CV_8UC3, const_cast<uint8_t*>(frame.rgb.data())), bgr,
+               cv::COLOR_RGB2BGR);
+  Write(file, bgr, "image");
 }
 
 void WriteRadiance(const std::filesystem::path& file, const Frame& frame) {

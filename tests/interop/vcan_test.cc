@@ -286,8 +286,12 @@ TEST(Vcan, FloodAtTheFullBusRateIsCountedAndTheLoopKeepsItsRate) {
       EXPECT_EQ(rule["counter"], kind["bad_counter"]);
       EXPECT_EQ(rule["period"].get<uint64_t>(), commands - 1);
     } else {
-      // most of it lost, and counted; of the rest no kind beyond what was sent
-      EXPECT_GT(dropped, sent / 2);
+      // some of it lost, and counted; of the rest no kind beyond what was
+      // sent. How much a 4 KiB queue loses depends on how often the CAN
+      // thread gets the guest's CPU (it drains the socket as fast as it can;
+      // measured 12 713 of 27 000 with both host cores busy; the per-tick
+      // receive on the sim thread before lost over half)
+      EXPECT_GT(dropped, 0u);
       for (const auto& [k, r] : drop_reason) EXPECT_LE(reason[r].get<uint64_t>(), kind[k].get<uint64_t>()) << k;
     }
     // no crash, a clean exit, and the loop ran every tick of its simulated

@@ -618,5 +618,44 @@ TEST(Renderer, SightOverlayColoursTheImageOnly) {
   EXPECT_EQ(r.Render(cam).rgb, plain.rgb);
 }
 
+// The predictive view's path on the ground, as the mast camera sees it
+// (2 m up, 20 deg down): a one-pixel line shrinks to a few pixels far off;
+// a ribbon 0.3 m wide stays readable, and hidden behind what stands in front.
+TEST(Renderer, PathRibbonIsReadableFromTheMast) {
+  Renderer r(&Context(), RendererOptions{});
+  r.SetTerrain(FlatGrid(129, 0.5));
+  Illumination light;
+  light.sun_dir = Eigen::Vector3d(0.3, 0.1, 0.9).normalized();
+  r.SetIllumination(light);
+  Camera cam;
+  cam.intrinsics = Intrinsics::FromHorizontalFov(320, 240, 60);
+  cam.camera_to_world = LookAt({-20, 0, 2}, {-20 + std::cos(0.35), 0, 2 - std::sin(0.35)});
+  const auto yellow = [](const Frame& f) {
+    int n = 0;
+    for (size_t k = 0; k < f.rgb.size(); k += 3) n += f.rgb[k] > 240 && f.rgb[k + 1] > 200 && f.rgb[k + 2] < 20;
+    return n;
+  };
+  Renderer::OverlayLine path;
+  path.rgb = Eigen::Vector3f(1.0f, 0.85f, 0.0f);
+  for (double x = -17; x <= 10; x += 0.5) path.points.emplace_back(x, 0.1 * x, 0.1);
+  r.SetOverlayLines({path});
+  const int line = yellow(r.Render(cam));
+  path.width_m = 0.3;
+  r.SetOverlayLines({path});
+  const int ribbon = yellow(r.Render(cam));
+  EXPECT_GT(line, 20);
+  EXPECT_GT(ribbon, 5 * line);
+  EXPECT_GT(ribbon, 320 * 240 / 100);  // over 1 % of the frame
+  // a wall between the camera and the path's far half hides that half
+  terrain::HeightGrid wall = FlatGrid(129, 0.5);
+  for (int j = 0; j < 129; ++j)
+    for (int i = 0; i < 129; ++i)
+      if (std::abs(wall.geometry().X(i) + 8) < 0.5) wall.Set(i, j, 3.0f);
+  r.SetTerrain(wall);
+  const int hidden = yellow(r.Render(cam));
+  EXPECT_LT(hidden, ribbon);
+  EXPECT_GT(hidden, 0);
+}
+
 }  // namespace
 }  // namespace selene::render

@@ -1007,6 +1007,16 @@ TEST(CliDrive, ConsoleInHeadlessChromiumDrivesAndStops) {
   EXPECT_GT(j["moved"]["predicted_x"].get<double>(), j["moved"]["x"].get<double>());  // the prediction runs ahead
   EXPECT_LT(std::abs(j["stopped"]["v"].get<double>()), 0.05);
   EXPECT_GT(fs::file_size(shot), 10000u);
+  // the predicted path is drawn where the operator sees it: yellow pixels on
+  // the predicted view as the page decoded it (the ribbon, 0.3 m wide, at
+  // full colour where nothing hides it; measured 320 of 76 800 at 320x240,
+  // where a one-pixel line ahead would give at most one a row, under 100)
+  EXPECT_GT(j["path_pixels"]["yellow"].get<int>(), j["path_pixels"]["of"].get<int>() / 400) << out;
+  // the page shows the clock, the sky and the rate each view reaches
+  EXPECT_NE(j["sky"].get<std::string>().find("UTC; Sun "), std::string::npos) << out;
+  EXPECT_GT(j["fps"]["delayed"].get<double>(), 0.0) << out;
+  EXPECT_GT(j["fps"]["predicted"].get<double>(), 0.0) << out;
+  std::cout << "console: " << j["sky"].get<std::string>() << "; " << j["rates"].get<std::string>() << "\n";
   // the page measured rendered -> decoded for frames of both views
   EXPECT_GT(j["shown"]["predicted"]["n"].get<int>(), 0) << out;
   EXPECT_GT(j["shown"]["delayed"]["n"].get<int>(), 0) << out;

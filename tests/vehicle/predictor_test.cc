@@ -132,6 +132,15 @@ TEST(Predictor, FollowsTheGround) {
   EXPECT_NEAR((b.x - a.x) / 10.0, 1.0 / std::sqrt(1 + grade * grade), 1e-3);
   EXPECT_NEAR(b.z, grade * b.x, 1e-9);
   EXPECT_NEAR(b.pitch, -std::atan(grade), 1e-9);  // nose up: negative pitch, as RoverState
+  // with the vehicle's centre of mass height, z is the centre of mass's (as
+  // the telemetry's): cg_height along the ground's normal above it
+  PredictorParams pc = Params();
+  pc.cg_height_m = 1.2;
+  Predictor c(pc, ramp);
+  c.OnCommand(0.0, 1.0, 0.0);
+  c.OnTelemetry({5.0, 0, 0, 1.2, 0, 1.0, 0});
+  const PredictedPose d = c.Predict(15.0);
+  EXPECT_NEAR(d.z, grade * d.x + 1.2 / std::sqrt(1 + grade * grade), 1e-9);
 }
 
 TEST(Predictor, NeedsTelemetryAndOrderedCommands) {

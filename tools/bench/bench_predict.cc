@@ -88,6 +88,7 @@ nlohmann::json BenchPredict(const BenchPredictOptions& b) {
   vehicle::PredictorParams pp;
   pp.controller = cp;
   pp.stance = vehicle::StanceGeometryOf(v);
+  pp.cg_height_m = v.cg_height_m;
   vehicle::Predictor predictor(pp, vehicle::TerrainGround(&operator_q));
   // the link, half the round trip each way
   io::LinkParams lp;

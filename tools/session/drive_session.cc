@@ -62,15 +62,21 @@ std::string Jpeg(const cv::Mat& img, int quality) {
   return std::string(out.begin(), out.end());
 }
 
-std::string Jpeg(const render::Frame& f, int quality) {
-  return Jpeg(cv::Mat(f.height, f.width, CV_8UC3, const_cast<uint8_t*>(f.rgb.data())), quality);
+// A frame's pixels as OpenCV takes them: the frame is RGB, OpenCV's codecs
+// read BGR (the overlays' colours would swap: the yellow path shown cyan)
+cv::Mat Bgr(const render::Frame& f) {
+  cv::Mat bgr;
+  cv::cvtColor(cv::Mat(f.height, f.width, CV_8UC3, const_cast<uint8_t*>(f.rgb.data())), bgr, cv::COLOR_RGB2BGR);
+  return bgr;
 }
+
+std::string Jpeg(const render::Frame& f, int quality) { return Jpeg(Bgr(f), quality); }
 
 // The predicted view with its caption printed in the top-left corner: white
 // text on a dark band, so it reads over bright regolith and black sky alike.
 std::string CaptionedJpeg(const render::Frame& f, const std::vector<std::string>& caption, int quality) {
   if (caption.empty()) return Jpeg(f, quality);
-  cv::Mat img = cv::Mat(f.height, f.width, CV_8UC3, const_cast<uint8_t*>(f.rgb.data())).clone();
+  cv::Mat img = Bgr(f);
   const double scale = std::max(0.3, f.height / 900.0);
   const int line_h = static_cast<int>(std::lround(26 * scale)) + 4;
   int width = 0;
@@ -105,15 +111,16 @@ std::string ImageJson(uint64_t t_ns, const std::string& frame_id, const std::str
   return j;
 }
 
-// The rover's footprint (body box) at a pose, a closed polyline just above the ground.
+// The rover's footprint (body box) at a pose, a closed ribbon 12 cm wide just above the ground.
 render::Renderer::OverlayLine Footprint(const vehicle::VehicleDescription& v, double x, double y, double z, double yaw,
                                         Eigen::Vector3f rgb) {
   render::Renderer::OverlayLine l;
   l.rgb = rgb;
+  l.width_m = 0.12;
   const double hl = 0.5 * v.body_length_m, hw = 0.5 * v.track_m + 0.5 * v.wheel_width_m;
   const double c = std::cos(yaw), s = std::sin(yaw);
   for (const auto& [a, b] : {std::pair{hl, hw}, {hl, -hw}, {-hl, -hw}, {-hl, hw}, {hl, hw}})
-    l.points.emplace_back(x + c * a - s * b, y + s * a + c * b, z + 0.05);
+    l.points.emplace_back(x + c * a - s * b, y + s * a + c * b, z + 0.1);
   return l;
 }
 
@@ -274,6 +281,7 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
     c.max_jerk = m.vehicle.max_jerk_m_s3;
   }
   pp.stance = vehicle::StanceGeometryOf(m.vehicle);
+  pp.cg_height_m = m.vehicle.cg_height_m;  // predicted z is the centre of mass's, as the telemetry's
   m.predictor = std::make_unique<vehicle::Predictor>(
       pp, m.op_terrain.query ? vehicle::TerrainGround(m.op_terrain.query.get()) : vehicle::GroundFn());
   // operator input
@@ -497,9 +505,10 @@ void DriveSession::Service() {
     vehicle::PredictedPose at_arrival = path.front();
     render::Renderer::OverlayLine line;
     line.rgb = Eigen::Vector3f(1.0f, 0.85f, 0.0f);
+    line.width_m = 0.3;  // the predicted path: a ribbon as wide as a tyre track
     for (const auto& q : path) {
       if (q.t_s <= arrive + 1e-9) at_arrival = q;
-      if (q.t_s >= arrive - 1e-9) line.points.emplace_back(q.x, q.y, q.z - m.vehicle.cg_height_m + 0.05);
+      if (q.t_s >= arrive - 1e-9) line.points.emplace_back(q.x, q.y, q.z - m.vehicle.cg_height_m + 0.1);
     }
     ++m.predictions;
     hmi::OdometryMessage om{Ns(arrive), at_arrival.x, at_arrival.y, at_arrival.z, at_arrival.yaw, at_arrival.pitch,
@@ -545,7 +554,16 @@ void DriveSession::Service() {
   if (now >= m.next_link_status) {
     m.next_link_status = now + 0.5;
     const Impl::LinkCounts link = m.Counts();
+    // the clock and the sky the operator drives under (the sky at the site)
+    const render::Illumination sky = m.Light(now);
+    const auto elevation_deg = [](const Eigen::Vector3d& d) {
+      return std::asin(std::clamp(d.normalized().z(), -1.0, 1.0)) * 180 / M_PI;
+    };
     const nlohmann::json j = {{"timestamp", {{"sec", Ns(now) / 1000000000ULL}, {"nsec", Ns(now) % 1000000000ULL}}},
+                              {"sim_time_s", now},
+                              {"utc", FormatUtcIso8601(m.clock.TaiNs(0) + Ns(now))},
+                              {"sun_elevation_deg", elevation_deg(sky.sun_dir)},
+                              {"earth_elevation_deg", elevation_deg(sky.earth_dir)},
                               {"uplink_delay_s", m.lp.uplink.delay_s + m.lp.uplink.processing_s},
                               {"downlink_delay_s", m.lp.downlink.delay_s + m.lp.downlink.processing_s},
                               {"telemetry_age_s", m.last_telemetry ? now - m.last_telemetry->t_s : -1.0},

@@ -69,7 +69,7 @@ PredictedPose Predictor::Predict(double t_end, std::vector<PredictedPose>* path,
   auto ground = [&](PredictedPose* q) {
     const Stance st = StanceOnGround(ground_, p_.stance, q->x, q->y, q->yaw);
     if (st.on_ground) {
-      q->z = st.z;
+      q->z = st.z + p_.cg_height_m * st.normal.z();  // the centre of mass, cg_height along the normal
       q->pitch = st.pitch;  // + nose down, as RoverState
       q->roll = st.roll;
     }

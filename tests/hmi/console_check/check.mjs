@@ -48,6 +48,19 @@ try {
   const driving = await state();
   out.moved = { x0, x: driving.odom.x, v: driving.odom.v, predicted_x: driving.predicted?.x ?? null };
   await page.screenshot({ path: shot });
+  // the predicted path on the predicted view: its yellow pixels, as decoded
+  out.path_pixels = await page.evaluate(() => {
+    const img = document.getElementById("predicted");
+    const c = document.createElement("canvas");
+    c.width = img.naturalWidth;
+    c.height = img.naturalHeight;
+    const g = c.getContext("2d");
+    g.drawImage(img, 0, 0);
+    const d = g.getImageData(0, 0, c.width, c.height).data;
+    let n = 0;
+    for (let k = 0; k < d.length; k += 4) n += d[k] > 200 && d[k + 1] > 160 && d[k + 2] < 80;
+    return { yellow: n, of: c.width * c.height };
+  });
   // release: the rover stops (seen a round trip later)
   await page.keyboard.up("ArrowUp");
   await page.keyboard.up("Space");
@@ -57,6 +70,9 @@ try {
   out.stopped = { after_s: (Date.now() - released) / 1000, v: after.odom.v, x: after.odom.x };
   out.frames = after.frames;
   out.published = after.published;
+  out.fps = after.fps;
+  out.sky = await page.evaluate(() => document.getElementById("sky").textContent);
+  out.rates = await page.evaluate(() => document.getElementById("rates").textContent);
   // frame rendered -> decoded on the page, ms (median, p95, extremes, n)
   const stats = (v) => {
     const s = [...v].sort((a, b) => a - b);

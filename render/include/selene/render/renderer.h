@@ -137,10 +137,14 @@ class Renderer {
   void SetSightOverlay(std::optional<SightOverlay> line);
   // Polylines on the 8-bit image (the predictive view's predicted path,
   // footprint, ghost of the last known pose), hidden where the scene is in
-  // front; rgb in [0, 1]. Replaces the previous set.
+  // front; rgb in [0, 1]. Replaces the previous set. width_m > 0 draws a
+  // flat ribbon that wide (level across, following the points along), which
+  // stays readable at any distance a path on the ground is seen from; 0: a
+  // line one pixel wide.
   struct OverlayLine {
     std::vector<Eigen::Vector3d> points;
     Eigen::Vector3f rgb{1, 1, 0};
+    double width_m = 0;
   };
   void SetOverlayLines(std::vector<OverlayLine> lines);
 

@@ -36,6 +36,10 @@ struct PredictorParams {
   // the wheels the chassis stands on (StanceGeometryOf the vehicle file);
   // all zero: attitude from the ground's normal at the one point below
   StanceGeometry stance;
+  // the centre of mass above the contact plane (the vehicle file's
+  // cg_height_m): predicted z is the centre of mass's, as the telemetry's;
+  // 0: the ground's height
+  double cg_height_m = 0;
 };
 
 struct PredictorTelemetry {
