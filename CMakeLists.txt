@@ -19,7 +19,7 @@ endif()
 
 option(SELENE_BUILD_TESTS "Build the test suite" ON)
 option(SELENE_UNITY "Compile each target's sources in batches (the sanitizer presets: half the build time)" OFF)
-set(SELENE_UNITY_BATCH 8 CACHE STRING "Source files per batch with SELENE_UNITY")
+set(SELENE_UNITY_BATCH 16 CACHE STRING "Source files per batch with SELENE_UNITY")
 option(SELENE_WERROR "Treat warnings as errors" OFF)
 option(SELENE_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; the fuzz preset)" OFF)
 

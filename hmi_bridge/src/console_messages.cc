@@ -68,6 +68,17 @@ std::vector<ChannelSpec> ConsoleChannels() {
                                    {"telemetry_age_s", {{"type", "number"}}},
                                    {"commands_in_flight", {{"type", "integer"}}},
                                    {"images_dropped", {{"type", "integer"}}}});
+  // the plan view: a shaded-relief image of the operator's terrain (north
+  // up) and where its pixels lie in the terrain frame
+  const std::string map = Schema({{"timestamp", TimeSchema()},
+                                  {"format", {{"type", "string"}}},
+                                  {"data", {{"type", "string"}, {"contentEncoding", "base64"}}},
+                                  {"origin_x_m", {{"type", "number"}}},
+                                  {"origin_y_m", {{"type", "number"}}},
+                                  {"spacing_m", {{"type", "number"}}},
+                                  {"width", {{"type", "integer"}}},
+                                  {"height", {{"type", "integer"}}},
+                                  {"base", Vec3Schema()}});
   const std::string validation = Schema({{"timestamp", TimeSchema()},
                                          {"rule", {{"type", "string"}}},
                                          {"detail", {{"type", "string"}}},
@@ -79,7 +90,8 @@ std::vector<ChannelSpec> ConsoleChannels() {
           {"/power", "selene.Power", power},
           {"/los", "selene.LineOfSight", los},
           {"/link", "selene.LinkStatus", link},
-          {"/validation", "selene.ValidationEvent", validation}};
+          {"/validation", "selene.ValidationEvent", validation},
+          {"/map", "selene.PlanView", map}};
 }
 
 std::string CompressedImageJson(uint64_t t_ns, const std::string& frame_id, const std::string& format,

@@ -7,7 +7,7 @@
 (() => {
   const $ = (id) => document.getElementById(id);
   const state = (window.selene = {
-    connected: false, frames: { delayed: 0, predicted: 0 }, frame_times: { delayed: [], predicted: [] }, fps: { delayed: 0, predicted: 0 }, odom: null, predicted: null, link: null,
+    connected: false, map: null, trail: [], frames: { delayed: 0, predicted: 0 }, frame_times: { delayed: [], predicted: [] }, fps: { delayed: 0, predicted: 0 }, odom: null, predicted: null, link: null,
     power: null, los: null, violations: 0, published: 0, command: { v: 0, w: 0 }, deadman: false, speeds: [],
     // rendered -> shown on this page (decoded into the <img>), ms, the newest 600 of each view; for the
     // delayed view less the link's downlink delay (its stamp is its snapshot's time, which the link's
@@ -20,7 +20,7 @@
   const subs = new Map();      // subscription id -> topic
   let nextSub = 1, cmdChannel = 1;
   const wanted = ["/camera/delayed", "/camera/predicted", "/odom", "/odom/predicted", "/link", "/power", "/los",
-                  "/validation"];
+                  "/validation", "/map"];
 
   ws.onopen = () => { state.connected = true; $("connection").textContent = "connected"; $("connection").className = "good"; };
   ws.onclose = () => { state.connected = false; $("connection").textContent = "disconnected"; $("connection").className = "bad"; };
@@ -78,7 +78,10 @@
                               `v ${fmt(m.twist.linear.x)} m/s`;
       state.speeds.push(m.twist.linear.x);
       if (state.speeds.length > 1200) state.speeds.shift();
+      const last = state.trail[state.trail.length - 1];
+      if (!last || Math.hypot(p.x - last.x, p.y - last.y) > 0.2) state.trail.push({ x: p.x, y: p.y });
       drawPlot();
+      drawMap();
     } else if (topic === "/odom/predicted") {
       const p = m.pose.position;
       state.predicted = { x: p.x, y: p.y, yaw: m.pose.yaw };
@@ -99,10 +102,50 @@
     } else if (topic === "/validation") {
       state.violations = m.total;
       $("validation").textContent = `${m.total} (last: ${m.rule} ${m.detail})`;
+    } else if (topic === "/map") {
+      if (state.map) return;  // the terrain does not change: the first is kept
+      const img = new Image();
+      img.onload = () => { state.map = { img, m }; drawMap(); };
+      img.src = "data:image/jpeg;base64," + m.data;
     } else if (topic === "/power") {
       state.power = m;
       $("power").textContent = `${fmt(100 * m.state_of_charge, 1)} %, ${fmt(m.energy_Wh, 1)} Wh used`;
     }
+  }
+
+  // the plan view: the relief, the path driven, the base, the rover as the
+  // delayed telemetry has it (red) and as predicted (yellow); north up
+  function drawMap() {
+    const c = $("map");
+    if (!state.map || !c) return;
+    const g = c.getContext("2d"), { img, m } = state.map;
+    g.drawImage(img, 0, 0, c.width, c.height);
+    const sx = c.width / m.width, sy = c.height / m.height;
+    const at = (x, y) => [((x - m.origin_x_m) / m.spacing_m) * sx, (m.height - (y - m.origin_y_m) / m.spacing_m) * sy];
+    g.strokeStyle = "#6cf";
+    g.lineWidth = 2;
+    g.beginPath();
+    state.trail.forEach((q, k) => { const [u, v] = at(q.x, q.y); k ? g.lineTo(u, v) : g.moveTo(u, v); });
+    g.stroke();
+    const dot = (q, colour, r) => {
+      if (!q) return;
+      const [u, v] = at(q.x, q.y);
+      g.fillStyle = colour;
+      g.beginPath();
+      g.arc(u, v, r, 0, 2 * Math.PI);
+      g.fill();
+      if (q.yaw !== undefined) {
+        g.strokeStyle = colour;
+        g.beginPath();
+        g.moveTo(u, v);
+        g.lineTo(u + 3 * r * Math.cos(q.yaw), v - 3 * r * Math.sin(q.yaw));
+        g.stroke();
+      }
+    };
+    dot(m.base, "#f93", 5);
+    dot(state.predicted, "#fd0", 4);
+    dot(state.odom, "#f44", 4);  // on top: where the rover was last seen
+    state.map_drawn = (state.map_drawn || 0) + 1;
   }
 
   function drawPlot() {

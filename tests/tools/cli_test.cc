@@ -1012,6 +1012,10 @@ TEST(CliDrive, ConsoleInHeadlessChromiumDrivesAndStops) {
   // full colour where nothing hides it; measured 320 of 76 800 at 320x240,
   // where a one-pixel line ahead would give at most one a row, under 100)
   EXPECT_GT(j["path_pixels"]["yellow"].get<int>(), j["path_pixels"]["of"].get<int>() / 400) << out;
+  // the map panel: the terrain's relief fills it, the rover's marker is on it
+  EXPECT_GT(j["map"]["grey"].get<int>(), j["map"]["of"].get<int>() / 2) << out;
+  EXPECT_GT(j["map"]["red"].get<int>(), 10) << out;
+  EXPECT_GT(j["map"]["trail"].get<int>(), 3) << out;
   // the page shows the clock, the sky and the rate each view reaches
   EXPECT_NE(j["sky"].get<std::string>().find("UTC; Sun "), std::string::npos) << out;
   EXPECT_GT(j["fps"]["delayed"].get<double>(), 0.0) << out;

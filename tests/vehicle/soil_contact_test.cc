@@ -25,9 +25,9 @@ namespace fs = std::filesystem;
 using terrain::SoilClass;
 
 const fs::path kSets = fs::path(selene_test::SourceDir()) / "terrain_cache/soils/reference_sets.json";
-const std::string kLer = selene_test::SourceDir() + "/vehicle/models/ler.yaml";
+const std::string kSoilLer = selene_test::SourceDir() + "/vehicle/models/ler.yaml";
 constexpr double kMoonG = 1.625, kEarthG = 9.81;
-constexpr double kPi = std::numbers::pi;
+constexpr double kSoilPi = std::numbers::pi;
 
 std::vector<SoilClass> Sets() { return terrain::LoadSoilClasses(kSets); }
 double GravityFor(const SoilClass& s) { return s.name == "earth_dry_sand" ? kEarthG : kMoonG; }
@@ -106,21 +106,21 @@ TEST(SoilSets, ReferenceSetsHoldThePublishedValues) {
   EXPECT_DOUBLE_EQ(lunar.k_phi, 820000);
   EXPECT_DOUBLE_EQ(lunar.n, 1.0);
   EXPECT_DOUBLE_EQ(lunar.cohesion, 170);
-  EXPECT_NEAR(lunar.friction_angle, 35 * kPi / 180, 1e-12);
+  EXPECT_NEAR(lunar.friction_angle, 35 * kSoilPi / 180, 1e-12);
   EXPECT_DOUBLE_EQ(lunar.shear_modulus, 0.0178);
   const SoilClass& g1 = terrain::FindSoilClass(sets, "grc1");
   EXPECT_DOUBLE_EQ(g1.k_phi, 2.99e6);
   EXPECT_DOUBLE_EQ(g1.k_c, -2.02e5);
   EXPECT_DOUBLE_EQ(g1.n, 1.27);
   EXPECT_DOUBLE_EQ(g1.cohesion, 1587);
-  EXPECT_NEAR(g1.friction_angle, 21 * kPi / 180, 1e-12);
+  EXPECT_NEAR(g1.friction_angle, 21 * kSoilPi / 180, 1e-12);
   EXPECT_DOUBLE_EQ(g1.shear_modulus, 0.0184);
   const SoilClass& g3 = terrain::FindSoilClass(sets, "grc3");
   EXPECT_DOUBLE_EQ(g3.k_phi, 3.66e6);
   EXPECT_DOUBLE_EQ(g3.k_c, -1.55e5);
   EXPECT_DOUBLE_EQ(g3.n, 1.29);
   EXPECT_DOUBLE_EQ(g3.cohesion, 2044);
-  EXPECT_NEAR(g3.friction_angle, 25 * kPi / 180, 1e-12);
+  EXPECT_NEAR(g3.friction_angle, 25 * kSoilPi / 180, 1e-12);
   EXPECT_DOUBLE_EQ(g3.shear_modulus, 0.0114);
   for (const auto& s : sets) {
     EXPECT_FALSE(s.source.empty()) << s.name;
@@ -156,8 +156,8 @@ TEST(SoilSets, PerturbationFollowsTheSpreadAndTheSeed) {
   double mean = 0, var = 0;
   for (double p : phi) mean += p / phi.size();
   for (double p : phi) var += (p - mean) * (p - mean) / (phi.size() - 1);
-  EXPECT_NEAR(mean, lunar.friction_angle, 0.2 * kPi / 180);
-  EXPECT_NEAR(std::sqrt(var), 3.0 * kPi / 180, 0.2 * kPi / 180);
+  EXPECT_NEAR(mean, lunar.friction_angle, 0.2 * kSoilPi / 180);
+  EXPECT_NEAR(std::sqrt(var), 3.0 * kSoilPi / 180, 0.2 * kSoilPi / 180);
 }
 
 TEST(SoilSets, BadSpreadsNameTheField) {
@@ -214,7 +214,7 @@ TEST(SoilModel, StaticSinkageMatchesBekkersClosedForm) {
     for (int k = 0; k < 10000; ++k) StepRig(c, rig, 0, 0, 5e-4);
     const double sinkage = rig.r - rig.z;
     const double k = s.k_c / rig.b + s.k_phi, d = 2 * rig.r;
-    const double integral = std::sqrt(kPi) * std::tgamma(s.n + 1) / (2 * std::tgamma(s.n + 1.5));
+    const double integral = std::sqrt(kSoilPi) * std::tgamma(s.n + 1) / (2 * std::tgamma(s.n + 1.5));
     const double closed = std::pow(rig.load / (2 * rig.b * k * std::sqrt(d) * integral), 2 / (2 * s.n + 1));
     std::printf("%-15s load %6.0f N: sinkage %.2f mm, Bekker %.2f mm (%+.2f %%), standing %.2f\n", s.name.c_str(),
                 rig.load, 1e3 * sinkage, 1e3 * closed, 100 * (sinkage / closed - 1), c.standing());
@@ -371,7 +371,7 @@ TEST(SoilModel, NoForceSpikesAtTouchDownOrLiftOff) {
       peak = std::max(peak, rig.out.normal_force);
     }
     const double kk = s.k_c / rig.b + s.k_phi;
-    const double integral = std::sqrt(kPi) * std::tgamma(s.n + 1) / (2 * std::tgamma(s.n + 1.5));
+    const double integral = std::sqrt(kSoilPi) * std::tgamma(s.n + 1) / (2 * std::tgamma(s.n + 1.5));
     const double cc = 2 * rig.b * kk * std::sqrt(2 * rig.r) * integral;
     double lo = 0, hi = rig.r;
     for (int it = 0; it < 60; ++it) {
@@ -421,7 +421,7 @@ struct Climb {
 };
 
 Climb DriveUphill(const SoilClass& soil, double angle, double speed, double seconds, double g) {
-  const VehicleDescription v = LoadVehicle(kLer);
+  const VehicleDescription v = LoadVehicle(kSoilLer);
   MultibodyRoverOptions o;
   o.gravity = g;
   o.start_pitch = angle;
@@ -474,16 +474,16 @@ double PredictedStallAngle(const SoilClass& s, double mass, double g) {
 // it the rover still makes 0.20 and 0.23 m/s of its 0.5 m/s at slip 0.59
 // and 0.53; one above it creeps at 3 and 5 mm/s at slip 0.98 and 0.97.
 TEST(SoilRover, GradeabilityMatchesTheTractionBalance) {
-  const VehicleDescription v = LoadVehicle(kLer);
+  const VehicleDescription v = LoadVehicle(kSoilLer);
   for (const char* name : {"lunar_classic", "grc1"}) {
     const SoilClass s = terrain::FindSoilClass(Sets(), name);
     const double predicted = PredictedStallAngle(s, v.total_mass_kg(), kMoonG);
-    const double band = 1 * kPi / 180;
+    const double band = 1 * kSoilPi / 180;
     const Climb below = DriveUphill(s, predicted - band, 0.5, 16, kMoonG);
     const Climb above = DriveUphill(s, predicted + band, 0.5, 16, kMoonG);
     std::printf("%-15s predicted stall %.2f deg; at %.2f deg: %.3f m/s, slip %.3f; at %.2f deg: %.3f m/s, slip %.3f\n",
-                name, predicted * 180 / kPi, (predicted - band) * 180 / kPi, below.mean_speed, below.mean_slip,
-                (predicted + band) * 180 / kPi, above.mean_speed, above.mean_slip);
+                name, predicted * 180 / kSoilPi, (predicted - band) * 180 / kSoilPi, below.mean_speed, below.mean_slip,
+                (predicted + band) * 180 / kSoilPi, above.mean_speed, above.mean_slip);
     ASSERT_TRUE(below.finite && above.finite);
     EXPECT_GT(below.mean_speed, 0.1) << name << ": should still climb below the predicted stall";
     EXPECT_LT(below.mean_slip, 0.9) << name;
@@ -495,9 +495,9 @@ TEST(SoilRover, GradeabilityMatchesTheTractionBalance) {
 // Parked on a 10 degree slope of every set (wheels held at zero speed): it
 // settles and then does not creep.
 TEST(SoilRover, NoCreepAtRestOnASlope) {
-  const VehicleDescription v = LoadVehicle(kLer);
+  const VehicleDescription v = LoadVehicle(kSoilLer);
   for (const SoilClass& s : Sets()) {
-    const double angle = 10 * kPi / 180;
+    const double angle = 10 * kSoilPi / 180;
     MultibodyRoverOptions o;
     o.gravity = GravityFor(s);
     o.start_pitch = angle;
@@ -515,7 +515,7 @@ TEST(SoilRover, NoCreepAtRestOnASlope) {
 // Driving on every set at the vehicle's step: finite, at the commanded
 // speed, with sinkage and slip in sensible bounds.
 TEST(SoilRover, StableAtTheVehicleStepOnEverySet) {
-  const VehicleDescription v = LoadVehicle(kLer);
+  const VehicleDescription v = LoadVehicle(kSoilLer);
   for (const SoilClass& s : Sets()) {
     const Climb c = DriveUphill(s, 0.0, 1.0, 12, GravityFor(s));
     std::printf("%-15s flat at 1 m/s: %.3f m/s, slip %.3f\n", s.name.c_str(), c.mean_speed, c.mean_slip);
@@ -530,7 +530,7 @@ TEST(SoilRover, SameSeedSameTrajectory) {
   const SoilClass lunar = terrain::FindSoilClass(Sets(), "lunar_classic");
   const auto run = [&](uint64_t seed) {
     const SoilClass s = terrain::PerturbSoilClass(lunar, seed);
-    const VehicleDescription v = LoadVehicle(kLer);
+    const VehicleDescription v = LoadVehicle(kSoilLer);
     MultibodyRoverOptions o;
     MultibodyRover rover(v, o, SoilContacts(InclinedPlane(0.05), [&s](double, double) { return &s; }));
     const VelocityControllerParams cp = ControllerParamsFor(rover);

@@ -11,7 +11,7 @@ namespace selene::vehicle {
 namespace {
 
 // the LER's layout: 3 m wheelbase, 2 m track, 0.5 m wheels
-StanceGeometry Ler() {
+StanceGeometry LerWheels() {
   StanceGeometry g;
   const double xs[3] = {1.5, 0.0, -1.5};
   for (int k = 0; k < 6; ++k) {
@@ -34,7 +34,7 @@ GroundFn Box(double cx, double cy, double a, double h) {
 TEST(Stance, OnAPlaneItIsThePlane) {
   const double grade = 10 * std::numbers::pi / 180;
   for (const double yaw : {0.0, 0.5 * std::numbers::pi, 2.0}) {
-    const Stance s = StanceOnGround(InclinedPlane(grade), Ler(), 4.0, -3.0, yaw);
+    const Stance s = StanceOnGround(InclinedPlane(grade), LerWheels(), 4.0, -3.0, yaw);
     EXPECT_EQ(s.wheels_on_ground, 6);
     EXPECT_TRUE(s.on_ground);
     EXPECT_NEAR(s.z, 4.0 * std::tan(grade), 1e-9);
@@ -52,7 +52,7 @@ TEST(Stance, OnAPlaneItIsThePlane) {
 // point under the block's edge would say anything; the block lifts the
 // front-left contact by its height.
 TEST(Stance, ABumpUnderOneWheelTiltsTheChassisALittle) {
-  const Stance s = StanceOnGround(Box(1.5, 1.0, 0.2, 0.3), Ler(), 0, 0, 0);
+  const Stance s = StanceOnGround(Box(1.5, 1.0, 0.2, 0.3), LerWheels(), 0, 0, 0);
   ASSERT_EQ(s.wheels_on_ground, 6);
   // least squares over the six contacts (0.3 at one corner): roll and pitch
   // of the fitted plane, left up (roll > 0) and nose up (pitch < 0)
@@ -68,7 +68,7 @@ TEST(Stance, ABumpUnderOneWheelTiltsTheChassisALittle) {
 // of the front wheels' centres (inside their radius) lifts their contacts,
 // though the ground right below the centres is flat.
 TEST(Stance, TheTyreEnvelopeRidesOverAStepAhead) {
-  const StanceGeometry one = Ler();
+  const StanceGeometry one = LerWheels();
   // the step covers x >= 1.69: the front tyres' samples at +0.4 r and +0.8 r
   const GroundFn step = [](double x, double, double* z, Eigen::Vector3d* n) {
     *z = x >= 1.69 ? 0.2 : 0.0;
@@ -84,7 +84,7 @@ TEST(Stance, TheTyreEnvelopeRidesOverAStepAhead) {
   EXPECT_NEAR(s.z, lift / 3, 1e-9);
   EXPECT_NEAR(-std::tan(s.pitch), lift / 3.0, 1e-9);
   // with point wheels the step is not seen at all
-  StanceGeometry points = Ler();
+  StanceGeometry points = LerWheels();
   points.wheel_radius_m = 0;
   EXPECT_NEAR(StanceOnGround(step, points, 0, 0, 0).z, 0.0, 1e-12);
 }
@@ -97,7 +97,7 @@ TEST(Stance, FallsBackToThePointAndThenToFlat) {
     *n = Eigen::Vector3d(0, std::sin(0.1), std::cos(0.1));
     return true;
   };
-  const Stance s = StanceOnGround(island, Ler(), 0, 0, 0);
+  const Stance s = StanceOnGround(island, LerWheels(), 0, 0, 0);
   EXPECT_EQ(s.wheels_on_ground, 0);
   EXPECT_TRUE(s.on_ground);
   EXPECT_DOUBLE_EQ(s.z, 2.0);
@@ -107,7 +107,7 @@ TEST(Stance, FallsBackToThePointAndThenToFlat) {
   EXPECT_NEAR(p.z, 3 * std::tan(0.2), 1e-12);
   EXPECT_NEAR(p.pitch, -0.2, 1e-12);
   // no ground at all
-  const Stance none = StanceOnGround(GroundFn{}, Ler(), 0, 0, 0);
+  const Stance none = StanceOnGround(GroundFn{}, LerWheels(), 0, 0, 0);
   EXPECT_FALSE(none.on_ground);
   EXPECT_EQ(none.z, 0.0);
   EXPECT_EQ(none.pitch, 0.0);

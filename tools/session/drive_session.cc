@@ -22,6 +22,7 @@
 #include "selene/vehicle/sight.h"
 #include "selene/render/render_thread.h"
 #include "selene/render/scene.h"
+#include "selene/terrain/terrain_maps.h"
 #include "session/command_ramp.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/handoff.h"
@@ -199,11 +200,43 @@ struct DriveSession::Impl {
   int64_t los_samples = 0, los_visible = 0;
   std::optional<bool> los_now;  // the newest line-of-sight answer
   // channels
-  uint32_t ch_los = 0, ch_validation = 0;
+  uint32_t ch_los = 0, ch_validation = 0, ch_map = 0;
+  // the plan view for the console's map panel, sent every few seconds
+  std::string map_json;
+  double next_map = 0;
   uint32_t ch_delayed = 0, ch_predicted = 0, ch_odom = 0, ch_odom_pred = 0, ch_power = 0, ch_link = 0;
 
   render::Illumination Light(double t_s) const {
     return render::SkyIllumination(clock.TaiNs(0) + Ns(t_s), mp.site_lat_deg, mp.site_lon_deg, mp.site_height_m);
+  }
+  // The operator's terrain as a shaded-relief image (at most 512 posts a
+  // side, lit from where the Sun stands at the start, or from the north-west
+  // at 30 deg at night), JPEG, with where its pixels lie; empty on flat ground.
+  std::string PlanViewJson() {
+    if (!op_terrain.query) return {};
+    const terrain::CacheIndex& index = op_terrain.tiles->index();
+    const int level = terrain::LevelForSide(index, 512);
+    const render::Illumination sky = Light(0);
+    double az = 315, el = 30;
+    if (sky.sun_dir.z() > 0.02) {
+      az = std::atan2(sky.sun_dir.x(), sky.sun_dir.y()) * 180 / M_PI;
+      el = std::asin(std::clamp(sky.sun_dir.z(), -1.0, 1.0)) * 180 / M_PI;
+    }
+    const terrain::RgbImage img = terrain::ShadedRelief(op_terrain.query.get(), level, az < 0 ? az + 360 : az, el);
+    cv::Mat bgr;
+    cv::cvtColor(cv::Mat(img.height, img.width, CV_8UC3, const_cast<uint8_t*>(img.rgb.data())), bgr, cv::COLOR_RGB2BGR);
+    const terrain::GridGeometry& g = index.levels[level].geometry;
+    nlohmann::json j = nlohmann::json::parse(hmi::CompressedImageJson(0, "map", "jpeg", Jpeg(bgr, 80)));
+    // the image's west and south edges and its pixel size (ShadedRelief may
+    // draw a post as several pixels); row 0 is the north edge
+    const double px = g.spacing_x * g.width / img.width;
+    j["origin_x_m"] = g.origin_x - 0.5 * g.spacing_x;
+    j["origin_y_m"] = g.origin_y - 0.5 * g.spacing_y;
+    j["spacing_m"] = px;
+    j["width"] = img.width;
+    j["height"] = img.height;
+    if (mp.comms) j["base"] = {{"x", mp.base_x}, {"y", mp.base_y}, {"z", 0.0}};
+    return j.dump();
   }
   // a render thread's set-up, with the terrain cache it owns
   void Setup(render::Renderer* r, render::SceneTerrain* terrain) {
@@ -318,6 +351,8 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
   m.ch_link = m.server->channel("/link");
   m.ch_los = m.server->channel("/los");
   m.ch_validation = m.server->channel("/validation");
+  m.ch_map = m.server->channel("/map");
+  m.map_json = m.PlanViewJson();
   m.console_rules = io::LoadValidationRules(SELENE_SOURCE_DIR "/hmi_bridge/config/console_rules.yaml");
   m.validator = std::make_unique<io::CommandValidator>(m.console_rules);
   // the two views, each on its own render thread
@@ -550,6 +585,10 @@ void DriveSession::Service() {
                                       m.los_now ? (*m.los_now ? "  LOS base: visible" : "  LOS base: BLOCKED") : ""));
     }
     m.predicted_view->Publish(s);
+  }
+  if (!m.map_json.empty() && now >= m.next_map) {
+    m.next_map = now + 5.0;  // a console that connects later has it within 5 s
+    m.server->Publish(m.ch_map, Ns(now), m.map_json);
   }
   if (now >= m.next_link_status) {
     m.next_link_status = now + 0.5;

@@ -20,7 +20,7 @@ const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 // each wait's limit (a sanitizer build of selene renders and drives slower)
 const timeout = Number(process.env.SELENE_CHECK_TIMEOUT_MS ?? 30000);
 try {
-  const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
+  const page = await browser.newPage({ viewport: { width: 1280, height: 960 } });
   await page.goto(url);
   out.loaded = (await page.title()) === "Selene operator console";
   const state = () => page.evaluate(() => JSON.parse(JSON.stringify(window.selene)));
@@ -38,6 +38,7 @@ try {
   await until("odometry", () => window.selene.odom !== null);
   await until("3 delayed frames", () => window.selene.frames.delayed >= 3);
   await until("3 predicted frames", () => window.selene.frames.predicted >= 3);
+  await until("the map", () => window.selene.map !== null && window.selene.map_drawn > 0);
   const before = await state();
   out.frames = before.frames;
   const x0 = before.odom.x;
@@ -71,6 +72,16 @@ try {
   out.frames = after.frames;
   out.published = after.published;
   out.fps = after.fps;
+  // the map panel: the relief drawn, the rover's marker on it (red pixels)
+  out.map = await page.evaluate(() => {
+    const c = document.getElementById("map"), d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+    let red = 0, grey = 0;
+    for (let k = 0; k < d.length; k += 4) {
+      red += d[k] > 200 && d[k + 1] < 100 && d[k + 2] < 100;
+      grey += Math.abs(d[k] - d[k + 1]) < 8 && Math.abs(d[k + 1] - d[k + 2]) < 8 && d[k] > 20;
+    }
+    return { red, grey, of: c.width * c.height, trail: window.selene.trail.length };
+  });
   out.sky = await page.evaluate(() => document.getElementById("sky").textContent);
   out.rates = await page.evaluate(() => document.getElementById("rates").textContent);
   // frame rendered -> decoded on the page, ms (median, p95, extremes, n)

@@ -17,7 +17,8 @@ namespace selene::hmi {
 std::string Base64Encode(std::string_view bytes);
 
 // The channels of `selene drive`, in this order: /camera/delayed,
-// /camera/predicted, /odom, /odom/predicted, /power, /los, /link, /validation.
+// /camera/predicted, /odom, /odom/predicted, /power, /los, /link, /validation,
+// /map.
 std::vector<ChannelSpec> ConsoleChannels();
 
 std::string CompressedImageJson(uint64_t t_ns, const std::string& frame_id, const std::string& format,
