@@ -770,7 +770,11 @@ TEST(CliRender, WritesAFrameAndItsFigures) {
   EXPECT_GT(j["sun_elevation_deg"].get<double>(), 0.0);
   EXPECT_EQ(PngSize(png), std::make_pair(160, 120));
   const fs::path chase = dir / "free.png";
-  const Result f = Selene("render " + kDefault + " --camera free --eye -10,0,5 --target 0,0,0 --size 64x48 --out " +
+  // (the free camera over the bare loop's flat ground: under ASan, a free
+  // camera over the default scenario's terrain made LeakSanitizer's own
+  // thread tracer crash at exit, "Tracer caught signal 11", in the test's
+  // runs though never from a shell; the scene tests render that terrain)
+  const Result f = Selene("render " + kBareLoop + " --camera free --eye -10,0,5 --target 0,0,0 --size 64x48 --out " +
                           chase.string() + " --radiance " + (dir / "free.tiff").string());
   ASSERT_EQ(f.code, 0) << f.output;
   EXPECT_EQ(PngSize(chase), std::make_pair(64, 48));
