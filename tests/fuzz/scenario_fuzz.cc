@@ -1,6 +1,6 @@
 // The scenario loader (`selene run/validate SCENARIO.yaml`): LoadConfig's
 // YAML reading and checking against the full scenario schema
-// (tools/cli/scenario_schema.cc), from text.
+// (tools/session/scenario_schema.cc), from text.
 #include <string_view>
 
 #include "session/scenario_schema.h"
@@ -10,7 +10,7 @@
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string_view yaml(reinterpret_cast<const char*>(data), size);
   selene::fuzz::ExpectError([&] {
-    const selene::Config c = selene::LoadConfigFromString(selene::cli::ScenarioSchema(), yaml, "fuzz.yaml");
+    const selene::Config c = selene::LoadConfigFromString(selene::session::ScenarioSchema(), yaml, "fuzz.yaml");
     // every key reads back with its own type
     for (const selene::Field& f : c.schema().fields()) {
       switch (f.type) {
