@@ -8,9 +8,6 @@
 #include "selene/vehicle/wheel_contact.h"
 
 namespace selene::render {
-namespace {
-constexpr double kHabitatRadiusM = 2.5;  // Renderer::SetHabitat's default
-}  // namespace
 
 SceneTerrain OpenSceneTerrain(const vehicle::MissionParams& mp) {
   SceneTerrain t;
@@ -55,7 +52,7 @@ RenderScene LoadRenderScene(const vehicle::MissionParams& mp, const RenderParams
     // sight is computed; the habitat is drawn just behind the start (west of
     // it), not around the rover
     const double sx = mp.traverse_params.start_x, sy = mp.traverse_params.start_y;
-    const double clear = kHabitatRadiusM + 0.5 * std::hypot(s.vehicle->body_length_m, s.vehicle->body_width_m);
+    const double clear = Renderer::kHabitatRadiusM + 0.5 * std::hypot(s.vehicle->body_length_m, s.vehicle->body_width_m);
     double hx = mp.base_at_start ? sx : mp.base_x, hy = mp.base_at_start ? sy : mp.base_y;
     if (std::hypot(hx - sx, hy - sy) < clear + 1.0) {
       hx = sx - (clear + 3.0);

@@ -78,64 +78,59 @@ bool IsSource(const fs::path& p) {
   return e == ".h" || e == ".hpp" || e == ".cc" || e == ".cpp" || e == ".c";
 }
 
+// Calls fn(included path, "FILE:LINE: ", in a public header) for every
+// #include line of the source files under root/dir (none when it is absent).
+template <typename Fn>
+void ForEachInclude(const fs::path& root, const fs::path& dir, Fn fn) {
+  static const std::regex kInclude(R"(^\s*#\s*include\s*[<"]([^">]+)[">])");
+  if (!fs::is_directory(root / dir)) return;
+  for (const auto& entry : fs::recursive_directory_iterator(root / dir)) {
+    if (!entry.is_regular_file() || !IsSource(entry.path())) continue;
+    const bool is_public = entry.path().string().find("/include/") != std::string::npos;
+    std::ifstream in(entry.path());
+    std::string line;
+    for (int n = 1; std::getline(in, line); ++n) {
+      std::smatch match;
+      if (!std::regex_search(line, match, kInclude)) continue;
+      fn(match[1].str(), fs::relative(entry.path(), root).string() + ":" + std::to_string(n) + ": ", is_public);
+    }
+  }
+}
+
 // Returns one line per violation: "FILE:LINE: ...".
 std::vector<std::string> CheckTree(const fs::path& root) {
-  static const std::regex kInclude(R"(^\s*#\s*include\s*[<"]([^">]+)[">])");
   std::map<std::string, const Module*> by_prefix;
   for (const auto& m : Modules()) by_prefix[m.include_prefix] = &m;
   std::vector<std::string> problems;
   for (const auto& m : Modules()) {
-    const fs::path dir = root / m.folder;
-    if (!fs::is_directory(dir)) continue;
-    for (const auto& entry : fs::recursive_directory_iterator(dir)) {
-      if (!entry.is_regular_file() || !IsSource(entry.path())) continue;
-      const bool is_public = entry.path().string().find("/include/") != std::string::npos;
-      std::ifstream in(entry.path());
-      std::string line;
-      for (int n = 1; std::getline(in, line); ++n) {
-        std::smatch match;
-        if (!std::regex_search(line, match, kInclude)) continue;
-        const std::string inc = match[1];
-        const std::string where = fs::relative(entry.path(), root).string() + ":" + std::to_string(n) + ": ";
-        if (inc.rfind("selene/", 0) == 0) {
-          const std::string target = inc.substr(7, inc.find('/', 7) - 7);
-          if (!by_prefix.count(target)) {
-            problems.push_back(where + "includes unknown module header " + inc);
-          } else if (!m.may_include.count(target)) {
-            problems.push_back(where + "module " + m.folder + " must not include " + inc +
-                               " (dependencies point left only)");
-          }
-        } else if (is_public) {
-          for (const auto& p : PrivateLibraryPrefixes()) {
-            if (inc.rfind(p, 0) == 0) problems.push_back(where + "public header includes private library " + inc);
-          }
+    ForEachInclude(root, m.folder, [&](const std::string& inc, const std::string& where, bool is_public) {
+      if (inc.rfind("selene/", 0) == 0) {
+        const std::string target = inc.substr(7, inc.find('/', 7) - 7);
+        if (!by_prefix.count(target)) {
+          problems.push_back(where + "includes unknown module header " + inc);
+        } else if (!m.may_include.count(target)) {
+          problems.push_back(where + "module " + m.folder + " must not include " + inc +
+                             " (dependencies point left only)");
+        }
+      } else if (is_public) {
+        for (const auto& p : PrivateLibraryPrefixes()) {
+          if (inc.rfind(p, 0) == 0) problems.push_back(where + "public header includes private library " + inc);
         }
       }
-    }
+    });
   }
   std::set<std::string> tool_folders;
   for (const auto& t : ToolLibraries()) tool_folders.insert(t.folder);
   for (const auto& t : ToolLibraries()) {
-    const fs::path dir = root / "tools" / t.folder;
-    if (!fs::is_directory(dir)) continue;
-    for (const auto& entry : fs::recursive_directory_iterator(dir)) {
-      if (!entry.is_regular_file() || !IsSource(entry.path())) continue;
-      std::ifstream in(entry.path());
-      std::string line;
-      for (int n = 1; std::getline(in, line); ++n) {
-        std::smatch match;
-        if (!std::regex_search(line, match, kInclude)) continue;
-        const std::string inc = match[1];
-        const std::string where = fs::relative(entry.path(), root).string() + ":" + std::to_string(n) + ": ";
-        const std::string first = inc.substr(0, inc.find('/'));
-        if (inc.rfind("selene/", 0) == 0) {
-          const std::string target = inc.substr(7, inc.find('/', 7) - 7);
-          if (!t.modules.count(target)) problems.push_back(where + "tools/" + t.folder + " must not include " + inc);
-        } else if (inc.find('/') != std::string::npos && tool_folders.count(first) && !t.libraries.count(first)) {
-          problems.push_back(where + "tools/" + t.folder + " must not include " + inc + " (a library above it)");
-        }
+    ForEachInclude(root, fs::path("tools") / t.folder, [&](const std::string& inc, const std::string& where, bool) {
+      const std::string first = inc.substr(0, inc.find('/'));
+      if (inc.rfind("selene/", 0) == 0) {
+        const std::string target = inc.substr(7, inc.find('/', 7) - 7);
+        if (!t.modules.count(target)) problems.push_back(where + "tools/" + t.folder + " must not include " + inc);
+      } else if (inc.find('/') != std::string::npos && tool_folders.count(first) && !t.libraries.count(first)) {
+        problems.push_back(where + "tools/" + t.folder + " must not include " + inc + " (a library above it)");
       }
-    }
+    });
   }
   return problems;
 }

@@ -65,11 +65,12 @@ std::string Jpeg(const cv::Mat& img, int quality) {
 
 // A frame's pixels as OpenCV takes them: the frame is RGB, OpenCV's codecs
 // read BGR (the overlays' colours would swap: the yellow path shown cyan)
-cv::Mat Bgr(const render::Frame& f) {
+cv::Mat Bgr(int width, int height, const std::vector<uint8_t>& rgb) {
   cv::Mat bgr;
-  cv::cvtColor(cv::Mat(f.height, f.width, CV_8UC3, const_cast<uint8_t*>(f.rgb.data())), bgr, cv::COLOR_RGB2BGR);
+  cv::cvtColor(cv::Mat(height, width, CV_8UC3, const_cast<uint8_t*>(rgb.data())), bgr, cv::COLOR_RGB2BGR);
   return bgr;
 }
+cv::Mat Bgr(const render::Frame& f) { return Bgr(f.width, f.height, f.rgb); }
 
 std::string Jpeg(const render::Frame& f, int quality) { return Jpeg(Bgr(f), quality); }
 
@@ -223,8 +224,7 @@ struct DriveSession::Impl {
       el = std::asin(std::clamp(sky.sun_dir.z(), -1.0, 1.0)) * 180 / M_PI;
     }
     const terrain::RgbImage img = terrain::ShadedRelief(op_terrain.query.get(), level, az < 0 ? az + 360 : az, el);
-    cv::Mat bgr;
-    cv::cvtColor(cv::Mat(img.height, img.width, CV_8UC3, const_cast<uint8_t*>(img.rgb.data())), bgr, cv::COLOR_RGB2BGR);
+    const cv::Mat bgr = Bgr(img.width, img.height, img.rgb);
     const terrain::GridGeometry& g = index.levels[level].geometry;
     nlohmann::json j = nlohmann::json::parse(hmi::CompressedImageJson(0, "map", "jpeg", Jpeg(bgr, 80)));
     // the image's west and south edges and its pixel size (ShadedRelief may
@@ -300,11 +300,9 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
   {
     // the controller the rover runs, from its vehicle file (as ControllerParamsFor)
     vehicle::VelocityControllerParams& c = pp.controller;
-    const double xs[3] = {0.5 * m.vehicle.wheelbase_m, 0.0, -0.5 * m.vehicle.wheelbase_m};
-    for (int k = 0; k < 6; ++k) {
-      c.wheel_x[k] = xs[k / 2];
-      c.wheel_y[k] = (k % 2 == 0 ? 0.5 : -0.5) * m.vehicle.track_m;
-    }
+    pp.stance = vehicle::StanceGeometryOf(m.vehicle);  // the wheel layout, for the controller and the stance
+    c.wheel_x = pp.stance.wheel_x;
+    c.wheel_y = pp.stance.wheel_y;
     c.wheel_radius = m.vehicle.wheel_radius_m;
     c.max_steer = m.vehicle.max_steer_rad;
     c.max_steer_rate = m.vehicle.max_steer_rate_rad_s;
@@ -313,7 +311,6 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
     c.max_accel = m.vehicle.max_accel_m_s2;
     c.max_jerk = m.vehicle.max_jerk_m_s3;
   }
-  pp.stance = vehicle::StanceGeometryOf(m.vehicle);
   pp.cg_height_m = m.vehicle.cg_height_m;  // predicted z is the centre of mass's, as the telemetry's
   m.predictor = std::make_unique<vehicle::Predictor>(
       pp, m.op_terrain.query ? vehicle::TerrainGround(m.op_terrain.query.get()) : vehicle::GroundFn());

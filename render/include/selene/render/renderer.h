@@ -119,7 +119,9 @@ class Renderer {
   // site, or a synthetic one) and the rocks on it. The rocks too small for
   // the grid (diameter under three post spacings) are drawn as domes.
   void SetTerrain(const terrain::HeightGrid& grid, const std::vector<terrain::Rock>& rocks = {});
-  void SetHabitat(const Eigen::Vector3d& ground_point, double radius_m = 2.5, double height_m = 3.5);
+  static constexpr double kHabitatRadiusM = 2.5, kHabitatHeightM = 3.5;
+  void SetHabitat(const Eigen::Vector3d& ground_point, double radius_m = kHabitatRadiusM,
+                  double height_m = kHabitatHeightM);
   void SetBoxes(std::vector<SceneBox> boxes);
   // The rover as drawn: its vehicle file's body, wheels and layout, and the
   // mast (the head sits just behind the mount's optical centre).
