@@ -3,8 +3,11 @@
 #include <dds/dds.h>
 #include <dds/ddsi/ddsi_serdata.h>
 
+#include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <mutex>
@@ -59,7 +62,117 @@ void Quaternion(double yaw, double pitch, double roll, geometry_msgs_msg_dds__Qu
   q->z = cr * cp * sy - sr * sp * cy;
 }
 
+// rotation about a unit axis (x, y, z) by angle, as a quaternion x, y, z, w
+void AxisAngle(double x, double y, double z, double angle, double q[4]) {
+  const double h = 0.5 * angle, sh = std::sin(h);
+  q[0] = x * sh;
+  q[1] = y * sh;
+  q[2] = z * sh;
+  q[3] = std::cos(h);
+}
+
+// a * b (apply b, then a), quaternions x, y, z, w
+void Multiply(const double a[4], const double b[4], double out[4]) {
+  const double x = a[3] * b[0] + a[0] * b[3] + a[1] * b[2] - a[2] * b[1];
+  const double y = a[3] * b[1] - a[0] * b[2] + a[1] * b[3] + a[2] * b[0];
+  const double z = a[3] * b[2] + a[0] * b[1] - a[1] * b[0] + a[2] * b[3];
+  const double w = a[3] * b[3] - a[0] * b[0] - a[1] * b[1] - a[2] * b[2];
+  out[0] = x;
+  out[1] = y;
+  out[2] = z;
+  out[3] = w;
+}
+
+// A TransformStamped pointing into strings that outlive the write.
+geometry_msgs_msg_dds__TransformStamped_ ToTransformStamped(const FrameTransform& f, double stamp_s) {
+  geometry_msgs_msg_dds__TransformStamped_ t{};
+  Stamp(&t.header.stamp, stamp_s);
+  t.header.frame_id = const_cast<char*>(f.parent.c_str());
+  t.child_frame_id = const_cast<char*>(f.child.c_str());
+  t.transform.translation = {f.translation[0], f.translation[1], f.translation[2]};
+  t.transform.rotation = {f.rotation[0], f.rotation[1], f.rotation[2], f.rotation[3]};
+  return t;
+}
+
+// ROS 2's QoS presets for the global topics (rclcpp's ClockQoS, tf2_ros'
+// DynamicBroadcasterQoS and StaticBroadcasterQoS).
+dds_qos_t* ClockQos() {
+  dds_qos_t* q = dds_create_qos();
+  dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
+  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+  dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+  return q;
+}
+dds_qos_t* TfQos() {
+  dds_qos_t* q = RosQos();
+  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 100);
+  return q;
+}
+dds_qos_t* LatchedQos() {
+  dds_qos_t* q = dds_create_qos();
+  dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+  dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
+  return q;
+}
+
+// Iron's and Jazzy's ParticipantEntitiesInfo (16-byte Gids) under the ROS 2
+// type name: the same descriptor with its name changed and without the
+// XTypes information of its own module name (rmw_cyclonedds and Fast DDS
+// match ROS 2 types by name).
+const dds_topic_descriptor_t* JazzyGraphDescriptor() {
+  static const dds_topic_descriptor_t d = {
+      rmw_dds_common_jazzy_msg_dds__ParticipantEntitiesInfo__desc.m_size,
+      rmw_dds_common_jazzy_msg_dds__ParticipantEntitiesInfo__desc.m_align,
+      rmw_dds_common_jazzy_msg_dds__ParticipantEntitiesInfo__desc.m_flagset & ~DDS_TOPIC_XTYPES_METADATA,
+      rmw_dds_common_jazzy_msg_dds__ParticipantEntitiesInfo__desc.m_nkeys,
+      rmw_dds_common_msg_dds__ParticipantEntitiesInfo__desc.m_typename,
+      rmw_dds_common_jazzy_msg_dds__ParticipantEntitiesInfo__desc.m_keys,
+      rmw_dds_common_jazzy_msg_dds__ParticipantEntitiesInfo__desc.m_nops,
+      rmw_dds_common_jazzy_msg_dds__ParticipantEntitiesInfo__desc.m_ops,
+      rmw_dds_common_jazzy_msg_dds__ParticipantEntitiesInfo__desc.m_meta,
+      {nullptr, 0},
+      {nullptr, 0},
+      rmw_dds_common_jazzy_msg_dds__ParticipantEntitiesInfo__desc.restrict_data_representation,
+  };
+  return &d;
+}
+
 }  // namespace
+
+const char* const kWheelNames[6] = {"fl", "fr", "ml", "mr", "rl", "rr"};
+
+RosDistro RosDistroFromName(const std::string& name) {
+  if (name == "humble") return RosDistro::kHumble;
+  if (name == "jazzy") return RosDistro::kJazzy;
+  throw Error(fmt::format("ROS 2 distribution '{}': expected humble (24-byte Gids) or jazzy (16-byte Gids, Iron "
+                          "and later)", name));
+}
+
+size_t GidBytes(RosDistro d) { return d == RosDistro::kHumble ? 24 : 16; }
+
+std::vector<FrameTransform> StaticTransforms(const RosFrames& f) {
+  std::vector<FrameTransform> out;
+  out.push_back({"map", "odom"});
+  out.push_back({"base_link", "imu_link"});
+  if (f.camera) {
+    FrameTransform cam{"base_link", f.camera_name};
+    for (int k = 0; k < 3; ++k) cam.translation[k] = f.camera_position[k];
+    // pan about z, then tilt (+ up: a negative rotation about the panned y)
+    double pan[4], tilt[4];
+    AxisAngle(0, 0, 1, f.pan_rad, pan);
+    AxisAngle(0, 1, 0, -f.tilt_rad, tilt);
+    Multiply(pan, tilt, cam.rotation);
+    out.push_back(cam);
+    // REP-103's optical frame: x right (-y), y down (-z), z forward (x):
+    // roll -90 deg, then yaw -90 deg
+    FrameTransform optical{f.camera_name, f.camera_name + "_optical_frame"};
+    const double optical_q[4] = {-0.5, 0.5, -0.5, 0.5};
+    std::copy(optical_q, optical_q + 4, optical.rotation);
+    out.push_back(optical);
+  }
+  return out;
+}
 
 std::filesystem::path LoopbackConfigFile() { return SELENE_DDS_LOOPBACK_CONFIG; }
 
@@ -92,6 +205,77 @@ DdsParticipant::~DdsParticipant() {
   // other participant on it); the participant takes its readers, writers
   // and topics with it.
   dds_delete(participant_);
+}
+
+std::array<uint8_t, 16> DdsParticipant::Guid(int32_t entity) {
+  dds_guid_t g;
+  const dds_return_t rc = dds_get_guid(entity, &g);
+  SELENE_THROW_UNLESS(rc == DDS_RETCODE_OK, "DDS entity {}: no GUID: {}", entity, DdsError(rc));
+  std::array<uint8_t, 16> out;
+  std::memcpy(out.data(), g.v, 16);
+  return out;
+}
+
+void DdsParticipant::AnnounceNode(const std::string& name) {
+  const bool valid = !name.empty() && !std::isdigit(static_cast<unsigned char>(name[0])) &&
+                     std::all_of(name.begin(), name.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; });
+  SELENE_THROW_UNLESS(valid, "ROS 2 node name '{}': letters, digits and underscores, not starting with a digit", name);
+  SELENE_THROW_UNLESS(graph_writer_ == 0, "DDS participant: node '{}' is announced already", node_name_);
+  SELENE_THROW_UNLESS(name.size() <= 256 && config_.ns.size() < 256,
+                      "ROS 2 node '{}' in namespace '{}': names are at most 256 characters (rmw_dds_common)", name,
+                      config_.ns);
+  node_name_ = name;
+  const dds_topic_descriptor_t* desc = config_.ros_distro == RosDistro::kHumble
+                                           ? &rmw_dds_common_msg_dds__ParticipantEntitiesInfo__desc
+                                           : JazzyGraphDescriptor();
+  dds_qos_t* q = LatchedQos();
+  graph_writer_ = dds_create_writer(participant_, MakeTopic(participant_, desc, "ros_discovery_info"), q, nullptr);
+  dds_delete_qos(q);
+  SELENE_THROW_UNLESS(graph_writer_ > 0, "DDS writer on 'ros_discovery_info': {}", DdsError(graph_writer_));
+  PublishGraph();
+}
+
+void DdsParticipant::AddToNode(int32_t entity, bool is_reader) {
+  (is_reader ? readers_ : writers_).push_back(Guid(entity));
+  if (graph_writer_ > 0) PublishGraph();
+}
+
+void DdsParticipant::PublishGraph() {
+  // rmw's Gid: the entity's 16-byte GUID, zero-padded to the distribution's size
+  const std::string ns = "/" + config_.ns;
+  const auto write = [&](auto* info, auto gid_type_tag) {
+    using Gid = decltype(gid_type_tag);
+    const auto gid = [](const std::array<uint8_t, 16>& guid) {
+      Gid g{};
+      std::memcpy(g.data, guid.data(), 16);
+      return g;
+    };
+    std::vector<Gid> readers, writers;
+    for (const auto& r : readers_) readers.push_back(gid(r));
+    for (const auto& w : writers_) writers.push_back(gid(w));
+    info->gid = gid(Guid(participant_));
+    auto& node = *info->node_entities_info_seq._buffer;
+    // string<=256: checked in AnnounceNode
+    std::snprintf(node.node_namespace, sizeof node.node_namespace, "%s", ns.c_str());
+    std::snprintf(node.node_name, sizeof node.node_name, "%s", node_name_.c_str());
+    node.reader_gid_seq = {static_cast<uint32_t>(readers.size()), static_cast<uint32_t>(readers.size()),
+                           readers.data(), false};
+    node.writer_gid_seq = {static_cast<uint32_t>(writers.size()), static_cast<uint32_t>(writers.size()),
+                           writers.data(), false};
+    const dds_return_t rc = dds_write(graph_writer_, info);
+    SELENE_THROW_UNLESS(rc == DDS_RETCODE_OK, "DDS write on 'ros_discovery_info': {}", DdsError(rc));
+  };
+  if (config_.ros_distro == RosDistro::kHumble) {
+    rmw_dds_common_msg_dds__NodeEntitiesInfo_ node{};
+    rmw_dds_common_msg_dds__ParticipantEntitiesInfo_ info{};
+    info.node_entities_info_seq = {1, 1, &node, false};
+    write(&info, rmw_dds_common_msg_dds__Gid_{});
+  } else {
+    rmw_dds_common_jazzy_msg_dds__NodeEntitiesInfo_ node{};
+    rmw_dds_common_jazzy_msg_dds__ParticipantEntitiesInfo_ info{};
+    info.node_entities_info_seq = {1, 1, &node, false};
+    write(&info, rmw_dds_common_jazzy_msg_dds__Gid_{});
+  }
 }
 
 // ---- command source --------------------------------------------------------
@@ -179,6 +363,7 @@ DdsCommandSource::DdsCommandSource(DdsParticipant& p, const std::string& topic, 
   m.reader = dds_create_reader(p.handle(), m.topic, q, m.listener);
   dds_delete_qos(q);
   SELENE_THROW_UNLESS(m.reader > 0, "DDS reader on '{}': {}", topic, DdsError(m.reader));
+  p.AddToNode(m.reader, /*is_reader=*/true);
 }
 
 DdsCommandSource::~DdsCommandSource() {
@@ -225,15 +410,50 @@ struct DdsTelemetrySink::Impl {
   SpscQueue<TelemetrySample> queue;
   std::atomic<uint64_t> queued{0}, published{0}, dropped{0};
   std::atomic<bool> stop{false};
-  dds_entity_t odom = 0, imu = 0, joints = 0, battery = 0, link = 0;
+  dds_entity_t odom = 0, imu = 0, joints = 0, battery = 0, link = 0, clock = 0, tf = 0, tf_static = 0;
+  RosFrames frames;
+  // the frame names of /tf, made once (the messages point into them)
+  std::array<FrameTransform, 13> moving;
   std::thread thread;
+
+  void PublishTf(const TelemetrySample& s) {
+    geometry_msgs_msg_dds__TransformStamped_ t[13];
+    FrameTransform& base = moving[0];
+    base.translation[0] = s.x;
+    base.translation[1] = s.y;
+    base.translation[2] = s.z;
+    geometry_msgs_msg_dds__Quaternion_ q;
+    Quaternion(s.yaw, s.pitch, s.roll, &q);
+    base.rotation[0] = q.x;
+    base.rotation[1] = q.y;
+    base.rotation[2] = q.z;
+    base.rotation[3] = q.w;
+    uint32_t n = 1;
+    if (frames.wheels) {
+      for (int k = 0; k < 6; ++k) {
+        AxisAngle(0, 0, 1, s.steer[k], moving[1 + 2 * k].rotation);
+        AxisAngle(0, 1, 0, s.wheel_angle[k], moving[2 + 2 * k].rotation);
+      }
+      n = 13;
+    }
+    for (uint32_t k = 0; k < n; ++k) t[k] = ToTransformStamped(moving[k], s.stamp_s);
+    tf2_msgs_msg_dds__TFMessage_ m{};
+    m.transforms = {n, n, t, false};
+    dds_write(tf, &m);
+  }
 
   void Publish(const TelemetrySample& s) {
     const auto on = [&s](TelemetryTopic t) { return (s.topics >> t) & 1u; };
+    if (on(kClock)) {
+      rosgraph_msgs_msg_dds__Clock_ c{};
+      Stamp(&c.clock, s.stamp_s);
+      dds_write(clock, &c);
+    }
+    if (on(kOdom)) PublishTf(s);
     if (on(kOdom)) {
       nav_msgs_msg_dds__Odometry_ o{};
       Stamp(&o.header.stamp, s.stamp_s);
-      o.header.frame_id = const_cast<char*>("map");
+      o.header.frame_id = const_cast<char*>("odom");
       o.child_frame_id = const_cast<char*>("base_link");
       o.pose.pose.position = {s.x, s.y, s.z};
       Quaternion(s.yaw, s.pitch, s.roll, &o.pose.pose.orientation);
@@ -246,7 +466,7 @@ struct DdsTelemetrySink::Impl {
     if (on(kImu)) {
       sensor_msgs_msg_dds__Imu_ m{};
       Stamp(&m.header.stamp, s.stamp_s);
-      m.header.frame_id = const_cast<char*>("base_link");
+      m.header.frame_id = const_cast<char*>("imu_link");
       Quaternion(s.yaw, s.pitch, s.roll, &m.orientation);
       m.angular_velocity = {s.gyro[0], s.gyro[1], s.gyro[2]};
       m.linear_acceleration = {s.accel[0], s.accel[1], s.accel[2]};
@@ -314,7 +534,8 @@ struct DdsTelemetrySink::Impl {
   }
 };
 
-DdsTelemetrySink::DdsTelemetrySink(DdsParticipant& p, size_t capacity) : impl_(std::make_unique<Impl>(capacity)) {
+DdsTelemetrySink::DdsTelemetrySink(DdsParticipant& p, size_t capacity, const RosFrames& frames)
+    : impl_(std::make_unique<Impl>(capacity)) {
   Impl& m = *impl_;
   const std::string& ns = p.config().ns;
   dds_qos_t* q = RosQos();
@@ -329,6 +550,35 @@ DdsTelemetrySink::DdsTelemetrySink(DdsParticipant& p, size_t capacity) : impl_(s
   m.battery = writer(&sensor_msgs_msg_dds__BatteryState__desc, "battery_state");
   m.link = writer(&selene_msgs_msg_dds__LinkStatus__desc, "selene/link_status");
   dds_delete_qos(q);
+  // the global topics: no namespace, as tf2 and rclcpp name them
+  const auto global = [&](const dds_topic_descriptor_t* desc, const std::string& name, dds_qos_t* qos) {
+    const dds_entity_t w = dds_create_writer(p.handle(), MakeTopic(p.handle(), desc, RosTopic("", name)), qos, nullptr);
+    dds_delete_qos(qos);
+    SELENE_THROW_UNLESS(w > 0, "DDS writer on '{}': {}", RosTopic("", name), DdsError(w));
+    return w;
+  };
+  m.clock = global(&rosgraph_msgs_msg_dds__Clock__desc, "clock", ClockQos());
+  m.tf = global(&tf2_msgs_msg_dds__TFMessage__desc, "tf", TfQos());
+  m.tf_static = global(&tf2_msgs_msg_dds__TFMessage__desc, "tf_static", LatchedQos());
+  for (const dds_entity_t w : {m.odom, m.imu, m.joints, m.battery, m.link, m.clock, m.tf, m.tf_static})
+    p.AddToNode(w, /*is_reader=*/false);
+  m.frames = frames;
+  m.moving[0] = {"odom", "base_link"};
+  for (int k = 0; k < 6; ++k) {
+    const std::string steer = fmt::format("steer_{}_link", kWheelNames[k]);
+    m.moving[1 + 2 * k] = {"base_link", steer};
+    for (int i = 0; i < 3; ++i) m.moving[1 + 2 * k].translation[i] = frames.hub[k][i];
+    m.moving[2 + 2 * k] = {steer, fmt::format("wheel_{}_link", kWheelNames[k])};
+  }
+  // /tf_static once, stamped at the start of the run: transient local keeps
+  // it for every subscriber that comes later
+  const std::vector<FrameTransform> fixed = StaticTransforms(frames);
+  std::vector<geometry_msgs_msg_dds__TransformStamped_> st;
+  for (const FrameTransform& f : fixed) st.push_back(ToTransformStamped(f, 0.0));
+  tf2_msgs_msg_dds__TFMessage_ sm{};
+  sm.transforms = {static_cast<uint32_t>(st.size()), static_cast<uint32_t>(st.size()), st.data(), false};
+  const dds_return_t rc = dds_write(m.tf_static, &sm);
+  SELENE_THROW_UNLESS(rc == DDS_RETCODE_OK, "DDS write on 'rt/tf_static': {}", DdsError(rc));
   m.thread = std::thread([&m] { m.Run(); });
 }
 
@@ -401,10 +651,15 @@ DdsRecorder::DdsRecorder(DdsParticipant& p, McapWriter* writer, const std::strin
   Impl& m = *impl_;
   m.writer = writer;
   const std::string& ns = p.config().ns;
+  // QoS a reader needs to match the writer: best effort takes either; a
+  // transient-local one also gets what was written before it joined
+  enum Qos { kReliable, kBestEffort, kLatched };
   struct Entry {
     const dds_topic_descriptor_t* desc;
     std::string topic, type, schema;
+    Qos qos = kReliable;
   };
+  const bool humble = p.config().ros_distro == RosDistro::kHumble;
   const std::vector<Entry> entries = {
       {&geometry_msgs_msg_dds__Twist__desc, cmd_topic, "geometry_msgs/msg/Twist", schemas::kTwist},
       {&nav_msgs_msg_dds__Odometry__desc, RosTopic(ns, "odom"), "nav_msgs/msg/Odometry", schemas::kOdometry},
@@ -415,25 +670,36 @@ DdsRecorder::DdsRecorder(DdsParticipant& p, McapWriter* writer, const std::strin
        schemas::kBatteryState},
       {&selene_msgs_msg_dds__LinkStatus__desc, RosTopic(ns, "selene/link_status"), "selene_msgs/msg/LinkStatus",
        schemas::kLinkStatus},
+      {&rosgraph_msgs_msg_dds__Clock__desc, RosTopic("", "clock"), "rosgraph_msgs/msg/Clock", schemas::kClock,
+       kBestEffort},
+      {&tf2_msgs_msg_dds__TFMessage__desc, RosTopic("", "tf"), "tf2_msgs/msg/TFMessage", schemas::kTFMessage},
+      {&tf2_msgs_msg_dds__TFMessage__desc, RosTopic("", "tf_static"), "tf2_msgs/msg/TFMessage", schemas::kTFMessage,
+       kLatched},
+      // the graph: "ros_discovery_info" has no rt/ prefix and keeps its name
+      {humble ? &rmw_dds_common_msg_dds__ParticipantEntitiesInfo__desc : JazzyGraphDescriptor(), "ros_discovery_info",
+       "rmw_dds_common/msg/ParticipantEntitiesInfo",
+       humble ? schemas::kParticipantEntitiesInfoHumble : schemas::kParticipantEntitiesInfoJazzy, kLatched},
   };
-  dds_qos_t* q = dds_create_qos();
-  dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
-  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 100);
   for (const Entry& e : entries) {
+    dds_qos_t* q = dds_create_qos();
+    dds_qset_reliability(q, e.qos == kBestEffort ? DDS_RELIABILITY_BEST_EFFORT : DDS_RELIABILITY_RELIABLE,
+                         DDS_MSECS(100));
+    dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 100);
+    if (e.qos == kLatched) dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
     auto s = std::make_unique<Impl::Stream>();
     s->owner = &m;
     const uint16_t schema = writer->AddSchema(e.type, "ros2msg", e.schema);
     // ROS 2 names the topic without the rt/ prefix, with a leading slash
-    const std::string ros_topic = e.topic.substr(2);  // "rt/x" -> "/x"
+    const std::string ros_topic = e.topic.rfind("rt/", 0) == 0 ? e.topic.substr(2) : "/" + e.topic;  // "rt/x" -> "/x"
     s->channel = writer->AddChannel(schema, ros_topic, "cdr", {{"dds_topic", e.topic}});
     dds_listener_t* l = dds_create_listener(s.get());
     dds_lset_data_available(l, &Impl::OnData);
     m.listeners.push_back(l);
     s->reader = dds_create_reader(p.handle(), MakeTopic(p.handle(), e.desc, e.topic), q, l);
+    dds_delete_qos(q);
     SELENE_THROW_UNLESS(s->reader > 0, "DDS recorder reader on '{}': {}", e.topic, DdsError(s->reader));
     m.streams.push_back(std::move(s));
   }
-  dds_delete_qos(q);
 }
 
 DdsRecorder::~DdsRecorder() {

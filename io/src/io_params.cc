@@ -7,7 +7,7 @@ namespace selene::io {
 void AddIoSchema(Schema* s) {
   s->AddBool("io.can.enabled", false, "SocketCAN command input and telemetry (io/can/selene.dbc)");
   s->AddString("io.can.interface", "vcan0", "CAN interface");
-  s->AddString("io.can.rules_file", "", "command validation rules (YAML); empty: io/can/rules.yaml");
+  s->AddPath("io.can.rules_file", PathKind::kInputFile, "command validation rules (YAML); empty: io/can/rules.yaml");
   s->AddInt("io.can.receive_buffer_kb", 2048, 0, 1 << 20, "KiB",
             "socket receive buffer (SO_RCVBUF, which the kernel doubles; past net.core.rmem_max only with "
             "CAP_NET_ADMIN); a queued frame takes ~768 bytes of it (Linux 6.1), so 2 MiB holds ~0.6 s of a "
@@ -15,8 +15,7 @@ void AddIoSchema(Schema* s) {
   s->AddBool("io.dds.enabled", false, "DDS command input and telemetry (Cyclone DDS, ROS 2 names and types)");
   s->AddInt("io.dds.domain_id", 0, 0, 230, "", "DDS domain (ROS_DOMAIN_ID)");
   s->AddString("io.dds.namespace", "", "ROS 2 namespace of the topics, e.g. rover1; empty: none");
-  s->AddString("io.dds.config_file", "",
-               "Cyclone DDS XML configuration; empty: io/config/cyclonedds-loopback.xml (loopback only)");
+  s->AddPath("io.dds.config_file", PathKind::kInputFile, "Cyclone DDS XML configuration; empty: io/config/cyclonedds-loopback.xml (loopback only)");
   s->AddString("io.dds.cmd_topic", "cmd_vel", "geometry_msgs/Twist command topic (rt/<namespace>/<topic>)");
   s->AddDouble("io.dds.watchdog_ms", 250, 1, 60000, "ms", "no valid command for this long brings a controlled stop");
   s->AddDouble("io.dds.odom_rate_hz", 20, 0, 1000, "Hz", "nav_msgs/Odometry on odom (0: off)");
@@ -24,8 +23,13 @@ void AddIoSchema(Schema* s) {
   s->AddDouble("io.dds.joint_states_rate_hz", 20, 0, 1000, "Hz", "sensor_msgs/JointState on joint_states (0: off)");
   s->AddDouble("io.dds.battery_rate_hz", 1, 0, 1000, "Hz", "sensor_msgs/BatteryState on battery_state (0: off)");
   s->AddDouble("io.dds.link_status_rate_hz", 5, 0, 1000, "Hz", "selene_msgs/LinkStatus on selene/link_status (0: off)");
-  s->AddString("io.dds.rules_file", "",
-               "also check DDS commands against these validation rules (YAML, e.g. io/can/rules.yaml); empty: none");
+  s->AddDouble("io.dds.clock_rate_hz", 100, 0, 10000, "Hz",
+               "rosgraph_msgs/Clock on /clock from the simulated time, for ROS 2 nodes with use_sim_time (at most "
+               "every tick; 0: off); /tf follows io.dds.odom_rate_hz");
+  s->AddString("io.dds.ros_distro", "humble",
+               "ROS 2 distribution of the graph topic ros_discovery_info: humble (24-byte Gids) or jazzy (16-byte "
+               "Gids: Iron, Jazzy and later)");
+  s->AddPath("io.dds.rules_file", PathKind::kInputFile, "also check DDS commands against these validation rules (YAML, e.g. io/can/rules.yaml); empty: none");
   s->AddBool("io.dds.record", false,
              "record every command received and every telemetry message to OUT/dds.mcap (MCAP, ros2 profile)");
   s->AddDouble("io.telemetry_log_hz", 0, 0, 10000, "Hz",
@@ -48,6 +52,11 @@ IoParams IoParamsFromConfig(const Config& c) {
   p.dds = c.GetBool("io.dds.enabled");
   p.dds_config.domain_id = static_cast<uint32_t>(c.GetInt("io.dds.domain_id"));
   p.dds_config.ns = c.GetString("io.dds.namespace");
+  try {
+    p.dds_config.ros_distro = RosDistroFromName(c.GetString("io.dds.ros_distro"));
+  } catch (const Error& e) {
+    throw Error(fmt::format("key 'io.dds.ros_distro' ({}): {}", c.Origin("io.dds.ros_distro"), e.what()));
+  }
   SELENE_THROW_UNLESS(p.dds_config.ns.empty() || (p.dds_config.ns.front() != '/' && p.dds_config.ns.back() != '/'),
                       "key 'io.dds.namespace' ({}): '{}' must not start or end with a slash",
                       c.Origin("io.dds.namespace"), p.dds_config.ns);
@@ -69,7 +78,7 @@ IoParams IoParamsFromConfig(const Config& c) {
   }
   p.rates_hz = {c.GetDouble("io.dds.odom_rate_hz"), c.GetDouble("io.dds.imu_rate_hz"),
                 c.GetDouble("io.dds.joint_states_rate_hz"), c.GetDouble("io.dds.battery_rate_hz"),
-                c.GetDouble("io.dds.link_status_rate_hz")};
+                c.GetDouble("io.dds.link_status_rate_hz"), c.GetDouble("io.dds.clock_rate_hz")};
   p.limits.max_linear_m_s = c.GetDouble("io.dds.max_linear_m_s");
   p.limits.max_angular_rad_s = c.GetDouble("io.dds.max_angular_rad_s");
   return p;

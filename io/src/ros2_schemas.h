@@ -49,6 +49,30 @@ inline constexpr const char* kLinkStatus =
     "std_msgs/Header header\nbool command_fresh\nfloat64 command_age_s\nuint64 commands_received\n"
     "uint64 commands_rejected\nuint64 telemetry_dropped\n" SELENE_MSG_HEADER;
 
+inline constexpr const char* kClock =
+    "builtin_interfaces/Time clock\n" SELENE_MSG_SEP "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n";
+
+inline constexpr const char* kTFMessage =
+    "geometry_msgs/TransformStamped[] transforms\n" SELENE_MSG_SEP
+    "MSG: geometry_msgs/TransformStamped\nstd_msgs/Header header\nstring child_frame_id\nTransform transform\n"
+    SELENE_MSG_HEADER SELENE_MSG_SEP
+    "MSG: geometry_msgs/Transform\nVector3 translation\nQuaternion rotation\n" SELENE_MSG_SEP
+    "MSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z\n" SELENE_MSG_SEP
+    "MSG: geometry_msgs/Quaternion\nfloat64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n";
+
+#define SELENE_MSG_NODE_ENTITIES                                                                              \
+  SELENE_MSG_SEP "MSG: rmw_dds_common/NodeEntitiesInfo\nstring<=256 node_namespace\nstring<=256 node_name\n" \
+                 "Gid[] reader_gid_seq\nGid[] writer_gid_seq\n"
+
+// ros_discovery_info: the Gid of Humble (24 bytes) and of Iron on (16)
+inline constexpr const char* kParticipantEntitiesInfoHumble =
+    "Gid gid\nNodeEntitiesInfo[] node_entities_info_seq\n" SELENE_MSG_SEP "MSG: rmw_dds_common/Gid\nchar[24] data\n"
+    SELENE_MSG_NODE_ENTITIES;
+inline constexpr const char* kParticipantEntitiesInfoJazzy =
+    "Gid gid\nNodeEntitiesInfo[] node_entities_info_seq\n" SELENE_MSG_SEP "MSG: rmw_dds_common/Gid\nchar[16] data\n"
+    SELENE_MSG_NODE_ENTITIES;
+
+#undef SELENE_MSG_NODE_ENTITIES
 #undef SELENE_MSG_HEADER
 #undef SELENE_MSG_SEP
 

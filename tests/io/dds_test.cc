@@ -10,7 +10,10 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <map>
+#include <set>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -214,7 +217,7 @@ TEST(Dds, TelemetryIsPublishedAndAFullQueueDropsAndCounts) {
   const auto* o = static_cast<const nav_msgs_msg_dds__Odometry_*>(samples[0]);
   EXPECT_EQ(o->header.stamp.sec, 12);
   EXPECT_EQ(o->header.stamp.nanosec, 250000000u);
-  EXPECT_STREQ(o->header.frame_id, "map");
+  EXPECT_STREQ(o->header.frame_id, "odom");  // REP-105
   EXPECT_STREQ(o->child_frame_id, "base_link");
   EXPECT_DOUBLE_EQ(o->pose.pose.position.x, 3);
   EXPECT_DOUBLE_EQ(o->pose.pose.position.y, -4);
@@ -223,6 +226,285 @@ TEST(Dds, TelemetryIsPublishedAndAFullQueueDropsAndCounts) {
   EXPECT_NEAR(o->twist.twist.linear.x, 2, 1e-12);  // body frame
   EXPECT_NEAR(o->twist.twist.linear.y, 0, 1e-12);
   dds_return_loan(reader, samples, 1);
+}
+
+}  // namespace
+}  // namespace selene::io
+
+namespace selene::io {
+namespace {
+
+// A plain reader on another participant, as a ROS 2 node would subscribe.
+struct PeerReader {
+  PeerReader(DdsParticipant& p, const dds_topic_descriptor_t* desc, const std::string& topic, bool reliable,
+             bool transient_local) {
+    t = dds_create_topic(p.handle(), desc, topic.c_str(), nullptr, nullptr);
+    dds_qos_t* q = dds_create_qos();
+    dds_qset_reliability(q, reliable ? DDS_RELIABILITY_RELIABLE : DDS_RELIABILITY_BEST_EFFORT, DDS_MSECS(100));
+    dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
+    if (transient_local) dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
+    r = dds_create_reader(p.handle(), t, q, nullptr);
+    dds_delete_qos(q);
+  }
+  bool Matched() const {
+    dds_subscription_matched_status_t s;
+    return dds_get_subscription_matched_status(r, &s) == 0 && s.current_count > 0;
+  }
+  dds_entity_t t = 0, r = 0;
+};
+
+// v rotated by the unit quaternion q (x, y, z, w): the test's own algebra
+// (v' = v + 2w (u x v) + 2 u x (u x v)).
+std::array<double, 3> Rotate(const double q[4], std::array<double, 3> v) {
+  const double ux = q[0], uy = q[1], uz = q[2], w = q[3];
+  const double cx = uy * v[2] - uz * v[1], cy = uz * v[0] - ux * v[2], cz = ux * v[1] - uy * v[0];
+  const double dx = uy * cz - uz * cy, dy = uz * cx - ux * cz, dz = ux * cy - uy * cx;
+  return {v[0] + 2 * (w * cx + dx), v[1] + 2 * (w * cy + dy), v[2] + 2 * (w * cz + dz)};
+}
+
+void ExpectNear(const std::array<double, 3>& a, const std::array<double, 3>& b, const std::string& what) {
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(a[k], b[k], 1e-12) << what << " [" << k << "]";
+}
+
+TEST(Dds, ClockFollowsTheSimulatedTimeBestEffort) {
+  const DdsConfig c = TestConfig("clock");
+  DdsParticipant sim(c), peer(c);
+  // /clock is global: no namespace
+  PeerReader clock(peer, &rosgraph_msgs_msg_dds__Clock__desc, "rt/clock", false, false);
+  // a reliable reader asks more than a best-effort writer offers: not matched
+  PeerReader reliable(peer, &rosgraph_msgs_msg_dds__Clock__desc, "rt/clock", true, false);
+  DdsTelemetrySink sink(sim);
+  ASSERT_TRUE(WaitFor([&] { return clock.Matched(); }));
+  for (int k = 1; k <= 3; ++k) {
+    TelemetrySample s;
+    s.topics = 1u << kClock;  // the clock only
+    s.stamp_s = 100 + 0.01 * k;
+    sink.Push(s);
+    ASSERT_TRUE(WaitFor([&] { return sink.stats().published == static_cast<uint64_t>(k); }));
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  void* samples[8] = {nullptr};
+  dds_sample_info_t info[8];
+  int n = 0;
+  ASSERT_TRUE(WaitFor([&] {
+    n = dds_read(clock.r, samples, info, 8, 8);
+    if (n > 0 && n < 3) dds_return_loan(clock.r, samples, n);
+    return n == 3;
+  }));
+  const auto* last = static_cast<const rosgraph_msgs_msg_dds__Clock_*>(samples[2]);
+  EXPECT_EQ(last->clock.sec, 100);
+  EXPECT_EQ(last->clock.nanosec, 30000000u);
+  dds_return_loan(clock.r, samples, n);
+  EXPECT_FALSE(reliable.Matched());
+}
+
+RosFrames TestFrames() {
+  RosFrames f;
+  f.wheels = true;
+  for (int k = 0; k < 6; ++k) f.hub[k] = {1.0 - (k / 2), k % 2 == 0 ? 0.8 : -0.8, -0.3};
+  f.camera = true;
+  f.camera_position[0] = 1.2;
+  f.camera_position[2] = 1.6;
+  f.pan_rad = 0.3;
+  f.tilt_rad = -0.35;
+  return f;
+}
+
+TEST(Dds, TfCarriesTheChassisPoseAndTheWheels) {
+  const DdsConfig c = TestConfig("tf");
+  DdsParticipant sim(c), peer(c);
+  PeerReader tf(peer, &tf2_msgs_msg_dds__TFMessage__desc, "rt/tf", true, false);
+  DdsTelemetrySink sink(sim, 64, TestFrames());
+  ASSERT_TRUE(WaitFor([&] { return tf.Matched(); }));
+  TelemetrySample s;
+  s.topics = 1u << kOdom;
+  s.stamp_s = 2.5;
+  s.x = 10;
+  s.y = -3;
+  s.z = 0.5;
+  s.yaw = 0.4;
+  s.steer[0] = 0.3;       // fl steered left
+  s.wheel_angle[5] = 2.0;  // rr turned 2 rad
+  sink.Push(s);
+  void* samples[1] = {nullptr};
+  dds_sample_info_t info;
+  ASSERT_TRUE(WaitFor([&] { return dds_take(tf.r, samples, &info, 1, 1) > 0; }));
+  const auto* m = static_cast<const tf2_msgs_msg_dds__TFMessage_*>(samples[0]);
+  ASSERT_EQ(m->transforms._length, 13u);
+  const auto& base = m->transforms._buffer[0];
+  EXPECT_STREQ(base.header.frame_id, "odom");
+  EXPECT_STREQ(base.child_frame_id, "base_link");
+  EXPECT_EQ(base.header.stamp.sec, 2);
+  EXPECT_EQ(base.header.stamp.nanosec, 500000000u);
+  EXPECT_DOUBLE_EQ(base.transform.translation.x, 10);
+  EXPECT_DOUBLE_EQ(base.transform.translation.y, -3);
+  const double qb[4] = {base.transform.rotation.x, base.transform.rotation.y, base.transform.rotation.z,
+                        base.transform.rotation.w};
+  ExpectNear(Rotate(qb, {1, 0, 0}), {std::cos(0.4), std::sin(0.4), 0}, "base_link x in odom");
+  // base_link -> steer_fl_link at the hub, turned by the steer angle about z
+  const auto& steer = m->transforms._buffer[1];
+  EXPECT_STREQ(steer.header.frame_id, "base_link");
+  EXPECT_STREQ(steer.child_frame_id, "steer_fl_link");
+  EXPECT_DOUBLE_EQ(steer.transform.translation.x, 1.0);
+  EXPECT_DOUBLE_EQ(steer.transform.translation.y, 0.8);
+  EXPECT_DOUBLE_EQ(steer.transform.translation.z, -0.3);
+  const double qs[4] = {steer.transform.rotation.x, steer.transform.rotation.y, steer.transform.rotation.z,
+                        steer.transform.rotation.w};
+  ExpectNear(Rotate(qs, {1, 0, 0}), {std::cos(0.3), std::sin(0.3), 0}, "steer_fl_link x");
+  // steer_rr_link -> wheel_rr_link: the spin about the axle (y)
+  const auto& wheel = m->transforms._buffer[12];
+  EXPECT_STREQ(wheel.header.frame_id, "steer_rr_link");
+  EXPECT_STREQ(wheel.child_frame_id, "wheel_rr_link");
+  const double qw[4] = {wheel.transform.rotation.x, wheel.transform.rotation.y, wheel.transform.rotation.z,
+                        wheel.transform.rotation.w};
+  ExpectNear(Rotate(qw, {1, 0, 0}), {std::cos(2.0), 0, -std::sin(2.0)}, "wheel_rr_link x");
+  ExpectNear(Rotate(qw, {0, 1, 0}), {0, 1, 0}, "wheel_rr_link axle");
+  dds_return_loan(tf.r, samples, 1);
+}
+
+// /tf_static is transient local: a subscriber that joins a second after it
+// was written still gets it, with the camera's optical frame as REP-103 has
+// it (z forward along the view, x right, y down).
+TEST(Dds, TfStaticReachesALateJoiner) {
+  const DdsConfig c = TestConfig("tfs");
+  DdsParticipant sim(c), peer(c);
+  DdsTelemetrySink sink(sim, 64, TestFrames());
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  PeerReader late(peer, &tf2_msgs_msg_dds__TFMessage__desc, "rt/tf_static", true, true);
+  void* samples[2] = {nullptr};
+  dds_sample_info_t info[2];
+  ASSERT_TRUE(WaitFor([&] { return dds_take(late.r, samples, info, 2, 2) > 0; }));
+  const auto* m = static_cast<const tf2_msgs_msg_dds__TFMessage_*>(samples[0]);
+  std::map<std::string, const geometry_msgs_msg_dds__TransformStamped_*> by_child;
+  for (uint32_t k = 0; k < m->transforms._length; ++k)
+    by_child[m->transforms._buffer[k].child_frame_id] = &m->transforms._buffer[k];
+  ASSERT_EQ(by_child.size(), 4u);
+  EXPECT_STREQ(by_child.at("odom")->header.frame_id, "map");
+  EXPECT_STREQ(by_child.at("imu_link")->header.frame_id, "base_link");
+  const auto* cam = by_child.at("mast_camera");
+  const auto* optical = by_child.at("mast_camera_optical_frame");
+  EXPECT_STREQ(cam->header.frame_id, "base_link");
+  EXPECT_STREQ(optical->header.frame_id, "mast_camera");
+  EXPECT_DOUBLE_EQ(cam->transform.translation.x, 1.2);
+  EXPECT_DOUBLE_EQ(cam->transform.translation.z, 1.6);
+  const auto q = [](const geometry_msgs_msg_dds__TransformStamped_* t) {
+    return std::array<double, 4>{t->transform.rotation.x, t->transform.rotation.y, t->transform.rotation.z,
+                                 t->transform.rotation.w};
+  };
+  const std::array<double, 4> qc = q(cam), qo = q(optical);
+  // the view direction: panned 0.3 rad left, tilted 0.35 rad down
+  const std::array<double, 3> view = {std::cos(-0.35) * std::cos(0.3), std::cos(-0.35) * std::sin(0.3),
+                                      std::sin(-0.35)};
+  ExpectNear(Rotate(qc.data(), {1, 0, 0}), view, "camera x");
+  ExpectNear(Rotate(qc.data(), Rotate(qo.data(), {0, 0, 1})), view, "optical z");
+  // optical x is the image's right: level (no roll), to the right of the view
+  ExpectNear(Rotate(qc.data(), Rotate(qo.data(), {1, 0, 0})), {std::sin(0.3), -std::cos(0.3), 0}, "optical x");
+  ExpectNear(Rotate(qo.data(), {0, 1, 0}), {0, 0, -1}, "optical y down");
+  dds_return_loan(late.r, samples, 1);
+}
+
+// ros_discovery_info names the node and the GIDs of its entities: each
+// writer GID is one that DDS discovery (DCPSPublication) reports for a
+// Selene topic, as rmw's graph cache joins them.
+TEST(Dds, RosDiscoveryInfoNamesTheNodeWithItsEntities) {
+  const DdsConfig c = TestConfig("graph");
+  DdsParticipant sim(c), peer(c);
+  sim.AnnounceNode("selene");
+  DdsTelemetrySink sink(sim);
+  DdsCommandSource source(sim, RosTopic(c.ns, "cmd_vel"), {}, 0.25);
+  EXPECT_THROW(sim.AnnounceNode("selene"), Error);
+  DdsParticipant other(c);
+  EXPECT_THROW(other.AnnounceNode("9lives"), Error);
+  PeerReader graph(peer, &rmw_dds_common_msg_dds__ParticipantEntitiesInfo__desc, "ros_discovery_info", true, true);
+  void* samples[4] = {nullptr};
+  dds_sample_info_t info[4];
+  const rmw_dds_common_msg_dds__ParticipantEntitiesInfo_* m = nullptr;
+  // keep-last 1: the newest names all nine entities
+  ASSERT_TRUE(WaitFor([&] {
+    const int n = dds_read(graph.r, samples, info, 4, 4);
+    if (n <= 0) return false;
+    m = static_cast<const rmw_dds_common_msg_dds__ParticipantEntitiesInfo_*>(samples[n - 1]);
+    if (m->node_entities_info_seq._length == 1 && m->node_entities_info_seq._buffer[0].reader_gid_seq._length == 1)
+      return true;
+    dds_return_loan(graph.r, samples, n);
+    return false;
+  }));
+  const auto& node = m->node_entities_info_seq._buffer[0];
+  EXPECT_STREQ(node.node_name, "selene");
+  EXPECT_EQ(std::string(node.node_namespace), "/" + c.ns);
+  EXPECT_EQ(node.writer_gid_seq._length, 8u);
+  const auto guid = DdsParticipant::Guid(sim.handle());
+  EXPECT_EQ(std::memcmp(m->gid.data, guid.data(), 16), 0);
+  for (int k = 16; k < 24; ++k) EXPECT_EQ(m->gid.data[k], 0) << "Humble's Gid: the GUID, zero-padded";
+  // what discovery says of each writer
+  const dds_entity_t pubs = dds_create_reader(peer.handle(), DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr, nullptr);
+  std::map<std::string, std::string> topic_of;  // GUID bytes -> topic
+  ASSERT_TRUE(WaitFor([&] {
+    void* ps[64] = {nullptr};
+    dds_sample_info_t pi[64];
+    const int n = dds_read(pubs, ps, pi, 64, 64);
+    for (int k = 0; k < n; ++k) {
+      const auto* e = static_cast<const dds_builtintopic_endpoint_t*>(ps[k]);
+      if (pi[k].valid_data) topic_of[std::string(reinterpret_cast<const char*>(e->key.v), 16)] = e->topic_name;
+    }
+    if (n > 0) dds_return_loan(pubs, ps, n);
+    int found = 0;
+    for (uint32_t k = 0; k < node.writer_gid_seq._length; ++k)
+      found += topic_of.count(std::string(reinterpret_cast<const char*>(node.writer_gid_seq._buffer[k].data), 16));
+    return found == 8;
+  }));
+  std::set<std::string> topics;
+  for (uint32_t k = 0; k < node.writer_gid_seq._length; ++k)
+    topics.insert(topic_of.at(std::string(reinterpret_cast<const char*>(node.writer_gid_seq._buffer[k].data), 16)));
+  const std::set<std::string> expected = {RosTopic(c.ns, "odom"), RosTopic(c.ns, "imu"), RosTopic(c.ns, "joint_states"),
+                                          RosTopic(c.ns, "battery_state"), RosTopic(c.ns, "selene/link_status"),
+                                          "rt/clock", "rt/tf", "rt/tf_static"};
+  EXPECT_EQ(topics, expected);
+  dds_return_loan(graph.r, samples, 1);
+}
+
+TEST(Dds, RosDistroNamesAreCheckedAndSizeTheGid) {
+  EXPECT_EQ(RosDistroFromName("humble"), RosDistro::kHumble);
+  EXPECT_EQ(RosDistroFromName("jazzy"), RosDistro::kJazzy);
+  EXPECT_EQ(GidBytes(RosDistro::kHumble), 24u);
+  EXPECT_EQ(GidBytes(RosDistro::kJazzy), 16u);
+  try {
+    RosDistroFromName("foxy");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'foxy'"), std::string::npos) << e.what();
+  }
+}
+
+// A ROS 2 peer publishing another type on Selene's command topic: the
+// types do not match, so nothing of it reaches the command source, and a
+// proper Twist on the same topic still does.
+TEST(Dds, APeerWithTheWrongTypeOnACommandTopicIsNotMatched) {
+  const DdsConfig c = TestConfig("wrongtype");
+  DdsParticipant sim(c), peer_participant(c), wrong_participant(c);
+  const std::string topic = RosTopic(c.ns, "cmd_vel");
+  DdsCommandSource source(sim, topic, {}, 0.25);
+  const dds_entity_t t = dds_create_topic(wrong_participant.handle(), &nav_msgs_msg_dds__Odometry__desc, topic.c_str(),
+                                          nullptr, nullptr);
+  ASSERT_GT(t, 0);
+  const dds_entity_t w = dds_create_writer(wrong_participant.handle(), t, nullptr, nullptr);
+  ASSERT_GT(w, 0);
+  nav_msgs_msg_dds__Odometry_ o{};
+  o.header.frame_id = const_cast<char*>("odom");
+  o.child_frame_id = const_cast<char*>("base_link");
+  TwistPeer peer(peer_participant, topic);
+  ASSERT_TRUE(WaitFor([&] { return peer.Matched(); }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  dds_publication_matched_status_t st;
+  ASSERT_EQ(dds_get_publication_matched_status(w, &st), 0);
+  EXPECT_EQ(st.current_count, 0u);
+  for (int k = 0; k < 5; ++k) dds_write(w, &o);
+  peer.Send(0.4, 0.0);
+  ASSERT_TRUE(WaitFor([&] { return source.stats().received >= 1; }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_EQ(source.stats().received, 1u);
+  EXPECT_EQ(source.stats().rejected, 0u);
+  EXPECT_DOUBLE_EQ(source.Latch(CommandClockSeconds()).v, 0.4);
 }
 
 }  // namespace

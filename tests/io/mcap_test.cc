@@ -239,6 +239,7 @@ TEST(Mcap, DdsRecorderWritesCommandsAndTelemetryAsCdr) {
   const fs::path f = Temp("dds.mcap");
   {
     DdsParticipant sim(c), peer(c);
+    sim.AnnounceNode("selene");
     McapWriter w(f, "ros2");
     DdsRecorder recorder(sim, &w, RosTopic(c.ns, "cmd_vel"));
     DdsTelemetrySink sink(sim);
@@ -264,7 +265,8 @@ TEST(Mcap, DdsRecorderWritesCommandsAndTelemetryAsCdr) {
       sink.Push(s);
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
-    for (int k = 0; k < 300 && recorder.recorded() < 10 + 10 * 4; ++k)
+    // commands; odom, imu, joint_states, link_status, clock, tf; tf_static once
+    for (int k = 0; k < 300 && recorder.recorded() < 10 + 10 * 6 + 1; ++k)
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   const McapContents m = ReadMcap(f);
@@ -289,6 +291,17 @@ TEST(Mcap, DdsRecorderWritesCommandsAndTelemetryAsCdr) {
   EXPECT_EQ(counts["/" + c.ns + "/imu"], 10);
   EXPECT_EQ(counts["/" + c.ns + "/joint_states"], 10);
   EXPECT_EQ(counts["/" + c.ns + "/selene/link_status"], 10);
+  // the global topics, and the graph
+  EXPECT_EQ(counts["/clock"], 10);
+  EXPECT_EQ(counts["/tf"], 10);
+  EXPECT_EQ(counts["/tf_static"], 1);
+  EXPECT_GE(counts["/ros_discovery_info"], 1);
+  std::map<std::string, std::string> schema_of;
+  for (const auto& [id, ch] : m.channels) schema_of[ch.topic] = ch.schema_name;
+  EXPECT_EQ(schema_of["/clock"], "rosgraph_msgs/msg/Clock");
+  EXPECT_EQ(schema_of["/tf"], "tf2_msgs/msg/TFMessage");
+  EXPECT_EQ(schema_of["/tf_static"], "tf2_msgs/msg/TFMessage");
+  EXPECT_EQ(schema_of["/ros_discovery_info"], "rmw_dds_common/msg/ParticipantEntitiesInfo");
   ASSERT_EQ(twists.size(), 10u);
   EXPECT_DOUBLE_EQ(twists[7].first, 0.7000000000000001);
   EXPECT_DOUBLE_EQ(twists[7].second, -0.35000000000000003);

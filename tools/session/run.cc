@@ -30,6 +30,7 @@
 #include "selene/io/telemetry_log.h"
 #include "selene/io/mcap.h"
 #include "selene/io/socketcan.h"
+#include "selene/render/camera.h"
 #include "selene/render/render_params.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/fixed_rate_loop.h"
@@ -37,6 +38,8 @@
 #include "selene/runtime/log.h"
 #include "selene/runtime/runtime_params.h"
 #include "selene/runtime/sim_time.h"
+#include "selene/vehicle/stance.h"
+#include "selene/vehicle/vehicle_description.h"
 
 namespace selene::session {
 namespace {
@@ -85,6 +88,24 @@ void PrepareOutDir(const std::filesystem::path& dir) {
                       dir.string(), ec ? ec.message() : "not a directory");
 }
 
+
+// The rover's frames for /tf and /tf_static: the wheel hubs of the vehicle
+// file (as the multibody rover places them: the chassis centre of mass is
+// base_link) and the mast camera as the renderer mounts it.
+io::RosFrames RosFramesOf(const vehicle::MissionParams& mp, const render::RenderParams& rnp) {
+  io::RosFrames f;
+  if (!mp.multibody || mp.rover_vehicle_file.empty()) return f;
+  const vehicle::VehicleDescription v = vehicle::LoadVehicle(mp.rover_vehicle_file);
+  const vehicle::StanceGeometry g = vehicle::StanceGeometryOf(v);
+  f.wheels = true;
+  for (int k = 0; k < 6; ++k) f.hub[k] = {g.wheel_x[k], g.wheel_y[k], v.wheel_radius_m - v.cg_height_m};
+  f.camera = true;
+  const Eigen::Vector3d head = render::MastHeadFor(v);
+  for (int k = 0; k < 3; ++k) f.camera_position[k] = head[k];
+  f.pan_rad = rnp.mast.pan_rad;
+  f.tilt_rad = rnp.mast.tilt_rad;
+  return f;
+}
 
 }  // namespace
 
@@ -185,7 +206,8 @@ int RunScenario(const RunOptions& options) {
   const std::string cmd_topic = io::RosTopic(iop.dds_config.ns, iop.cmd_topic);
   if (iop.dds) {
     dds = std::make_unique<io::DdsParticipant>(iop.dds_config);
-    telemetry = std::make_unique<io::DdsTelemetrySink>(*dds);
+    dds->AnnounceNode("selene");  // the ROS 2 graph's /<namespace>/selene
+    telemetry = std::make_unique<io::DdsTelemetrySink>(*dds, 64, RosFramesOf(mp, rnp));
     if (iop.record) {
       recording = std::make_unique<io::McapWriter>(options.out_dir / "dds.mcap", "ros2");
       recorder = std::make_unique<io::DdsRecorder>(*dds, recording.get(), cmd_topic);

@@ -9,9 +9,15 @@
 //                      listener validates each sample and hands the newest
 //                      valid one to the loop, which latches it once per
 //                      tick; a watchdog turns silence into a stop
-//   DdsTelemetrySink   odometry, IMU, joint states, battery, link status:
-//                      the loop pushes into a bounded queue, a publisher
-//                      thread writes; a full queue drops and counts
+//   DdsTelemetrySink   odometry, IMU, joint states, battery, link status,
+//                      /clock, /tf and /tf_static: the loop pushes into a
+//                      bounded queue, a publisher thread writes; a full
+//                      queue drops and counts
+//
+// Frames (REP-103 axes, REP-105 names): map and odom coincide (Selene's
+// odometry is the simulator's truth: map -> odom is a static identity);
+// odom -> base_link is the chassis pose; base_link is the chassis centre of
+// mass, x forward, y left, z up. docs/ros2.md lists every frame and topic.
 #pragma once
 
 #include <array>
@@ -26,11 +32,24 @@
 
 namespace selene::io {
 
+// The ROS 2 distribution whose graph layout ros_discovery_info follows: a
+// Gid is 24 bytes in Humble, 16 from Iron on (rmw_dds_common). Everything
+// else Selene publishes is the same in both.
+enum class RosDistro { kHumble, kJazzy };
+// "humble" or "jazzy" (Iron and later); throws selene::Error naming the value.
+RosDistro RosDistroFromName(const std::string& name);
+// Bytes of an rmw_dds_common Gid in a distribution: 24 or 16.
+size_t GidBytes(RosDistro distro);
+
 struct DdsConfig {
   uint32_t domain_id = 0;
   // Cyclone XML configuration; empty: io/config/cyclonedds-loopback.xml
   std::filesystem::path config_file;
   std::string ns;  // ROS 2 namespace, e.g. "rover1" (no slashes at the ends); empty: none
+  // Humble by default: the LTS most ROS 2 users run (Ubuntu 22.04's, supported
+  // to 2027). A peer of the other distribution misreads every Gid, so a
+  // Jazzy user sets it once (io.dds.ros_distro).
+  RosDistro ros_distro = RosDistro::kHumble;
 };
 
 // The shipped loopback configuration.
@@ -49,9 +68,27 @@ class DdsParticipant {
   int32_t handle() const { return participant_; }
   const DdsConfig& config() const { return config_; }
 
+  // Makes this participant a ROS 2 node: rmw_dds_common ParticipantEntitiesInfo
+  // on "ros_discovery_info" (reliable, transient local, keep-last 1) names
+  // node `name` in the configured namespace with the GIDs of the readers and
+  // writers given to AddToNode, so that `ros2 node list` shows /<ns>/<name>.
+  // Republished whenever an entity is added. Throws selene::Error on a
+  // name that is not a ROS 2 node name ([A-Za-z_][A-Za-z0-9_]*).
+  void AnnounceNode(const std::string& name);
+  // A reader or writer (its DDS entity handle) of the node; Selene's command
+  // source and telemetry sink add theirs. Does nothing before AnnounceNode
+  // but remember the entity.
+  void AddToNode(int32_t entity, bool is_reader);
+  // The GUID of a DDS entity (16 bytes), the first bytes of its ROS 2 Gid.
+  static std::array<uint8_t, 16> Guid(int32_t entity);
+
  private:
+  void PublishGraph();
   DdsConfig config_;
   int32_t domain_ = 0, participant_ = 0;
+  int32_t graph_writer_ = 0;
+  std::string node_name_;
+  std::vector<std::array<uint8_t, 16>> readers_, writers_;
 };
 
 struct CommandLimits {
@@ -106,8 +143,39 @@ class DdsCommandSource {
   std::unique_ptr<Impl> impl_;
 };
 
-// The telemetry topics, each with its own rate.
-enum TelemetryTopic { kOdom, kImu, kJointStates, kBattery, kLinkStatus, kTelemetryTopics };
+// The telemetry topics, each with its own rate; /tf goes with odometry.
+enum TelemetryTopic { kOdom, kImu, kJointStates, kBattery, kLinkStatus, kClock, kTelemetryTopics };
+
+// One transform of /tf or /tf_static: child's pose in parent.
+struct FrameTransform {
+  std::string parent, child;
+  double translation[3] = {0, 0, 0};  // m, in the parent frame
+  double rotation[4] = {0, 0, 0, 1};  // unit quaternion x, y, z, w
+};
+
+// The rover's geometry for /tf and /tf_static, as plain numbers from the
+// vehicle and camera descriptions (io does not know their types).
+struct RosFrames {
+  // the wheels, fl, fr, ml, mr, rl, rr (joint_states order): on /tf,
+  // base_link -> steer_<w>_link at the hub (rotated by the steer angle about
+  // z) -> wheel_<w>_link (rotated by the wheel angle about y)
+  bool wheels = false;
+  std::array<std::array<double, 3>, 6> hub{};  // m, base_link frame
+  // the mast camera: base_link -> <camera_name> (x forward, after pan about
+  // z, + left, and tilt, + up) -> <camera_name>_optical_frame (REP-103
+  // optical: x right, y down, z forward)
+  bool camera = false;
+  std::string camera_name = "mast_camera";
+  double camera_position[3] = {0, 0, 0};  // m, base_link frame
+  double pan_rad = 0, tilt_rad = 0;
+};
+
+// The /tf_static transforms of a rover: map -> odom (identity),
+// base_link -> imu_link (identity: the IMU reads in the body frame), and
+// the camera's two frames when it has one.
+std::vector<FrameTransform> StaticTransforms(const RosFrames& frames);
+// The wheel names of joint_states and the frames: fl, fr, ml, mr, rl, rr.
+extern const char* const kWheelNames[6];
 
 // Plain telemetry, in SI units and the world frame (x east, y north, z up).
 struct TelemetrySample {
@@ -131,8 +199,12 @@ struct TelemetryStats {
 class DdsTelemetrySink {
  public:
   // Publishes on rt/<ns>/odom, imu, joint_states, battery_state and
-  // selene/link_status. queue_capacity samples wait at most.
-  DdsTelemetrySink(DdsParticipant& participant, size_t queue_capacity = 64);
+  // selene/link_status, and on the global rt/clock (best effort, keep-last
+  // 1), rt/tf (reliable, keep-last 100, odom -> base_link and the wheels)
+  // and rt/tf_static (reliable, transient local, keep-last 1: written once,
+  // here, so that a subscriber joining later still gets it), with ROS 2's
+  // tf2 QoS. queue_capacity samples wait at most.
+  DdsTelemetrySink(DdsParticipant& participant, size_t queue_capacity = 64, const RosFrames& frames = {});
   ~DdsTelemetrySink();
   DdsTelemetrySink(const DdsTelemetrySink&) = delete;
   DdsTelemetrySink& operator=(const DdsTelemetrySink&) = delete;

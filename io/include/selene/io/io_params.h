@@ -1,7 +1,8 @@
 // The io module's part of a scenario. Keys (see `selene scenario schema`):
 //   io.can.enabled, io.can.interface, io.can.rules_file, io.can.receive_buffer_kb
 //   io.dds.enabled, io.dds.domain_id, io.dds.namespace, io.dds.config_file,
-//   io.dds.cmd_topic, io.dds.watchdog_ms, io.dds.{odom,imu,joint_states,battery,link_status}_rate_hz,
+//   io.dds.cmd_topic, io.dds.watchdog_ms, io.dds.{odom,imu,joint_states,battery,link_status,clock}_rate_hz,
+//   io.dds.ros_distro,
 //   io.dds.record, io.dds.max_linear_m_s, io.dds.max_angular_rad_s, io.telemetry_log_hz
 // Paths are relative to the scenario file's folder.
 #pragma once
@@ -25,7 +26,7 @@ struct IoParams {
   std::string cmd_topic = "cmd_vel";  // under the namespace, with ROS 2's rt/ prefix
   double watchdog_s = 0.25;
   // per telemetry topic, in TelemetryTopic order; 0: not published
-  std::array<double, kTelemetryTopics> rates_hz{20, 50, 20, 1, 5};
+  std::array<double, kTelemetryTopics> rates_hz{20, 50, 20, 1, 5, 100};
   bool record = false;  // OUT/dds.mcap
   double telemetry_log_hz = 0;  // OUT/telemetry.csv; 0: none
   std::filesystem::path dds_rules_file;  // empty: no rule checks on DDS commands
