@@ -154,7 +154,7 @@ add_custom_command(
   COMMENT "fastddsgen io/idl/ros2.idl")
 add_executable(fastdds_interop_test interop/fastdds_peer_test.cc
   ${SELENE_FASTDDS_GEN}/ros2.cxx ${SELENE_FASTDDS_GEN}/ros2PubSubTypes.cxx)
-target_include_directories(fastdds_interop_test PRIVATE ${SELENE_FASTDDS_GEN})
+target_include_directories(fastdds_interop_test PRIVATE ${SELENE_FASTDDS_GEN} ${CMAKE_CURRENT_SOURCE_DIR}/io)
 target_link_libraries(fastdds_interop_test PRIVATE fastrtps fastcdr selene_test_support GTest::gtest
   GTest::gtest_main nlohmann_json::nlohmann_json)
 add_dependencies(fastdds_interop_test selene)

@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -27,11 +28,13 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TopicDataType.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "ros2PubSubTypes.h"
+#include "ros2_msg_layout.h"
 #include "support.h"
 
 namespace {
@@ -51,17 +54,8 @@ std::string RunSelene(const std::string& args) {
   return (WIFEXITED(status) && WEXITSTATUS(status) == 0 ? "ok\n" : "failed\n") + out;
 }
 
-TEST(FastDdsInterop, RosTwistFromFastDdsDrivesTheRoverAndOdometryComesBack) {
-  const int domain = 1 + getpid() % 200;
-  const std::string ns = "fastdds" + std::to_string(getpid());
-  const fs::path dir = selene_test::TempDir("run");
-  std::ofstream(dir / "s.yaml") << "time: {step_s: 0.01, duration_s: 8}\nloop: {mode: realtime}\n"
-                                   "rover: {model: multibody, command: external, vehicle_file: " +
-                                       selene_test::SourceDir() + "/vehicle/models/ler.yaml}\n"
-                                   "io: {dds: {enabled: true, domain_id: " +
-                                       std::to_string(domain) + ", namespace: " + ns + "}}\n";
-
-  // the Fast DDS participant: UDPv4 on loopback only, discovery by unicast
+// The Fast DDS participant: UDPv4 on loopback only, discovery by unicast.
+DomainParticipant* LoopbackParticipant(int domain) {
   DomainParticipantQos pq;
   pq.name("selene_fastdds_peer");
   pq.transport().use_builtin_transports = false;
@@ -75,7 +69,19 @@ TEST(FastDdsInterop, RosTwistFromFastDdsDrivesTheRoverAndOdometryComesBack) {
     peer.port = static_cast<uint32_t>(7400 + 250 * domain + 10 + 2 * id);
     pq.wire_protocol().builtin.initialPeersList.push_back(peer);
   }
-  DomainParticipant* p = DomainParticipantFactory::get_instance()->create_participant(domain, pq);
+  return DomainParticipantFactory::get_instance()->create_participant(domain, pq);
+}
+
+TEST(FastDdsInterop, RosTwistFromFastDdsDrivesTheRoverAndOdometryComesBack) {
+  const int domain = 1 + getpid() % 200;
+  const std::string ns = "fastdds" + std::to_string(getpid());
+  const fs::path dir = selene_test::TempDir("run");
+  std::ofstream(dir / "s.yaml") << "time: {step_s: 0.01, duration_s: 8}\nloop: {mode: realtime}\n"
+                                   "rover: {model: multibody, command: external, vehicle_file: " +
+                                       selene_test::SourceDir() + "/vehicle/models/ler.yaml}\n"
+                                   "io: {dds: {enabled: true, domain_id: " +
+                                       std::to_string(domain) + ", namespace: " + ns + "}}\n";
+  DomainParticipant* p = LoopbackParticipant(domain);
   ASSERT_NE(p, nullptr);
   TypeSupport twist_type(new geometry_msgs::msg::dds_::Twist_PubSubType());
   TypeSupport odom_type(new nav_msgs::msg::dds_::Odometry_PubSubType());
@@ -133,6 +139,161 @@ TEST(FastDdsInterop, RosTwistFromFastDdsDrivesTheRoverAndOdometryComesBack) {
   EXPECT_GT(j["distance_m"].get<double>(), 1.5);
   EXPECT_GT(odoms, 50);
   EXPECT_NEAR(max_x, j["final_position_m"][0].get<double>(), 0.1);
+}
+
+// A type that keeps each sample's serialized bytes (with the 4-byte
+// encapsulation header), under a ROS 2 type name: what the peer reads is
+// then decoded by the layout of the official .msg files
+// (tests/io/ros2_msg_layout.h), not by types generated from Selene's IDL.
+class RawType : public TopicDataType {
+ public:
+  explicit RawType(const std::string& name) {
+    setName(name.c_str());
+    m_typeSize = 64 * 1024;
+    m_isGetKeyDefined = false;
+  }
+  bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
+    const auto* v = static_cast<std::vector<uint8_t>*>(data);
+    if (v->size() > payload->max_size) return false;
+    std::memcpy(payload->data, v->data(), v->size());
+    payload->length = static_cast<uint32_t>(v->size());
+    return true;
+  }
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    static_cast<std::vector<uint8_t>*>(data)->assign(payload->data, payload->data + payload->length);
+    return true;
+  }
+  std::function<uint32_t()> getSerializedSizeProvider(void* data) override {
+    return [data] { return static_cast<uint32_t>(static_cast<std::vector<uint8_t>*>(data)->size()); };
+  }
+  void* createData() override { return new std::vector<uint8_t>(); }
+  void deleteData(void* data) override { delete static_cast<std::vector<uint8_t>*>(data); }
+  bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t*, bool) override { return false; }
+};
+
+// A Fast DDS subscriber of a `selene run` (twice as fast as real time, as
+// a use_sim_time stack would follow it) to /clock, /tf, ros_discovery_info
+// and -- joining after the run has begun -- /tf_static, every sample
+// decoded by the .msg files' layout.
+TEST(FastDdsInterop, ClockTfAndLateTfStaticReachAFastDdsPeer) {
+  const int domain = 1 + (getpid() + 101) % 200;
+  const std::string ns = "fdtf" + std::to_string(getpid());
+  const fs::path dir = selene_test::TempDir("tf");
+  // real time at 2x: faster than the wall clock, yet long enough for the late joiner
+  std::ofstream(dir / "s.yaml") << "time: {step_s: 0.01, duration_s: 10}\nloop: {mode: realtime, real_time_factor: 2}\n"
+                                   "rover: {model: multibody, command: external, vehicle_file: " +
+                                       selene_test::SourceDir() + "/vehicle/models/ler.yaml}\n"
+                                   "io: {dds: {enabled: true, domain_id: " +
+                                       std::to_string(domain) + ", namespace: " + ns + "}}\n";
+  DomainParticipant* p = LoopbackParticipant(domain);
+  ASSERT_NE(p, nullptr);
+  TypeSupport clock_type(new RawType("rosgraph_msgs::msg::dds_::Clock_"));
+  TypeSupport tf_type(new RawType("tf2_msgs::msg::dds_::TFMessage_"));
+  TypeSupport graph_type(new RawType("rmw_dds_common::msg::dds_::ParticipantEntitiesInfo_"));
+  for (TypeSupport* t : {&clock_type, &tf_type, &graph_type}) ASSERT_EQ(t->register_type(p), ReturnCode_t::RETCODE_OK);
+  Subscriber* sub = p->create_subscriber(SUBSCRIBER_QOS_DEFAULT);
+  const auto reader = [&](const std::string& topic, const TypeSupport& type, bool reliable, bool transient_local) {
+    Topic* t = p->create_topic(topic, type.get_type_name(), TOPIC_QOS_DEFAULT);
+    DataReaderQos q = DATAREADER_QOS_DEFAULT;
+    q.reliability().kind = reliable ? RELIABLE_RELIABILITY_QOS : BEST_EFFORT_RELIABILITY_QOS;
+    q.durability().kind = transient_local ? TRANSIENT_LOCAL_DURABILITY_QOS : VOLATILE_DURABILITY_QOS;
+    q.history().kind = KEEP_LAST_HISTORY_QOS;
+    q.history().depth = 100;
+    return sub->create_datareader(t, q);
+  };
+  // as rclcpp's ClockQoS and tf2's listener subscribe
+  DataReader* clock = reader("rt/clock", clock_type, false, false);
+  DataReader* tf = reader("rt/tf", tf_type, true, false);
+  DataReader* graph = reader("ros_discovery_info", graph_type, true, true);
+  DataReader* tf_static = nullptr;
+  ASSERT_NE(clock, nullptr);
+  ASSERT_NE(tf, nullptr);
+  ASSERT_NE(graph, nullptr);
+
+  auto run = std::async(std::launch::async, [&] {
+    return RunSelene("run " + (dir / "s.yaml").string() + " --out " + (dir / "out").string());
+  });
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<std::vector<uint8_t>> clocks, tfs, statics, graphs;
+  const auto take = [](DataReader* r, std::vector<std::vector<uint8_t>>* out) {
+    std::vector<uint8_t> bytes;
+    SampleInfo info;
+    while (r && r->take_next_sample(&bytes, &info) == ReturnCode_t::RETCODE_OK)
+      if (info.valid_data) out->push_back(bytes);
+  };
+  while (std::chrono::steady_clock::now() - start < std::chrono::seconds(15)) {
+    // the late joiner: well after /tf_static was written at the start
+    if (!tf_static && std::chrono::steady_clock::now() - start > std::chrono::milliseconds(2500))
+      tf_static = reader("rt/tf_static", tf_type, true, true);
+    take(clock, &clocks);
+    take(tf, &tfs);
+    take(tf_static, &statics);
+    take(graph, &graphs);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (run.wait_for(std::chrono::seconds(0)) == std::future_status::ready) break;
+  }
+  const std::string out = run.get();
+  p->delete_contained_entities();
+  DomainParticipantFactory::get_instance()->delete_participant(p);
+  ASSERT_EQ(out.rfind("ok\n", 0), 0u) << out;
+  std::printf("Fast DDS peer: %zu /clock, %zu /tf, %zu /tf_static (late), %zu ros_discovery_info samples\n",
+              clocks.size(), tfs.size(), statics.size(), graphs.size());
+
+  // /clock: the simulated time, increasing, up to the run's 10 s
+  ASSERT_GT(clocks.size(), 300u);  // 100 Hz over 5 s of wall time; best effort may lose a few
+  double last = -1;
+  for (const auto& b : clocks) {
+    const auto c = selene_test::CdrByMsg(b).Decode("rosgraph_msgs/Clock");
+    const double t = std::stod(c.at("clock.sec")) + 1e-9 * std::stod(c.at("clock.nanosec"));
+    EXPECT_GT(t, last);
+    last = t;
+  }
+  EXPECT_NEAR(last, 10.0, 0.5);
+
+  // /tf: odom -> base_link and the wheels, at the hubs of ler.yaml
+  // (wheelbase 3.4 m, track 2.8 m, wheel radius 0.45 m, centre of mass 1.3 m up)
+  ASSERT_GT(tfs.size(), 100u);  // 20 Hz over 10 s of simulated time
+  const auto t = selene_test::CdrByMsg(tfs.back()).Decode("tf2_msgs/TFMessage");
+  EXPECT_EQ(t.at("transforms.size"), "13");
+  EXPECT_EQ(t.at("transforms[0].header.frame_id"), "odom");
+  EXPECT_EQ(t.at("transforms[0].child_frame_id"), "base_link");
+  EXPECT_NEAR(std::stod(t.at("transforms[0].header.stamp.sec")), 10, 1);
+  EXPECT_EQ(t.at("transforms[1].child_frame_id"), "steer_fl_link");
+  EXPECT_NEAR(std::stod(t.at("transforms[1].transform.translation.x")), 1.7, 1e-12);
+  EXPECT_NEAR(std::stod(t.at("transforms[1].transform.translation.y")), 1.4, 1e-12);
+  EXPECT_NEAR(std::stod(t.at("transforms[1].transform.translation.z")), 0.45 - 1.3, 1e-12);
+  EXPECT_EQ(t.at("transforms[12].child_frame_id"), "wheel_rr_link");
+  EXPECT_EQ(t.at("transforms[12].header.frame_id"), "steer_rr_link");
+
+  // /tf_static, for the subscriber that came 2.5 s late: the mast camera at
+  // its default tilt of -20 deg (a rotation of +20 deg about y) and its
+  // optical frame
+  ASSERT_EQ(statics.size(), 1u);
+  const auto st = selene_test::CdrByMsg(statics[0]).Decode("tf2_msgs/TFMessage");
+  std::map<std::string, std::string> parent_of;
+  int camera = -1;
+  for (int k = 0; k < std::stoi(st.at("transforms.size")); ++k) {
+    const std::string child = st.at("transforms[" + std::to_string(k) + "].child_frame_id");
+    parent_of[child] = st.at("transforms[" + std::to_string(k) + "].header.frame_id");
+    if (child == "mast_camera") camera = k;
+  }
+  EXPECT_EQ(parent_of, (std::map<std::string, std::string>{{"odom", "map"},
+                                                           {"imu_link", "base_link"},
+                                                           {"mast_camera", "base_link"},
+                                                           {"mast_camera_optical_frame", "mast_camera"}}));
+  ASSERT_GE(camera, 0);
+  const std::string cam = "transforms[" + std::to_string(camera) + "].transform.rotation.";
+  EXPECT_NEAR(std::stod(st.at(cam + "y")), std::sin(10 * M_PI / 180), 1e-12);
+  EXPECT_NEAR(std::stod(st.at(cam + "w")), std::cos(10 * M_PI / 180), 1e-12);
+
+  // ros_discovery_info: the node /<ns>/selene, in Humble's layout (the default)
+  ASSERT_FALSE(graphs.empty());
+  const auto g = selene_test::CdrByMsg(graphs.back(), "humble").Decode("rmw_dds_common/ParticipantEntitiesInfo");
+  EXPECT_EQ(g.at("gid.data.size"), "24");
+  EXPECT_EQ(g.at("node_entities_info_seq[0].node_name"), "selene");
+  EXPECT_EQ(g.at("node_entities_info_seq[0].node_namespace"), "/" + ns);
+  EXPECT_EQ(g.at("node_entities_info_seq[0].reader_gid_seq.size"), "1");  // cmd_vel
+  EXPECT_EQ(g.at("node_entities_info_seq[0].writer_gid_seq.size"), "8");
 }
 
 }  // namespace
