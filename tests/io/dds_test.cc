@@ -4,6 +4,8 @@
 // loopback by the shipped configuration; each test process takes its own
 // domain id and namespace so that parallel tests never hear each other.
 #include "selene/io/dds.h"
+#include "selene/io/io_params.h"
+#include "selene/runtime/config.h"
 
 #include <dds/dds.h>
 #include <unistd.h>
@@ -505,6 +507,35 @@ TEST(Dds, APeerWithTheWrongTypeOnACommandTopicIsNotMatched) {
   EXPECT_EQ(source.stats().received, 1u);
   EXPECT_EQ(source.stats().rejected, 0u);
   EXPECT_DOUBLE_EQ(source.Latch(CommandClockSeconds()).v, 0.4);
+}
+
+}  // namespace
+}  // namespace selene::io
+
+namespace selene::io {
+namespace {
+
+// The scenario keys of the ROS 2 topics: defaults, and a distribution that
+// is not one named with its key and where it came from.
+TEST(Dds, ScenarioKeysForClockAndDistribution) {
+  Schema schema;
+  AddIoSchema(&schema);
+  const IoParams d = IoParamsFromConfig(LoadConfigFromString(schema, "io: {dds: {enabled: true}}\n", "s.yaml"));
+  EXPECT_EQ(d.rates_hz[kClock], 100);
+  EXPECT_EQ(d.dds_config.ros_distro, RosDistro::kHumble);
+  const IoParams j = IoParamsFromConfig(
+      LoadConfigFromString(schema, "io: {dds: {ros_distro: jazzy, clock_rate_hz: 1000}}\n", "s.yaml"));
+  EXPECT_EQ(j.dds_config.ros_distro, RosDistro::kJazzy);
+  EXPECT_EQ(j.rates_hz[kClock], 1000);
+  try {
+    IoParamsFromConfig(LoadConfigFromString(schema, "io: {dds: {ros_distro: iron}}\n", "s.yaml"));
+    FAIL();
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("io.dds.ros_distro"), std::string::npos) << what;
+    EXPECT_NE(what.find("s.yaml"), std::string::npos) << what;
+    EXPECT_NE(what.find("'iron'"), std::string::npos) << what;
+  }
 }
 
 }  // namespace
