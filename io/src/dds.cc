@@ -600,6 +600,106 @@ TelemetryStats DdsTelemetrySink::stats() const {
   return {impl_->queued.load(), impl_->published.load(), impl_->dropped.load()};
 }
 
+// ---- camera ------------------------------------------------------------------
+
+struct DdsCameraSink::Impl {
+  struct Image {
+    double stamp_s = 0;
+    std::string format;
+    std::vector<uint8_t> data;
+  };
+  explicit Impl(size_t capacity) : queue(capacity) {}
+  SpscQueue<Image> queue;
+  std::atomic<uint64_t> queued{0}, published{0}, dropped{0};
+  std::atomic<bool> stop{false};
+  CameraModel model;
+  std::string frame_id;
+  dds_entity_t image = 0, info = 0;
+  std::thread thread;
+
+  void Publish(Image& im) {
+    sensor_msgs_msg_dds__CompressedImage_ c{};
+    Stamp(&c.header.stamp, im.stamp_s);
+    c.header.frame_id = frame_id.data();
+    c.format = im.format.data();
+    c.data = {static_cast<uint32_t>(im.data.size()), static_cast<uint32_t>(im.data.size()), im.data.data(), false};
+    dds_write(image, &c);
+    // the pinhole: K, no distortion (plumb_bob with zero coefficients), R
+    // the identity (a monocular camera), P = [K | 0]
+    sensor_msgs_msg_dds__CameraInfo_ ci{};
+    ci.header = c.header;
+    ci.width = static_cast<uint32_t>(model.width);
+    ci.height = static_cast<uint32_t>(model.height);
+    ci.distortion_model = const_cast<char*>("plumb_bob");
+    double d[5] = {0, 0, 0, 0, 0};
+    ci.d = {5, 5, d, false};
+    const double k[9] = {model.fx, 0, model.cx, 0, model.fy, model.cy, 0, 0, 1};
+    std::copy(k, k + 9, ci.k);
+    const double r[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    std::copy(r, r + 9, ci.r);
+    const double pm[12] = {model.fx, 0, model.cx, 0, 0, model.fy, model.cy, 0, 0, 0, 1, 0};
+    std::copy(pm, pm + 12, ci.p);
+    ci.roi.width = ci.roi.height = 0;  // the whole image
+    dds_write(info, &ci);
+    ++published;
+  }
+
+  void Run() {
+    Image im;
+    while (!stop.load(std::memory_order_acquire)) {
+      bool any = false;
+      while (queue.TryPop(&im)) {
+        Publish(im);
+        any = true;
+      }
+      if (!any) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    while (queue.TryPop(&im)) Publish(im);
+  }
+};
+
+DdsCameraSink::DdsCameraSink(DdsParticipant& p, const CameraModel& model, size_t capacity)
+    : impl_(std::make_unique<Impl>(capacity)) {
+  SELENE_THROW_UNLESS(model.width > 0 && model.height > 0 && model.fx > 0 && model.fy > 0,
+                      "camera '{}': {}x{} pixels with focal lengths {}, {}: all must be > 0", model.name, model.width,
+                      model.height, model.fx, model.fy);
+  SELENE_THROW_UNLESS(!model.name.empty() && model.name.front() != '/' && model.name.back() != '/',
+                      "camera name '{}': not empty, no slash at either end", model.name);
+  Impl& m = *impl_;
+  m.model = model;
+  m.frame_id = model.name + "_optical_frame";
+  const std::string& ns = p.config().ns;
+  dds_qos_t* q = RosQos();
+  const auto writer = [&](const dds_topic_descriptor_t* desc, const std::string& name) {
+    const dds_entity_t w = dds_create_writer(p.handle(), MakeTopic(p.handle(), desc, RosTopic(ns, name)), q, nullptr);
+    SELENE_THROW_UNLESS(w > 0, "DDS writer on '{}': {}", RosTopic(ns, name), DdsError(w));
+    p.AddToNode(w, /*is_reader=*/false);
+    return w;
+  };
+  m.image = writer(&sensor_msgs_msg_dds__CompressedImage__desc, model.name + "/image_raw/compressed");
+  m.info = writer(&sensor_msgs_msg_dds__CameraInfo__desc, model.name + "/camera_info");
+  dds_delete_qos(q);
+  m.thread = std::thread([&m] { m.Run(); });
+}
+
+DdsCameraSink::~DdsCameraSink() {
+  impl_->stop.store(true, std::memory_order_release);
+  impl_->thread.join();
+}
+
+bool DdsCameraSink::Push(double stamp_s, const std::string& format, const std::vector<uint8_t>& data) {
+  if (!impl_->queue.TryPush({stamp_s, format, data})) {
+    ++impl_->dropped;
+    return false;
+  }
+  ++impl_->queued;
+  return true;
+}
+
+CameraStats DdsCameraSink::stats() const {
+  return {impl_->queued.load(), impl_->published.load(), impl_->dropped.load()};
+}
+
 // ---- recorder --------------------------------------------------------------
 
 struct DdsRecorder::Impl {
@@ -646,7 +746,8 @@ struct DdsRecorder::Impl {
   }
 };
 
-DdsRecorder::DdsRecorder(DdsParticipant& p, McapWriter* writer, const std::string& cmd_topic)
+DdsRecorder::DdsRecorder(DdsParticipant& p, McapWriter* writer, const std::string& cmd_topic,
+                         const std::string& camera)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.writer = writer;
@@ -660,7 +761,7 @@ DdsRecorder::DdsRecorder(DdsParticipant& p, McapWriter* writer, const std::strin
     Qos qos = kReliable;
   };
   const bool humble = p.config().ros_distro == RosDistro::kHumble;
-  const std::vector<Entry> entries = {
+  std::vector<Entry> entries = {
       {&geometry_msgs_msg_dds__Twist__desc, cmd_topic, "geometry_msgs/msg/Twist", schemas::kTwist},
       {&nav_msgs_msg_dds__Odometry__desc, RosTopic(ns, "odom"), "nav_msgs/msg/Odometry", schemas::kOdometry},
       {&sensor_msgs_msg_dds__Imu__desc, RosTopic(ns, "imu"), "sensor_msgs/msg/Imu", schemas::kImu},
@@ -680,6 +781,12 @@ DdsRecorder::DdsRecorder(DdsParticipant& p, McapWriter* writer, const std::strin
        "rmw_dds_common/msg/ParticipantEntitiesInfo",
        humble ? schemas::kParticipantEntitiesInfoHumble : schemas::kParticipantEntitiesInfoJazzy, kLatched},
   };
+  if (!camera.empty()) {
+    entries.push_back({&sensor_msgs_msg_dds__CompressedImage__desc, RosTopic(ns, camera + "/image_raw/compressed"),
+                       "sensor_msgs/msg/CompressedImage", schemas::kCompressedImage});
+    entries.push_back({&sensor_msgs_msg_dds__CameraInfo__desc, RosTopic(ns, camera + "/camera_info"),
+                       "sensor_msgs/msg/CameraInfo", schemas::kCameraInfo});
+  }
   for (const Entry& e : entries) {
     dds_qos_t* q = dds_create_qos();
     dds_qset_reliability(q, e.qos == kBestEffort ? DDS_RELIABILITY_BEST_EFFORT : DDS_RELIABILITY_RELIABLE,

@@ -49,6 +49,15 @@ inline constexpr const char* kLinkStatus =
     "std_msgs/Header header\nbool command_fresh\nfloat64 command_age_s\nuint64 commands_received\n"
     "uint64 commands_rejected\nuint64 telemetry_dropped\n" SELENE_MSG_HEADER;
 
+inline constexpr const char* kCompressedImage =
+    "std_msgs/Header header\nstring format\nuint8[] data\n" SELENE_MSG_HEADER;
+
+inline constexpr const char* kCameraInfo =
+    "std_msgs/Header header\nuint32 height\nuint32 width\nstring distortion_model\nfloat64[] d\nfloat64[9] k\n"
+    "float64[9] r\nfloat64[12] p\nuint32 binning_x\nuint32 binning_y\nRegionOfInterest roi\n" SELENE_MSG_HEADER
+        SELENE_MSG_SEP "MSG: sensor_msgs/RegionOfInterest\nuint32 x_offset\nuint32 y_offset\nuint32 height\n"
+    "uint32 width\nbool do_rectify\n";
+
 inline constexpr const char* kClock =
     "builtin_interfaces/Time clock\n" SELENE_MSG_SEP "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n";
 

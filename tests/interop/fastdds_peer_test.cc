@@ -141,6 +141,22 @@ TEST(FastDdsInterop, RosTwistFromFastDdsDrivesTheRoverAndOdometryComesBack) {
   EXPECT_NEAR(max_x, j["final_position_m"][0].get<double>(), 0.1);
 }
 
+// Width and height from a JPEG's start-of-frame segment (ITU T.81 B.2.2),
+// {0, 0} when there is none.
+std::pair<int, int> JpegSize(const std::vector<uint8_t>& j) {
+  if (j.size() < 4 || j[0] != 0xFF || j[1] != 0xD8) return {0, 0};
+  size_t at = 2;
+  while (at + 9 < j.size() && j[at] == 0xFF) {
+    const uint8_t marker = j[at + 1];
+    const size_t length = static_cast<size_t>(j[at + 2]) << 8 | j[at + 3];
+    // SOF0..SOF15, but DHT (C4), JPG (C8) and DAC (CC)
+    if (marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC)
+      return {j[at + 7] << 8 | j[at + 8], j[at + 5] << 8 | j[at + 6]};
+    at += 2 + length;
+  }
+  return {0, 0};
+}
+
 // A type that keeps each sample's serialized bytes (with the 4-byte
 // encapsulation header), under a ROS 2 type name: what the peer reads is
 // then decoded by the layout of the official .msg files
@@ -172,10 +188,10 @@ class RawType : public TopicDataType {
 };
 
 // A Fast DDS subscriber of a `selene run` (twice as fast as real time, as
-// a use_sim_time stack would follow it) to /clock, /tf, ros_discovery_info
-// and -- joining after the run has begun -- /tf_static, every sample
-// decoded by the .msg files' layout.
-TEST(FastDdsInterop, ClockTfAndLateTfStaticReachAFastDdsPeer) {
+// a use_sim_time stack would follow it) to /clock, /tf, ros_discovery_info,
+// the mast camera's images and camera info, and -- joining after the run
+// has begun -- /tf_static, every sample decoded by the .msg files' layout.
+TEST(FastDdsInterop, ClockTfLateTfStaticAndTheCameraReachAFastDdsPeer) {
   const int domain = 1 + (getpid() + 101) % 200;
   const std::string ns = "fdtf" + std::to_string(getpid());
   const fs::path dir = selene_test::TempDir("tf");
@@ -183,14 +199,17 @@ TEST(FastDdsInterop, ClockTfAndLateTfStaticReachAFastDdsPeer) {
   std::ofstream(dir / "s.yaml") << "time: {step_s: 0.01, duration_s: 10}\nloop: {mode: realtime, real_time_factor: 2}\n"
                                    "rover: {model: multibody, command: external, vehicle_file: " +
                                        selene_test::SourceDir() + "/vehicle/models/ler.yaml}\n"
+                                   "render: {enabled: true, rate_hz: 2, width: 160, height: 120, hfov_deg: 90}\n"
                                    "io: {dds: {enabled: true, domain_id: " +
                                        std::to_string(domain) + ", namespace: " + ns + "}}\n";
   DomainParticipant* p = LoopbackParticipant(domain);
   ASSERT_NE(p, nullptr);
+  TypeSupport image_type(new RawType("sensor_msgs::msg::dds_::CompressedImage_"));
+  TypeSupport info_type(new RawType("sensor_msgs::msg::dds_::CameraInfo_"));
   TypeSupport clock_type(new RawType("rosgraph_msgs::msg::dds_::Clock_"));
   TypeSupport tf_type(new RawType("tf2_msgs::msg::dds_::TFMessage_"));
   TypeSupport graph_type(new RawType("rmw_dds_common::msg::dds_::ParticipantEntitiesInfo_"));
-  for (TypeSupport* t : {&clock_type, &tf_type, &graph_type}) ASSERT_EQ(t->register_type(p), ReturnCode_t::RETCODE_OK);
+  for (TypeSupport* t : {&clock_type, &tf_type, &graph_type, &image_type, &info_type}) ASSERT_EQ(t->register_type(p), ReturnCode_t::RETCODE_OK);
   Subscriber* sub = p->create_subscriber(SUBSCRIBER_QOS_DEFAULT);
   const auto reader = [&](const std::string& topic, const TypeSupport& type, bool reliable, bool transient_local) {
     Topic* t = p->create_topic(topic, type.get_type_name(), TOPIC_QOS_DEFAULT);
@@ -205,7 +224,11 @@ TEST(FastDdsInterop, ClockTfAndLateTfStaticReachAFastDdsPeer) {
   DataReader* clock = reader("rt/clock", clock_type, false, false);
   DataReader* tf = reader("rt/tf", tf_type, true, false);
   DataReader* graph = reader("ros_discovery_info", graph_type, true, true);
+  DataReader* image = reader("rt/" + ns + "/mast_camera/image_raw/compressed", image_type, true, false);
+  DataReader* info = reader("rt/" + ns + "/mast_camera/camera_info", info_type, true, false);
   DataReader* tf_static = nullptr;
+  ASSERT_NE(image, nullptr);
+  ASSERT_NE(info, nullptr);
   ASSERT_NE(clock, nullptr);
   ASSERT_NE(tf, nullptr);
   ASSERT_NE(graph, nullptr);
@@ -214,7 +237,7 @@ TEST(FastDdsInterop, ClockTfAndLateTfStaticReachAFastDdsPeer) {
     return RunSelene("run " + (dir / "s.yaml").string() + " --out " + (dir / "out").string());
   });
   const auto start = std::chrono::steady_clock::now();
-  std::vector<std::vector<uint8_t>> clocks, tfs, statics, graphs;
+  std::vector<std::vector<uint8_t>> clocks, tfs, statics, graphs, images, infos;
   const auto take = [](DataReader* r, std::vector<std::vector<uint8_t>>* out) {
     std::vector<uint8_t> bytes;
     SampleInfo info;
@@ -229,6 +252,8 @@ TEST(FastDdsInterop, ClockTfAndLateTfStaticReachAFastDdsPeer) {
     take(tf, &tfs);
     take(tf_static, &statics);
     take(graph, &graphs);
+    take(image, &images);
+    take(info, &infos);
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     if (run.wait_for(std::chrono::seconds(0)) == std::future_status::ready) break;
   }
@@ -236,8 +261,9 @@ TEST(FastDdsInterop, ClockTfAndLateTfStaticReachAFastDdsPeer) {
   p->delete_contained_entities();
   DomainParticipantFactory::get_instance()->delete_participant(p);
   ASSERT_EQ(out.rfind("ok\n", 0), 0u) << out;
-  std::printf("Fast DDS peer: %zu /clock, %zu /tf, %zu /tf_static (late), %zu ros_discovery_info samples\n",
-              clocks.size(), tfs.size(), statics.size(), graphs.size());
+  std::printf("Fast DDS peer: %zu /clock, %zu /tf, %zu /tf_static (late), %zu ros_discovery_info, %zu images, %zu "
+              "camera_info samples\n", clocks.size(), tfs.size(), statics.size(), graphs.size(), images.size(),
+              infos.size());
 
   // /clock: the simulated time, increasing, up to the run's 10 s
   ASSERT_GT(clocks.size(), 300u);  // 100 Hz over 5 s of wall time; best effort may lose a few
@@ -293,7 +319,29 @@ TEST(FastDdsInterop, ClockTfAndLateTfStaticReachAFastDdsPeer) {
   EXPECT_EQ(g.at("node_entities_info_seq[0].node_name"), "selene");
   EXPECT_EQ(g.at("node_entities_info_seq[0].node_namespace"), "/" + ns);
   EXPECT_EQ(g.at("node_entities_info_seq[0].reader_gid_seq.size"), "1");  // cmd_vel
-  EXPECT_EQ(g.at("node_entities_info_seq[0].writer_gid_seq.size"), "8");
+  EXPECT_EQ(g.at("node_entities_info_seq[0].writer_gid_seq.size"), "10");  // telemetry and the camera's two
+
+  // the mast camera: JPEG images of the scenario's size, and the pinhole of a
+  // 90 deg view 160 pixels wide (fx = 80 / tan 45 deg), principal point at
+  // the centre with pixel centres on integers
+  ASSERT_GE(images.size(), 5u);  // 2 Hz over 10 s, bar the first ones before matching
+  ASSERT_GE(infos.size(), 5u);
+  const auto im = selene_test::CdrByMsg(images.back()).Decode("sensor_msgs/CompressedImage");
+  EXPECT_EQ(im.at("format"), "jpeg");
+  EXPECT_EQ(im.at("header.frame_id"), "mast_camera_optical_frame");
+  std::vector<uint8_t> jpeg(std::stoul(im.at("data.size")));
+  for (size_t k = 0; k < jpeg.size(); ++k) jpeg[k] = static_cast<uint8_t>(std::stoi(im.at("data[" + std::to_string(k) + "]")));
+  EXPECT_EQ(JpegSize(jpeg), (std::pair<int, int>{160, 120}));
+  const auto ci = selene_test::CdrByMsg(infos.back()).Decode("sensor_msgs/CameraInfo");
+  EXPECT_EQ(ci.at("header.frame_id"), "mast_camera_optical_frame");
+  EXPECT_EQ(ci.at("header.stamp.sec"), im.at("header.stamp.sec"));
+  EXPECT_EQ(ci.at("header.stamp.nanosec"), im.at("header.stamp.nanosec"));
+  EXPECT_EQ(ci.at("width"), "160");
+  EXPECT_EQ(ci.at("height"), "120");
+  EXPECT_NEAR(std::stod(ci.at("k[0]")), 80, 1e-9);
+  EXPECT_NEAR(std::stod(ci.at("k[4]")), 80, 1e-9);
+  EXPECT_NEAR(std::stod(ci.at("k[2]")), 79.5, 1e-9);
+  EXPECT_NEAR(std::stod(ci.at("k[5]")), 59.5, 1e-9);
 }
 
 }  // namespace

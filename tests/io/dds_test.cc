@@ -540,3 +540,57 @@ TEST(Dds, ScenarioKeysForClockAndDistribution) {
 
 }  // namespace
 }  // namespace selene::io
+
+namespace selene::io {
+namespace {
+
+// A camera's image and its pinhole model, in the optical frame /tf_static
+// names, stamped with the time of the rendered state.
+TEST(Dds, CameraImagesComeWithTheirCameraInfo) {
+  const DdsConfig c = TestConfig("cam");
+  DdsParticipant sim(c), peer(c);
+  PeerReader image(peer, &sensor_msgs_msg_dds__CompressedImage__desc, RosTopic(c.ns, "navcam/image_raw/compressed"),
+                   true, false);
+  // a best-effort subscriber (rclcpp's SensorDataQoS) matches the reliable writer too
+  PeerReader info(peer, &sensor_msgs_msg_dds__CameraInfo__desc, RosTopic(c.ns, "navcam/camera_info"), false, false);
+  EXPECT_THROW(DdsCameraSink(sim, CameraModel{"navcam", 0, 480, 500, 500, 319.5, 239.5}), Error);
+  DdsCameraSink sink(sim, CameraModel{"navcam", 640, 480, 554.3, 554.3, 319.5, 239.5});
+  ASSERT_TRUE(WaitFor([&] { return image.Matched() && info.Matched(); }));
+  const std::vector<uint8_t> jpeg = {0xFF, 0xD8, 0xFF, 0xE0, 1, 2, 3, 0xFF, 0xD9};
+  ASSERT_TRUE(sink.Push(7.5, "jpeg", jpeg));
+  void* samples[1] = {nullptr};
+  dds_sample_info_t si;
+  ASSERT_TRUE(WaitFor([&] { return dds_take(image.r, samples, &si, 1, 1) > 0; }));
+  const auto* im = static_cast<const sensor_msgs_msg_dds__CompressedImage_*>(samples[0]);
+  EXPECT_STREQ(im->header.frame_id, "navcam_optical_frame");
+  EXPECT_STREQ(im->format, "jpeg");
+  EXPECT_EQ(im->header.stamp.sec, 7);
+  EXPECT_EQ(im->header.stamp.nanosec, 500000000u);
+  EXPECT_EQ(std::vector<uint8_t>(im->data._buffer, im->data._buffer + im->data._length), jpeg);
+  dds_return_loan(image.r, samples, 1);
+  ASSERT_TRUE(WaitFor([&] { return dds_take(info.r, samples, &si, 1, 1) > 0; }));
+  const auto* ci = static_cast<const sensor_msgs_msg_dds__CameraInfo_*>(samples[0]);
+  EXPECT_STREQ(ci->header.frame_id, "navcam_optical_frame");
+  EXPECT_EQ(ci->header.stamp.sec, 7);
+  EXPECT_EQ(ci->width, 640u);
+  EXPECT_EQ(ci->height, 480u);
+  EXPECT_STREQ(ci->distortion_model, "plumb_bob");
+  ASSERT_EQ(ci->d._length, 5u);
+  for (uint32_t k = 0; k < 5; ++k) EXPECT_EQ(ci->d._buffer[k], 0.0);
+  // K row-major, P = [K | 0]: a point on the optical axis lands on (cx, cy)
+  EXPECT_EQ(ci->k[0], 554.3);
+  EXPECT_EQ(ci->k[2], 319.5);
+  EXPECT_EQ(ci->k[4], 554.3);
+  EXPECT_EQ(ci->k[5], 239.5);
+  EXPECT_EQ(ci->k[8], 1.0);
+  EXPECT_EQ(ci->p[2], 319.5);
+  EXPECT_EQ(ci->p[3], 0.0);
+  EXPECT_EQ(ci->p[6], 239.5);
+  EXPECT_EQ(ci->p[10], 1.0);
+  EXPECT_EQ(ci->r[0] + ci->r[4] + ci->r[8], 3.0);
+  dds_return_loan(info.r, samples, 1);
+  EXPECT_EQ(sink.stats().published, 1u);
+}
+
+}  // namespace
+}  // namespace selene::io

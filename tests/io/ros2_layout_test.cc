@@ -330,6 +330,46 @@ TEST(Ros2Layout, APlainPeerDecodesClockTfAndLateTfStaticByTheMsgFiles) {
   EXPECT_EQ(Num(st, "transforms[3].transform.rotation.w"), 0.5);
 }
 
+// An image and its camera info, decoded by CompressedImage.msg, CameraInfo.msg
+// and RegionOfInterest.msg.
+TEST(Ros2Layout, APlainPeerDecodesAnImageAndItsCameraInfoByTheMsgFiles) {
+  const DdsConfig c = TestConfig("camera");
+  DdsParticipant sim(c), peer(c);
+  RawReader image(peer, &sensor_msgs_msg_dds__CompressedImage__desc, RosTopic(c.ns, "mast_camera/image_raw/compressed"),
+                  true, false);
+  RawReader info(peer, &sensor_msgs_msg_dds__CameraInfo__desc, RosTopic(c.ns, "mast_camera/camera_info"), true, false);
+  DdsCameraSink sink(sim, CameraModel{"mast_camera", 320, 240, 277.1, 277.2, 159.5, 119.5});
+  ASSERT_TRUE(WaitFor([&] { return image.Matched() && info.Matched(); }));
+  sink.Push(3.25, "jpeg", {0xFF, 0xD8, 0x42, 0xFF, 0xD9});
+  std::vector<std::vector<uint8_t>> images, infos;
+  ASSERT_TRUE(WaitFor([&] {
+    for (auto& b : image.Take()) images.push_back(std::move(b));
+    for (auto& b : info.Take()) infos.push_back(std::move(b));
+    return !images.empty() && !infos.empty();
+  }));
+  const auto im = CdrByMsg(images[0]).Decode("sensor_msgs/CompressedImage");
+  EXPECT_EQ(im.at("header.frame_id"), "mast_camera_optical_frame");
+  EXPECT_EQ(im.at("header.stamp.sec"), "3");
+  EXPECT_EQ(im.at("header.stamp.nanosec"), "250000000");
+  EXPECT_EQ(im.at("format"), "jpeg");
+  EXPECT_EQ(im.at("data.size"), "5");
+  EXPECT_EQ(im.at("data[2]"), "66");
+  const auto ci = CdrByMsg(infos[0]).Decode("sensor_msgs/CameraInfo");
+  EXPECT_EQ(ci.at("header.frame_id"), "mast_camera_optical_frame");
+  EXPECT_EQ(ci.at("width"), "320");
+  EXPECT_EQ(ci.at("height"), "240");
+  EXPECT_EQ(ci.at("distortion_model"), "plumb_bob");
+  EXPECT_EQ(ci.at("d.size"), "5");
+  EXPECT_EQ(Num(ci, "k[0]"), 277.1);
+  EXPECT_EQ(Num(ci, "k[4]"), 277.2);
+  EXPECT_EQ(Num(ci, "k[2]"), 159.5);
+  EXPECT_EQ(Num(ci, "k[5]"), 119.5);
+  EXPECT_EQ(Num(ci, "p[0]"), 277.1);
+  EXPECT_EQ(Num(ci, "p[10]"), 1.0);
+  EXPECT_EQ(ci.at("binning_x"), "0");
+  EXPECT_EQ(ci.at("roi.do_rectify"), "0");
+}
+
 // ros_discovery_info in each distribution's layout: Humble's 24-byte Gids
 // and Jazzy's 16-byte ones, each decoded by that distribution's Gid.msg.
 TEST(Ros2Layout, RosDiscoveryInfoDecodesByEachDistributionsGid) {
@@ -380,8 +420,9 @@ TEST(Ros2Layout, TheRecordingsSchemasAreTheMsgFiles) {
     DdsParticipant sim(c), peer(c);
     sim.AnnounceNode("selene");
     McapWriter w(f, "ros2");
-    DdsRecorder recorder(sim, &w, RosTopic(c.ns, "cmd_vel"));
+    DdsRecorder recorder(sim, &w, RosTopic(c.ns, "cmd_vel"), "navcam");
     DdsTelemetrySink sink(sim);
+    DdsCameraSink camera(sim, CameraModel{"navcam", 64, 48, 50, 50, 31.5, 23.5});
     const dds_entity_t topic = dds_create_topic(peer.handle(), &geometry_msgs_msg_dds__Twist__desc,
                                                 RosTopic(c.ns, "cmd_vel").c_str(), nullptr, nullptr);
     const dds_entity_t writer = dds_create_writer(peer.handle(), topic, nullptr, nullptr);
@@ -394,12 +435,13 @@ TEST(Ros2Layout, TheRecordingsSchemasAreTheMsgFiles) {
     TelemetrySample s;
     s.battery = true;
     sink.Push(s);
-    // the command, seven telemetry topics, /tf_static and the graph
-    ASSERT_TRUE(WaitFor([&] { return recorder.recorded() >= 10; }));
+    camera.Push(1.0, "jpeg", {0xFF, 0xD8, 0xFF, 0xD9});
+    // the command, seven telemetry topics, /tf_static, the graph, the image and its camera info
+    ASSERT_TRUE(WaitFor([&] { return recorder.recorded() >= 12; }));
     std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the graph may have come more than once
   }
   const McapContents m = ReadMcap(f);
-  ASSERT_EQ(m.channels.size(), 10u);
+  ASSERT_EQ(m.channels.size(), 12u);
   int sections = 0;
   std::set<std::string> without_file;
   for (const auto& [id, ch] : m.channels) {

@@ -203,14 +203,30 @@ int RunScenario(const RunOptions& options) {
   std::unique_ptr<io::DdsTelemetrySink> telemetry;
   std::unique_ptr<io::McapWriter> recording;
   std::unique_ptr<io::DdsRecorder> recorder;
+  // shared with the camera's frame callback, which may outlive this scope's order of destruction
+  std::shared_ptr<io::DdsCameraSink> camera_images;
   const std::string cmd_topic = io::RosTopic(iop.dds_config.ns, iop.cmd_topic);
   if (iop.dds) {
     dds = std::make_unique<io::DdsParticipant>(iop.dds_config);
     dds->AnnounceNode("selene");  // the ROS 2 graph's /<namespace>/selene
-    telemetry = std::make_unique<io::DdsTelemetrySink>(*dds, 64, RosFramesOf(mp, rnp));
+    const io::RosFrames frames = RosFramesOf(mp, rnp);
+    telemetry = std::make_unique<io::DdsTelemetrySink>(*dds, 64, frames);
+    // the mast camera's images on <camera>/image_raw/compressed and camera_info
+    // (a chase view is no sensor of the rover: not published)
+    if (camera && frames.camera && rnp.camera == "mast") {
+      // the renderer's principal point is in OpenGL's window coordinates
+      // (pixel i spans [i, i + 1]); CameraInfo puts pixel centres on integers
+      const render::Intrinsics& k = rnp.intrinsics;
+      camera_images = std::make_shared<io::DdsCameraSink>(
+          *dds, io::CameraModel{frames.camera_name, k.width, k.height, k.fx, k.fy, k.cx - 0.5, k.cy - 0.5});
+      camera->SetJpegSink([sink = camera_images](double t, const std::vector<uint8_t>& jpeg) {
+        sink->Push(t, "jpeg", jpeg);  // a full queue drops and counts
+      });
+    }
     if (iop.record) {
       recording = std::make_unique<io::McapWriter>(options.out_dir / "dds.mcap", "ros2");
-      recorder = std::make_unique<io::DdsRecorder>(*dds, recording.get(), cmd_topic);
+      recorder = std::make_unique<io::DdsRecorder>(*dds, recording.get(), cmd_topic,
+                                                   camera_images ? frames.camera_name : std::string());
     }
   }
   std::unique_ptr<CommandSource> source;
@@ -508,6 +524,11 @@ int RunScenario(const RunOptions& options) {
                      {"namespace", iop.dds_config.ns},
                      {"telemetry_queued", ts.queued},
                      {"telemetry_dropped", ts.dropped}};
+    if (camera_images) {
+      const io::CameraStats cs = camera_images->stats();
+      report["dds"]["camera_images_published"] = cs.published;
+      report["dds"]["camera_images_dropped"] = cs.dropped;
+    }
     if (commands) {
       const io::CommandSourceStats cs = commands->stats();
       report["dds"]["commands_received"] = cs.received;

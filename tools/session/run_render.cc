@@ -4,6 +4,10 @@
 #include <chrono>
 #include <mutex>
 
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include "selene/render/gl_context.h"
 #include "selene/render/scene.h"
 #include "selene/runtime/check.h"
@@ -39,6 +43,7 @@ struct RunRender::Impl {
   int64_t saved = 0, frames_seen = 0;
   int64_t los_queries = 0, los_agree = 0, los_render_visible = 0, los_ray_visible = 0;
   double los_total_us = 0;
+  JpegSink jpeg_sink;  // guarded by mutex
 
   void Setup(render::Renderer* r) {
     scene_terrain = render::OpenSceneTerrain(mp);
@@ -72,9 +77,19 @@ struct RunRender::Impl {
 
   void Sink(const render::RenderSnapshot& s, const render::Frame& f) {
     int64_t n;
+    JpegSink jpeg;
     {
       std::lock_guard<std::mutex> lock(mutex);
       n = frames_seen++;
+      jpeg = jpeg_sink;
+    }
+    if (jpeg && !f.rgb.empty()) {
+      // OpenCV's codecs read BGR; the frame is RGB
+      cv::Mat bgr;
+      cv::cvtColor(cv::Mat(f.height, f.width, CV_8UC3, const_cast<uint8_t*>(f.rgb.data())), bgr, cv::COLOR_RGB2BGR);
+      std::vector<uint8_t> bytes;
+      cv::imencode(".jpg", bgr, bytes, {cv::IMWRITE_JPEG_QUALITY, 85});
+      jpeg(s.sim_time_s, bytes);
     }
     if (p.save_every > 0 && n % p.save_every == 0) {
       render::WriteImage(frames_dir / fmt::format("frame_{:08d}.png", s.tick), f);
@@ -145,6 +160,11 @@ void RunRender::OnTick(int64_t tick, const vehicle::RoverState* state) {
   m.sync_total_ms += ms;
   m.sync_max_ms = std::max(m.sync_max_ms, ms);
   m.Sink(s, f);
+}
+
+void RunRender::SetJpegSink(JpegSink fn) {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  impl_->jpeg_sink = std::move(fn);
 }
 
 void RunRender::EndOfSimThread() noexcept {

@@ -7,7 +7,9 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <memory>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -37,6 +39,11 @@ class RunRender {
   // Stops the render thread; the report's "render" section (with "error"
   // when the render thread failed: the run itself went on).
   nlohmann::json Finish();
+  // Each frame, JPEG-encoded, to fn with the simulated time of the state it
+  // shows, on the thread that rendered it (for the ROS 2 camera topics).
+  // Set it before the first tick; fn must not block.
+  using JpegSink = std::function<void(double stamp_s, const std::vector<uint8_t>& jpeg)>;
+  void SetJpegSink(JpegSink fn);
 
  private:
   struct Impl;

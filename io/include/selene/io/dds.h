@@ -218,6 +218,46 @@ class DdsTelemetrySink {
   std::unique_ptr<Impl> impl_;
 };
 
+// A camera's pinhole model (no distortion), in pixels, image row 0 at the
+// top, in ROS's convention (CameraInfo): pixel centres at integer
+// coordinates, so a centred principal point of a 640-wide image is 319.5.
+struct CameraModel {
+  std::string name = "mast_camera";  // topics <name>/..., frame <name>_optical_frame
+  int width = 0, height = 0;
+  double fx = 0, fy = 0, cx = 0, cy = 0;
+};
+
+struct CameraStats {
+  uint64_t queued = 0, published = 0, dropped = 0;
+};
+
+// One camera's images for ROS 2, as image_transport names them:
+// sensor_msgs/CompressedImage on rt/<ns>/<camera>/image_raw/compressed and
+// sensor_msgs/CameraInfo on rt/<ns>/<camera>/camera_info, both stamped with
+// the simulated time of the rendered state and in the frame
+// <camera>_optical_frame that /tf_static places. QoS as image_transport's
+// default (reliable, keep-last 10), which best-effort subscribers match too.
+// The renderer pushes into a small bounded queue, a publisher thread
+// writes; a full queue drops and counts.
+class DdsCameraSink {
+ public:
+  // Throws selene::Error on a model without a size or focal length.
+  DdsCameraSink(DdsParticipant& participant, const CameraModel& model, size_t queue_capacity = 4);
+  ~DdsCameraSink();
+  DdsCameraSink(const DdsCameraSink&) = delete;
+  DdsCameraSink& operator=(const DdsCameraSink&) = delete;
+
+  // From one thread (the render thread, or the sim thread in batch); never
+  // blocks: false (and counted) when the queue is full. format as
+  // CompressedImage has it ("jpeg", "png").
+  bool Push(double stamp_s, const std::string& format, const std::vector<uint8_t>& data);
+  CameraStats stats() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 class McapWriter;
 
 // Records DDS traffic into an MCAP file (ros2 profile, cdr messages,
@@ -228,8 +268,10 @@ class McapWriter;
 // is; Cyclone's listener threads write, never the loop.
 class DdsRecorder {
  public:
-  // The writer must outlive the recorder.
-  DdsRecorder(DdsParticipant& participant, McapWriter* writer, const std::string& cmd_topic);
+  // The writer must outlive the recorder. camera: also the images and
+  // camera info of the DdsCameraSink of that name (empty: none).
+  DdsRecorder(DdsParticipant& participant, McapWriter* writer, const std::string& cmd_topic,
+              const std::string& camera = "");
   ~DdsRecorder();
   DdsRecorder(const DdsRecorder&) = delete;
   DdsRecorder& operator=(const DdsRecorder&) = delete;
