@@ -408,8 +408,10 @@ double CommandClockSeconds() { return SteadySeconds(); }
 struct DdsTelemetrySink::Impl {
   explicit Impl(size_t capacity) : queue(capacity) {}
   SpscQueue<TelemetrySample> queue;
-  std::atomic<uint64_t> queued{0}, published{0}, dropped{0};
+  std::atomic<uint64_t> queued{0}, published{0}, dropped{0}, clocks{0};
   std::atomic<bool> stop{false};
+  std::atomic<int64_t> clock_ns{-1};  // the loop's newest time (-1: none yet)
+  int64_t clock_published_ns = -1;    // publisher thread only
   dds_entity_t odom = 0, imu = 0, joints = 0, battery = 0, link = 0, clock = 0, tf = 0, tf_static = 0;
   RosFrames frames;
   // the frame names of /tf, made once (the messages point into them)
@@ -444,11 +446,6 @@ struct DdsTelemetrySink::Impl {
 
   void Publish(const TelemetrySample& s) {
     const auto on = [&s](TelemetryTopic t) { return (s.topics >> t) & 1u; };
-    if (on(kClock)) {
-      rosgraph_msgs_msg_dds__Clock_ c{};
-      Stamp(&c.clock, s.stamp_s);
-      dds_write(clock, &c);
-    }
     if (on(kOdom)) PublishTf(s);
     if (on(kOdom)) {
       nav_msgs_msg_dds__Odometry_ o{};
@@ -520,16 +517,31 @@ struct DdsTelemetrySink::Impl {
     ++published;
   }
 
+  // The newest simulated time, once: true when there was one to write.
+  bool PublishClock() {
+    const int64_t ns = clock_ns.load(std::memory_order_acquire);
+    if (ns < 0 || ns == clock_published_ns) return false;
+    clock_published_ns = ns;
+    rosgraph_msgs_msg_dds__Clock_ c{};
+    c.clock.sec = static_cast<int32_t>(ns / 1000000000);
+    c.clock.nanosec = static_cast<uint32_t>(ns % 1000000000);
+    dds_write(clock, &c);
+    ++clocks;
+    return true;
+  }
+
   void Run() {
     TelemetrySample s;
     while (!stop.load(std::memory_order_acquire)) {
-      bool any = false;
+      bool any = PublishClock();
       while (queue.TryPop(&s)) {
+        PublishClock();  // time first: a use_sim_time node sees the time of what follows
         Publish(s);
         any = true;
       }
-      if (!any) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      if (!any) std::this_thread::sleep_for(std::chrono::microseconds(500));
     }
+    PublishClock();
     while (queue.TryPop(&s)) Publish(s);
   }
 };
@@ -597,7 +609,11 @@ bool DdsTelemetrySink::Push(const TelemetrySample& s) {
 }
 
 TelemetryStats DdsTelemetrySink::stats() const {
-  return {impl_->queued.load(), impl_->published.load(), impl_->dropped.load()};
+  return {impl_->queued.load(), impl_->published.load(), impl_->dropped.load(), impl_->clocks.load()};
+}
+
+void DdsTelemetrySink::SetClock(double stamp_s) {
+  impl_->clock_ns.store(std::llround(stamp_s * 1e9), std::memory_order_release);
 }
 
 // ---- camera ------------------------------------------------------------------

@@ -78,7 +78,8 @@ IoParams IoParamsFromConfig(const Config& c) {
   }
   p.rates_hz = {c.GetDouble("io.dds.odom_rate_hz"), c.GetDouble("io.dds.imu_rate_hz"),
                 c.GetDouble("io.dds.joint_states_rate_hz"), c.GetDouble("io.dds.battery_rate_hz"),
-                c.GetDouble("io.dds.link_status_rate_hz"), c.GetDouble("io.dds.clock_rate_hz")};
+                c.GetDouble("io.dds.link_status_rate_hz")};
+  p.clock_rate_hz = c.GetDouble("io.dds.clock_rate_hz");
   p.limits.max_linear_m_s = c.GetDouble("io.dds.max_linear_m_s");
   p.limits.max_angular_rad_s = c.GetDouble("io.dds.max_angular_rad_s");
   return p;

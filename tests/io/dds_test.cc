@@ -278,13 +278,15 @@ TEST(Dds, ClockFollowsTheSimulatedTimeBestEffort) {
   DdsTelemetrySink sink(sim);
   ASSERT_TRUE(WaitFor([&] { return clock.Matched(); }));
   for (int k = 1; k <= 3; ++k) {
-    TelemetrySample s;
-    s.topics = 1u << kClock;  // the clock only
-    s.stamp_s = 100 + 0.01 * k;
-    sink.Push(s);
-    ASSERT_TRUE(WaitFor([&] { return sink.stats().published == static_cast<uint64_t>(k); }));
+    sink.SetClock(100 + 0.01 * k);
+    ASSERT_TRUE(WaitFor([&] { return sink.stats().clock_published == static_cast<uint64_t>(k); }));
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
+  // the same time again is not a new one; the clock takes no telemetry queue room
+  sink.SetClock(100.03);
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  EXPECT_EQ(sink.stats().clock_published, 3u);
+  EXPECT_EQ(sink.stats().queued, 0u);
   void* samples[8] = {nullptr};
   dds_sample_info_t info[8];
   int n = 0;
@@ -521,12 +523,12 @@ TEST(Dds, ScenarioKeysForClockAndDistribution) {
   Schema schema;
   AddIoSchema(&schema);
   const IoParams d = IoParamsFromConfig(LoadConfigFromString(schema, "io: {dds: {enabled: true}}\n", "s.yaml"));
-  EXPECT_EQ(d.rates_hz[kClock], 100);
+  EXPECT_EQ(d.clock_rate_hz, 100);
   EXPECT_EQ(d.dds_config.ros_distro, RosDistro::kHumble);
   const IoParams j = IoParamsFromConfig(
       LoadConfigFromString(schema, "io: {dds: {ros_distro: jazzy, clock_rate_hz: 1000}}\n", "s.yaml"));
   EXPECT_EQ(j.dds_config.ros_distro, RosDistro::kJazzy);
-  EXPECT_EQ(j.rates_hz[kClock], 1000);
+  EXPECT_EQ(j.clock_rate_hz, 1000);
   try {
     IoParamsFromConfig(LoadConfigFromString(schema, "io: {dds: {ros_distro: iron}}\n", "s.yaml"));
     FAIL();

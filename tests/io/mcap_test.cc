@@ -237,6 +237,7 @@ TEST(Mcap, DdsRecorderWritesCommandsAndTelemetryAsCdr) {
   c.domain_id = 1 + static_cast<uint32_t>(getpid() % 200);
   c.ns = "rec" + std::to_string(getpid());
   const fs::path f = Temp("dds.mcap");
+  uint64_t clocks = 0;
   {
     DdsParticipant sim(c), peer(c);
     sim.AnnounceNode("selene");
@@ -262,11 +263,15 @@ TEST(Mcap, DdsRecorderWritesCommandsAndTelemetryAsCdr) {
       TelemetrySample s;
       s.stamp_s = k;
       s.x = k;
+      sink.SetClock(k);
       sink.Push(s);
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
-    // commands; odom, imu, joint_states, link_status, clock, tf; tf_static once
-    for (int k = 0; k < 300 && recorder.recorded() < 10 + 10 * 6 + 1; ++k)
+    for (int k = 0; k < 300 && sink.stats().published < 10; ++k)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    clocks = sink.stats().clock_published;  // the newest time each time: at most one a call
+    // commands; odom, imu, joint_states, link_status, tf; tf_static and the graph at least once; the clocks
+    for (int k = 0; k < 300 && recorder.recorded() < 10 + 10 * 5 + 2 + clocks; ++k)
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   const McapContents m = ReadMcap(f);
@@ -292,7 +297,9 @@ TEST(Mcap, DdsRecorderWritesCommandsAndTelemetryAsCdr) {
   EXPECT_EQ(counts["/" + c.ns + "/joint_states"], 10);
   EXPECT_EQ(counts["/" + c.ns + "/selene/link_status"], 10);
   // the global topics, and the graph
-  EXPECT_EQ(counts["/clock"], 10);
+  EXPECT_GE(clocks, 1u);
+  EXPECT_LE(clocks, 10u);
+  EXPECT_EQ(counts["/clock"], static_cast<int>(clocks));
   EXPECT_EQ(counts["/tf"], 10);
   EXPECT_EQ(counts["/tf_static"], 1);
   EXPECT_GE(counts["/ros_discovery_info"], 1);

@@ -279,7 +279,8 @@ TEST(Ros2Layout, APlainPeerDecodesClockTfAndLateTfStaticByTheMsgFiles) {
   DdsTelemetrySink sink(sim, 64, frames);
   ASSERT_TRUE(WaitFor([&] { return clock.Matched() && tf.Matched(); }));
   TelemetrySample s;
-  s.topics = (1u << kClock) | (1u << kOdom);
+  s.topics = 1u << kOdom;
+  sink.SetClock(4321.125);
   s.stamp_s = 4321.125;
   s.x = 1.5;
   s.y = 2.5;
@@ -435,6 +436,7 @@ TEST(Ros2Layout, TheRecordingsSchemasAreTheMsgFiles) {
     TelemetrySample s;
     s.battery = true;
     sink.Push(s);
+    sink.SetClock(1.0);
     camera.Push(1.0, "jpeg", {0xFF, 0xD8, 0xFF, 0xD9});
     // the command, seven telemetry topics, /tf_static, the graph, the image and its camera info
     ASSERT_TRUE(WaitFor([&] { return recorder.recorded() >= 12; }));

@@ -263,6 +263,7 @@ int RunScenario(const RunOptions& options) {
   std::array<int64_t, io::kTelemetryTopics> telemetry_every{};
   for (int k = 0; k < io::kTelemetryTopics; ++k)
     telemetry_every[k] = iop.rates_hz[k] > 0 ? std::max<int64_t>(1, sim_clock.TicksIn(1.0 / iop.rates_hz[k])) : 0;
+  const int64_t clock_every = iop.clock_rate_hz > 0 ? std::max<int64_t>(1, sim_clock.TicksIn(1.0 / iop.clock_rate_hz)) : 0;
   // the telemetry log (io.telemetry_log_hz)
   std::unique_ptr<io::TelemetryLog> telemetry_log;
   int64_t telemetry_log_every = 1;
@@ -317,6 +318,7 @@ int RunScenario(const RunOptions& options) {
                                              vc.estop ? 2 : vc.armed ? 1 : 0, vc.safe_stop));
       }
     }
+    if (telemetry && clock_every > 0 && tick % clock_every == 0) telemetry->SetClock(sim_clock.ElapsedS(tick + 1));
     uint32_t due = 0;
     for (int k = 0; k < io::kTelemetryTopics; ++k)
       if (telemetry_every[k] > 0 && tick % telemetry_every[k] == 0) due |= 1u << k;
@@ -523,7 +525,8 @@ int RunScenario(const RunOptions& options) {
     report["dds"] = {{"domain_id", iop.dds_config.domain_id},
                      {"namespace", iop.dds_config.ns},
                      {"telemetry_queued", ts.queued},
-                     {"telemetry_dropped", ts.dropped}};
+                     {"telemetry_dropped", ts.dropped},
+                     {"clock_published", ts.clock_published}};
     if (camera_images) {
       const io::CameraStats cs = camera_images->stats();
       report["dds"]["camera_images_published"] = cs.published;

@@ -143,8 +143,9 @@ class DdsCommandSource {
   std::unique_ptr<Impl> impl_;
 };
 
-// The telemetry topics, each with its own rate; /tf goes with odometry.
-enum TelemetryTopic { kOdom, kImu, kJointStates, kBattery, kLinkStatus, kClock, kTelemetryTopics };
+// The telemetry topics, each with its own rate; /tf goes with odometry
+// (and /clock has its own path: DdsTelemetrySink::SetClock).
+enum TelemetryTopic { kOdom, kImu, kJointStates, kBattery, kLinkStatus, kTelemetryTopics };
 
 // One transform of /tf or /tf_static: child's pose in parent.
 struct FrameTransform {
@@ -194,6 +195,7 @@ struct TelemetrySample {
 
 struct TelemetryStats {
   uint64_t queued = 0, published = 0, dropped = 0;
+  uint64_t clock_published = 0;  // /clock messages
 };
 
 class DdsTelemetrySink {
@@ -211,6 +213,11 @@ class DdsTelemetrySink {
 
   // From the loop; never blocks: false (and counted) when the queue is full.
   bool Push(const TelemetrySample& sample);
+  // From the loop: the simulated time now (s), for /clock. The publisher
+  // thread writes the newest time it has not written yet: /clock is a
+  // latest value (keep-last 1), so a loop faster than the publisher skips
+  // times rather than filling the telemetry queue. Never blocks.
+  void SetClock(double stamp_s);
   TelemetryStats stats() const;
 
  private:

@@ -26,7 +26,8 @@ struct IoParams {
   std::string cmd_topic = "cmd_vel";  // under the namespace, with ROS 2's rt/ prefix
   double watchdog_s = 0.25;
   // per telemetry topic, in TelemetryTopic order; 0: not published
-  std::array<double, kTelemetryTopics> rates_hz{20, 50, 20, 1, 5, 100};
+  std::array<double, kTelemetryTopics> rates_hz{20, 50, 20, 1, 5};
+  double clock_rate_hz = 100;  // /clock, simulated; 0: off
   bool record = false;  // OUT/dds.mcap
   double telemetry_log_hz = 0;  // OUT/telemetry.csv; 0: none
   std::filesystem::path dds_rules_file;  // empty: no rule checks on DDS commands
