@@ -195,7 +195,14 @@ DdsParticipant::DdsParticipant(const DdsConfig& config) : config_(config) {
   SELENE_THROW_UNLESS(d > 0 || d == DDS_RETCODE_PRECONDITION_NOT_MET, "{}: Cyclone DDS domain {}: {}", file.string(),
                       config.domain_id, DdsError(d));
   domain_ = d > 0 ? d : 0;
-  participant_ = dds_create_participant(config.domain_id, nullptr, nullptr);
+  // the user data every ROS 2 participant carries (rmw's security enclave,
+  // the root one): rmw_fastrtps leaves a participant without it out of
+  // the ROS 2 graph
+  dds_qos_t* q = dds_create_qos();
+  static constexpr char kEnclave[] = "enclave=/;";
+  dds_qset_userdata(q, kEnclave, sizeof kEnclave - 1);
+  participant_ = dds_create_participant(config.domain_id, q, nullptr);
+  dds_delete_qos(q);
   SELENE_THROW_UNLESS(participant_ > 0, "DDS participant on domain {}: {}", config.domain_id,
                       DdsError(participant_));
 }

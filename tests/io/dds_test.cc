@@ -465,6 +465,26 @@ TEST(Dds, RosDiscoveryInfoNamesTheNodeWithItsEntities) {
                                           "rt/clock", "rt/tf", "rt/tf_static"};
   EXPECT_EQ(topics, expected);
   dds_return_loan(graph.r, samples, 1);
+  // the participant carries ROS 2's user data, as rmw's own do
+  const dds_entity_t parts = dds_create_reader(peer.handle(), DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, nullptr);
+  std::string user_data;
+  ASSERT_TRUE(WaitFor([&] {
+    void* ps[16] = {nullptr};
+    dds_sample_info_t pi[16];
+    const int n = dds_read(parts, ps, pi, 16, 16);
+    for (int k = 0; k < n; ++k) {
+      const auto* e = static_cast<const dds_builtintopic_participant_t*>(ps[k]);
+      void* ud = nullptr;
+      size_t size = 0;
+      if (pi[k].valid_data && std::memcmp(e->key.v, guid.data(), 16) == 0 && dds_qget_userdata(e->qos, &ud, &size)) {
+        user_data.assign(static_cast<const char*>(ud), size);
+        dds_free(ud);
+      }
+    }
+    if (n > 0) dds_return_loan(parts, ps, n);
+    return !user_data.empty();
+  }));
+  EXPECT_EQ(user_data, "enclave=/;");
 }
 
 TEST(Dds, RosDistroNamesAreCheckedAndSizeTheGid) {
