@@ -35,7 +35,9 @@
 #include "ros2_msg_layout.h"
 #include "support.h"
 
-namespace selene::io {
+// (its own namespace: the sanitizer presets compile the suite's files as
+// one unit, beside dds_test.cc's helpers of the same names)
+namespace selene::io::layout_test {
 namespace {
 
 using selene_test::CdrByMsg;
@@ -160,7 +162,9 @@ void CompareWithIdl(const std::map<std::string, std::vector<IdlField>>& idl, con
         std::smatch s;
         const bool seq = std::regex_match(f.type, s, std::regex(R"(sequence ?< ?(.+?) ?>)"));
         EXPECT_TRUE(seq) << f.type << " for " << m.base << "[]";
-        if (seq) EXPECT_EQ(qualified(s[1]), element);
+        if (seq) {
+          EXPECT_EQ(qualified(s[1]), element);
+        }
         break;
       }
       case MsgField::kBounded:
@@ -479,11 +483,11 @@ TEST(Ros2Layout, TheRecordingsSchemasAreTheMsgFiles) {
         continue;
       }
       // type and name of each field, in order, from the schema and from the file
-      const auto fields = [](std::istream& in) {
+      const auto fields = [](std::istream& text_in) {
         std::vector<std::string> out;
-        std::string line;
-        while (std::getline(in, line)) {
-          std::istringstream words(line.substr(0, line.find('#')));
+        std::string text_line;
+        while (std::getline(text_in, text_line)) {
+          std::istringstream words(text_line.substr(0, text_line.find('#')));
           std::string ty, n, rest;
           if (!(words >> ty >> n)) continue;
           std::getline(words, rest);
@@ -504,4 +508,4 @@ TEST(Ros2Layout, TheRecordingsSchemasAreTheMsgFiles) {
 }
 
 }  // namespace
-}  // namespace selene::io
+}  // namespace selene::io::layout_test
