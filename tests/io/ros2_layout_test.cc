@@ -418,93 +418,102 @@ TEST(Ros2Layout, RosDiscoveryInfoDecodesByEachDistributionsGid) {
 // The recording's ros2msg schemas against the .msg files: each section's
 // fields (comments, constants and defaults dropped) as in the official file.
 TEST(Ros2Layout, TheRecordingsSchemasAreTheMsgFiles) {
-  const DdsConfig c = TestConfig("schemas");
-  const std::filesystem::path f = selene_test::TempPath("schemas.mcap");
-  {
-    // a message on every channel: the file's data section names only those
-    DdsParticipant sim(c), peer(c);
-    sim.AnnounceNode("selene");
-    McapWriter w(f, "ros2");
-    DdsRecorder recorder(sim, &w, RosTopic(c.ns, "cmd_vel"), "navcam");
-    DdsTelemetrySink sink(sim);
-    DdsCameraSink camera(sim, CameraModel{"navcam", 64, 48, 50, 50, 31.5, 23.5});
-    const dds_entity_t topic = dds_create_topic(peer.handle(), &geometry_msgs_msg_dds__Twist__desc,
-                                                RosTopic(c.ns, "cmd_vel").c_str(), nullptr, nullptr);
-    const dds_entity_t writer = dds_create_writer(peer.handle(), topic, nullptr, nullptr);
-    ASSERT_TRUE(WaitFor([&] {
-      dds_publication_matched_status_t st;
-      return dds_get_publication_matched_status(writer, &st) == 0 && st.current_count > 0;
-    }));
-    geometry_msgs_msg_dds__Twist_ twist{};
-    dds_write(writer, &twist);
-    TelemetrySample s;
-    s.battery = true;
-    sink.Push(s);
-    sink.SetClock(1.0);
-    camera.Push(1.0, "jpeg", {0xFF, 0xD8, 0xFF, 0xD9});
-    // the command, seven telemetry topics, /tf_static, the graph, the image and its camera info
-    ASSERT_TRUE(WaitFor([&] { return recorder.recorded() >= 12; }));
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the graph may have come more than once
-  }
-  const McapContents m = ReadMcap(f);
-  ASSERT_EQ(m.channels.size(), 12u);
-  int sections = 0;
-  std::set<std::string> without_file;
-  for (const auto& [id, ch] : m.channels) {
-    SCOPED_TRACE(ch.topic + " " + ch.schema_name);
-    EXPECT_EQ(ch.schema_encoding, "ros2msg");
-    const std::string top = std::regex_replace(ch.schema_name, std::regex("/msg/"), "/");
-    if (top.rfind("selene_msgs/", 0) == 0) continue;  // Selene's own: no official file
-    // sections: the top type, then "MSG: pkg/Type" after each separator line
-    std::vector<std::pair<std::string, std::string>> parts;
-    std::string type = top, body, line;
-    std::istringstream in(ch.schema_data);
-    while (std::getline(in, line)) {
-      if (line.rfind("=====", 0) == 0) {
-        parts.push_back({type, body});
-        body.clear();
-        type.clear();
-      } else if (line.rfind("MSG: ", 0) == 0) {
-        type = line.substr(5);
-      } else {
-        body += line + "\n";
-      }
+  for (const RosDistro distro : {RosDistro::kHumble, RosDistro::kJazzy}) {
+    const std::string name = distro == RosDistro::kHumble ? "humble" : "jazzy";
+    SCOPED_TRACE(name);
+    DdsConfig c = TestConfig("schemas_" + name);
+    c.domain_id = (c.domain_id + (distro == RosDistro::kHumble ? 0 : 17)) % 230;  // the two layouts never meet
+    c.ros_distro = distro;
+    const std::filesystem::path f = selene_test::TempPath("schemas_" + name + ".mcap");
+    std::set<std::string> gid_layouts;
+    {
+      // a message on every channel: the file's data section names only those
+      DdsParticipant sim(c), peer(c);
+      sim.AnnounceNode("selene");
+      McapWriter w(f, "ros2");
+      DdsRecorder recorder(sim, &w, RosTopic(c.ns, "cmd_vel"), "navcam");
+      DdsTelemetrySink sink(sim);
+      DdsCameraSink camera(sim, CameraModel{"navcam", 64, 48, 50, 50, 31.5, 23.5});
+      const dds_entity_t topic = dds_create_topic(peer.handle(), &geometry_msgs_msg_dds__Twist__desc,
+                                                  RosTopic(c.ns, "cmd_vel").c_str(), nullptr, nullptr);
+      const dds_entity_t writer = dds_create_writer(peer.handle(), topic, nullptr, nullptr);
+      ASSERT_TRUE(WaitFor([&] {
+        dds_publication_matched_status_t st;
+        return dds_get_publication_matched_status(writer, &st) == 0 && st.current_count > 0;
+      }));
+      geometry_msgs_msg_dds__Twist_ twist{};
+      dds_write(writer, &twist);
+      TelemetrySample s;
+      s.battery = true;
+      sink.Push(s);
+      sink.SetClock(1.0);
+      camera.Push(1.0, "jpeg", {0xFF, 0xD8, 0xFF, 0xD9});
+      // the command, seven telemetry topics, /tf_static, the graph, the image and its camera info
+      ASSERT_TRUE(WaitFor([&] { return recorder.recorded() >= 12; }));
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the graph may have come more than once
     }
-    parts.push_back({type, body});
-    for (const auto& [t, text] : parts) {
-      const std::string distro =
-          t == "rmw_dds_common/Gid" ? (text.find("[24]") != std::string::npos ? "humble" : "jazzy") : "";
-      const auto slash = t.find('/');
-      const std::filesystem::path file = selene_test::DataDir() / "ros2_msgs" /
-                                         (t.substr(0, slash) + "_msg_" + t.substr(slash + 1) +
-                                          (distro.empty() ? "" : "." + distro) + ".msg");
-      if (!std::filesystem::exists(file)) {
-        without_file.insert(t);
-        continue;
-      }
-      // type and name of each field, in order, from the schema and from the file
-      const auto fields = [](std::istream& text_in) {
-        std::vector<std::string> out;
-        std::string text_line;
-        while (std::getline(text_in, text_line)) {
-          std::istringstream words(text_line.substr(0, text_line.find('#')));
-          std::string ty, n, rest;
-          if (!(words >> ty >> n)) continue;
-          std::getline(words, rest);
-          if (n.find('=') != std::string::npos || rest.find('=') != std::string::npos) continue;  // a constant
-          out.push_back(ty + " " + n);
+    const McapContents m = ReadMcap(f);
+    ASSERT_EQ(m.channels.size(), 12u);
+    int sections = 0;
+    std::set<std::string> without_file;
+    for (const auto& [id, ch] : m.channels) {
+      SCOPED_TRACE(ch.topic + " " + ch.schema_name);
+      EXPECT_EQ(ch.schema_encoding, "ros2msg");
+      const std::string top = std::regex_replace(ch.schema_name, std::regex("/msg/"), "/");
+      if (top.rfind("selene_msgs/", 0) == 0) continue;  // Selene's own: no official file
+      // sections: the top type, then "MSG: pkg/Type" after each separator line
+      std::vector<std::pair<std::string, std::string>> parts;
+      std::string type = top, body, line;
+      std::istringstream in(ch.schema_data);
+      while (std::getline(in, line)) {
+        if (line.rfind("=====", 0) == 0) {
+          parts.push_back({type, body});
+          body.clear();
+          type.clear();
+        } else if (line.rfind("MSG: ", 0) == 0) {
+          type = line.substr(5);
+        } else {
+          body += line + "\n";
         }
-        return out;
-      };
-      std::istringstream schema(text);
-      std::ifstream official(file);
-      EXPECT_EQ(fields(schema), fields(official)) << "section " << t << " against " << file;
-      ++sections;
+      }
+      parts.push_back({type, body});
+      for (const auto& [t, text] : parts) {
+        const std::string gid_distro =
+            t == "rmw_dds_common/Gid" ? (text.find("[24]") != std::string::npos ? "humble" : "jazzy") : "";
+        if (!gid_distro.empty()) gid_layouts.insert(gid_distro);
+        const auto slash = t.find('/');
+        const std::filesystem::path file = selene_test::DataDir() / "ros2_msgs" /
+                                           (t.substr(0, slash) + "_msg_" + t.substr(slash + 1) +
+                                            (gid_distro.empty() ? "" : "." + gid_distro) + ".msg");
+        if (!std::filesystem::exists(file)) {
+          without_file.insert(t);
+          continue;
+        }
+        // type and name of each field, in order, from the schema and from the file
+        const auto fields = [](std::istream& text_in) {
+          std::vector<std::string> out;
+          std::string text_line;
+          while (std::getline(text_in, text_line)) {
+            std::istringstream words(text_line.substr(0, text_line.find('#')));
+            std::string ty, n, rest;
+            if (!(words >> ty >> n)) continue;
+            std::getline(words, rest);
+            if (n.find('=') != std::string::npos || rest.find('=') != std::string::npos) continue;  // a constant
+            out.push_back(ty + " " + n);
+          }
+          return out;
+        };
+        std::istringstream schema(text);
+        std::ifstream official(file);
+        EXPECT_EQ(fields(schema), fields(official)) << "section " << t << " against " << file;
+        ++sections;
+      }
     }
+    // JointState's .msg is not among the test data
+    EXPECT_EQ(without_file, std::set<std::string>{"sensor_msgs/JointState"});
+    EXPECT_EQ(gid_layouts, std::set<std::string>{name}) << "the graph's schema is the distribution's";
+    EXPECT_GT(sections, 20);
   }
-  // JointState's .msg is not among the test data
-  EXPECT_EQ(without_file, std::set<std::string>{"sensor_msgs/JointState"});
-  EXPECT_GT(sections, 20);
 }
 
 }  // namespace

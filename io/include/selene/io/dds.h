@@ -76,8 +76,9 @@ class DdsParticipant {
   // name that is not a ROS 2 node name ([A-Za-z_][A-Za-z0-9_]*).
   void AnnounceNode(const std::string& name);
   // A reader or writer (its DDS entity handle) of the node; Selene's command
-  // source and telemetry sink add theirs. Does nothing before AnnounceNode
-  // but remember the entity.
+  // source, telemetry sink and camera sink add theirs. Does nothing before
+  // AnnounceNode but remember the entity. Both from the thread that builds
+  // the node (not thread-safe).
   void AddToNode(int32_t entity, bool is_reader);
   // The GUID of a DDS entity (16 bytes), the first bytes of its ROS 2 Gid.
   static std::array<uint8_t, 16> Guid(int32_t entity);
