@@ -224,8 +224,9 @@ std::array<uint8_t, 16> DdsParticipant::Guid(int32_t entity) {
 }
 
 void DdsParticipant::AnnounceNode(const std::string& name) {
+  const auto word = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; };
   const bool valid = !name.empty() && !std::isdigit(static_cast<unsigned char>(name[0])) &&
-                     std::all_of(name.begin(), name.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; });
+                     std::all_of(name.begin(), name.end(), word);
   SELENE_THROW_UNLESS(valid, "ROS 2 node name '{}': letters, digits and underscores, not starting with a digit", name);
   SELENE_THROW_UNLESS(graph_writer_ == 0, "DDS participant: node '{}' is announced already", node_name_);
   SELENE_THROW_UNLESS(name.size() <= 256 && config_.ns.size() < 256,

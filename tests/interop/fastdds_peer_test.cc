@@ -209,7 +209,8 @@ TEST(FastDdsInterop, ClockTfLateTfStaticAndTheCameraReachAFastDdsPeer) {
   TypeSupport clock_type(new RawType("rosgraph_msgs::msg::dds_::Clock_"));
   TypeSupport tf_type(new RawType("tf2_msgs::msg::dds_::TFMessage_"));
   TypeSupport graph_type(new RawType("rmw_dds_common::msg::dds_::ParticipantEntitiesInfo_"));
-  for (TypeSupport* t : {&clock_type, &tf_type, &graph_type, &image_type, &info_type}) ASSERT_EQ(t->register_type(p), ReturnCode_t::RETCODE_OK);
+  for (TypeSupport* t : {&clock_type, &tf_type, &graph_type, &image_type, &info_type})
+    ASSERT_EQ(t->register_type(p), ReturnCode_t::RETCODE_OK);
   Subscriber* sub = p->create_subscriber(SUBSCRIBER_QOS_DEFAULT);
   const auto reader = [&](const std::string& topic, const TypeSupport& type, bool reliable, bool transient_local) {
     Topic* t = p->create_topic(topic, type.get_type_name(), TOPIC_QOS_DEFAULT);
@@ -330,7 +331,8 @@ TEST(FastDdsInterop, ClockTfLateTfStaticAndTheCameraReachAFastDdsPeer) {
   EXPECT_EQ(im.at("format"), "jpeg");
   EXPECT_EQ(im.at("header.frame_id"), "mast_camera_optical_frame");
   std::vector<uint8_t> jpeg(std::stoul(im.at("data.size")));
-  for (size_t k = 0; k < jpeg.size(); ++k) jpeg[k] = static_cast<uint8_t>(std::stoi(im.at("data[" + std::to_string(k) + "]")));
+  for (size_t k = 0; k < jpeg.size(); ++k)
+    jpeg[k] = static_cast<uint8_t>(std::stoi(im.at("data[" + std::to_string(k) + "]")));
   EXPECT_EQ(JpegSize(jpeg), (std::pair<int, int>{160, 120}));
   const auto ci = selene_test::CdrByMsg(infos.back()).Decode("sensor_msgs/CameraInfo");
   EXPECT_EQ(ci.at("header.frame_id"), "mast_camera_optical_frame");

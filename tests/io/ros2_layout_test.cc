@@ -200,7 +200,8 @@ TEST(Ros2Layout, TheComparisonCatchesAReorderedOrRetypedField) {
     std::ofstream(f) << text;
     ::testing::TestPartResultArray failures;
     {
-      ::testing::ScopedFakeTestPartResultReporter reporter(::testing::ScopedFakeTestPartResultReporter::INTERCEPT_ONLY_CURRENT_THREAD, &failures);
+      ::testing::ScopedFakeTestPartResultReporter reporter(
+          ::testing::ScopedFakeTestPartResultReporter::INTERCEPT_ONLY_CURRENT_THREAD, &failures);
       CompareWithIdl(ReadIdl(f), "geometry_msgs/Transform");
     }
     return failures.size();
@@ -396,8 +397,9 @@ TEST(Ros2Layout, RosDiscoveryInfoDecodesByEachDistributionsGid) {
                                           "rmw_dds_common::msg::dds_::ParticipantEntitiesInfo_", j.m_keys, j.m_nops,
                                           j.m_ops, j.m_meta, {nullptr, 0}, {nullptr, 0},
                                           j.restrict_data_representation};
-    RawReader graph(peer, distro == RosDistro::kHumble ? &rmw_dds_common_msg_dds__ParticipantEntitiesInfo__desc : &jazzy,
-                    "ros_discovery_info", true, true);
+    const dds_topic_descriptor_t* desc =
+        distro == RosDistro::kHumble ? &rmw_dds_common_msg_dds__ParticipantEntitiesInfo__desc : &jazzy;
+    RawReader graph(peer, desc, "ros_discovery_info", true, true);
     std::vector<std::vector<uint8_t>> got;
     ASSERT_TRUE(WaitFor([&] {
       for (auto& b : graph.Take()) got.push_back(std::move(b));

@@ -263,7 +263,8 @@ int RunScenario(const RunOptions& options) {
   std::array<int64_t, io::kTelemetryTopics> telemetry_every{};
   for (int k = 0; k < io::kTelemetryTopics; ++k)
     telemetry_every[k] = iop.rates_hz[k] > 0 ? std::max<int64_t>(1, sim_clock.TicksIn(1.0 / iop.rates_hz[k])) : 0;
-  const int64_t clock_every = iop.clock_rate_hz > 0 ? std::max<int64_t>(1, sim_clock.TicksIn(1.0 / iop.clock_rate_hz)) : 0;
+  const int64_t clock_every =
+      iop.clock_rate_hz > 0 ? std::max<int64_t>(1, sim_clock.TicksIn(1.0 / iop.clock_rate_hz)) : 0;
   // the telemetry log (io.telemetry_log_hz)
   std::unique_ptr<io::TelemetryLog> telemetry_log;
   int64_t telemetry_log_every = 1;
