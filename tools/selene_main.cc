@@ -57,6 +57,57 @@ std::vector<double> ParseNumbers(const std::string& text, size_t min, size_t max
 }
 extern "C" void OnSignal(int) { g_stop.store(true); }
 
+// A "did you mean" for a command line CLI11 refused: the first word that is
+// not a subcommand where one is required, and every long option the
+// command it was given to does not know.
+std::string ParseHint(CLI::App& app, int argc, char** argv) {
+  CLI::App* cur = &app;
+  std::string hint;
+  bool chosen = false;  // a subcommand of cur was given
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg.rfind("--", 0) == 0) {
+      const std::string name = arg.substr(2, arg.find('=') == std::string::npos ? std::string::npos : arg.find('=') - 2);
+      std::vector<std::string> names;
+      bool known = false;
+      for (const CLI::App* a = cur; a != nullptr; a = a->get_parent()) {
+        for (const CLI::Option* o : a->get_options()) {
+          for (const auto& l : o->get_lnames()) {
+            names.push_back(l);
+            known = known || l == name;
+          }
+        }
+      }
+      if (!known) {
+        const std::string s = selene::DidYouMean(names, name);
+        hint += fmt::format("selene {}: unknown option '{}'{}\n", cur->get_name().empty() ? "" : cur->get_name(), arg,
+                            s.empty() ? "" : "; did you mean '--" + s.substr(s.find('\'') + 1));
+      }
+      continue;
+    }
+    if (arg.rfind("-", 0) == 0) continue;
+    const auto subs = cur->get_subcommands([&](CLI::App* a) { return a->get_name() == arg; });
+    if (!subs.empty()) {
+      cur = subs.front();
+      chosen = false;
+      continue;
+    }
+    if (!chosen && cur->get_require_subcommand_min() > 0) {
+      std::vector<std::string> names;
+      for (const CLI::App* a : cur->get_subcommands([](CLI::App*) { return true; })) names.push_back(a->get_name());
+      std::string list;
+      for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+      const std::string of = cur == &app ? "" : " of '" + cur->get_name() + "'";
+      const std::string mean = selene::DidYouMean(names, arg);
+      hint += fmt::format("selene: '{}' is not a command{}{} The commands{}: {}\n", arg, of,
+                          mean.empty() ? "." : mean, of, list);
+      break;
+    }
+    chosen = true;  // a positional argument
+  }
+  return hint;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -70,6 +121,16 @@ int main(int argc, char** argv) {
   std::string log_level = "info";
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")->capture_default_str();
 
+  // a duration: a number of seconds, not negative
+  const CLI::Validator kSeconds(
+      [](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        if (end == text.c_str() || *end != '\0' || !std::isfinite(v) || v < 0)
+          return fmt::format("'{}' is not a duration: expected simulated seconds >= 0, e.g. 60", text);
+        return {};
+      },
+      "SECONDS", "seconds");
   // run
   session::RunOptions run;
   bool batch = false, realtime = false;
@@ -80,7 +141,7 @@ int main(int argc, char** argv) {
   run_cmd->add_option("scenario", run.scenario, "scenario file (YAML)")->required();
   auto* batch_flag = run_cmd->add_flag("--batch", batch, "run without sleeping, as fast as possible");
   run_cmd->add_flag("--realtime", realtime, "pace the loop by the wall clock")->excludes(batch_flag);
-  run_cmd->add_option("--duration", duration, "simulated seconds (overrides time.duration_s)");
+  run_cmd->add_option("--duration", duration, "simulated seconds (overrides time.duration_s)")->check(kSeconds);
   run_cmd->add_option("--out", out_dir, "output directory for report.json")->capture_default_str();
   run_cmd->add_option("--seed", seed, "random seed (overrides seed)");
   run_cmd->add_option("--set", run.overrides, "override a scenario key: --set key=value (repeatable)");
@@ -95,14 +156,14 @@ int main(int argc, char** argv) {
   pilot_cmd->add_option("--speed", pilot_params.cruise_m_s, "cruise speed (m/s)")->capture_default_str();
   pilot_cmd->add_option("--pilot-seed", pilot_params.seed, "seed of the operator's unsteadiness")->capture_default_str();
   pilot_cmd->add_option("--out", out_dir, "output directory for the run's report")->capture_default_str();
-  pilot_cmd->add_option("--duration", duration, "simulated seconds (overrides time.duration_s)");
+  pilot_cmd->add_option("--duration", duration, "simulated seconds (overrides time.duration_s)")->check(kSeconds);
   pilot_cmd->add_option("--set", run.overrides, "override a scenario key: --set key=value (repeatable)");
   auto* replay_cmd = app.add_subcommand(
       "replay", "run a scenario with the velocity commands of a recording (MCAP) at their recorded times");
   replay_cmd->add_option("recording", run.replay_file, "MCAP file (io.dds.record writes OUT/dds.mcap)")->required();
   replay_cmd->add_option("--scenario", run.scenario, "scenario file (YAML) with rover.command: external")->required();
   replay_cmd->add_option("--out", out_dir, "output directory for report.json")->capture_default_str();
-  replay_cmd->add_option("--duration", duration, "simulated seconds (overrides time.duration_s)");
+  replay_cmd->add_option("--duration", duration, "simulated seconds (overrides time.duration_s)")->check(kSeconds);
   replay_cmd->add_option("--set", run.overrides, "override a scenario key: --set key=value (repeatable)");
   replay_cmd->add_flag("--batch", batch, "run without sleeping, as fast as possible");
 
@@ -134,7 +195,7 @@ int main(int argc, char** argv) {
   drive_cmd->add_option("--token", drive_opt.token, "require ?token=... on WebSocket connections");
   drive_cmd->add_option("--joystick", drive_opt.joystick, "a joystick (/dev/input/js* or /dev/input/event*)");
   drive_cmd->add_option("--teleop", drive_opt.teleop_file, "joystick mapping (default hmi_bridge/config/teleop_xbox360.yaml)");
-  drive_cmd->add_option("--duration", duration, "simulated seconds (overrides time.duration_s)");
+  drive_cmd->add_option("--duration", duration, "simulated seconds (overrides time.duration_s)")->check(kSeconds);
   drive_cmd->add_option("--out", out_dir, "output directory for report.json")->capture_default_str();
   drive_cmd->add_option("--set", run.overrides, "override a scenario key: --set key=value (repeatable)");
 
@@ -344,7 +405,15 @@ int main(int argc, char** argv) {
   relief_cmd->add_option("--sun-elevation", sun_el, "deg above the horizon")->capture_default_str();
   relief_cmd->add_option("--level", map_level, "pyramid level (default: the finest up to 4096 px)");
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help and --version exit 0; a command line that is wrong exits 2
+    // (a usage error, as getopt tools do), with a hint where there is one
+    if (app.exit(e) == 0) return 0;
+    std::fputs(ParseHint(app, argc, argv).c_str(), stderr);
+    return 2;
+  }
 
   try {
     log::SetLevel(log::ParseLevel(log_level));
@@ -381,7 +450,7 @@ int main(int argc, char** argv) {
     if (*drive_cmd) {
       // the multibody rover, driven from the console, in real time; the
       // scenario's own vehicle file when it names one
-      const Config plain = LoadConfig(session::ScenarioSchema(), drive_scenario, run.overrides);
+      const Config plain = session::LoadScenario(drive_scenario, run.overrides);
       std::vector<std::string> sets = {"rover.model=multibody", "rover.command=external", "loop.mode=realtime"};
       if (plain.GetString("rover.vehicle_file").empty())
         sets.push_back(std::string("rover.vehicle_file=") + SELENE_SOURCE_DIR + "/vehicle/models/ler.yaml");
@@ -553,7 +622,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*check_cmd) {
-      const Config c = LoadConfig(session::ScenarioSchema(), check_file, check_sets);
+      const Config c = session::LoadScenario(check_file, check_sets);
       RuntimeParamsFromConfig(c);
       std::cout << check_file << ": ok\n";
       return 0;

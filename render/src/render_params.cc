@@ -15,7 +15,7 @@ void AddRenderSchema(Schema* s) {
   s->AddDouble("render.mast_tilt_deg", -20, -90, 90, "deg", "mast head tilt, + up");
   s->AddEnum("render.reflectance", "hapke", {"lambert", "lunar_lambert", "hapke"},
              "regolith reflectance model (render/include/selene/render/photometry.h)");
-  s->AddString("render.photometry_file", "", "albedo and Hapke parameters (JSON); empty: render/data/photometry.json");
+  s->AddPath("render.photometry_file", PathKind::kInputFile, "albedo and Hapke parameters (JSON); empty: render/data/photometry.json");
   s->AddBool("render.shadows", true, "Sun shadows (shadow maps)");
   s->AddBool("render.soft_shadows", false, "penumbrae from the Sun's 0.53 deg disc");
   s->AddInt("render.shadow_map_size", 4096, 256, 16384, "texels", "static shadow map, texels a side");

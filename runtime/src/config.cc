@@ -74,6 +74,12 @@ Schema& Schema::AddUtcTime(std::string key, std::string def, std::string help) {
   return Add(MakeField(std::move(key), FieldType::kUtcTime, std::move(def), "UTC", std::move(help)));
 }
 
+Schema& Schema::AddPath(std::string key, PathKind kind, std::string help) {
+  Field f = MakeField(std::move(key), FieldType::kPath, std::string(), "", std::move(help));
+  f.path_kind = kind;
+  return Add(std::move(f));
+}
+
 const Field* Schema::Find(std::string_view key) const {
   for (const auto& f : fields_) {
     if (f.key == key) return &f;
@@ -150,7 +156,8 @@ const Config::Entry& Config::At(std::string_view key, FieldType type) const {
   const auto it = entries_.find(key);
   SELENE_DEMAND_MSG(it != entries_.end(), "config key '{}' is not in the schema", key);
   const Field* f = schema_->Find(key);
-  SELENE_DEMAND_MSG(f->type == type || (type == FieldType::kString && f->type == FieldType::kEnum),
+  SELENE_DEMAND_MSG(f->type == type || (type == FieldType::kString &&
+                                        (f->type == FieldType::kEnum || f->type == FieldType::kPath)),
                     "config key '{}' read with the wrong type", key);
   return it->second;
 }
@@ -162,6 +169,9 @@ double Config::GetDouble(std::string_view key) const {
 }
 const std::string& Config::GetString(std::string_view key) const {
   return std::get<std::string>(At(key, FieldType::kString).value);
+}
+std::filesystem::path Config::GetPath(std::string_view key) const {
+  return std::filesystem::path(std::get<std::string>(At(key, FieldType::kPath).value));
 }
 int64_t Config::GetUtcTaiNs(std::string_view key) const {
   return ParseUtcIso8601(std::get<std::string>(At(key, FieldType::kUtcTime).value));
@@ -198,6 +208,7 @@ const char* TypeName(FieldType t) {
     case FieldType::kString: return "string";
     case FieldType::kEnum: return "choice";
     case FieldType::kUtcTime: return "UTC time";
+    case FieldType::kPath: return "path";
   }
   return "?";
 }
@@ -347,6 +358,9 @@ class ConfigLoader {
           bad(fmt::format("expected one of {}, got '{}'{}", Join(f.choices), text, DidYouMean(f.choices, text)));
         value = text;
         break;
+      case FieldType::kPath:
+        value = ResolvePath(f, text, origin == "--set", where);
+        break;
       case FieldType::kUtcTime:
         try {
           ParseUtcIso8601(text);
@@ -357,6 +371,37 @@ class ConfigLoader {
         break;
     }
     config_.entries_[f.key] = {std::move(value), origin};
+  }
+
+  // A path as written, made absolute: against the scenario file's folder,
+  // or the current directory for --set (and for text with no file behind
+  // it). An input that is not there is an error saying both forms.
+  std::string ResolvePath(const Field& f, const std::string& text, bool from_set, const std::string& where) const {
+    if (text.empty()) return {};
+    namespace fs = std::filesystem;
+    const fs::path written(text);
+    std::error_code ec;
+    fs::path base = from_set ? fs::path() : fs::path(config_.source_).parent_path();
+    base = base.empty() ? fs::current_path(ec) : fs::absolute(base, ec);
+    const fs::path resolved = written.is_absolute() ? written.lexically_normal() : (base / written).lexically_normal();
+    const auto missing = [&](const char* what) {
+      if (written.is_absolute())
+        throw Error(where + fmt::format("key '{}': {} '{}' not found", f.key, what, resolved.string()));
+      throw Error(where + fmt::format("key '{}': {} '{}' not found: relative to {} ({}) it is '{}'", f.key, what, text,
+                                      from_set ? "the current directory" : "the scenario's folder", base.string(),
+                                      resolved.string()) +
+                  (from_set ? "" : "; paths in a scenario file are relative to the file"));
+    };
+    if (f.path_kind == PathKind::kInputFile) {
+      if (!fs::exists(resolved, ec)) missing("file");
+      if (fs::is_directory(resolved, ec))
+        throw Error(where + fmt::format("key '{}': '{}' is a directory; expected a file", f.key, resolved.string()));
+    } else if (f.path_kind == PathKind::kInputDirectory) {
+      if (!fs::exists(resolved, ec)) missing("directory");
+      if (!fs::is_directory(resolved, ec))
+        throw Error(where + fmt::format("key '{}': '{}' is not a directory", f.key, resolved.string()));
+    }
+    return resolved.string();
   }
 
   const Schema& schema_;

@@ -136,6 +136,47 @@ TEST_F(ConfigTest, SetOverridesAnyKeyAndIsValidatedTheSameWay) {
             "rt_priority, cpu, lock_memory)");
 }
 
+// Paths in a scenario are relative to its folder, on the command line to
+// the current directory; an input that is not there names the key, the line,
+// the path as written and as resolved.
+TEST_F(ConfigTest, PathsResolveAgainstTheScenarioFolderAndMustExist) {
+  schema_.AddPath("p.file", PathKind::kInputFile, "an input file");
+  schema_.AddPath("p.dir", PathKind::kInputDirectory, "an input folder");
+  schema_.AddPath("p.out", PathKind::kOutput, "made when needed");
+  const fs::path dir = selene_test::TempPath("paths");
+  fs::create_directories(dir / "sub" / "data");
+  std::ofstream(dir / "sub" / "data" / "x.csv") << "1\n";
+  const fs::path scen = dir / "sub" / "s.yaml";
+  std::ofstream(scen) << "p:\n  file: data/x.csv\n  dir: data\n  out: ../made/here\n";
+  const Config c = LoadConfig(schema_, scen);
+  EXPECT_EQ(c.GetPath("p.file"), (dir / "sub" / "data" / "x.csv").lexically_normal());
+  EXPECT_EQ(c.GetPath("p.dir"), (dir / "sub" / "data").lexically_normal());
+  EXPECT_EQ(c.GetPath("p.out"), (dir / "made" / "here").lexically_normal());
+  EXPECT_TRUE(LoadConfig(schema_, Write("nopaths.yaml", "name: x\n")).GetPath("p.file").empty());
+
+  std::ofstream(scen) << "p:\n  file: ../../vehicle/ler.yaml\n";
+  EXPECT_EQ(ErrorOf(scen), scen.string() + ":2:3: key 'p.file': file '../../vehicle/ler.yaml' not found: relative to "
+                               "the scenario's folder (" + (dir / "sub").string() + ") it is '" +
+                               (dir.parent_path() / "vehicle" / "ler.yaml").lexically_normal().string() +
+                               "'; paths in a scenario file are relative to the file");
+  std::ofstream(scen) << "p: {dir: data/x.csv}\n";
+  EXPECT_EQ(ErrorOf(scen), scen.string() + ":1:5: key 'p.dir': '" + (dir / "sub" / "data" / "x.csv").string() +
+                               "' is not a directory");
+  std::ofstream(scen) << "p: {file: data}\n";
+  EXPECT_EQ(ErrorOf(scen), scen.string() + ":1:5: key 'p.file': '" + (dir / "sub" / "data").string() +
+                               "' is a directory; expected a file");
+  // --set: relative to where selene runs
+  std::ofstream(scen) << "name: x\n";
+  const fs::path cwd = fs::current_path();
+  fs::current_path(dir);
+  const Config set = LoadConfig(schema_, scen, {"p.file=sub/data/x.csv"});
+  EXPECT_EQ(set.GetPath("p.file"), (dir / "sub" / "data" / "x.csv").lexically_normal());
+  const std::string err = ErrorOf(scen, {"p.file=data/x.csv"});
+  fs::current_path(cwd);
+  EXPECT_EQ(err, "--set key 'p.file': file 'data/x.csv' not found: relative to the current directory (" +
+                     dir.string() + ") it is '" + (dir / "data" / "x.csv").string() + "'");
+}
+
 TEST(Schema, SuggestAndEditDistance) {
   EXPECT_EQ(EditDistance("kitten", "sitting"), 3u);
   EXPECT_EQ(EditDistance("", "abc"), 3u);

@@ -101,11 +101,45 @@ TEST(Cli, BadInputExitsNonZeroWithOneClearMessage) {
   EXPECT_EQ(unknown.code, 1);
   EXPECT_EQ(unknown.output, "selene: error: --set: unknown key 'time.stepp'; did you mean 'time.step_s'?\n");
   const Result negative = Selene("run " + kDefault + " --batch --duration -3");
-  EXPECT_EQ(negative.code, 1);
-  EXPECT_NE(negative.output.find("time.duration_s"), std::string::npos) << negative.output;
+  EXPECT_EQ(negative.code, 2);
+  EXPECT_NE(negative.output.find("--duration: '-3' is not a duration: expected simulated seconds >= 0"),
+            std::string::npos) << negative.output;
   const Result bad_out = Selene("run " + kDefault + " --batch --duration 0.1 --out /proc/selene-cannot-write");
   EXPECT_EQ(bad_out.code, 1);
   EXPECT_NE(bad_out.output.find("--out /proc/selene-cannot-write"), std::string::npos) << bad_out.output;
+}
+
+// A wrong command line is a usage error (exit 2) with the nearest command
+// or option; a path in a scenario names its key, line and resolved form; a
+// sweep file given to run says to use selene sweep.
+TEST(Cli, ErrorsNameTheKeyAndSuggestTheNearestCommand) {
+  const Result runn = Selene("runn " + kDefault);
+  EXPECT_EQ(runn.code, 2);
+  EXPECT_NE(runn.output.find("selene: 'runn' is not a command; did you mean 'run'? The commands: run,"),
+            std::string::npos) << runn.output;
+  const Result rendr = Selene("bench rendr");
+  EXPECT_EQ(rendr.code, 2);
+  EXPECT_NE(rendr.output.find("'rendr' is not a command of 'bench'; did you mean 'render'?"), std::string::npos)
+      << rendr.output;
+  const Result batchh = Selene("run " + kDefault + " --batchh");
+  EXPECT_EQ(batchh.code, 2);
+  EXPECT_NE(batchh.output.find("selene run: unknown option '--batchh'; did you mean '--batch'?"), std::string::npos)
+      << batchh.output;
+
+  const fs::path dir = TempDir("cli_paths");
+  std::ofstream(dir / "s.yaml") << "rover: {model: multibody, command: external, vehicle_file: ../../vehicle/models/ler.yaml}\n";
+  const Result path = Selene("scenario check " + (dir / "s.yaml").string());
+  EXPECT_EQ(path.code, 1);
+  EXPECT_NE(path.output.find((dir / "s.yaml").string() + ":1:46: key 'rover.vehicle_file': file "
+                             "'../../vehicle/models/ler.yaml' not found: relative to the scenario's folder"),
+            std::string::npos) << path.output;
+  EXPECT_NE(path.output.find("paths in a scenario file are relative to the file"), std::string::npos) << path.output;
+
+  const std::string sweep = selene_test::SourceDir() + "/tools/scenarios/sweeps/south_pole_power_mc.yaml";
+  const Result as_run = Selene("run " + sweep + " --batch --out " + (dir / "out").string());
+  EXPECT_EQ(as_run.code, 1);
+  EXPECT_NE(as_run.output.find("is a sweep file, not a scenario: run it with `selene sweep " + sweep + "`"),
+            std::string::npos) << as_run.output;
 }
 
 TEST(Cli, ScenarioSchemaAndCheck) {

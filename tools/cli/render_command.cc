@@ -24,7 +24,7 @@ int RenderFrame(const RenderOptions& o) {
   session::RunOptions run;
   run.scenario = o.scenario;
   run.overrides = o.overrides;
-  const Config config = LoadConfig(session::ScenarioSchema(), o.scenario, session::EffectiveOverrides(run));
+  const Config config = session::LoadScenario(o.scenario, session::EffectiveOverrides(run));
   const RuntimeParams runtime = RuntimeParamsFromConfig(config);
   const vehicle::MissionParams mp = vehicle::MissionParamsFromConfig(config);
   render::RenderParams rp = render::RenderParamsFromConfig(config);

@@ -119,7 +119,7 @@ std::vector<std::string> EffectiveOverrides(const RunOptions& o) {
 
 int RunScenario(const RunOptions& options) {
   // load and check everything before the loop starts
-  const Config config = LoadConfig(ScenarioSchema(), options.scenario, EffectiveOverrides(options));
+  const Config config = LoadScenario(options.scenario, EffectiveOverrides(options));
   const RuntimeParams rp = RuntimeParamsFromConfig(config);
   const vehicle::MissionParams mp = vehicle::MissionParamsFromConfig(config);
   const io::IoParams iop = io::IoParamsFromConfig(config);

@@ -1,10 +1,17 @@
 #include "session/scenario_schema.h"
 
+#include <fstream>
+#include <regex>
+#include <string>
+
+#include <fmt/format.h>
+
 #include "report/mission_report.h"
 
 #include "selene/io/io_params.h"
 #include "selene/io/link.h"
 #include "selene/render/render_params.h"
+#include "selene/runtime/check.h"
 #include "selene/runtime/runtime_params.h"
 #include "selene/vehicle/mission_params.h"
 
@@ -22,6 +29,33 @@ const Schema& ScenarioSchema() {
     return s;
   }();
   return schema;
+}
+
+namespace {
+
+// True when a YAML file's top level looks like a sweep file's.
+bool LooksLikeSweepFile(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  static const std::regex kScenario("^scenario\\s*:"), kSweep("^(runs|parameters|figures)\\s*:");
+  bool scenario = false, sweep = false;
+  for (std::string line; std::getline(in, line);) {
+    scenario = scenario || std::regex_search(line, kScenario);
+    sweep = sweep || std::regex_search(line, kSweep);
+  }
+  return scenario && sweep;
+}
+
+}  // namespace
+
+Config LoadScenario(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+  try {
+    return LoadConfig(ScenarioSchema(), file, overrides);
+  } catch (const Error& e) {
+    if (LooksLikeSweepFile(file))
+      throw Error(fmt::format("{}\n{} is a sweep file, not a scenario: run it with `selene sweep {}`", e.what(),
+                              file.string(), file.string()));
+    throw;
+  }
 }
 
 }  // namespace selene::session

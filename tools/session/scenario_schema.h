@@ -8,4 +8,9 @@ namespace selene::session {
 
 const Schema& ScenarioSchema();
 
+// LoadConfig with the scenario schema; a sweep file (top-level `scenario:`
+// with `runs:` or `parameters:`) given where a scenario belongs is told to
+// use `selene sweep`.
+Config LoadScenario(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
+
 }  // namespace selene::session

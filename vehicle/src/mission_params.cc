@@ -13,15 +13,14 @@ void AddMissionSchema(Schema* s) {
   s->AddDouble("site.body_radius_m", 1737400, 0, 1e8, "m",
                "the body's sphere: the local frame of a synthetic terrain, and the curvature that line-of-sight and "
                "horizon rays see (Moon 1737400, Earth 6371000; 0: a flat world)");
-  s->AddString("terrain.cache", "", "terrain cache directory (selene terrain import); empty: flat ground");
+  s->AddPath("terrain.cache", PathKind::kInputDirectory, "terrain cache directory (selene terrain import); empty: flat ground");
   s->AddDouble("terrain.budget_mb", 256, 1, 65536, "MB", "tile cache memory budget");
   // A synthetic terrain described by its parameters (terrain/synthetic.h),
   // generated once into a cache keyed by them: a scenario runs from a clean
   // clone with no terrain files.
   s->AddBool("terrain.synthetic.enabled", false,
              "generate a synthetic terrain from terrain.synthetic.* (instead of terrain.cache) when it is not cached");
-  s->AddString("terrain.synthetic.cache_root", "",
-               "folder of generated terrain caches; empty: $SELENE_CACHE_DIR, else $XDG_CACHE_HOME/selene, else "
+  s->AddPath("terrain.synthetic.cache_root", PathKind::kOutput, "folder of generated terrain caches; empty: $SELENE_CACHE_DIR, else $XDG_CACHE_HOME/selene, else "
                "~/.cache/selene (each in terrain/synth-<hash>)");
   s->AddInt("terrain.synthetic.seed", 1, 0, INT64_MAX, "", "seed of the terrain's random streams (not the run's seed)");
   s->AddInt("terrain.synthetic.size", 1024, 16, 8192, "posts", "posts per side (square grid centred on the site)");
@@ -42,7 +41,7 @@ void AddMissionSchema(Schema* s) {
                "direction of the plateau from the edge line, from +x (east) counter-clockwise");
   s->AddDouble("terrain.synthetic.lava_flow_x_fraction", 0.5, 0, 1, "", "the edge line passes through this x fraction");
   s->AddDouble("terrain.synthetic.lava_flow_y_fraction", 0.5, 0, 1, "", "and this y fraction of the grid");
-  s->AddString("traverse.waypoints_file", "", "CSV of x_m,y_m[,dwell_s] navigation points; empty: no traverse");
+  s->AddPath("traverse.waypoints_file", PathKind::kInputFile, "CSV of x_m,y_m[,dwell_s] navigation points; empty: no traverse");
   s->AddDouble("traverse.speed_m_s", 1.0, 0.01, 20, "m/s", "driving speed between points");
   s->AddDouble("traverse.capture_radius_m", 3.0, 0.1, 1000, "m", "a point counts as reached within this radius");
   s->AddDouble("traverse.start_x_m", 0.0, -1e7, 1e7, "m", "start position, terrain frame");
@@ -51,8 +50,7 @@ void AddMissionSchema(Schema* s) {
                "end the run once the rover has driven this far (0: off; e.g. the first 10 km of a long traverse)");
   s->AddBool("traverse.end_when_complete", false,
              "end the run when the last navigation point is reached and its dwell is over");
-  s->AddString("traverse.stops_file", "",
-               "CSV of lat_deg,lon_deg,dwell_s[,name] science stops; the navigation points between them are planned "
+  s->AddPath("traverse.stops_file", PathKind::kInputFile, "CSV of lat_deg,lon_deg,dwell_s[,name] science stops; the navigation points between them are planned "
                "over the terrain's slope (traverse.plan.*); the start is the first stop. Excludes waypoints_file");
   s->AddDouble("traverse.plan.max_slope_deg", 20, 1, 60, "deg", "the planner avoids cells steeper than this");
   s->AddDouble("traverse.plan.cell_m", 0, 0, 1e5, "m",
@@ -65,18 +63,16 @@ void AddMissionSchema(Schema* s) {
   s->AddEnum("rover.command", "navigator", {"navigator", "external"},
              "navigator: drive the traverse's points; external: velocity commands from io (io.dds.* or io.can.*), "
              "stopping when none come");
-  s->AddString("rover.command_file", "",
-               "timed velocity commands (CSV t_s,linear_m_s,yaw_rate_rad_s, as `selene replay` reads) for rover.command "
+  s->AddPath("rover.command_file", PathKind::kInputFile, "timed velocity commands (CSV t_s,linear_m_s,yaw_rate_rad_s, as `selene replay` reads) for rover.command "
                "external, e.g. a recorded joystick trace");
-  s->AddString("rover.vehicle_file", "", "vehicle file for rover.model multibody (vehicle/models/*.yaml)");
+  s->AddPath("rover.vehicle_file", PathKind::kInputFile, "vehicle file for rover.model multibody (vehicle/models/*.yaml)");
   s->AddDouble("rover.gravity_m_s2", 1.625, 0.01, 30, "m/s^2", "gravity for the multibody rover");
   s->AddEnum("rover.contact", "soil", {"soil", "rigid"},
              "soil: the wheel-soil terramechanics model on soil.*; rigid: a stiff penalty contact on rigid ground");
-  s->AddString("soil.classes_file", "",
-               "soil class table (JSON); empty: the reference sets shipped with Selene "
+  s->AddPath("soil.classes_file", PathKind::kInputFile, "soil class table (JSON); empty: the reference sets shipped with Selene "
                "(terrain_cache/soils/reference_sets.json)");
   s->AddString("soil.class", "lunar_classic", "the soil class everywhere, unless soil.map_file maps classes");
-  s->AddString("soil.map_file", "", "raster of soil class ids in the terrain frame (any GDAL format); empty: none");
+  s->AddPath("soil.map_file", PathKind::kInputFile, "raster of soil class ids in the terrain frame (any GDAL format); empty: none");
   s->AddBool("soil.perturb", false,
              "draw every soil parameter once from its class's spread, seeded by the run's seed (Monte Carlo runs)");
   s->AddBool("power.enabled", false, "run the power assembly (panel, battery, consumer)");
@@ -95,8 +91,7 @@ void AddMissionSchema(Schema* s) {
   s->AddDouble("power.consumer.rolling_resistance_fraction", 0.19, 0, 0.99, "",
                "rolling resistance as a fraction of weight (default: the soil model's LER on lunar soil at 1 m/s)");
   s->AddDouble("power.consumer.hotel_load_w", 300, 0, 1e6, "W", "standing-still power (hotel load)");
-  s->AddString("power.vehicle_file", "",
-               "vehicle file (vehicle/models/*.yaml) whose drive motors give the motor-model power beside the "
+  s->AddPath("power.vehicle_file", PathKind::kInputFile, "vehicle file (vehicle/models/*.yaml) whose drive motors give the motor-model power beside the "
                "LSOS consumer; empty: none");
   s->AddBool("comms.enabled", false, "line of sight from the rover antenna to the base antenna");
   s->AddDouble("comms.base_x_m", 0, -1e7, 1e7, "m", "base (habitat) position, terrain frame");
@@ -109,13 +104,8 @@ void AddMissionSchema(Schema* s) {
 
 MissionParams MissionParamsFromConfig(const Config& c) {
   MissionParams m;
-  const std::filesystem::path base = std::filesystem::path(c.source()).parent_path();
-  const auto path = [&](const char* key) -> std::filesystem::path {
-    const std::string& v = c.GetString(key);
-    if (v.empty()) return {};
-    const std::filesystem::path p(v);
-    return p.is_absolute() ? p : base / p;
-  };
+  // resolved and checked by the loader (relative to the scenario file)
+  const auto path = [&](const char* key) { return c.GetPath(key); };
   m.site_lat_deg = c.GetDouble("site.lat_deg");
   m.site_lon_deg = c.GetDouble("site.lon_deg");
   m.site_height_m = c.GetDouble("site.height_m");

@@ -20,7 +20,17 @@
 
 namespace selene {
 
-enum class FieldType { kBool, kInt, kDouble, kString, kEnum, kUtcTime };
+enum class FieldType { kBool, kInt, kDouble, kString, kEnum, kUtcTime, kPath };
+
+// What a kPath key names. Relative paths are resolved when the value is
+// read: a scenario file's against that file's folder, a --set value against
+// the current directory. An input that does not exist is an error naming the
+// key, its line, the path as written and as resolved.
+enum class PathKind {
+  kInputFile,       // must be an existing file
+  kInputDirectory,  // must be an existing directory
+  kOutput,          // created when needed (a cache root, an output folder)
+};
 
 using ConfigValue = std::variant<bool, int64_t, double, std::string>;
 
@@ -31,6 +41,7 @@ struct Field {
   double min = -std::numeric_limits<double>::infinity();  // inclusive
   double max = std::numeric_limits<double>::infinity();   // inclusive
   std::vector<std::string> choices;  // kEnum
+  PathKind path_kind = PathKind::kInputFile;  // kPath
   std::string unit;                  // shown in messages and the schema dump
   std::string help;
 };
@@ -44,6 +55,8 @@ class Schema {
   Schema& AddEnum(std::string key, std::string def, std::vector<std::string> choices, std::string help);
   // A UTC instant written in ISO 8601; stored as text, read with GetUtcTaiNs.
   Schema& AddUtcTime(std::string key, std::string def, std::string help);
+  // A file or folder (default: none, read as an empty path).
+  Schema& AddPath(std::string key, PathKind kind, std::string help);
 
   const Field* Find(std::string_view key) const;
   // True when some key starts with "prefix.".
@@ -65,7 +78,9 @@ class Config {
   bool GetBool(std::string_view key) const;
   int64_t GetInt(std::string_view key) const;
   double GetDouble(std::string_view key) const;
-  const std::string& GetString(std::string_view key) const;  // kString and kEnum
+  const std::string& GetString(std::string_view key) const;  // kString, kEnum, kPath (resolved)
+  // A kPath key, absolute and resolved; empty when not given.
+  std::filesystem::path GetPath(std::string_view key) const;
   int64_t GetUtcTaiNs(std::string_view key) const;
   // Where the value came from: "default", "FILE:LINE" or "--set".
   const std::string& Origin(std::string_view key) const;
