@@ -292,6 +292,15 @@ ValidationReport ValidateCandumpLog(const std::filesystem::path& log, const Vali
   return rep;
 }
 
+double NominalPeriod(std::vector<double> times_s) {
+  if (times_s.size() < 2) return 0;
+  std::vector<double> dt;
+  dt.reserve(times_s.size() - 1);
+  for (size_t i = 1; i < times_s.size(); ++i) dt.push_back(times_s[i] - times_s[i - 1]);
+  std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2), dt.end());
+  return dt[dt.size() / 2];
+}
+
 ValidationReport ValidateMcapCommands(const std::filesystem::path& recording, const ValidationRules& rules) {
   ValidationRules r = rules;
   r.require_armed = false;

@@ -664,9 +664,17 @@ TEST(CliDds, TwistDrivesTheRoverAndOdometryComesBack) {
   if (selene_test::kPaceChecked) {  // a live run that skipped cycles saw less of each command than the replay
     EXPECT_NEAR(jr["distance_m"].get<double>(), j["distance_m"].get<double>(), 0.04);
   }
-  // the same recording through the validation rules: the peer's 20 Hz
-  // stream breaks the 50 Hz period rule on every command but the first
-  const Result val = Selene("validate " + (dir / "out/dds.mcap").string() + " --out " + (dir / "v").string(), true);
+  // the same recording through the validation rules: judged by its own
+  // 20 Hz rate it keeps the period rule; judged by CAN's rules (50 Hz) it
+  // breaks it on every command but the first
+  const Result own = Selene("validate " + (dir / "out/dds.mcap").string() + " --out " + (dir / "v0").string(), true);
+  EXPECT_NE(own.output.find("ms (the recording's own rate"), std::string::npos) << own.output;
+  const auto jown = ReadJson(dir / "v0/validation.json");
+  EXPECT_NEAR(jown["period_rule"]["period_s"].get<double>(), 0.05, 0.002) << own.output;
+  EXPECT_EQ(jown["by_rule"]["period"], 0) << own.output;
+  const Result val = Selene("validate " + (dir / "out/dds.mcap").string() + " --rules " + selene_test::SourceDir() +
+                                "/io/can/rules.yaml --out " + (dir / "v").string(),
+                            true);
   EXPECT_EQ(val.code, 3) << val.output;
   const auto jv = ReadJson(dir / "v/validation.json");
   EXPECT_EQ(jv["frames"], j["dds"]["commands_received"]);
@@ -767,6 +775,25 @@ TEST(CliValidate, PlansRunWithTheFullVehicleAndReportHazards) {
   EXPECT_EQ(j["hazards"]["slope_max_deg"].get<double>(), 0.0);  // no terrain: flat ground
   EXPECT_FALSE(j["hazards"]["slope_limit_exceeded"].get<bool>());
   EXPECT_GT(j["distance_m"].get<double>(), 4.0);
+  // a plan is judged by its own rate: a smooth 10 Hz plan keeps the period
+  // rule (CAN's 50 Hz would fail every line), a gap in it does not
+  {
+    std::ofstream p10(dir / "ten_hz.csv"), gap(dir / "gap.csv");
+    for (std::ofstream* p : {&p10, &gap}) *p << "t_s,linear_m_s,yaw_rate_rad_s\n";
+    for (int k = 0; k <= 100; ++k) {
+      const double t = 0.1 * k, u = std::min(1.0, t / 5.0), v = 0.5 * u * u * (3 - 2 * u);
+      p10 << t << "," << v << ",0\n";
+      gap << (k < 50 ? t : t + 0.35) << "," << v << ",0\n";
+    }
+  }
+  const Result ten = Selene("validate " + (dir / "ten_hz.csv").string() + " --scenario " + (dir / "s.yaml").string() +
+                            " --out " + (dir / "o10").string(), true);
+  EXPECT_EQ(ten.code, 0) << ten.output;
+  EXPECT_NE(ten.output.find("period rule: 100.00 +- 5.00 ms (the plan's own rate"), std::string::npos) << ten.output;
+  const Result gap = Selene("validate " + (dir / "gap.csv").string() + " --scenario " + (dir / "s.yaml").string() +
+                            " --out " + (dir / "og").string(), true);
+  EXPECT_EQ(gap.code, 3) << gap.output;
+  EXPECT_EQ(ReadJson(dir / "og/validation.json")["by_rule"]["period"], 1) << gap.output;
   std::ofstream(dir / "step.csv") << "0,0,0\n0.02,0,0\n0.04,0.8,0\n0.06,0.8,0\n";
   const Result bad = Selene("validate " + (dir / "step.csv").string() + " --scenario " + (dir / "s.yaml").string() +
                             " --out " + (dir / "o2").string(), true);

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "selene/io/command_validation.h"
+#include "selene/io/dds.h"
 #include "report/json_file.h"
 #include "report/validation_report.h"
 #include "session/run.h"
@@ -28,6 +29,9 @@ int ValidateCommand(const std::filesystem::path& log, const std::filesystem::pat
     run.scenario = scenario;
     run.replay_file = log;
     run.plan_rules = rules_path;
+    // a plan is sent at its own rate: without --rules its timing is judged
+    // by that, the rest by io/can/rules.yaml
+    run.plan_own_period = rules_file.empty();
     run.plan_validation_file = "validation.json";  // the one source selene validate checks
     run.batch = true;
     run.out_dir = out_dir;
@@ -58,11 +62,23 @@ int ValidateCommand(const std::filesystem::path& log, const std::filesystem::pat
                   hz["slope_limit_deg"].get<double>());
     return hazard || report["plan_validation"]["violations"].get<uint64_t>() > 0 ? 3 : 0;
   }
-  const io::ValidationRules rules = io::LoadValidationRules(rules_path);
+  io::ValidationRules rules = io::LoadValidationRules(rules_path);
   const bool mcap = log.extension() == ".mcap";
+  if (mcap && rules_file.empty()) {
+    // a recording of DDS commands: its sender's rate, not CMD_VEL's on CAN
+    std::vector<double> times;
+    for (const io::RecordedTwist& t : io::ReadMcapTwists(log))
+      if (t.error.empty()) times.push_back(t.publish_time_s);
+    if (const double period = io::NominalPeriod(times); period > 0) rules.cmd_period_s = period;
+    std::printf("period rule: %.2f +- %.2f ms (the recording's own rate: its median interval; --rules FILE judges by "
+                "FILE's)\n", rules.cmd_period_s * 1e3, rules.period_jitter_s * 1e3);
+  }
   const io::ValidationReport r = mcap ? io::ValidateMcapCommands(log, rules) : io::ValidateCandumpLog(log, rules);
   nlohmann::json j = report::ValidationJson(r);
   j["log"] = log.string();
+  j["period_rule"] = {{"period_s", rules.cmd_period_s},
+                      {"jitter_s", rules.period_jitter_s},
+                      {"from", mcap && rules_file.empty() ? "the recording's median interval" : rules_path.string()}};
   std::filesystem::create_directories(out_dir);
   report::WriteJsonFile(out_dir / "validation.json", j);
   std::fputs(report::ValidationSummary(r, log.string()).c_str(), stdout);

@@ -513,11 +513,23 @@ int RunScenario(const RunOptions& options) {
   if (!inputs.trace.empty()) report["replay"] = {{"file", replay_file.string()}, {"commands", inputs.trace.size()}};
   if (!inputs.trace.empty() && !options.plan_rules.empty()) {
     // the plan's own commands through the rules, on its own clock
-    io::CommandValidator pv(io::LoadValidationRules(options.plan_rules));
+    io::ValidationRules rules = io::LoadValidationRules(options.plan_rules);
+    if (options.plan_own_period) {
+      std::vector<double> times;
+      for (const TimedCommand& r : inputs.trace) times.push_back(r.t_s);
+      if (const double period = io::NominalPeriod(times); period > 0) rules.cmd_period_s = period;
+    }
+    io::CommandValidator pv(rules);
     for (const TimedCommand& r : inputs.trace) pv.OnVelocityCommand(r.v, r.w, r.t_s, r.t_s, 0);
     const io::ValidationReport vr = pv.Report();
     nlohmann::json vj = report::ValidationJson(vr);
     vj["source"] = "plan:" + replay_file.string();
+    vj["period_rule"] = {{"period_s", rules.cmd_period_s},
+                         {"jitter_s", rules.period_jitter_s},
+                         {"from", options.plan_own_period ? "the plan's median interval" : options.plan_rules.string()}};
+    std::printf("period rule: %.2f +- %.2f ms (%s)\n", rules.cmd_period_s * 1e3, rules.period_jitter_s * 1e3,
+                options.plan_own_period ? "the plan's own rate: its median interval; --rules FILE judges by FILE's"
+                                        : options.plan_rules.c_str());
     report::WriteJsonFile(options.out_dir / options.plan_validation_file, vj);
     std::fputs(report::ValidationSummary(vr, replay_file.string()).c_str(), stdout);
     report["plan_validation"] = {{"violations", vr.violations}, {"by_rule", vj["by_rule"]}};

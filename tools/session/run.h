@@ -29,6 +29,9 @@ struct RunOptions {
   // with a replay: check its commands against these validation rules too
   // (OUT/plan_validation_file) and report the hazards the run met
   std::filesystem::path plan_rules;
+  // judge the plan's timing by its own rate (the median interval between its
+  // commands) instead of the rules' cmd_period_s, which is CAN's CMD_VEL
+  bool plan_own_period = false;
   std::filesystem::path plan_validation_file = "plan_validation.json";
   const std::atomic<bool>* stop = nullptr;  // set by SIGINT/SIGTERM
   // `selene drive`: the operator console and the Earth-Moon link drive the rover

@@ -135,6 +135,12 @@ struct ValidationReport {
   std::vector<Violation> kept;
 };
 
+// The period of commands sent at a rate of their own (a plan, a recording
+// of a DDS sender): the median interval between consecutive times, 0 with
+// fewer than two. Such a stream is judged by its own rate, not by CMD_VEL's
+// cycle time on the CAN bus; its jitter and kinematic rules still apply.
+double NominalPeriod(std::vector<double> times_s);
+
 // Validates a `candump -l` log offline (the application clock is the log's
 // own time). Throws selene::Error only when the file cannot be opened.
 ValidationReport ValidateCandumpLog(const std::filesystem::path& log, const ValidationRules& rules);
