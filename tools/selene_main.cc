@@ -520,12 +520,15 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*slope_cmd) {
-      cli::TerrainSlopePng(map_cache, map_png, max_slope, map_level >= 0 ? std::optional<int>(map_level) : std::nullopt);
+      std::cout << cli::TerrainSlopePng(map_cache, map_png, max_slope,
+                                        map_level >= 0 ? std::optional<int>(map_level) : std::nullopt)
+                << "\n";
       return 0;
     }
     if (*relief_cmd) {
-      cli::TerrainReliefPng(map_cache, map_png, sun_az, sun_el,
-                            map_level >= 0 ? std::optional<int>(map_level) : std::nullopt);
+      std::cout << cli::TerrainReliefPng(map_cache, map_png, sun_az, sun_el,
+                                         map_level >= 0 ? std::optional<int>(map_level) : std::nullopt)
+                << "\n";
       return 0;
     }
     if (*bench_rover) {

@@ -193,8 +193,23 @@ TEST(CliTerrain, ImportInfoAndMaps) {
   EXPECT_NEAR(j["valid_fraction"].get<double>(), 0.9773, 5e-5);
   const Result slope = Selene("terrain slope " + (dir / "c").string() + " --png " + (dir / "slope.png").string());
   ASSERT_EQ(slope.code, 0) << slope.output;
+  EXPECT_EQ(slope.output.rfind("wrote " + (dir / "slope.png").string() + ": ", 0), 0u) << slope.output;
   const Result relief = Selene("terrain relief " + (dir / "c").string() + " --png " + (dir / "relief.png").string());
   ASSERT_EQ(relief.code, 0) << relief.output;
+  EXPECT_NE(relief.output.find("Sun at azimuth 315 deg, elevation 30 deg"), std::string::npos) << relief.output;
+  // a projected DEM keeps its grid: the geographic options are named as ignored
+  const Result cut = Selene("terrain import " + Dem("earth_nodata_gzcommon.tif") + " --out " + (dir / "c2").string() +
+                            " --center 10,10 --half-extent 100");
+  ASSERT_EQ(cut.code, 0) << cut.output;
+  EXPECT_NE(cut.output.find("keeps its own grid, so --center, --half-extent and --spacing were ignored"),
+            std::string::npos) << cut.output;
+  // refining a window outside the cache writes nothing and says where the cache is
+  const Result outside = Selene("terrain refine " + (dir / "c").string() + " --center 0,0 --half 50 --spacing 0.5 "
+                                "--out " + (dir / "r").string());
+  EXPECT_EQ(outside.code, 1) << outside.output;
+  EXPECT_NE(outside.output.find("the window is outside " + (dir / "c").string() + ", which covers x 557880.5 .. "),
+            std::string::npos) << outside.output;
+  EXPECT_FALSE(fs::exists(dir / "r"));
   for (const char* png : {"slope.png", "relief.png"}) {
     std::ifstream in(dir / png, std::ios::binary);
     char magic[8] = {};
@@ -840,6 +855,14 @@ TEST(CliRender, WritesAFrameAndItsFigures) {
   ASSERT_EQ(f.code, 0) << f.output;
   EXPECT_EQ(PngSize(chase), std::make_pair(64, 48));
   EXPECT_GT(fs::file_size(dir / "free.tiff"), 64u * 48u * 4u);
+  EXPECT_EQ(f.output.find("sees no terrain"), std::string::npos) << f.output;
+  // a camera that sees no ground says so, with what to change
+  const Result sky = Selene("render " + kBareLoop + " --camera free --eye 0,0,5 --target 10,0,60 --size 64x48 --out " +
+                            (dir / "sky.png").string());
+  ASSERT_EQ(sky.code, 0) << sky.output;
+  EXPECT_NE(sky.output.find("warning: the free camera sees no terrain (0 terrain triangles drawn)"), std::string::npos)
+      << sky.output;
+  EXPECT_NE(sky.output.find("check --eye and --target"), std::string::npos) << sky.output;
 }
 
 TEST(CliRender, BadInputIsOneClearError) {

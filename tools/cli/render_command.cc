@@ -92,6 +92,17 @@ int RenderFrame(const RenderOptions& o) {
                 sun_elev, j["sun_azimuth_deg"].get<double>(), static_cast<long long>(f.stats.terrain_triangles),
                 f.stats.gpu_ms);
   }
+  if (f.stats.terrain_triangles == 0) {
+    // nothing of the ground in view: say so rather than leave a black frame unexplained
+    const Eigen::Vector3d eye = cam.camera_to_world.translation();
+    std::fprintf(stderr,
+                 "selene: warning: the %s camera sees no terrain (0 terrain triangles drawn): its eye at (%.1f, %.1f, "
+                 "%.1f) m is outside the scenario's terrain or looks away from it, so %s shows only sky; check %s "
+                 "against the terrain's extent (`selene terrain info`, or the scenario's terrain.synthetic.size and "
+                 "spacing_m)\n",
+                 rp.camera.c_str(), eye.x(), eye.y(), eye.z(), o.out.string().c_str(),
+                 rp.camera == "free" ? "--eye and --target" : "--pose");
+  }
   return 0;
 }
 

@@ -40,9 +40,9 @@ struct TerrainSynthOptions;
 // crater and rock lists as CSV beside them.
 std::string TerrainSynth(const TerrainSynthOptions& options);
 
-void TerrainSlopePng(const std::filesystem::path& cache, const std::filesystem::path& png, double max_slope_deg,
+std::string TerrainSlopePng(const std::filesystem::path& cache, const std::filesystem::path& png, double max_slope_deg,
                      std::optional<int> level);
-void TerrainReliefPng(const std::filesystem::path& cache, const std::filesystem::path& png, double sun_azimuth_deg,
+std::string TerrainReliefPng(const std::filesystem::path& cache, const std::filesystem::path& png, double sun_azimuth_deg,
                       double sun_elevation_deg, std::optional<int> level);
 
 }  // namespace selene::cli
