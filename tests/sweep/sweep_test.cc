@@ -244,17 +244,19 @@ TEST(SweepFile, ReadsScenarioParametersFiguresAndBackend) {
   EXPECT_EQ(spec.backend.partition, "debug");
   EXPECT_EQ(spec.backend.max_parallel, 2);
   EXPECT_NO_THROW(selene::sweep::CheckRuns(spec, selene::session::ScenarioSchema()));
-  // a run's overrides: the fixed keys, the draws (an integer key rounded), the seed
+  // a run's overrides: plots off (no keep_run_plots), the fixed keys, the
+  // draws (an integer key rounded), the seed
   const auto o = selene::sweep::RunOverrides(spec, 3);
-  ASSERT_EQ(o.size(), 5u);
-  EXPECT_EQ(o[0], "time.duration_s=30");
-  EXPECT_EQ(o[1].rfind("power.consumer.mass_kg=", 0), 0u);
-  const double mass = std::stod(o[1].substr(o[1].find('=') + 1));
+  ASSERT_EQ(o.size(), 6u);
+  EXPECT_EQ(o[0], "report.plots=false");
+  EXPECT_EQ(o[1], "time.duration_s=30");
+  EXPECT_EQ(o[2].rfind("power.consumer.mass_kg=", 0), 0u);
+  const double mass = std::stod(o[2].substr(o[2].find('=') + 1));
   EXPECT_GE(mass, 2800);
   EXPECT_LT(mass, 3200);
-  EXPECT_TRUE(o[2] == "rover.contact=soil" || o[2] == "rover.contact=rigid") << o[2];
-  EXPECT_EQ(o[3].find('.', o[3].find('=')), std::string::npos) << o[3];
-  EXPECT_EQ(o[4], "seed=" + std::to_string(selene::sweep::RunSeed(5, 3)));
+  EXPECT_TRUE(o[3] == "rover.contact=soil" || o[3] == "rover.contact=rigid") << o[3];
+  EXPECT_EQ(o[4].find('.', o[4].find('=')), std::string::npos) << o[4];
+  EXPECT_EQ(o[5], "seed=" + std::to_string(selene::sweep::RunSeed(5, 3)));
   // the batch script of the array: one task per run, throttled
   const std::string script = selene::sweep::SlurmBatchScript(spec, "/opt/selene", "/data/out");
   EXPECT_NE(script.find("#SBATCH --array=0-19%2\n"), std::string::npos) << script;
@@ -401,6 +403,13 @@ TEST(SweepCli, LocalPoolRunsRecordsAndAggregates) {
   for (const char* f : {"summary.md", "summary.csv", "hist_energy_consumed_Wh.png", "tornado_energy_consumed_Wh.png",
                         "scatter_energy_consumed_Wh.png"})
     EXPECT_TRUE(fs::exists(dir / "out" / f)) << f;
+  // no chart for a figure no run reported
+  EXPECT_FALSE(fs::exists(dir / "out/hist_no_such_figure.png"));
+  EXPECT_FALSE(fs::exists(dir / "out/tornado_no_such_figure.png"));
+  // the runs keep their reports, not their plots (keep_run_plots: true keeps them)
+  EXPECT_TRUE(fs::exists(dir / "out/runs/0000/report.json"));
+  EXPECT_FALSE(fs::exists(dir / "out/runs/0000/energy.png"));
+  EXPECT_FALSE(fs::exists(dir / "out/runs/0000/series.csv"));
   const std::string table = selene_test::Slurp(dir / "out/summary.md");
   EXPECT_NE(table.find("| figure | mean | sd | p5 | p50 | p95 | n ok / failed |"), std::string::npos) << table;
   EXPECT_NE(table.find("| energy_consumed_Wh | "), std::string::npos) << table;

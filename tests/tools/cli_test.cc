@@ -762,6 +762,29 @@ TEST(CliBench, CanReportsFramesPerSecond) {
 
 namespace {
 
+// A plot without data is not drawn; report.md says which and why.
+TEST(CliMission, PlotsWithoutDataAreListedNotDrawn) {
+  const fs::path dir = TempDir("no_plots");
+  std::ofstream(dir / "s.yaml") << "time: {step_s: 0.01, duration_s: 2}\nloop: {mode: batch}\n"
+                                   "rover: {model: multibody, command: external, command_file: still.csv, "
+                                   "vehicle_file: " + selene_test::SourceDir() + "/vehicle/models/ler.yaml}\n";
+  std::ofstream(dir / "still.csv") << "t_s,linear_m_s,yaw_rate_rad_s\n0,0,0\n1,0,0\n2,0,0\n";
+  const Result r = Selene("run " + (dir / "s.yaml").string() + " --out " + (dir / "out").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out/speed.png"));
+  EXPECT_TRUE(fs::exists(dir / "out/plan.png"));
+  const std::string md = Slurp(dir / "out/report.md");
+  EXPECT_NE(md.find("Not drawn, for want of data:\n\n- speed.png: the rover never moved\n"), std::string::npos) << md;
+  EXPECT_EQ(ReadJson(dir / "out/report.json")["plots_not_drawn"][0], "speed.png: the rover never moved");
+  // report.plots=false: the report without plots or series
+  const Result quiet = Selene("run " + (dir / "s.yaml").string() + " --set report.plots=false --out " +
+                              (dir / "q").string());
+  ASSERT_EQ(quiet.code, 0) << quiet.output;
+  EXPECT_TRUE(fs::exists(dir / "q/report.json"));
+  EXPECT_FALSE(fs::exists(dir / "q/plan.png"));
+  EXPECT_FALSE(fs::exists(dir / "q/series.csv"));
+}
+
 // A planned command sequence, run faster than real time with the full
 // vehicle: a smooth plan passes; a speed step breaks the acceleration rule.
 TEST(CliValidate, PlansRunWithTheFullVehicleAndReportHazards) {

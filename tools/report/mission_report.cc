@@ -18,6 +18,9 @@ void AddReportSchema(Schema* s) {
   s->AddDouble("report.reference.distance_m", 0, 0, 1e10, "m", "the reference's distance (0: not given)");
   s->AddDouble("report.reference.energy_kWh", 0, 0, 1e9, "kWh", "the reference's energy consumed (0: not given)");
   s->AddString("report.reference.notes", "", "what differs between the reference and this scenario, for report.md");
+  s->AddBool("report.plots", true,
+             "write the PNG plots and series.csv beside report.json (sweeps turn them off in each run unless the "
+             "sweep file's keep_run_plots is true)");
 }
 
 ReportReference ReportReferenceFromConfig(const Config& c) {
@@ -65,7 +68,7 @@ std::string Diff(double selene, double reference) {
 
 }  // namespace
 
-void WriteMissionReport(const std::filesystem::path& md, const nlohmann::json& r, const std::vector<std::string>& plots,
+void WriteMissionReport(const std::filesystem::path& md, const nlohmann::json& r, const PlotList& plots,
                         const ReportReference& ref) {
   std::string o;
   const auto line = [&](const std::string& s) { o += s + "\n"; };
@@ -177,10 +180,16 @@ void WriteMissionReport(const std::filesystem::path& md, const nlohmann::json& r
     }
     line("");
   }
-  if (!plots.empty()) {
+  if (!plots.files.empty() || !plots.not_drawn.empty()) {
     line("## Plots");
     line("");
-    for (const std::string& p : plots) line(fmt::format("![{}]({})", p, p));
+    for (const std::string& p : plots.files) line(fmt::format("![{}]({})", p, p));
+    if (!plots.not_drawn.empty()) {
+      line("");
+      line("Not drawn, for want of data:");
+      line("");
+      for (const std::string& n : plots.not_drawn) line("- " + n);
+    }
     line("");
   }
   WriteTextFile(md, o);

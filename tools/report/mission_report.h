@@ -25,9 +25,16 @@ void AddReportSchema(Schema* schema);
 ReportReference ReportReferenceFromConfig(const Config& config);
 nlohmann::json ReferenceJson(const ReportReference& r);
 
-// Writes report.md from the fields of report.json; plots are file names in
-// the same folder. Throws selene::Error when the file cannot be written.
-void WriteMissionReport(const std::filesystem::path& md, const nlohmann::json& report,
-                        const std::vector<std::string>& plots, const ReportReference& reference);
+// The plots of a run: the files written (names in the run's folder) and,
+// for each one left out, why ("speed.png: the rover never moved").
+struct PlotList {
+  std::vector<std::string> files;
+  std::vector<std::string> not_drawn;
+};
+
+// Writes report.md from the fields of report.json and the plots. Throws
+// selene::Error when the file cannot be written.
+void WriteMissionReport(const std::filesystem::path& md, const nlohmann::json& report, const PlotList& plots,
+                        const ReportReference& reference);
 
 }  // namespace selene::report

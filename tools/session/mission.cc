@@ -441,14 +441,15 @@ void Mission::AddReportFields(nlohmann::json* r) const {
   }
 }
 
-std::vector<std::string> Mission::WriteSeriesAndPlots(const std::filesystem::path& dir) const {
-  std::vector<std::string> written;
+report::PlotList Mission::WriteSeriesAndPlots(const std::filesystem::path& dir, bool plots) const {
+  report::PlotList written;
   if (route_) {
     std::ofstream out(dir / "route.csv");
     out << "# navigation points planned over the terrain's slope (usable as traverse.waypoints_file)\nx_m,y_m,dwell_s\n";
     for (const vehicle::Waypoint& w : route_->points) out << fmt::format("{:.2f},{:.2f},{}\n", w.x, w.y, w.dwell_s);
   }
   const size_t n = t_h_.size();
+  if (!plots) return written;
   if (n > 0) {
     // at most ~100k rows
     const size_t every = std::max<size_t>(1, n / 100000);
@@ -460,9 +461,10 @@ std::vector<std::string> Mission::WriteSeriesAndPlots(const std::filesystem::pat
                          slip_series_[k], los_series_[k], consumed_series_[k], soc_series_[k]);
   }
   const auto plot = [&](const char* name) {
-    written.push_back(name);
+    written.files.push_back(name);
     return dir / name;
   };
+  const auto skip = [&](const char* name, const char* why) { written.not_drawn.push_back(fmt::format("{}: {}", name, why)); };
   if (p_.power) {
     report::WriteLinePlot(plot("energy.png"), "Energy consumed", "time (h)", "energy (kWh)", t_h_, consumed_series_);
     report::WriteLinePlot(plot("soc.png"), "Battery state of charge", "time (h)", "state of charge", t_h_, soc_series_);
@@ -474,19 +476,22 @@ std::vector<std::string> Mission::WriteSeriesAndPlots(const std::filesystem::pat
     std::vector<double> moving;
     for (const float v : speed_series_)
       if (v > 1e-3) moving.push_back(v);
-    report::WriteHistogram(plot("speed.png"), "Speed while moving", "horizontal speed (m/s)", moving, 40);
+    if (moving.empty()) skip("speed.png", "the rover never moved");
+    else report::WriteHistogram(plot("speed.png"), "Speed while moving", "horizontal speed (m/s)", moving, 40);
   }
   if (terrain_) {
     std::vector<double> sl;
     for (size_t k = 0; k < n; ++k)
       if (std::isfinite(slope_series_[k]) && speed_series_[k] > 1e-3) sl.push_back(slope_series_[k]);
-    report::WriteHistogram(plot("slope.png"), "Terrain slope under the rover while moving", "slope (deg)", sl, 40);
+    if (sl.empty()) skip("slope.png", "no slope under the rover while it moved");
+    else report::WriteHistogram(plot("slope.png"), "Terrain slope under the rover while moving", "slope (deg)", sl, 40);
   }
   if (rover_) {
     std::vector<double> sp;
     for (size_t k = 0; k < n; ++k)
       if (speed_series_[k] > 1e-3) sp.push_back(slip_series_[k]);
-    report::WriteHistogram(plot("slip.png"), "Wheel slip while moving (mean |slip|, six wheels)", "slip", sp, 40);
+    if (sp.empty()) skip("slip.png", "the rover never moved");
+    else report::WriteHistogram(plot("slip.png"), "Wheel slip while moving (mean |slip|, six wheels)", "slip", sp, 40);
   }
   if (p_.comms) {
     std::vector<double> d_km(n), los(n);
@@ -499,7 +504,7 @@ std::vector<std::string> Mission::WriteSeriesAndPlots(const std::filesystem::pat
   }
   {
     report::PlanView view;
-    view.title = "Path in plan view over shaded relief";
+    view.title = terrain_ ? "Path in plan view over shaded relief" : "Path in plan view (flat ground: no terrain)";
     view.x = doubles(x_series_);
     view.y = doubles(y_series_);
     if (p_.comms) {

@@ -14,6 +14,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "report/mission_report.h"
+
 #include "selene/runtime/sim_time.h"
 #include "selene/terrain/dem.h"
 #include "selene/terrain/terrain_query.h"
@@ -59,8 +61,9 @@ class Mission {
   // The time series (series.csv: one row per simulated second), the planned
   // route (route.csv, a waypoints file) and the plots: energy.png and
   // soc.png (power), plan.png (the path over shaded relief), speed.png,
-  // slope.png, slip.png (multibody), los.png (comms). Returns the plot files written.
-  std::vector<std::string> WriteSeriesAndPlots(const std::filesystem::path& dir) const;
+  // slope.png, slip.png (multibody), los.png (comms); a plot without data
+  // is left out and listed with the reason. plots false: route.csv only.
+  report::PlotList WriteSeriesAndPlots(const std::filesystem::path& dir, bool plots = true) const;
 
  private:
   void UpdateSky(int64_t tick);

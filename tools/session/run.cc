@@ -577,7 +577,8 @@ int RunScenario(const RunOptions& options) {
                                {"samples_lost", ls.lost}};
     if (!ls.error.empty()) report["telemetry_log"]["error"] = telemetry_log_error = ls.error;
   }
-  const std::vector<std::string> plots = mission.WriteSeriesAndPlots(options.out_dir);
+  const report::PlotList plots = mission.WriteSeriesAndPlots(options.out_dir, config.GetBool("report.plots"));
+  if (!plots.not_drawn.empty()) report["plots_not_drawn"] = plots.not_drawn;
   const auto report_path = options.out_dir / "report.json";
   report::WriteJsonFile(report_path, report);
   if (mission.active()) report::WriteMissionReport(options.out_dir / "report.md", report, plots, report::ReportReferenceFromConfig(config));

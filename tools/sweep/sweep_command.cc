@@ -466,10 +466,15 @@ nlohmann::json AggregateSweep(const SweepSpec& spec, const fs::path& out, const 
       const Summary s = Summarize(v);
       marks = report::HistogramMarks{s.mean, s.p5, s.p95};
     }
+    // no chart without something to show: a figure no run reported, or
+    // correlations that do not exist (a figure that never varies)
+    if (v.empty()) continue;
     report::WriteHistogram(out / fmt::format("hist_{}.png", Slug(spec.figures[k])),
                    fmt::format("{}: {} runs of {}", spec.figures[k], v.size(), spec.name), spec.figures[k], v, 0, marks,
                    "runs");
-    if (!numeric.empty()) {
+    bool any_r = false;
+    for (const auto& key : numeric) any_r = any_r || corr[spec.figures[k]][key].is_number();
+    if (any_r) {
       std::vector<std::optional<double>> r;
       for (const auto& key : numeric)
         r.push_back(corr[spec.figures[k]][key].is_number() ? std::optional<double>(corr[spec.figures[k]][key].get<double>())

@@ -322,7 +322,10 @@ int64_t RunSeed(uint64_t seed, int64_t run) {
 }
 
 std::vector<std::string> RunOverrides(const SweepSpec& spec, int64_t run) {
-  std::vector<std::string> out = spec.fixed;
+  // first, so that the file's own set: report.plots wins
+  std::vector<std::string> out;
+  if (!spec.keep_run_plots) out.push_back("report.plots=false");
+  out.insert(out.end(), spec.fixed.begin(), spec.fixed.end());
   for (const auto& p : spec.parameters) out.push_back(p.key + "=" + DrawParameter(p, spec.seed, run).text);
   out.push_back(fmt::format("seed={}", RunSeed(spec.seed, run)));
   return out;
@@ -358,8 +361,10 @@ SweepSpec LoadSweepFromString(const std::string& yaml, const std::filesystem::pa
   }
   SELENE_THROW_UNLESS(root.IsMap(), "{}: expected a sweep file: a map with scenario, runs, seed, parameters, figures",
                       file.string());
-  CheckKeys(root, {"name", "description", "scenario", "runs", "seed", "set", "backend", "parameters", "figures"}, file,
-            "sweep file");
+  CheckKeys(root,
+            {"name", "description", "scenario", "runs", "seed", "set", "backend", "parameters", "figures",
+             "keep_run_plots"},
+            file, "sweep file");
   SweepSpec spec;
   spec.file = std::filesystem::absolute(file);
   spec.name = root["name"] ? Text(root["name"], file, "name") : file.stem().string();
@@ -374,6 +379,12 @@ SweepSpec LoadSweepFromString(const std::string& yaml, const std::filesystem::pa
   spec.scenario = spec.scenario.lexically_normal();
   SELENE_THROW_UNLESS(std::filesystem::is_regular_file(spec.scenario), "{}: scenario '{}': file not found ({})",
                       Where(file, root["scenario"]), scen.string(), spec.scenario.string());
+  if (const YAML::Node k = root["keep_run_plots"]; k && !k.IsNull()) {
+    const std::string t = Text(k, file, "keep_run_plots");
+    SELENE_THROW_UNLESS(t == "true" || t == "false", "{}: keep_run_plots: expected true or false, got '{}'",
+                        Where(file, k), t);
+    spec.keep_run_plots = t == "true";
+  }
   spec.runs = Integer(required("runs"), file, "runs", 1, 1'000'000);
   spec.seed = static_cast<uint64_t>(Integer(required("seed"), file, "seed", 0, INT64_MAX));
 
@@ -390,7 +401,12 @@ SweepSpec LoadSweepFromString(const std::string& yaml, const std::filesystem::pa
       SELENE_THROW_UNLESS(key != "seed", "{}: set: 'seed' is derived for each run from the sweep's seed; set the "
                           "sweep's 'seed' instead", Where(file, k));
       fixed_keys.insert(key);
-      spec.fixed.push_back(key + "=" + Text(v, file, "set " + key));
+      std::string value = Text(v, file, "set " + key);
+      // a path in the sweep file is relative to the sweep file (each run
+      // gets it as --set, which would read it against its working directory)
+      if (schema.Find(key)->type == FieldType::kPath && !value.empty() && std::filesystem::path(value).is_relative())
+        value = (spec.file.parent_path() / value).lexically_normal().string();
+      spec.fixed.push_back(key + "=" + value);
     }
   }
 

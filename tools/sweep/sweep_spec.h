@@ -79,6 +79,9 @@ struct SweepSpec {
   std::vector<SweepParameter> parameters;
   std::vector<std::string> figures;  // dotted JSON paths into report.json
   SweepBackend backend;
+  // keep each run's plots and series.csv (OUT/runs/NNNN/*.png); off, a run
+  // writes its report.json and log only (report.plots=false)
+  bool keep_run_plots = false;
 };
 
 // Reads and checks a sweep file against the scenario schema: unknown keys

@@ -10,7 +10,7 @@ seed: 7
 set:
   time.duration_s: 300
   rover.model: multibody
-  rover.vehicle_file: ../../vehicle/models/ler.yaml
+  rover.vehicle_file: ../../../vehicle/models/ler.yaml   # relative to this file
   soil.perturb: true
   log.level: warn
 parameters:
