@@ -532,7 +532,9 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*bench_rover) {
-      std::cout << bench::BenchRover(br_vehicle, br_step, br_distance, br_repeats, br_contact).dump(2) << "\n";
+      const auto j = bench::BenchRover(br_vehicle, br_step, br_distance, br_repeats, br_contact);
+      std::cout << j.dump(2) << "\n";
+      std::cerr << bench::BenchSummary("rover", j);
       return 0;
     }
     auto parse_size = [](const std::string& text, const char* what) {
@@ -560,7 +562,9 @@ int main(int argc, char** argv) {
     }
     if (*bench_predict) {
       bp.rough = !bp_flat;
-      std::cout << bench::BenchPredict(bp).dump(2) << "\n";
+      const auto j = bench::BenchPredict(bp);
+      std::cout << j.dump(2) << "\n";
+      std::cerr << bench::BenchSummary("predict", j);
       return 0;
     }
     if (*bench_render) {
@@ -569,12 +573,16 @@ int main(int argc, char** argv) {
       for (std::string part; std::getline(ss, part, ',');) brn.sizes.push_back(parse_size(part, "--sizes"));
       brn.shadows = !brn_no_shadows;
       brn.depth_prepass = brn_prepass;
-      std::cout << bench::BenchRender(brn).dump(2) << "\n";
+      const auto j = bench::BenchRender(brn);
+      std::cout << j.dump(2) << "\n";
+      std::cerr << bench::BenchSummary("render", j);
       return 0;
     }
     if (*validate_cmd) return cli::ValidateCommand(val_log, val_rules, val_out, val_scenario);
     if (*bench_can) {
-      std::cout << cli::BenchCan(bc_frames, bc_repeats).dump(2) << "\n";
+      const auto j = cli::BenchCan(bc_frames, bc_repeats);
+      std::cout << j.dump(2) << "\n";
+      std::cerr << bench::BenchSummary("can", j);
       return 0;
     }
     if (*flood_cmd) {
@@ -582,7 +590,9 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*bench_soil) {
-      std::cout << bench::BenchSoil(br_vehicle, br_repeats).dump(2) << "\n";
+      const auto j = bench::BenchSoil(br_vehicle, br_repeats);
+      std::cout << j.dump(2) << "\n";
+      std::cerr << bench::BenchSummary("soil", j);
       return 0;
     }
     if (*bt_make) {

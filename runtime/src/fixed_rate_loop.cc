@@ -2,7 +2,10 @@
 
 #include <cmath>
 
+#include <fmt/format.h>
+
 #include "selene/runtime/check.h"
+#include "selene/runtime/log.h"
 
 namespace selene {
 
@@ -27,10 +30,22 @@ void FixedRateLoop::AfterStep(int64_t tick, int64_t end_ns) {
   next_deadline_ns_ += skipped * wall_period_ns_;
   stats_.missed_cycles += skipped;
   ++stats_.overruns;
-  SELENE_LOG_THROTTLED(log::Level::kWarn, 1.0,
-                       "loop overrun at tick {}: step ended {:.1f} us past its deadline, {} cycle(s) skipped "
-                       "({} missed so far)",
-                       tick, static_cast<double>(late) * 1e-3, skipped, stats_.missed_cycles);
+  // The first few overruns are logged, then one line that says why they
+  // happen and where they are counted; a shared machine misses deadlines
+  // now and then, and a warning per second would bury the rest of the log.
+  constexpr int kLogged = 3;
+  if (logged_overruns_ > kLogged) return;
+  ++logged_overruns_;
+  if (logged_overruns_ <= kLogged) {
+    log::Warn("loop overrun at tick {}: step ended {} past its deadline, {} cycle(s) skipped", tick,
+              late < 1000 ? fmt::format("{} ns", late) : fmt::format("{:.1f} us", static_cast<double>(late) * 1e-3),
+              skipped);
+  } else {
+    log::Warn("loop overruns go on (tick {}); they are counted, not logged, in the report's deadline_misses and "
+              "overruns. On a shared machine (a VM, a busy desktop) the OS does not always wake the loop in time: "
+              "loop.rt_priority, loop.cpu and loop.spin_us help where permitted",
+              tick);
+  }
 }
 
 }  // namespace selene

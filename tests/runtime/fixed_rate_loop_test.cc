@@ -62,6 +62,28 @@ TEST(FixedRateLoop, OverrunSkipsMissedCyclesAndCountsThem) {
   EXPECT_EQ(loop.stats().lateness_ns.max(), 0);  // no tick ran late: they were skipped
 }
 
+// The first three overruns are logged (a sub-microsecond one in ns, not as
+// "0.0 us"), then one line that explains them; the rest are only counted.
+TEST(FixedRateLoop, OverrunsAreLoggedAFewTimesThenSummarised) {
+  FakeClock clock;
+  FixedRateLoop loop({.period_ns = kMs}, &clock);
+  testing::internal::CaptureStderr();
+  loop.Run(0, 50, [&](int64_t tick) { clock.Advance(tick == 0 ? kMs + 40 : 1'500'000); });
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(loop.stats().overruns, 50);
+  size_t lines = 0;
+  for (size_t at = err.find("loop overrun at tick"); at != std::string::npos; at = err.find("loop overrun at tick", at + 1))
+    ++lines;
+  EXPECT_EQ(lines, 3u) << err;
+  EXPECT_NE(err.find("step ended 40 ns past its deadline"), std::string::npos) << err;
+  EXPECT_NE(err.find("step ended 500.0 us past its deadline"), std::string::npos) << err;
+  size_t summaries = 0;
+  for (size_t at = err.find("loop overruns go on"); at != std::string::npos; at = err.find("loop overruns go on", at + 1))
+    ++summaries;
+  EXPECT_EQ(summaries, 1u) << err;
+  EXPECT_NE(err.find("counted, not logged, in the report's deadline_misses"), std::string::npos) << err;
+}
+
 TEST(FixedRateLoop, PeriodErrorMeasuresWakeToWakeIntervals) {
   FakeClock clock;
   FixedRateLoop loop({.period_ns = kMs}, &clock);

@@ -756,6 +756,11 @@ TEST(CliBench, CanReportsFramesPerSecond) {
   ASSERT_EQ(r.code, 0) << r.output;
   const auto j = nlohmann::json::parse(r.output);
   EXPECT_GT(j["frames_per_s_median"].get<double>(), 0.0);
+  // beside the JSON (stdout), a line for a person (stderr) with the same figure
+  const Result both = Selene("bench can --frames 100000 --repeats 1");
+  ASSERT_EQ(both.code, 0) << both.output;
+  EXPECT_NE(both.output.find("CAN decoder and validator: "), std::string::npos) << both.output;
+  EXPECT_NE(both.output.find(" M frames/s ("), std::string::npos) << both.output;
 }
 
 }  // namespace

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <thread>
 
+#include <fmt/format.h>
+
 #include "report/loop_summary.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/fixed_rate_loop.h"
@@ -57,6 +59,66 @@ nlohmann::json BenchLoop(const BenchLoopOptions& o) {
       {"step_time_us", report::HistogramJsonUs(s.step_ns)},
       {"realtime", {{"fifo", rt.fifo}, {"pinned", rt.pinned}, {"memory_locked", rt.memory_locked}}},
   };
+}
+
+}  // namespace selene::bench
+
+namespace selene::bench {
+namespace {
+
+double Num(const nlohmann::json& j, std::initializer_list<const char*> path) {
+  const nlohmann::json* at = &j;
+  for (const char* k : path) {
+    if (!at->is_object() || !at->contains(k)) return std::nan("");
+    at = &(*at)[k];
+  }
+  return at->is_number() ? at->get<double>() : std::nan("");
+}
+
+}  // namespace
+
+std::string BenchSummary(const std::string& which, const nlohmann::json& j) {
+  std::string out;
+  if (which == "rover") {
+    for (const char* c : {"rigid", "soil"})
+      if (j.contains(c))
+        out += fmt::format("{} contact: {:.0f}x real time (median of {}; min {:.0f}x, max {:.0f}x), step {} ms\n", c,
+                           Num(j, {c, "real_time_factor_median"}), j.value("repeats", 0),
+                           Num(j, {c, "real_time_factor_min"}), Num(j, {c, "real_time_factor_max"}),
+                           Num(j, {c, "step_s"}) * 1e3);
+  } else if (which == "soil") {
+    out += fmt::format("wheel step: {:.0f} ns on soil, {:.0f} ns rigid (medians); rolling resistance {:.3f} of the "
+                       "weight on {}\n",
+                       Num(j, {"wheel_step_ns", "soil_median"}), Num(j, {"wheel_step_ns", "rigid_median"}),
+                       Num(j, {"rolling_resistance", "fraction_of_weight"}),
+                       j.contains("rolling_resistance") ? j["rolling_resistance"].value("soil", "?") : "?");
+    if (j.contains("gradeability"))
+      for (const auto& g : j["gradeability"])
+        out += fmt::format("  stalls on {} between {:.1f} and {:.1f} deg\n", g.value("soil", "?"),
+                           Num(g, {"stall_grade_deg_low"}), Num(g, {"stall_grade_deg_high"}));
+  } else if (which == "predict") {
+    out += fmt::format("predicted pose {:.1f} s ahead, {} predictions over {:.0f} m: position RMS {:.3f} m (p95 {:.3f}), "
+                       "heading RMS {:.2f} deg, pitch {:.2f} deg, roll {:.2f} deg; without prediction {:.3f} m\n",
+                       Num(j, {"round_trip_s"}), j.value("predictions", 0), Num(j, {"distance_m"}),
+                       Num(j, {"position_error_m", "rms"}), Num(j, {"position_error_m", "p95"}),
+                       Num(j, {"heading_error_deg", "rms"}), Num(j, {"pitch_error_deg", "rms"}),
+                       Num(j, {"roll_error_deg", "rms"}), Num(j, {"unpredicted_position_error_m", "rms"}));
+  } else if (which == "render") {
+    out += fmt::format("{} ({}), shadows {}:\n", j.value("renderer", "?"), j.value("platform", "?"),
+                       j.value("shadows", "?"));
+    if (j.contains("views"))
+      for (const auto& v : j["views"])
+        out += fmt::format("  {}x{}: {:.1f} fps (median frame {:.1f} ms, p90 {:.1f} ms), {:.0f} terrain triangles\n",
+                           v.value("width", 0), v.value("height", 0), Num(v, {"fps_median"}),
+                           Num(v, {"frame_ms_median"}), Num(v, {"frame_ms_p90"}), Num(v, {"terrain_triangles_median"}));
+    if (j.contains("line_of_sight"))
+      out += fmt::format("  line of sight: {:.0f} us median, {:.0f} us p95 per 32x32 query\n",
+                         Num(j, {"line_of_sight", "latency_us_median"}), Num(j, {"line_of_sight", "latency_us_p95"}));
+  } else if (which == "can") {
+    out += fmt::format("CAN decoder and validator: {:.2f} M frames/s ({:.0f} ns per frame, median of {})\n",
+                       Num(j, {"frames_per_s_median"}) * 1e-6, Num(j, {"ns_per_frame_median"}), j.value("repeats", 0));
+  }
+  return out;
 }
 
 }  // namespace selene::bench

@@ -73,6 +73,7 @@ class FixedRateLoop {
   int64_t last_wake_ns_ = -1;       // previous tick's wake-up (real-time)
   int64_t last_deadline_ns_ = 0;    // and its deadline
   LoopStats stats_;
+  int logged_overruns_ = 0;  // overrun warnings written so far (the first few only)
 };
 
 template <typename StepFn>
