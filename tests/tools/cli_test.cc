@@ -1161,6 +1161,12 @@ TEST(CliDrive, ConsoleInHeadlessChromiumDrivesAndStops) {
   EXPECT_GT(r["drive"]["link"]["images_rendered"].get<int>(), 3);
   // the keyboard's steps went up ramped within the console's rules
   EXPECT_EQ(r["drive"]["command_violations"], 0) << r["drive"].dump();
+  EXPECT_EQ(r["drive"]["command_rules"]["file"], "hmi_bridge/config/console_rules.yaml");
+  // report.md says what was sent and what judged it
+  const std::string md = Slurp(dir / "out/report.md");
+  EXPECT_NE(md.find("## Driving from the console\n\nCommands sent up the link: "), std::string::npos) << md;
+  EXPECT_NE(md.find("Every command that arrived was judged by `hmi_bridge/config/console_rules.yaml`"),
+            std::string::npos) << md;
   // the cut: the uplink fell silent once, the rover's watchdog stopped it,
   // and it came to rest within the link, the watchdog and its braking
   ASSERT_FALSE(j["cut"].is_null()) << out;

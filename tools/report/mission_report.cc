@@ -180,6 +180,43 @@ void WriteMissionReport(const std::filesystem::path& md, const nlohmann::json& r
     }
     line("");
   }
+  if (r.contains("drive") && r["drive"].is_object()) {
+    // `selene drive`: the operator's commands, the link and the rules that judged them
+    const nlohmann::json& d = r["drive"];
+    const nlohmann::json link = d.value("link", nlohmann::json::object());
+    line("## Driving from the console");
+    line("");
+    line(fmt::format("Commands sent up the link: {} ({} lost); link {} s up, {} s down; the rover's watchdog stopped it "
+                     "{} times; the operator's input went stale {} times.",
+                     link.value("commands_sent", 0), link.value("commands_lost", 0), Num(link, "uplink_delay_s"),
+                     Num(link, "downlink_delay_s"), d.value("rover_watchdog_stops", 0), d.value("uplink_silences", 0)));
+    line("");
+    const uint64_t violations = d.value("command_violations", uint64_t{0});
+    const nlohmann::json rules = d.value("command_rules", nlohmann::json::object());
+    line(fmt::format("Every command that arrived was judged by `{}` (period {} ms, acceleration within {} m/s², jerk "
+                     "within {} m/s³; the console ramps what it sends to stay inside them): {}.",
+                     rules.value("file", std::string("the console rules")), Num(rules, "period_s") * 1e3,
+                     Num(rules, "max_accel_m_s2"), Num(rules, "max_jerk_m_s3"),
+                     violations == 0 ? std::string("no violations")
+                                     : fmt::format("{} violation{}", violations, violations == 1 ? "" : "s")));
+    if (violations > 0 && rules.contains("by_rule")) {
+      line("");
+      line("| rule | violations |");
+      line("|---|---|");
+      for (const auto& [rule, n] : rules["by_rule"].items())
+        if (n.is_number() && n.get<uint64_t>() > 0) line(fmt::format("| {} | {} |", rule, n.get<uint64_t>()));
+      line("");
+      line("The first ones (time in s since the console started, rule, what was wrong):");
+      line("");
+      int k = 0;
+      for (const auto& v : rules.value("first_violations", nlohmann::json::array())) {
+        if (k++ == 5) break;
+        line(fmt::format("- {:.2f} s, {}: {}", Num(v, "time_s"), v.value("rule", std::string("?")),
+                         v.value("detail", std::string())));
+      }
+    }
+    line("");
+  }
   if (!plots.files.empty() || !plots.not_drawn.empty()) {
     line("## Plots");
     line("");

@@ -1,5 +1,7 @@
 #include "session/drive_session.h"
 
+#include "report/validation_report.h"
+
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -658,6 +660,17 @@ nlohmann::json DriveSession::Finish() {
                 {"images_dropped", m.image_link->dropped()},
                 {"images_degraded", m.image_link->degraded()}}},
       {"command_violations", m.validator->total()},
+      {"command_rules",
+       [&] {
+         // what judged the commands as they arrived, and what it found
+         nlohmann::json v = report::ValidationJson(m.validator->Report());
+         return nlohmann::json{{"file", "hmi_bridge/config/console_rules.yaml"},
+                               {"period_s", m.console_rules.cmd_period_s},
+                               {"max_accel_m_s2", m.console_rules.max_accel_m_s2},
+                               {"max_jerk_m_s3", m.console_rules.max_jerk_m_s3},
+                               {"by_rule", v["by_rule"]},
+                               {"first_violations", v["first_violations"]}};
+       }()},
       {"uplink_silences", m.uplink_silences},
       {"stop_after_silence_s", m.stop_after_silence_s >= 0 ? nlohmann::json(m.stop_after_silence_s) : nlohmann::json()},
       {"line_of_sight", {{"samples", m.los_samples}, {"visible", m.los_visible}}},
