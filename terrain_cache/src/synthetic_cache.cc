@@ -130,7 +130,11 @@ std::filesystem::path EnsureSyntheticCache(const SyntheticParams& p, const Synth
   fs::remove_all(tmp, ec);
   log::Info("terrain.synthetic: generating {} posts of {} m (seed {}) into {}", p.size, p.spacing_m, p.seed,
             dir.string());
-  log::Info("{}", WriteSyntheticTerrain(p, site, SyntheticOutputs{{}, tmp, kCacheTileSize}));
+  std::string summary = WriteSyntheticTerrain(p, site, SyntheticOutputs{{}, tmp, kCacheTileSize});
+  // the log names the cache where it will stay, not the folder it is made in
+  if (const size_t at = summary.find(tmp.string()); at != std::string::npos)
+    summary.replace(at, tmp.string().size(), dir.string());
+  log::Info("{}", summary);
   {
     std::ofstream out(tmp / "synthetic_key.txt");
     out << key;

@@ -121,9 +121,13 @@ void Mission::PlanStops() {
   p_.traverse_params.waypoints = route_->points;
   p_.traverse_params.start_x = route_->stops_xy[0][0];
   p_.traverse_params.start_y = route_->stops_xy[0][1];
-  log::Info("route: {} stops, {} navigation points over {:.1f} km planned on {}x{} cells of {:.0f} m ({:.1f} % "
-            "blocked: slope > {} deg or no data)",
-            stops_.size(), route_->points.size(), route_->length_m / 1000, route_->cells_x, route_->cells_y,
+  const auto science = std::count_if(stops_.begin(), stops_.end(), [](const vehicle::ScienceStop& s) {
+    return s.dwell_s > 0;
+  });
+  log::Info("route: {} stops ({} of them science stops with a dwell, the rest start, end or way points), {} "
+            "navigation points over {:.1f} km planned on {}x{} cells of {:.0f} m ({:.1f} % blocked: slope > {} deg "
+            "or no data)",
+            stops_.size(), science, route_->points.size(), route_->length_m / 1000, route_->cells_x, route_->cells_y,
             route_->cell_m, 100 * route_->blocked_fraction, p_.plan_max_slope_deg);
 }
 
