@@ -84,6 +84,13 @@ add_test(NAME self_contained_data
     $<TARGET_FILE:runtime_test> $<TARGET_FILE:terrain_test> $<TARGET_FILE:hmi_test>)
 set_tests_properties(self_contained_data PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 240)
 
+# The README's and docs' runnable blocks, as written (tests/tools/docs_blocks_test.sh);
+# labelled docs: the sanitizer presets leave it out (what it runs has its
+# own tests there), so it runs once, against the Release build
+add_test(NAME docs_blocks
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/docs_blocks_test.sh $<TARGET_FILE_DIR:selene> ${PROJECT_SOURCE_DIR})
+set_tests_properties(docs_blocks PROPERTIES LABELS docs TIMEOUT 900)
+
 # A sweep through a real single-node Slurm (munged, slurmctld and slurmd
 # started in a private directory for the test, torn down after it); skipped
 # (77) only where Slurm cannot run here.

@@ -326,6 +326,8 @@ int main(int argc, char** argv) {
   auto* scen_cmd = app.add_subcommand("scenario", "scenario files");
   scen_cmd->require_subcommand(1);
   auto* schema_cmd = scen_cmd->add_subcommand("schema", "list every scenario key with default, unit and range");
+  bool schema_markdown = false;
+  schema_cmd->add_flag("--markdown", schema_markdown, "as a Markdown page (docs/scenario-keys.md)");
   std::string check_file;
   std::vector<std::string> check_sets;
   auto* check_cmd = scen_cmd->add_subcommand("check", "validate a scenario file without running it");
@@ -631,7 +633,8 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*schema_cmd) {
-      std::cout << DescribeSchema(session::ScenarioSchema());
+      std::cout << (schema_markdown ? DescribeSchemaMarkdown(session::ScenarioSchema())
+                                    : DescribeSchema(session::ScenarioSchema()));
       return 0;
     }
     if (*check_cmd) {

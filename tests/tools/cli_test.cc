@@ -142,6 +142,15 @@ TEST(Cli, ErrorsNameTheKeyAndSuggestTheNearestCommand) {
             std::string::npos) << as_run.output;
 }
 
+// docs/scenario-keys.md is the schema as Markdown, regenerated with the command it names.
+TEST(Cli, ScenarioKeysPageIsCurrent) {
+  const Result md = Selene("scenario schema --markdown", true);
+  ASSERT_EQ(md.code, 0) << md.output;
+  EXPECT_NE(md.output.find("| `time.step_s` | number |"), std::string::npos) << md.output.substr(0, 800);
+  EXPECT_TRUE(md.output == Slurp(selene_test::SourceDir() + "/docs/scenario-keys.md"))
+      << "docs/scenario-keys.md is stale: run build/selene scenario schema --markdown > docs/scenario-keys.md";
+}
+
 TEST(Cli, ScenarioSchemaAndCheck) {
   const Result s = Selene("scenario schema");
   EXPECT_EQ(s.code, 0);

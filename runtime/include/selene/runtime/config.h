@@ -114,5 +114,8 @@ std::string DidYouMean(const std::vector<std::string>& options, std::string_view
 
 // A human-readable listing of the schema: key, type, default, unit, range.
 std::string DescribeSchema(const Schema& schema);
+// The same as a Markdown page, one table per top-level section
+// (docs/scenario-keys.md is this, generated).
+std::string DescribeSchemaMarkdown(const Schema& schema);
 
 }  // namespace selene
