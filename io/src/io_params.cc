@@ -7,7 +7,7 @@ namespace selene::io {
 void AddIoSchema(Schema* s) {
   s->AddBool("io.can.enabled", false, "SocketCAN command input and telemetry (io/can/selene.dbc)");
   s->AddString("io.can.interface", "vcan0", "CAN interface");
-  s->AddString("io.can.rules_file", "", "command validation rules (YAML); empty: io/can/rules.yaml");
+  s->AddPath("io.can.rules_file", PathKind::kInputFile, "command validation rules (YAML); empty: io/can/rules.yaml");
   s->AddInt("io.can.receive_buffer_kb", 2048, 0, 1 << 20, "KiB",
             "socket receive buffer (SO_RCVBUF, which the kernel doubles; past net.core.rmem_max only with "
             "CAP_NET_ADMIN); a queued frame takes ~768 bytes of it (Linux 6.1), so 2 MiB holds ~0.6 s of a "
@@ -15,8 +15,7 @@ void AddIoSchema(Schema* s) {
   s->AddBool("io.dds.enabled", false, "DDS command input and telemetry (Cyclone DDS, ROS 2 names and types)");
   s->AddInt("io.dds.domain_id", 0, 0, 230, "", "DDS domain (ROS_DOMAIN_ID)");
   s->AddString("io.dds.namespace", "", "ROS 2 namespace of the topics, e.g. rover1; empty: none");
-  s->AddString("io.dds.config_file", "",
-               "Cyclone DDS XML configuration; empty: io/config/cyclonedds-loopback.xml (loopback only)");
+  s->AddPath("io.dds.config_file", PathKind::kInputFile, "Cyclone DDS XML configuration; empty: io/config/cyclonedds-loopback.xml (loopback only)");
   s->AddString("io.dds.cmd_topic", "cmd_vel", "geometry_msgs/Twist command topic (rt/<namespace>/<topic>)");
   s->AddDouble("io.dds.watchdog_ms", 250, 1, 60000, "ms", "no valid command for this long brings a controlled stop");
   s->AddDouble("io.dds.odom_rate_hz", 20, 0, 1000, "Hz", "nav_msgs/Odometry on odom (0: off)");
@@ -30,8 +29,7 @@ void AddIoSchema(Schema* s) {
   s->AddString("io.dds.ros_distro", "humble",
                "ROS 2 distribution of the graph topic ros_discovery_info: humble (24-byte Gids) or jazzy (16-byte "
                "Gids: Iron, Jazzy and later)");
-  s->AddString("io.dds.rules_file", "",
-               "also check DDS commands against these validation rules (YAML, e.g. io/can/rules.yaml); empty: none");
+  s->AddPath("io.dds.rules_file", PathKind::kInputFile, "also check DDS commands against these validation rules (YAML, e.g. io/can/rules.yaml); empty: none");
   s->AddBool("io.dds.record", false,
              "record every command received and every telemetry message to OUT/dds.mcap (MCAP, ros2 profile)");
   s->AddDouble("io.telemetry_log_hz", 0, 0, 10000, "Hz",
