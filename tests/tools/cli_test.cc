@@ -726,6 +726,7 @@ TEST(CliValidate, CandumpLogsAreCheckedAgainstTheRules) {
   const Result clean = Selene("validate " + (dir / "clean.log").string() + " --out " + (dir / "o1").string(), true);
   EXPECT_EQ(clean.code, 0) << clean.output;
   EXPECT_NE(clean.output.find("0 violations"), std::string::npos) << clean.output;
+  EXPECT_NE(clean.output.find("wrote " + (dir / "o1/validation.json").string()), std::string::npos) << clean.output;
   std::ofstream(dir / "bad.log") << "(100.000000) vcan0 710#05\n"
                                     "(100.020000) vcan0 100#E803000000110012\n"
                                     "(100.040000) vcan0 100#E8\n"

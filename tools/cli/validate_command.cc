@@ -60,6 +60,8 @@ int ValidateCommand(const std::filesystem::path& log, const std::filesystem::pat
                   hz["slope_max_deg"].get<double>(), hz["slope_max_at_s"].get<double>(),
                   hz["slope_max_along_deg"].get<double>(), hz["slope_max_across_deg"].get<double>(),
                   hz["slope_limit_deg"].get<double>());
+    std::printf("wrote %s and the run's report.json, report.md and plots beside it\n",
+                (out_dir / "validation.json").string().c_str());
     return hazard || report["plan_validation"]["violations"].get<uint64_t>() > 0 ? 3 : 0;
   }
   io::ValidationRules rules = io::LoadValidationRules(rules_path);
@@ -82,6 +84,7 @@ int ValidateCommand(const std::filesystem::path& log, const std::filesystem::pat
   std::filesystem::create_directories(out_dir);
   report::WriteJsonFile(out_dir / "validation.json", j);
   std::fputs(report::ValidationSummary(r, log.string()).c_str(), stdout);
+  std::printf("wrote %s\n", (out_dir / "validation.json").string().c_str());
   return r.violations == 0 ? 0 : 3;
 }
 
