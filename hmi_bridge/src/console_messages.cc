@@ -1,5 +1,6 @@
 #include "selene/hmi/console_messages.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <nlohmann/json.hpp>
@@ -83,7 +84,29 @@ std::vector<ChannelSpec> ConsoleChannels() {
                                          {"rule", {{"type", "string"}}},
                                          {"detail", {{"type", "string"}}},
                                          {"total", {{"type", "integer"}}}});
+  // Foxglove's standard schemas, described by the fields Selene fills (the
+  // full definitions are Foxglove's; tests validate every message against them)
+  const nlohmann::json quat = {{"type", "object"},
+                               {"properties",
+                                {{"x", {{"type", "number"}}}, {"y", {{"type", "number"}}}, {"z", {{"type", "number"}}},
+                                 {"w", {{"type", "number"}}}}}};
+  const nlohmann::json pose = {{"type", "object"}, {"properties", {{"position", Vec3Schema()}, {"orientation", quat}}}};
+  const std::string transforms = Schema(
+      {{"transforms",
+        {{"type", "array"},
+         {"items",
+          {{"type", "object"},
+           {"properties",
+            {{"timestamp", TimeSchema()}, {"parent_frame_id", {{"type", "string"}}}, {"child_frame_id", {{"type", "string"}}},
+             {"translation", Vec3Schema()}, {"rotation", quat}}}}}}}});
+  const std::string pose_in_frame = Schema({{"timestamp", TimeSchema()}, {"frame_id", {{"type", "string"}}}, {"pose", pose}});
+  const std::string scene = Schema({{"deletions", {{"type", "array"}}},
+                                    {"entities", {{"type", "array"}, {"items", {{"type", "object"}}}}}});
   return {{"/camera/delayed", "foxglove.CompressedImage", image},
+          {"/tf", "foxglove.FrameTransforms", transforms},
+          {"/pose", "foxglove.PoseInFrame", pose_in_frame},
+          {"/pose/predicted", "foxglove.PoseInFrame", pose_in_frame},
+          {"/scene", "foxglove.SceneUpdate", scene},
           {"/camera/predicted", "foxglove.CompressedImage", image},
           {"/odom", "selene.Odometry", odom},
           {"/odom/predicted", "selene.Odometry", odom},
@@ -92,6 +115,89 @@ std::vector<ChannelSpec> ConsoleChannels() {
           {"/link", "selene.LinkStatus", link},
           {"/validation", "selene.ValidationEvent", validation},
           {"/map", "selene.PlanView", map}};
+}
+
+Quaternion QuaternionFromYawPitchRoll(double yaw, double pitch, double roll) {
+  const double cy = std::cos(yaw / 2), sy = std::sin(yaw / 2), cp = std::cos(pitch / 2), sp = std::sin(pitch / 2);
+  const double cr = std::cos(roll / 2), sr = std::sin(roll / 2);
+  return {sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy,
+          cr * cp * cy + sr * sp * sy};
+}
+
+namespace {
+
+nlohmann::json Vec(double x, double y, double z) { return {{"x", x}, {"y", y}, {"z", z}}; }
+nlohmann::json Quat(const Quaternion& q) { return {{"x", q.x}, {"y", q.y}, {"z", q.z}, {"w", q.w}}; }
+nlohmann::json Color(const SceneColor& c) { return {{"r", c.r}, {"g", c.g}, {"b", c.b}, {"a", c.a}}; }
+nlohmann::json Pose(double x, double y, double z, const Quaternion& q) {
+  return {{"position", Vec(x, y, z)}, {"orientation", Quat(q)}};
+}
+nlohmann::json Points(const std::vector<ScenePoint>& pts) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& p : pts) a.push_back(Vec(p.x, p.y, p.z));
+  return a;
+}
+
+}  // namespace
+
+std::string FrameTransformsJson(const std::vector<FrameTransformMessage>& transforms) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& t : transforms)
+    list.push_back({{"timestamp", Stamp(t.t_ns)},
+                    {"parent_frame_id", t.parent},
+                    {"child_frame_id", t.child},
+                    {"translation", Vec(t.x, t.y, t.z)},
+                    {"rotation", Quat(t.rotation)}});
+  return nlohmann::json{{"transforms", list}}.dump();
+}
+
+std::string PoseInFrameJson(uint64_t t_ns, const std::string& frame_id, double x, double y, double z,
+                            const Quaternion& q) {
+  return nlohmann::json{{"timestamp", Stamp(t_ns)}, {"frame_id", frame_id}, {"pose", Pose(x, y, z, q)}}.dump();
+}
+
+std::string SceneUpdateJson(uint64_t t_ns, const std::vector<SceneEntityMessage>& entities) {
+  const Quaternion identity;
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& e : entities) {
+    nlohmann::json cubes = nlohmann::json::array(), lines = nlohmann::json::array(),
+                   triangles = nlohmann::json::array();
+    for (const auto& c : e.cubes)
+      cubes.push_back({{"pose", Pose(c.centre.x, c.centre.y, c.centre.z, QuaternionFromYawPitchRoll(c.yaw, 0, 0))},
+                       {"size", Vec(c.size_x, c.size_y, c.size_z)},
+                       {"color", Color(c.color)}});
+    for (const auto& l : e.lines)
+      lines.push_back({{"type", 0},  // LINE_STRIP
+                       {"pose", Pose(0, 0, 0, identity)},
+                       {"thickness", l.thickness_m},
+                       {"scale_invariant", false},
+                       {"points", Points(l.points)},
+                       {"color", Color(l.color)},
+                       {"colors", nlohmann::json::array()},
+                       {"indices", nlohmann::json::array()}});
+    for (const auto& t : e.triangles)
+      triangles.push_back({{"pose", Pose(0, 0, 0, identity)},
+                           {"points", Points(t.points)},
+                           {"color", Color(t.color)},
+                           {"colors", nlohmann::json::array()},
+                           {"indices", nlohmann::json::array()}});
+    const uint64_t life_ns = static_cast<uint64_t>(std::llround(std::max(0.0, e.lifetime_s) * 1e9));
+    list.push_back({{"timestamp", Stamp(t_ns)},
+                    {"frame_id", e.frame_id},
+                    {"id", e.id},
+                    {"lifetime", Stamp(life_ns)},
+                    {"frame_locked", false},
+                    {"metadata", nlohmann::json::array()},
+                    {"arrows", nlohmann::json::array()},
+                    {"cubes", cubes},
+                    {"spheres", nlohmann::json::array()},
+                    {"cylinders", nlohmann::json::array()},
+                    {"lines", lines},
+                    {"triangles", triangles},
+                    {"texts", nlohmann::json::array()},
+                    {"models", nlohmann::json::array()}});
+  }
+  return nlohmann::json{{"deletions", nlohmann::json::array()}, {"entities", list}}.dump();
 }
 
 std::string CompressedImageJson(uint64_t t_ns, const std::string& frame_id, const std::string& format,

@@ -7,7 +7,12 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <atomic>
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <set>
 #include <chrono>
 #include <cstdio>
 #include <thread>
@@ -309,6 +314,81 @@ TEST(ConsoleMessages, Base64AndTwist) {
   EXPECT_DOUBLE_EQ(w, -0.2);
   EXPECT_THROW(ParseTwistJson("[]", &v, &w), Error);
   EXPECT_THROW(ParseTwistJson(R"({"linear":{"x":1e999},"angular":{"z":0}})", &v, &w), Error);
+}
+
+}  // namespace
+}  // namespace selene::hmi
+
+namespace selene::hmi {
+namespace {
+
+// The shipped Foxglove/Lichtblick layout (hmi_bridge/config/foxglove_layout.json)
+// parses, and every topic its panels name is one the console serves or, for
+// the Teleop panel, takes.
+TEST(FoxgloveLayout, EveryPanelTopicIsAConsoleChannel) {
+  const std::string path = selene_test::SourceDir() + "/hmi_bridge/config/foxglove_layout.json";
+  std::ifstream in(path);
+  ASSERT_TRUE(in) << path;
+  const nlohmann::json layout = nlohmann::json::parse(in);
+  std::set<std::string> served;
+  for (const ChannelSpec& c : ConsoleChannels()) served.insert(c.topic);
+  std::vector<std::string> named;
+  for (const auto& [id, panel] : layout.at("configById").items()) {
+    if (panel.contains("imageMode") && panel["imageMode"].contains("imageTopic"))
+      named.push_back(panel["imageMode"]["imageTopic"]);
+    if (panel.contains("topics"))
+      for (const auto& [topic, cfg] : panel["topics"].items()) named.push_back(topic);
+    if (panel.contains("paths"))
+      for (const auto& p : panel["paths"]) {
+        const std::string v = p.at("value");
+        named.push_back(v.substr(0, v.find('.')));
+      }
+    if (id.rfind("Teleop!", 0) == 0) EXPECT_EQ(panel.at("topic"), "/cmd_vel");
+  }
+  ASSERT_GE(named.size(), 6u);
+  for (const auto& t : named) EXPECT_TRUE(served.count(t)) << t << " is not a console channel";
+  // the layout's tree names only panels it configures
+  std::function<void(const nlohmann::json&)> walk = [&](const nlohmann::json& node) {
+    if (node.is_string()) {
+      EXPECT_TRUE(layout["configById"].contains(node.get<std::string>())) << node;
+      return;
+    }
+    walk(node.at("first"));
+    walk(node.at("second"));
+  };
+  walk(layout.at("layout"));
+}
+
+}  // namespace
+}  // namespace selene::hmi
+
+namespace selene::hmi {
+namespace {
+
+// The quaternion of a Z-Y-X attitude: yaw turns x toward y, pitch + puts the
+// nose down, roll + lifts the left side (the rover state's conventions).
+TEST(ConsoleMessages, QuaternionFromYawPitchRollRotatesAsTheRoverState) {
+  const auto rotate = [](const Quaternion& q, double vx, double vy, double vz) {
+    // v' = q v q*, expanded
+    const double tx = 2 * (q.y * vz - q.z * vy), ty = 2 * (q.z * vx - q.x * vz), tz = 2 * (q.x * vy - q.y * vx);
+    return std::array<double, 3>{vx + q.w * tx + (q.y * tz - q.z * ty), vy + q.w * ty + (q.z * tx - q.x * tz),
+                                 vz + q.w * tz + (q.x * ty - q.y * tx)};
+  };
+  const auto near = [](const std::array<double, 3>& a, std::array<double, 3> b) {
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(a[k], b[k], 1e-12) << k;
+  };
+  near(rotate(QuaternionFromYawPitchRoll(M_PI / 2, 0, 0), 1, 0, 0), {0, 1, 0});
+  near(rotate(QuaternionFromYawPitchRoll(0, 0.3, 0), 1, 0, 0), {std::cos(0.3), 0, -std::sin(0.3)});
+  near(rotate(QuaternionFromYawPitchRoll(0, 0, 0.2), 0, 1, 0), {0, std::cos(0.2), std::sin(0.2)});
+  const Quaternion q = QuaternionFromYawPitchRoll(1.0, -0.4, 0.25);
+  EXPECT_NEAR(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w, 1.0, 1e-12);
+  // and the transforms message carries them as Foxglove names the fields
+  const nlohmann::json j = nlohmann::json::parse(
+      FrameTransformsJson({{1'500'000'000, "odom", "base_link", 1, 2, 3, QuaternionFromYawPitchRoll(M_PI / 2, 0, 0)}}));
+  EXPECT_EQ(j["transforms"][0]["parent_frame_id"], "odom");
+  EXPECT_EQ(j["transforms"][0]["timestamp"]["sec"], 1);
+  EXPECT_EQ(j["transforms"][0]["timestamp"]["nsec"], 500'000'000);
+  EXPECT_NEAR(j["transforms"][0]["rotation"]["w"].get<double>(), std::sqrt(0.5), 1e-12);
 }
 
 }  // namespace

@@ -1069,50 +1069,57 @@ namespace {
 // rover as the delayed telemetry shows, releasing it stops the rover; a
 // screenshot is kept beside the test's output. SIGINT ends the run cleanly
 // with its report written.
-TEST(CliDrive, ConsoleInHeadlessChromiumDrivesAndStops) {
-  const fs::path dir = TempDir("drive");
-  fs::create_directories(dir);
-  const std::string log = (dir / "drive.log").string();
-  const std::string cmd = selene_test::SeleneBinary() + " drive --duration " + std::to_string(120 * selene_test::kWaitScale) +
-                          " --port 0 --out " + (dir / "out").string() +
-                          " --set link.uplink_delay_s=0.4 --set link.downlink_delay_s=0.4 --set render.width=320"
-                          " --set render.height=240 --set render.window_m=256 > " + log + " 2>&1 & echo $!";
-  FILE* p = popen(cmd.c_str(), "r");
-  ASSERT_TRUE(p);
+// `selene drive` in the background with a console on a free port: its log,
+// its URL once printed, and a stop (SIGINT) that also runs on any failure,
+// so that selene never outlives the test (a leftover sanitizer build keeps a
+// core busy for the tests after it).
+struct DriveProcess {
+  fs::path dir;
+  std::string log, url;
   int pid = 0;
-  ASSERT_EQ(fscanf(p, "%d", &pid), 1);
-  pclose(p);
-  // whatever fails below, selene does not outlive the test (a leftover
-  // sanitizer build keeps a core busy for the tests after it)
-  struct Stopper {
-    int pid;
-    void Stop() {
-      if (pid <= 0) return;
-      kill(pid, SIGINT);
-      for (int k = 0; k < 200 * selene_test::kWaitScale && kill(pid, 0) == 0; ++k)
-        std::this_thread::sleep_for(std::chrono::milliseconds(50));
-      if (kill(pid, 0) == 0) {
-        ADD_FAILURE() << "selene drive did not stop on SIGINT within " << 10 * selene_test::kWaitScale << " s";
-        kill(pid, SIGKILL);
-      }
-      pid = 0;
+  DriveProcess(const fs::path& d, const std::string& args) : dir(d), log((d / "drive.log").string()) {
+    fs::create_directories(dir);
+    const std::string cmd = selene_test::SeleneBinary() + " drive --port 0 --out " + (dir / "out").string() + " " +
+                            args + " > " + log + " 2>&1 & echo $!";
+    FILE* p = popen(cmd.c_str(), "r");
+    if (p == nullptr || fscanf(p, "%d", &pid) != 1) pid = 0;
+    if (p != nullptr) pclose(p);
+    for (int k = 0; pid > 0 && k < 200 * selene_test::kWaitScale && url.empty(); ++k) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      std::ifstream in(log);
+      for (std::string line; std::getline(in, line);)
+        if (line.rfind("console: ", 0) == 0) url = line.substr(9);
     }
-    ~Stopper() { Stop(); }
-  } stopper{pid};
+  }
+  void Stop() {
+    if (pid <= 0) return;
+    kill(pid, SIGINT);
+    for (int k = 0; k < 200 * selene_test::kWaitScale && kill(pid, 0) == 0; ++k)
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    if (kill(pid, 0) == 0) {
+      ADD_FAILURE() << "selene drive did not stop on SIGINT within " << 10 * selene_test::kWaitScale << " s";
+      kill(pid, SIGKILL);
+    }
+    pid = 0;
+  }
+  ~DriveProcess() { Stop(); }
   // on a failure: what the run itself says (frames rendered, render errors,
   // the console server's connections and slow clients)
-  const auto diagnosis = [&] {
+  std::string Diagnosis() const {
     std::string d = "\nselene drive's log:\n" + Slurp(log);
     if (fs::exists(dir / "out/report.json")) d += "\nreport.json drive: " + ReadJson(dir / "out/report.json")["drive"].dump();
     return d;
-  };
-  std::string url;
-  for (int k = 0; k < 200 * selene_test::kWaitScale && url.empty(); ++k) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    std::ifstream in(log);
-    for (std::string line; std::getline(in, line);)
-      if (line.rfind("console: ", 0) == 0) url = line.substr(9);
   }
+};
+
+TEST(CliDrive, ConsoleInHeadlessChromiumDrivesAndStops) {
+  const fs::path dir = TempDir("drive");
+  DriveProcess drive(dir, "--duration " + std::to_string(120 * selene_test::kWaitScale) +
+                              " --set link.uplink_delay_s=0.4 --set link.downlink_delay_s=0.4 --set render.width=320"
+                              " --set render.height=240 --set render.window_m=256");
+  ASSERT_GT(drive.pid, 0);
+  const std::string log = drive.log, url = drive.url;
+  const auto diagnosis = [&] { return drive.Diagnosis(); };
   ASSERT_FALSE(url.empty()) << "no console URL printed" << diagnosis();
   const fs::path shot = dir / "console.png";
   const std::string out = selene_test::Run("SELENE_CHECK_TIMEOUT_MS=" + std::to_string(30000 * selene_test::kWaitScale) +
@@ -1122,7 +1129,7 @@ TEST(CliDrive, ConsoleInHeadlessChromiumDrivesAndStops) {
   // second later, and the rover's watchdog stops it (uplink 0.4 s + 1 s +
   // braking from 0.6 m/s at 0.3 m/s^2): give it that, then end the run
   std::this_thread::sleep_for(std::chrono::milliseconds(6000 * selene_test::kWaitScale));
-  stopper.Stop();
+  drive.Stop();
   nlohmann::json j;
   ASSERT_NO_THROW(j = nlohmann::json::parse(out.substr(out.find('{')))) << out << diagnosis();
   ASSERT_TRUE(j["error"].is_null()) << out << diagnosis();
@@ -1187,6 +1194,42 @@ TEST(CliDrive, ConsoleInHeadlessChromiumDrivesAndStops) {
   EXPECT_LT(r["drive"]["stop_after_silence_s"].get<double>(), 0.4 + 1.0 + 3.0) << r["drive"].dump();
   std::cout << "link cut: at rest " << r["drive"]["stop_after_silence_s"].get<double>()
             << " s after the uplink fell silent\n";
+}
+
+// What Foxglove's or Lichtblick's 3D panel gets from a drive: every message
+// of a foxglove.* channel validates against Foxglove's published JSON
+// schema (@foxglove/schemas, checked by ajv in scene_check.mjs), the
+// transforms place the rover, its predicted pose and both cameras (the
+// images' frame ids), and the scene holds the terrain mesh around the
+// rover, the base, the rover's body and the predicted path.
+TEST(CliDrive, FoxgloveStandardSchemasPlaceTheRoverCamerasAndScene) {
+  DriveProcess drive(TempDir("drive_foxglove"), "--duration " + std::to_string(60 * selene_test::kWaitScale) +
+                                                   " --set render.width=160 --set render.height=120");
+  ASSERT_FALSE(drive.url.empty()) << "no console URL printed" << drive.Diagnosis();
+  const std::string ws = "ws://" + drive.url.substr(drive.url.find("://") + 3);
+  const std::string out = selene_test::Run("node " + selene_test::SourceDir() +
+                                           "/tests/hmi/foxglove_check/scene_check.mjs " + ws + " 2>&1").output;
+  drive.Stop();
+  nlohmann::json j;
+  ASSERT_NO_THROW(j = nlohmann::json::parse(out.substr(out.find('{')))) << out << drive.Diagnosis();
+  EXPECT_TRUE(j["error"].is_null()) << out;
+  EXPECT_TRUE(j["invalid"].empty()) << out;
+  EXPECT_TRUE(j["rejects_a_bad_transform"].get<bool>()) << out;
+  for (const char* topic : {"/tf", "/pose", "/pose/predicted", "/scene", "/camera/delayed", "/camera/predicted"})
+    EXPECT_GT(j["channels"][topic]["valid"].get<int>(), 0) << topic << ": " << out;
+  EXPECT_EQ(j["channels"]["/tf"]["schema"], "foxglove.FrameTransforms");
+  EXPECT_EQ(j["channels"]["/scene"]["schema"], "foxglove.SceneUpdate");
+  // every image is in a frame the transforms define
+  for (const auto& f : j["image_frames"])
+    EXPECT_NE(std::find(j["frames"].begin(), j["frames"].end(), f), j["frames"].end()) << f << ": " << out;
+  for (const char* f : {"base_link", "base_link_predicted", "mast", "mast_predicted"})
+    EXPECT_NE(std::find(j["frames"].begin(), j["frames"].end(), f), j["frames"].end()) << f << ": " << out;
+  // the terrain mesh: up to 32 x 32 cells of two triangles around the rover
+  EXPECT_GT(j["terrain_triangles"].get<int>(), 1000) << out;
+  EXPECT_LE(j["terrain_triangles"].get<int>(), 2048) << out;
+  EXPECT_GT(j["path_points"].get<int>(), 1) << out;
+  EXPECT_EQ(j["entities"]["rover"], "base_link") << out;
+  EXPECT_EQ(j["entities"]["base"], "odom") << out;
 }
 
 }  // namespace

@@ -208,6 +208,70 @@ struct DriveSession::Impl {
   std::string map_json;
   double next_map = 0;
   uint32_t ch_delayed = 0, ch_predicted = 0, ch_odom = 0, ch_odom_pred = 0, ch_power = 0, ch_link = 0;
+  // Foxglove's standard channels: transforms, poses and the 3D scene
+  uint32_t ch_tf = 0, ch_pose = 0, ch_pose_pred = 0, ch_scene = 0;
+  double next_scene = 0;
+
+  // The transforms of a rover pose (parent odom) and of its mast camera's
+  // optical frame below it (x right, y down, z forward: REP-103), which the
+  // images' frame_id names.
+  std::vector<hmi::FrameTransformMessage> PoseTransforms(uint64_t t_ns, const std::string& base,
+                                                         const std::string& camera, double x, double y, double z,
+                                                         double yaw, double pitch, double roll) const {
+    const hmi::Quaternion head = hmi::QuaternionFromYawPitchRoll(rp.mast.pan_rad, -rp.mast.tilt_rad, 0);
+    const hmi::Quaternion optical{-0.5, 0.5, -0.5, 0.5};
+    const auto mul = [](const hmi::Quaternion& a, const hmi::Quaternion& b) {
+      return hmi::Quaternion{a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y, a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x,
+                             a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w, a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z};
+    };
+    return {{t_ns, "odom", base, x, y, z, hmi::QuaternionFromYawPitchRoll(yaw, pitch, roll)},
+            {t_ns, base, camera, rp.mast.head_body.x(), rp.mast.head_body.y(), rp.mast.head_body.z(), mul(head, optical)}};
+  }
+
+  // The 3D scene around a point: the operator's terrain as a triangle mesh
+  // (48 m square, 1.5 m cells, shaded by height), the base's habitat, and
+  // the rover's body box riding on base_link.
+  std::string SceneJson(uint64_t t_ns, double cx, double cy) const {
+    std::vector<hmi::SceneEntityMessage> out;
+    if (op_terrain.query) {
+      constexpr int kCells = 32;
+      constexpr double kCell = 1.5;
+      hmi::SceneEntityMessage t;
+      t.id = "terrain";
+      hmi::SceneEntityMessage::Triangles mesh;
+      mesh.color = {0.62, 0.60, 0.57, 1.0};  // regolith grey
+      const double x0 = cx - 0.5 * kCells * kCell, y0 = cy - 0.5 * kCells * kCell;
+      const auto h = [&](double x, double y) -> std::optional<double> { return op_terrain.query->Height(x, y); };
+      for (int j = 0; j < kCells; ++j) {
+        for (int i = 0; i < kCells; ++i) {
+          const double xa = x0 + i * kCell, ya = y0 + j * kCell, xb = xa + kCell, yb = ya + kCell;
+          const auto a = h(xa, ya), b = h(xb, ya), c = h(xb, yb), d = h(xa, yb);
+          if (!a || !b || !c || !d) continue;  // missing data stays a hole
+          mesh.points.insert(mesh.points.end(), {{xa, ya, *a}, {xb, ya, *b}, {xb, yb, *c}});
+          mesh.points.insert(mesh.points.end(), {{xa, ya, *a}, {xb, yb, *c}, {xa, yb, *d}});
+        }
+      }
+      t.triangles.push_back(std::move(mesh));
+      out.push_back(std::move(t));
+    }
+    if (mp.comms) {
+      hmi::SceneEntityMessage b;
+      b.id = "base";
+      const double z = op_terrain.query ? op_terrain.query->Height(mp.base_x, mp.base_y).value_or(0.0) : 0.0;
+      const double r = render::Renderer::kHabitatRadiusM;
+      b.cubes.push_back({{mp.base_x, mp.base_y, z + 1.5}, 0, 2 * r, 2 * r, 3.0, {0.9, 0.9, 0.85, 1.0}});
+      b.lines.push_back({{{mp.base_x, mp.base_y, z}, {mp.base_x, mp.base_y, z + mp.base_antenna_height_m}}, 0.1,
+                         {0.8, 0.8, 0.8, 1.0}});
+      out.push_back(std::move(b));
+    }
+    hmi::SceneEntityMessage rover;
+    rover.id = "rover";
+    rover.frame_id = "base_link";
+    rover.cubes.push_back({{0, 0, 0}, 0, vehicle.body_length_m, vehicle.body_width_m, vehicle.body_height_m,
+                           {0.85, 0.75, 0.3, 1.0}});
+    out.push_back(std::move(rover));
+    return hmi::SceneUpdateJson(t_ns, out);
+  }
 
   render::Illumination Light(double t_s) const {
     return render::SkyIllumination(clock.TaiNs(0) + Ns(t_s), mp.site_lat_deg, mp.site_lon_deg, mp.site_height_m);
@@ -351,6 +415,10 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
   m.ch_los = m.server->channel("/los");
   m.ch_validation = m.server->channel("/validation");
   m.ch_map = m.server->channel("/map");
+  m.ch_tf = m.server->channel("/tf");
+  m.ch_pose = m.server->channel("/pose");
+  m.ch_pose_pred = m.server->channel("/pose/predicted");
+  m.ch_scene = m.server->channel("/scene");
   m.map_json = m.PlanViewJson();
   m.console_rules = io::LoadValidationRules(SELENE_SOURCE_DIR "/hmi_bridge/config/console_rules.yaml");
   m.validator = std::make_unique<io::CommandValidator>(m.console_rules);
@@ -450,6 +518,12 @@ void DriveSession::Service() {
     hmi::OdometryMessage om{Ns(tel.t_s), st.position.x(), st.position.y(), st.position.z(), st.yaw, st.pitch,
                             st.roll, pt.v, pt.w};
     m.server->Publish(m.ch_odom, om.t_ns, hmi::OdometryJson(om));
+    m.server->Publish(m.ch_tf, om.t_ns,
+                      hmi::FrameTransformsJson(m.PoseTransforms(om.t_ns, "base_link", "mast", om.x, om.y, om.z, om.yaw,
+                                                                om.pitch, om.roll)));
+    m.server->Publish(m.ch_pose, om.t_ns,
+                      hmi::PoseInFrameJson(om.t_ns, "odom", om.x, om.y, om.z,
+                                           hmi::QuaternionFromYawPitchRoll(om.yaw, om.pitch, om.roll)));
     m.last_telemetry = tel;
   }
   // images that have come down
@@ -548,6 +622,23 @@ void DriveSession::Service() {
     hmi::OdometryMessage om{Ns(arrive), at_arrival.x, at_arrival.y, at_arrival.z, at_arrival.yaw, at_arrival.pitch,
                             at_arrival.roll, at_arrival.v, at_arrival.w};
     m.server->Publish(m.ch_odom_pred, om.t_ns, hmi::OdometryJson(om));
+    m.server->Publish(m.ch_tf, om.t_ns,
+                      hmi::FrameTransformsJson(m.PoseTransforms(om.t_ns, "base_link_predicted", "mast_predicted", om.x,
+                                                                om.y, om.z, om.yaw, om.pitch, om.roll)));
+    m.server->Publish(m.ch_pose_pred, om.t_ns,
+                      hmi::PoseInFrameJson(om.t_ns, "odom", om.x, om.y, om.z,
+                                           hmi::QuaternionFromYawPitchRoll(om.yaw, om.pitch, om.roll)));
+    {
+      // the predicted path in the 3D scene, as on the predicted view
+      hmi::SceneEntityMessage e;
+      e.id = "predicted_path";
+      hmi::SceneEntityMessage::Line l;
+      l.thickness_m = 0.3;
+      l.color = {1.0, 0.85, 0.0, 1.0};
+      for (const auto& q : line.points) l.points.push_back({q.x(), q.y(), q.z()});
+      if (l.points.size() >= 2) e.lines.push_back(std::move(l));
+      m.server->Publish(m.ch_scene, om.t_ns, hmi::SceneUpdateJson(om.t_ns, {e}));
+    }
     render::RenderSnapshot s;
     s.tick = static_cast<int64_t>(m.predictions);
     s.sim_time_s = arrive;
@@ -584,6 +675,14 @@ void DriveSession::Service() {
                                       m.los_now ? (*m.los_now ? "  LOS base: visible" : "  LOS base: BLOCKED") : ""));
     }
     m.predicted_view->Publish(s);
+  }
+  if (now >= m.next_scene) {
+    // the terrain around the last known pose, the base and the rover's body,
+    // again every 5 s (a client that connects later has them within 5 s)
+    m.next_scene = now + 5.0;
+    const Eigen::Vector3d at = m.last_telemetry ? m.last_telemetry->state.position
+                                                : Eigen::Vector3d(m.mp.traverse_params.start_x, m.mp.traverse_params.start_y, 0);
+    m.server->Publish(m.ch_scene, Ns(now), m.SceneJson(Ns(now), at.x(), at.y()));
   }
   if (!m.map_json.empty() && now >= m.next_map) {
     m.next_map = now + 5.0;  // a console that connects later has it within 5 s

@@ -31,6 +31,61 @@ struct OdometryMessage {
 };
 std::string OdometryJson(const OdometryMessage& m);
 
+// Foxglove's standard schemas (foxglove.FrameTransforms, PoseInFrame,
+// SceneUpdate) as JSON, so that Foxglove's or Lichtblick's 3D panel places
+// the rover, its cameras, the terrain and the predicted path. Frames: odom
+// (the terrain frame: x east, y north, z up, REP-105), base_link (the
+// rover's last known pose), base_link_predicted (where it will be when the
+// command now sent arrives), and the cameras' optical frames below them.
+struct Quaternion {
+  double x = 0, y = 0, z = 0, w = 1;
+};
+// The rotation of a body with yaw about z, then pitch about y, then roll
+// about x (aerospace Z-Y-X; pitch + nose down, as the rover's state).
+Quaternion QuaternionFromYawPitchRoll(double yaw, double pitch, double roll);
+
+struct FrameTransformMessage {
+  uint64_t t_ns = 0;
+  std::string parent, child;
+  double x = 0, y = 0, z = 0;
+  Quaternion rotation;
+};
+std::string FrameTransformsJson(const std::vector<FrameTransformMessage>& transforms);
+std::string PoseInFrameJson(uint64_t t_ns, const std::string& frame_id, double x, double y, double z,
+                            const Quaternion& q);
+
+struct SceneColor {
+  double r = 1, g = 1, b = 1, a = 1;
+};
+struct ScenePoint {
+  double x = 0, y = 0, z = 0;
+};
+// One entity of a SceneUpdate, in frame_id: cubes (centre, yaw, size),
+// line strips and triangle lists, each in one colour.
+struct SceneEntityMessage {
+  std::string id;
+  std::string frame_id = "odom";
+  double lifetime_s = 0;  // 0: until replaced
+  struct Cube {
+    ScenePoint centre;
+    double yaw = 0, size_x = 1, size_y = 1, size_z = 1;
+    SceneColor color;
+  };
+  struct Line {
+    std::vector<ScenePoint> points;
+    double thickness_m = 0.1;
+    SceneColor color;
+  };
+  struct Triangles {
+    std::vector<ScenePoint> points;  // three per triangle
+    SceneColor color;
+  };
+  std::vector<Cube> cubes;
+  std::vector<Line> lines;
+  std::vector<Triangles> triangles;
+};
+std::string SceneUpdateJson(uint64_t t_ns, const std::vector<SceneEntityMessage>& entities);
+
 // {"linear":{"x":..},"angular":{"z":..}} (other fields ignored). Throws
 // selene::Error naming what is missing or not a finite number.
 void ParseTwistJson(const std::string& payload, double* v, double* w);
