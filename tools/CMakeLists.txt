@@ -64,9 +64,10 @@ target_link_libraries(selene_sweep
 target_include_directories(selene_sweep SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 selene_unity(selene_sweep)
 
-# `selene bench ...`: loop, terrain, rover, render, predict
+# `selene bench ...`: loop, terrain, rover, render, predict, dds
 add_library(selene_bench STATIC
   bench/bench_command.cc
+  bench/bench_dds.cc
   bench/bench_predict.cc
   bench/bench_render.cc
   bench/bench_rover.cc
@@ -78,7 +79,7 @@ set_property(SOURCE bench/bench_predict.cc bench/bench_render.cc APPEND PROPERTY
 target_link_libraries(selene_bench
   PUBLIC selene_report selene::runtime selene::terrain selene::vehicle selene::render selene::io
     nlohmann_json::nlohmann_json
-  PRIVATE selene_warnings)
+  PRIVATE selene_io_msgs selene_warnings)  # the DDS peer of bench dds plays a ROS 2 node, as the tests' peers do
 selene_unity(selene_bench)
 
 # the commands that are more than flags: render, terrain, validate

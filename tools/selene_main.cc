@@ -1,6 +1,7 @@
 // selene: the command line and composition root.
 #include <cmath>
 #include <csignal>
+#include <filesystem>
 #include <cstdio>
 #include <iostream>
 #include <sstream>
@@ -10,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "bench/bench_command.h"
+#include "bench/bench_dds.h"
 #include "bench/bench_predict.h"
 #include "bench/bench_render.h"
 #include "cli/render_command.h"
@@ -301,6 +303,27 @@ int main(int argc, char** argv) {
   auto* bench_can = bench_cmd->add_subcommand("can", "frames per second of the CAN decoder and validator, one core");
   bench_can->add_option("--frames", bc_frames, "frames per run")->capture_default_str();
   bench_can->add_option("--repeats", bc_repeats, "runs; the median is reported")->capture_default_str();
+  bench::BenchDdsOptions bd;
+  std::string bd_rates = "100,1000";
+  auto* bench_dds = bench_cmd->add_subcommand(
+      "dds", "command latency over DDS on loopback: a peer's Twist to the tick that latches it and the odometry "
+             "that carries it, and /clock and /tf delivery, at each loop rate");
+  bench_dds->add_option("--rates", bd_rates, "loop rates in Hz, comma-separated (one after the other)")
+      ->capture_default_str();
+  bench_dds->add_option("--seconds", bd.seconds, "seconds of commands per rate")->capture_default_str();
+  bench_dds->add_option("--publish-hz", bd.publish_hz, "the peer's mean command rate (random intervals)")
+      ->capture_default_str();
+  bench_dds->add_option("--spin-us", bd.spin_us, "the loop's busy-wait before each deadline (us)")->capture_default_str();
+  bench_dds->add_option("--domain", bd.domain_id, "DDS domain (-1: one of 201..230 from the process id)")
+      ->capture_default_str();
+  // the peer of bench dds, in a process of its own (not for people: no help entry)
+  bench::BenchDdsPeerOptions bdp;
+  auto* bench_dds_peer = bench_cmd->add_subcommand("dds-peer", "")->group("");
+  bench_dds_peer->add_option("--domain", bdp.domain_id)->required();
+  bench_dds_peer->add_option("--ns", bdp.ns)->required();
+  bench_dds_peer->add_option("--publish-hz", bdp.publish_hz)->required();
+  bench_dds_peer->add_option("--seconds", bdp.seconds)->required();
+  bench_dds_peer->add_option("--seed", bdp.seed);
 
   // ephemeris
   std::string eph_utc, eph_site;
@@ -587,6 +610,19 @@ int main(int argc, char** argv) {
       std::cerr << bench::BenchSummary("can", j);
       return 0;
     }
+    if (*bench_dds) {
+      bd.rates_hz = ParseNumbers(bd_rates, 1, 8, "--rates", "1 to 8 rates in Hz, comma-separated");
+      // the peer is this binary again, in a process of its own
+      std::error_code ec;
+      const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+      if (ec) throw Error(fmt::format("bench dds: cannot find this binary (/proc/self/exe): {}", ec.message()));
+      bd.peer_command = {self.string(), "bench", "dds-peer"};
+      const auto j = bench::BenchDds(bd);
+      std::cout << j.dump(2) << "\n";
+      std::cerr << bench::BenchSummary("dds", j);
+      return 0;
+    }
+    if (*bench_dds_peer) return bench::BenchDdsPeer(bdp);
     if (*flood_cmd) {
       std::cout << cli::CanFlood(flood).dump(2) << "\n";
       return 0;

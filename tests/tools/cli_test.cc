@@ -761,6 +761,65 @@ TEST(CliCan, FloodNamesWhatIsWrong) {
   EXPECT_EQ(iface.output.rfind("selene: error: CAN interface nosuch0: ", 0), 0u) << iface.output;
 }
 
+// bench dds: a peer process publishes Twists while the loop runs at two
+// rates. Every figure is there, counted, positive, finite and in the order
+// the path imposes (arrival before latch before the odometry that carries
+// the command); the figures themselves are the machine's, never asserted.
+TEST(CliBench, DdsReportsLatchOdometryClockAndTfLatency) {
+  const Result r = Selene("bench dds --seconds 2 --rates 100,1000 --publish-hz 50", true);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.output);
+  ASSERT_EQ(j["rates"].size(), 2u) << r.output;
+  for (size_t i = 0; i < 2; ++i) {
+    const auto& k = j["rates"][i];
+    SCOPED_TRACE(k["rate_hz"].dump());
+    EXPECT_DOUBLE_EQ(k["rate_hz"].get<double>(), i == 0 ? 100.0 : 1000.0);
+    EXPECT_DOUBLE_EQ(k["goal_latch_p99_us"].get<double>(), (i == 0 ? 10000.0 : 1000.0) + 200.0);
+    EXPECT_TRUE(k["goal_met"].is_boolean());
+    EXPECT_GT(k["ticks"].get<int64_t>(), 0);
+    const int64_t published = k["commands_published"].get<int64_t>();
+    const int64_t latched = k["commands_latched"].get<int64_t>();
+    EXPECT_GT(published, 20);  // 2 s at 50 Hz on average
+    EXPECT_GT(latched, 0);
+    EXPECT_EQ(latched + k["commands_superseded"].get<int64_t>() + k["commands_lost"].get<int64_t>(), published);
+    for (const char* d : {"publish_to_arrival_us", "publish_to_latch_us", "latch_after_deadline_us",
+                          "publish_to_odometry_us", "odometry_delivery_us", "clock_delivery_us", "tf_delivery_us"}) {
+      SCOPED_TRACE(d);
+      const auto& x = k[d];
+      EXPECT_GT(x["count"].get<int64_t>(), 0);
+      EXPECT_GE(x["min"].get<double>(), 0.0);
+      EXPECT_LE(x["min"].get<double>(), x["p50"].get<double>());
+      EXPECT_LE(x["p50"].get<double>(), x["p99"].get<double>());
+      EXPECT_LE(x["p99"].get<double>(), x["max"].get<double>());
+      EXPECT_TRUE(std::isfinite(x["max"].get<double>()));
+    }
+    for (const char* d : {"publish_to_arrival_us", "publish_to_latch_us", "publish_to_odometry_us",
+                          "odometry_delivery_us", "clock_delivery_us", "tf_delivery_us"})
+      EXPECT_GT(k[d]["min"].get<double>(), 0.0) << d;
+    // one figure per latched command; the odometry that carries it comes
+    // from that tick or a later one, and arrives after the latch
+    EXPECT_EQ(k["publish_to_latch_us"]["count"].get<int64_t>(), latched);
+    EXPECT_EQ(k["publish_to_arrival_us"]["count"].get<int64_t>(), latched);
+    EXPECT_LE(k["publish_to_odometry_us"]["count"].get<int64_t>(), latched);
+    EXPECT_EQ(k["odometry_before_latch"].get<int64_t>(), 0);
+    for (const char* p : {"min", "p50", "p99", "max"}) {
+      EXPECT_LE(k["publish_to_arrival_us"][p].get<double>(), k["publish_to_latch_us"][p].get<double>()) << p;
+      if (k["publish_to_odometry_us"]["count"].get<int64_t>() == latched) {
+        EXPECT_LT(k["publish_to_latch_us"][p].get<double>(), k["publish_to_odometry_us"][p].get<double>()) << p;
+      }
+    }
+  }
+  // beside the JSON, lines for a person on stderr
+  const Result both = Selene("bench dds --seconds 1 --rates 200");
+  ASSERT_EQ(both.code, 0) << both.output;
+  EXPECT_NE(both.output.find("200 Hz: latched p50 "), std::string::npos) << both.output;
+  EXPECT_NE(both.output.find("goal p99 <= 5200 us: "), std::string::npos) << both.output;
+  const Result bad = Selene("bench dds --rates 100,0");
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.output.find("--rates 0: expected 1 <= rate <= 10000 Hz"), std::string::npos) << bad.output;
+  EXPECT_EQ(Selene("bench dds --publish-hz 0").code, 1);
+}
+
 TEST(CliBench, CanReportsFramesPerSecond) {
   const Result r = Selene("bench can --frames 100000 --repeats 1", true);
   ASSERT_EQ(r.code, 0) << r.output;

@@ -114,6 +114,25 @@ std::string BenchSummary(const std::string& which, const nlohmann::json& j) {
     if (j.contains("line_of_sight"))
       out += fmt::format("  line of sight: {:.0f} us median, {:.0f} us p95 per 32x32 query\n",
                          Num(j, {"line_of_sight", "latency_us_median"}), Num(j, {"line_of_sight", "latency_us_p95"}));
+  } else if (which == "dds") {
+    out += fmt::format("DDS on loopback, a peer process publishing {:.0f} Hz of Twists for {:.0f} s per rate:\n",
+                       Num(j, {"publish_hz"}), Num(j, {"seconds"}));
+    const auto dist = [](const nlohmann::json& r, const char* k) {
+      return fmt::format("p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us", Num(r, {k, "p50"}), Num(r, {k, "p99"}),
+                         Num(r, {k, "max"}));
+    };
+    if (j.contains("rates"))
+      for (const auto& r : j["rates"]) {
+        out += fmt::format("  {:.0f} Hz: latched {} ({} of {} commands; goal p99 <= {:.0f} us: {})\n",
+                           Num(r, {"rate_hz"}), dist(r, "publish_to_latch_us"), r.value("commands_latched", 0),
+                           r.value("commands_published", 0), Num(r, {"goal_latch_p99_us"}),
+                           r.value("goal_met", false) ? "met" : "not met");
+        out += fmt::format("    arrival {}; odometry carrying it {}\n", dist(r, "publish_to_arrival_us"),
+                           dist(r, "publish_to_odometry_us"));
+        out += fmt::format("    delivery: odom {}; /clock {}; /tf {}; {} deadline misses\n",
+                           dist(r, "odometry_delivery_us"), dist(r, "clock_delivery_us"), dist(r, "tf_delivery_us"),
+                           r.value("deadline_misses", 0));
+      }
   } else if (which == "can") {
     out += fmt::format("CAN decoder and validator: {:.2f} M frames/s ({:.0f} ns per frame, median of {})\n",
                        Num(j, {"frames_per_s_median"}) * 1e-6, Num(j, {"ns_per_frame_median"}), j.value("repeats", 0));

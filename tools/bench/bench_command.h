@@ -34,7 +34,7 @@ inline double Median(std::vector<double> v) {
 }
 
 // A few lines a person reads at a glance, from a bench command's JSON
-// (`which`: rover, soil, predict, render, can): the figures that matter,
+// (`which`: rover, soil, predict, render, can, dds): the figures that matter,
 // with their units. The JSON stays on stdout for scripts; this goes to
 // stderr.
 std::string BenchSummary(const std::string& which, const nlohmann::json& j);
