@@ -255,8 +255,11 @@ nlohmann::json RunRate(double rate_hz, const BenchDdsOptions& o, uint32_t domain
                t.wake = clock.NowNs();
                const int64_t now = SteadyNs();
                const io::LatchedCommand c = source.Latch(static_cast<double>(now) * 1e-9);
-               t.latch = now;
-               if (c.age_s >= 0) t.arrival = now - std::llround(c.age_s * 1e9);
+               // after the box was read: a command that arrived between
+               // `now` and the read has a (small) negative age, and still
+               // arrived before this
+               t.latch = SteadyNs();
+               if (c.fresh) t.arrival = now - std::llround(c.age_s * 1e9);
                t.seq = c.fresh ? DdsBenchSeq(c.v) : -1;
                // a kinematic chassis: the latched command is its velocity this tick
                const double v = c.fresh ? c.v : 0, w = c.fresh ? c.w : 0;
