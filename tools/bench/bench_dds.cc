@@ -229,7 +229,8 @@ nlohmann::json RunRate(double rate_hz, const BenchDdsOptions& o, uint32_t domain
   limits.max_linear_m_s = 3.0;
   // the watchdog stops only after a silence far longer than the peer's
   // longest interval (1.5 / publish_hz)
-  io::DdsCommandSource source(participant, io::RosTopic(config.ns, "cmd_vel"), limits, std::min(60.0, 0.5 + 3 / o.publish_hz));
+  io::DdsCommandSource source(participant, io::RosTopic(config.ns, "cmd_vel"), limits,
+                              std::min(60.0, 0.5 + 3 / o.publish_hz));
   io::DdsTelemetrySink sink(participant, 256);
 
   std::vector<std::string> argv = o.peer_command;
@@ -476,7 +477,8 @@ int BenchDdsPeer(const BenchDdsPeerOptions& o) {
   dds_qos_t* q = dds_create_qos();
   dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
   dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 10);
-  const dds_entity_t cmd = dds_create_writer(p, Topic(p, &geometry_msgs_msg_dds__Twist__desc, io::RosTopic(o.ns, "cmd_vel")), q, nullptr);
+  const dds_entity_t cmd =
+      dds_create_writer(p, Topic(p, &geometry_msgs_msg_dds__Twist__desc, io::RosTopic(o.ns, "cmd_vel")), q, nullptr);
   dds_delete_qos(q);
   SELENE_THROW_UNLESS(cmd > 0, "bench dds peer: DDS writer on cmd_vel: {}", dds_strretcode(cmd));
   const dds_entity_t readers[3] = {
