@@ -56,6 +56,11 @@ void FoxgloveClientState::OnText(const std::string& text) {
           status_(2, "subscribe: subscription id " + std::to_string(id) + " is in use");
           continue;
         }
+        if (subs_.size() >= kMaxSubscriptions) {
+          status_(2, "subscribe: at most " + std::to_string(kMaxSubscriptions) +
+                         " subscriptions per client; subscription id " + std::to_string(id) + " refused");
+          continue;
+        }
         subs_[id] = ch;
         subscribed_(ch, +1);
       }

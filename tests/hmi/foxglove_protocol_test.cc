@@ -47,6 +47,22 @@ TEST(FoxgloveClientState, ReportsBadSubscriptions) {
   EXPECT_EQ(r.statuses.back(), (std::pair<int, std::string>{1, "unsubscribe: no subscription 7"}));
 }
 
+// Hundreds of subscriptions (here 300 to one channel): the first 64 are
+// taken, the rest refused, each with a status; the state keeps working.
+TEST(FoxgloveClientState, HundredsOfSubscriptionsAreCappedAndReported) {
+  Recorder r;
+  std::string subs;
+  for (int k = 1; k <= 300; ++k) subs += (k > 1 ? "," : "") + ("{\"id\":" + std::to_string(k) + ",\"channelId\":1}");
+  r.state.OnText(R"({"op":"subscribe","subscriptions":[)" + subs + "]}");
+  EXPECT_EQ(r.subscribed[1], static_cast<int>(FoxgloveClientState::kMaxSubscriptions));
+  EXPECT_EQ(r.state.SubscriptionsTo(1).size(), FoxgloveClientState::kMaxSubscriptions);
+  ASSERT_EQ(r.statuses.size(), 300u - FoxgloveClientState::kMaxSubscriptions);
+  EXPECT_EQ(r.statuses.front().second, "subscribe: at most 64 subscriptions per client; subscription id 65 refused");
+  r.state.OnText(R"({"op":"unsubscribe","subscriptionIds":[1]})");
+  r.state.OnText(R"({"op":"subscribe","subscriptions":[{"id":1000,"channelId":2}]})");
+  EXPECT_EQ(r.subscribed[2], 1);
+}
+
 TEST(FoxgloveClientState, AdvertisedChannelsCarryClientMessages) {
   Recorder r;
   r.state.OnText(R"({"op":"advertise","channels":[{"id":5,"topic":"/cmd_vel","encoding":"json",)"

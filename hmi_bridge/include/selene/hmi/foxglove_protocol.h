@@ -31,6 +31,12 @@ class FoxgloveClientState {
     std::string topic, schema_name, encoding;
   };
 
+  // Subscriptions one client may hold: each is a copy of its channel's
+  // messages on the client's socket, so a client that asks for hundreds
+  // (to one channel, again and again) is refused past this with a status
+  // rather than multiplying the server's output.
+  static constexpr size_t kMaxSubscriptions = 64;
+
   // server_channels: the server's channels have ids 1..server_channels.
   FoxgloveClientState(size_t server_channels, uint64_t client_id, StatusFn status, SubscribedFn subscribed);
 
