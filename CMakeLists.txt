@@ -110,6 +110,52 @@ endforeach()
 
 add_subdirectory(tools)
 
+# Data: the folders the binary reads at run time (selene::DataDir,
+# runtime/include/selene/runtime/data_dir.h), in the source tree's layout so
+# that scenarios find each other and their vehicle files by relative path.
+# The build tree gets share/selene/ with links to them (the binary, at the
+# top of the build, looks in its folder's share/selene); an install copies
+# them to <prefix>/share/selene/ beside <prefix>/bin/selene. One list for
+# both, so a file the build finds is a file the install ships.
+set(SELENE_DATA_FOLDERS
+  hmi_bridge/config hmi_bridge/web io/can io/config render/data terrain_cache/soils tools/scenarios vehicle/models)
+include(GNUInstallDirs)
+foreach(folder IN LISTS SELENE_DATA_FOLDERS)
+  set(link ${CMAKE_BINARY_DIR}/share/selene/${folder})
+  get_filename_component(parent ${link} DIRECTORY)
+  file(MAKE_DIRECTORY ${parent})
+  file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${folder} ${link} SYMBOLIC)
+  get_filename_component(parent ${folder} DIRECTORY)
+  install(DIRECTORY ${folder} DESTINATION ${CMAKE_INSTALL_DATADIR}/selene/${parent} COMPONENT selene)
+endforeach()
+install(TARGETS selene RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT selene)
+install(FILES LICENSE README.md DESTINATION ${CMAKE_INSTALL_DOCDIR} COMPONENT selene)
+
+# `cpack -G DEB` in the build: selene_<version>_<arch>.deb. Its Depends are
+# what dpkg-shlibdeps finds the binary linked against, and the Mesa drivers
+# that GLVND loads at run time (not linked, so shlibdeps cannot see them:
+# headless EGL on a CPU needs libegl-mesa0 and llvmpipe in libgl1-mesa-dri).
+set(CPACK_PACKAGE_NAME selene)
+set(CPACK_PACKAGE_VENDOR "Selene contributors")
+# the Maintainer field: set it to a real address where a package is published
+set(SELENE_PACKAGE_CONTACT "Selene maintainers <maintainers@selene.invalid>" CACHE STRING "the .deb's Maintainer")
+set(CPACK_PACKAGE_CONTACT ${SELENE_PACKAGE_CONTACT})
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "real-time teleoperation simulator for lunar surface vehicles")
+set(CPACK_PACKAGE_DESCRIPTION "Selene couples six-wheel rover dynamics (Bullet) and a wheel-soil model with a \
+headless renderer for predictive camera views; commands arrive over DDS (as ROS 2 nodes send them) or CAN, \
+telemetry leaves the same way, and a browser console drives the rover across a simulated Earth-Moon link.")
+set(CPACK_RESOURCE_FILE_LICENSE ${PROJECT_SOURCE_DIR}/LICENSE)
+set(CPACK_GENERATOR DEB)
+set(CPACK_INSTALL_DEFAULT_DIRECTORY_PERMISSIONS
+  OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "libegl-mesa0, libgl1-mesa-dri")
+set(CPACK_DEBIAN_PACKAGE_SUGGESTS "can-utils, slurm-wlm")
+set(CPACK_STRIP_FILES ON)
+include(CPack)
+
 if(SELENE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -12,9 +12,6 @@ target_include_directories(selene_hmi PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
 target_link_libraries(selene_hmi
   PRIVATE selene::runtime
   PRIVATE yaml-cpp Boost::headers Threads::Threads nlohmann_json::nlohmann_json selene_warnings)
-# (only in the file that reads it: see render/CMakeLists.txt)
-set_property(SOURCE src/joystick.cc APPEND PROPERTY COMPILE_DEFINITIONS
-  SELENE_TELEOP_DEFAULT="${CMAKE_CURRENT_SOURCE_DIR}/config/teleop_xbox360.yaml")
 
 # batch compilation in the sanitizer presets (CMakeLists.txt)
 selene_unity(selene_hmi)

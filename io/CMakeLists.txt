@@ -28,11 +28,6 @@ target_include_directories(selene_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(selene_io
   PUBLIC selene::runtime
   PRIVATE selene_io_msgs PkgConfig::ZSTD PkgConfig::LZ4 ZLIB::ZLIB selene_warnings)
-# (each only in the file that reads it: see render/CMakeLists.txt)
-set_property(SOURCE src/dds.cc APPEND PROPERTY COMPILE_DEFINITIONS
-  SELENE_DDS_LOOPBACK_CONFIG="${CMAKE_CURRENT_SOURCE_DIR}/config/cyclonedds-loopback.xml")
-set_property(SOURCE src/io_params.cc APPEND PROPERTY COMPILE_DEFINITIONS
-  SELENE_CAN_RULES="${CMAKE_CURRENT_SOURCE_DIR}/can/rules.yaml")
 
 # batch compilation in the sanitizer presets (CMakeLists.txt)
 selene_unity(selene_io)

@@ -21,13 +21,5 @@ target_link_libraries(selene_render
   PUBLIC selene::runtime selene::terrain selene::vehicle
   PRIVATE ${OpenCV_LIBS}
   PRIVATE Threads::Threads OpenGL::OpenGL OpenGL::EGL nlohmann_json::nlohmann_json selene_warnings)
-# Paths of this checkout go to the one file that reads them, not to the
-# whole target: the other objects stay independent of the folder, so that
-# ccache reuses them across clones (tools/build).
-set_property(SOURCE src/photometry.cc APPEND PROPERTY COMPILE_DEFINITIONS
-  SELENE_PHOTOMETRY_FILE="${CMAKE_CURRENT_SOURCE_DIR}/data/photometry.json")
-set_property(SOURCE src/scene.cc APPEND PROPERTY COMPILE_DEFINITIONS
-  SELENE_DEFAULT_VEHICLE_FILE="${PROJECT_SOURCE_DIR}/vehicle/models/ler.yaml")
-
 # batch compilation in the sanitizer presets (CMakeLists.txt)
 selene_unity(selene_render)

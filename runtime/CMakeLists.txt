@@ -1,6 +1,7 @@
 add_library(selene_runtime
   src/check.cc
   src/config.cc
+  src/data_dir.cc
   src/ephemeris.cc
   src/fixed_rate_loop.cc
   src/latency_histogram.cc

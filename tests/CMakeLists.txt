@@ -45,6 +45,7 @@ endfunction()
 selene_add_test(runtime_test
   SOURCES
     runtime/config_test.cc
+    runtime/data_dir_test.cc
     runtime/ephemeris_test.cc
     runtime/fixed_rate_loop_test.cc
     runtime/handoff_test.cc
@@ -90,6 +91,16 @@ set_tests_properties(self_contained_data PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 
 add_test(NAME docs_blocks
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/docs_blocks_test.sh $<TARGET_FILE_DIR:selene> ${PROJECT_SOURCE_DIR})
 set_tests_properties(docs_blocks PROPERTIES LABELS docs TIMEOUT 900)
+
+# An installed Selene on its own (tests/tools/install_test.sh): cmake
+# --install into a temporary prefix, the binary run and its console served
+# with the checkout hidden (a private mount namespace), the error without
+# its data, and cpack's .deb (contents, Depends, its /usr run). Labelled
+# install: the sanitizer presets leave it out (the package is the Release
+# build's; what the binary does has its own tests there).
+add_test(NAME install_package
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/install_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(install_package PROPERTIES LABELS install TIMEOUT 180)
 
 # A sweep through a real single-node Slurm (munged, slurmctld and slurmd
 # started in a private directory for the test, torn down after it); skipped

@@ -39,9 +39,6 @@ add_library(selene_session STATIC
   session/scenario_schema.cc
 )
 target_include_directories(selene_session PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-# (only in the files that read it: see render/CMakeLists.txt)
-set_property(SOURCE session/drive_session.cc APPEND PROPERTY COMPILE_DEFINITIONS
-  SELENE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(selene_session
   PUBLIC selene_report selene::runtime selene::terrain selene::vehicle selene::render selene::io selene::hmi
     nlohmann_json::nlohmann_json
@@ -74,8 +71,6 @@ add_library(selene_bench STATIC
   bench/bench_terrain.cc
 )
 target_include_directories(selene_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-set_property(SOURCE bench/bench_predict.cc bench/bench_render.cc APPEND PROPERTY COMPILE_DEFINITIONS
-  SELENE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(selene_bench
   PUBLIC selene_report selene::runtime selene::terrain selene::vehicle selene::render selene::io
     nlohmann_json::nlohmann_json
@@ -89,8 +84,6 @@ add_library(selene_cli STATIC
   cli/validate_command.cc
 )
 target_include_directories(selene_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-set_property(SOURCE cli/validate_command.cc APPEND PROPERTY COMPILE_DEFINITIONS
-  SELENE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(selene_cli
   PUBLIC selene_session selene_report selene_can_command nlohmann_json::nlohmann_json
   PRIVATE selene_warnings)
@@ -98,5 +91,4 @@ selene_unity(selene_cli)
 
 add_executable(selene selene_main.cc)
 target_link_libraries(selene PRIVATE selene_cli selene_sweep selene_bench CLI11::CLI11 selene_warnings)
-target_compile_definitions(selene PRIVATE SELENE_VERSION="${PROJECT_VERSION}"
-  SELENE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(selene PRIVATE SELENE_VERSION="${PROJECT_VERSION}")

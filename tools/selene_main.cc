@@ -26,8 +26,10 @@
 #include "cli/terrain_command.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/config.h"
+#include "selene/runtime/data_dir.h"
 #include "selene/runtime/ephemeris.h"
 #include "selene/runtime/sim_time.h"
+#include "selene/vehicle/vehicle_description.h"
 #include <nlohmann/json.hpp>
 #include "selene/runtime/log.h"
 #include "selene/runtime/runtime_params.h"
@@ -187,10 +189,11 @@ int main(int argc, char** argv) {
 
   // drive
   session::DriveOptions drive_opt;
-  std::string drive_scenario = std::string(SELENE_SOURCE_DIR) + "/tools/scenarios/default.yaml";
+  std::string drive_scenario;  // empty: the data folder's default scenario, found only when it is driven
   auto* drive_cmd = app.add_subcommand(
       "drive", "drive the multibody rover in real time from the operator console across the Earth-Moon link");
-  drive_cmd->add_option("scenario", drive_scenario, "scenario file (YAML); default: the built-in default scenario");
+  drive_cmd->add_option("scenario", drive_scenario,
+                        "scenario file (YAML); default: tools/scenarios/default.yaml of the data folder");
   drive_cmd->add_option("--port", drive_opt.port, "console port (HTTP and WebSocket; 0: any free)")->capture_default_str();
   drive_cmd->add_option("--bind", drive_opt.bind_address, "console address (binding beyond loopback is explicit)")
       ->capture_default_str();
@@ -250,11 +253,11 @@ int main(int argc, char** argv) {
   bt_traverse->add_option("cache", bt_cache, "cache directory (from bench terrain import)")->required();
   bt_traverse->add_option("--budget-mb", bt_budget_mb, "tile cache budget (MB)")->capture_default_str();
 
-  std::string br_vehicle = std::string(SELENE_SOURCE_DIR) + "/vehicle/models/ler.yaml";
+  std::string br_vehicle;  // empty: the data folder's LER
   double br_step = 0, br_distance = 100;
   int br_repeats = 3;
   auto* bench_rover = bench_cmd->add_subcommand("rover", "batch real-time factor of the multibody rover on rough terrain");
-  bench_rover->add_option("--vehicle", br_vehicle, "vehicle file")->capture_default_str();
+  bench_rover->add_option("--vehicle", br_vehicle, "vehicle file (default: vehicle/models/ler.yaml of the data folder)");
   bench_rover->add_option("--step", br_step, "physics step in s (default: the validated one)");
   bench_rover->add_option("--distance", br_distance, "metres to drive")->capture_default_str();
   bench_rover->add_option("--repeats", br_repeats, "runs; the median is reported")->capture_default_str();
@@ -262,7 +265,7 @@ int main(int argc, char** argv) {
   bench_rover->add_option("--contact", br_contact, "rigid, soil or both (side by side)")->capture_default_str();
   auto* bench_soil = bench_cmd->add_subcommand(
       "soil", "wheel-soil model: ns per wheel-step, rolling resistance, stall grade of the vehicle");
-  bench_soil->add_option("--vehicle", br_vehicle, "vehicle file")->capture_default_str();
+  bench_soil->add_option("--vehicle", br_vehicle, "vehicle file (default: vehicle/models/ler.yaml of the data folder)");
   bench_soil->add_option("--repeats", br_repeats, "timing runs; the median is reported")->capture_default_str();
 
   // validate, bench can
@@ -475,10 +478,11 @@ int main(int argc, char** argv) {
     if (*drive_cmd) {
       // the multibody rover, driven from the console, in real time; the
       // scenario's own vehicle file when it names one
+      if (drive_scenario.empty()) drive_scenario = DataFile("tools/scenarios/default.yaml").string();
       const Config plain = session::LoadScenario(drive_scenario, run.overrides);
       std::vector<std::string> sets = {"rover.model=multibody", "rover.command=external", "loop.mode=realtime"};
       if (plain.GetString("rover.vehicle_file").empty())
-        sets.push_back(std::string("rover.vehicle_file=") + SELENE_SOURCE_DIR + "/vehicle/models/ler.yaml");
+        sets.push_back("rover.vehicle_file=" + vehicle::DefaultVehicleFile().string());
       sets.insert(sets.end(), run.overrides.begin(), run.overrides.end());
       run.overrides = sets;
       run.scenario = drive_scenario;
@@ -557,6 +561,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*bench_rover) {
+      if (br_vehicle.empty()) br_vehicle = vehicle::DefaultVehicleFile().string();
       const auto j = bench::BenchRover(br_vehicle, br_step, br_distance, br_repeats, br_contact);
       std::cout << j.dump(2) << "\n";
       std::cerr << bench::BenchSummary("rover", j);
@@ -628,6 +633,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*bench_soil) {
+      if (br_vehicle.empty()) br_vehicle = vehicle::DefaultVehicleFile().string();
       const auto j = bench::BenchSoil(br_vehicle, br_repeats);
       std::cout << j.dump(2) << "\n";
       std::cerr << bench::BenchSummary("soil", j);

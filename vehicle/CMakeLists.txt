@@ -26,10 +26,6 @@ target_include_directories(selene_vehicle PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc
 target_link_libraries(selene_vehicle
   PUBLIC selene::runtime selene::terrain
   PRIVATE PkgConfig::BULLET64 selene_warnings)
-# The soil sets shipped with the sources: the default of soil.classes_file.
-# (only in the file that reads it: see render/CMakeLists.txt)
-set_property(SOURCE src/soil_contact.cc APPEND PROPERTY COMPILE_DEFINITIONS
-  SELENE_REFERENCE_SOILS="${PROJECT_SOURCE_DIR}/terrain_cache/soils/reference_sets.json")
 
 # batch compilation in the sanitizer presets (CMakeLists.txt)
 selene_unity(selene_vehicle)

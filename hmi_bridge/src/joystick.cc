@@ -16,6 +16,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "selene/runtime/check.h"
+#include "selene/runtime/data_dir.h"
 
 namespace selene::hmi {
 
@@ -246,7 +247,7 @@ bool JoystickDevice::Poll() {
   return changed;
 }
 
-std::filesystem::path DefaultTeleopFile() { return SELENE_TELEOP_DEFAULT; }
+std::filesystem::path DefaultTeleopFile() { return DataFile("hmi_bridge/config/teleop_xbox360.yaml"); }
 
 TeleopParams LoadTeleop(const std::filesystem::path& file) {
   YAML::Node y;

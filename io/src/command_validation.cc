@@ -10,6 +10,7 @@
 #include "selene/io/dds.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/config.h"
+#include "selene/runtime/data_dir.h"
 
 namespace selene::io {
 
@@ -34,6 +35,8 @@ bool RuleDropsFrame(ValidationRule r) {
       return false;
   }
 }
+
+std::filesystem::path DefaultCanRulesFile() { return DataFile("io/can/rules.yaml"); }
 
 ValidationRules LoadValidationRules(const std::filesystem::path& file) {
   Schema s;

@@ -19,6 +19,7 @@
 #include "selene/io/mcap.h"
 #include "selene.h"
 #include "selene/runtime/check.h"
+#include "selene/runtime/data_dir.h"
 #include "selene/runtime/log.h"
 #include "selene/runtime/handoff.h"
 
@@ -174,7 +175,7 @@ std::vector<FrameTransform> StaticTransforms(const RosFrames& f) {
   return out;
 }
 
-std::filesystem::path LoopbackConfigFile() { return SELENE_DDS_LOOPBACK_CONFIG; }
+std::filesystem::path LoopbackConfigFile() { return DataFile("io/config/cyclonedds-loopback.xml"); }
 
 std::string RosTopic(const std::string& ns, const std::string& name) {
   return ns.empty() ? "rt/" + name : "rt/" + ns + "/" + name;

@@ -1,5 +1,6 @@
 #include "selene/io/io_params.h"
 
+#include "selene/io/command_validation.h"
 #include "selene/runtime/check.h"
 
 namespace selene::io {
@@ -44,7 +45,8 @@ IoParams IoParamsFromConfig(const Config& c) {
   p.can = c.GetBool("io.can.enabled");
   p.can_interface = c.GetString("io.can.interface");
   const std::string& rules = c.GetString("io.can.rules_file");
-  p.can_rules_file = rules.empty() ? std::filesystem::path(SELENE_CAN_RULES)
+  // the shipped rules only where CAN runs: a scenario without CAN needs no data folder for them
+  p.can_rules_file = rules.empty() ? (p.can ? DefaultCanRulesFile() : std::filesystem::path())
                      : std::filesystem::path(rules).is_absolute()
                          ? std::filesystem::path(rules)
                          : std::filesystem::path(c.source()).parent_path() / rules;

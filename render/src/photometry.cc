@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "selene/runtime/check.h"
+#include "selene/runtime/data_dir.h"
 
 namespace selene::render {
 
@@ -26,7 +27,7 @@ const char* ReflectanceModelName(ReflectanceModel m) {
   return "?";
 }
 
-std::filesystem::path DefaultPhotometryFile() { return SELENE_PHOTOMETRY_FILE; }
+std::filesystem::path DefaultPhotometryFile() { return DataFile("render/data/photometry.json"); }
 
 Photometry LoadPhotometry(const std::filesystem::path& file) {
   std::ifstream in(file);

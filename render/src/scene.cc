@@ -5,6 +5,7 @@
 
 #include "selene/runtime/check.h"
 #include "selene/vehicle/stance.h"
+#include "selene/vehicle/vehicle_description.h"
 #include "selene/vehicle/wheel_contact.h"
 
 namespace selene::render {
@@ -22,7 +23,7 @@ SceneTerrain OpenSceneTerrain(const vehicle::MissionParams& mp) {
 std::filesystem::path SceneVehicleFile(const vehicle::MissionParams& mp) {
   if (!mp.rover_vehicle_file.empty()) return mp.rover_vehicle_file;
   if (!mp.vehicle_file.empty()) return mp.vehicle_file;
-  return SELENE_DEFAULT_VEHICLE_FILE;
+  return vehicle::DefaultVehicleFile();
 }
 
 RenderScene LoadRenderScene(const vehicle::MissionParams& mp, const RenderParams& rp, terrain::TerrainQuery* terrain,

@@ -43,9 +43,8 @@ selene_add_fuzzer(scenario_fuzz
   LIBS selene::runtime selene::vehicle selene::io nlohmann_json::nlohmann_json)
 # the scenario schema without the GL renderer: render_params.cc adds the
 # render keys and checks them with camera.cc's geometry and photometry.cc;
-# mission_report.cc the report.reference keys
-target_compile_definitions(scenario_fuzz PRIVATE
-  SELENE_PHOTOMETRY_FILE="${PROJECT_SOURCE_DIR}/render/data/photometry.json")
+# mission_report.cc the report.reference keys (photometry.cc finds its
+# default file in the build tree's share/selene, as the binary does)
 target_include_directories(scenario_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/tools ${PROJECT_SOURCE_DIR}/render/include)
 selene_add_fuzzer(vehicle_fuzz SOURCES vehicle_fuzz.cc LIBS selene::vehicle)
 find_package(GDAL REQUIRED)

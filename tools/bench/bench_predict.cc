@@ -74,7 +74,7 @@ nlohmann::json BenchPredict(const BenchPredictOptions& b) {
   terrain::WriteCache(t.grid, terrain::CacheIndex{}, dir, 64);
   terrain::TileCache cache(dir, 256LL << 20), operator_cache(dir, 256LL << 20);
   terrain::TerrainQuery q(&cache), operator_q(&operator_cache);
-  const vehicle::VehicleDescription v = vehicle::LoadVehicle(SELENE_SOURCE_DIR "/vehicle/models/ler.yaml");
+  const vehicle::VehicleDescription v = vehicle::LoadVehicle(vehicle::DefaultVehicleFile());
   const terrain::SoilClass soil =
       terrain::FindSoilClass(terrain::LoadSoilClasses(vehicle::ReferenceSoilSets()), "lunar_classic");
   const vehicle::GroundFn ground = vehicle::TerrainGround(&q);

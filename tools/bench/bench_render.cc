@@ -47,7 +47,7 @@ nlohmann::json BenchRender(const BenchRenderOptions& b) {
   o.photometry.model = render::ParseReflectanceModel(b.reflectance);
   render::Renderer r(&ctx, o);
   r.SetTerrain(t.grid, t.rocks);
-  const vehicle::VehicleDescription ler = vehicle::LoadVehicle(SELENE_SOURCE_DIR "/vehicle/models/ler.yaml");
+  const vehicle::VehicleDescription ler = vehicle::LoadVehicle(vehicle::DefaultVehicleFile());
   render::MastMount mast;
   mast.head_body = render::MastHeadFor(ler);
   r.SetRover(ler, mast);

@@ -21,7 +21,7 @@ namespace selene::cli {
 int ValidateCommand(const std::filesystem::path& log, const std::filesystem::path& rules_file,
                     const std::filesystem::path& out_dir, const std::filesystem::path& scenario) {
   const std::filesystem::path rules_path =
-      rules_file.empty() ? std::filesystem::path(SELENE_SOURCE_DIR) / "io/can/rules.yaml" : rules_file;
+      rules_file.empty() ? io::DefaultCanRulesFile() : rules_file;
   if (log.extension() == ".csv") {
     SELENE_THROW_UNLESS(!scenario.empty(), "{}: a plan needs --scenario (a scenario with rover.command: external)",
                         log.string());

@@ -27,6 +27,7 @@
 #include "selene/terrain/terrain_maps.h"
 #include "session/command_ramp.h"
 #include "selene/runtime/check.h"
+#include "selene/runtime/data_dir.h"
 #include "selene/runtime/handoff.h"
 #include "selene/runtime/latency_histogram.h"
 #include "selene/runtime/log.h"
@@ -387,7 +388,7 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
   so.bind_address = o.bind_address;
   so.port = o.port;
   so.token = o.token;
-  so.web_root = SELENE_SOURCE_DIR "/hmi_bridge/web";
+  so.web_root = DataFile("hmi_bridge/web");
   so.name = "selene drive";
   m.server = std::make_unique<hmi::FoxgloveServer>(so, hmi::ConsoleChannels(), [&m](const hmi::ClientMessage& c) {
     if (c.topic != "/cmd_vel") return;
@@ -420,7 +421,7 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
   m.ch_pose_pred = m.server->channel("/pose/predicted");
   m.ch_scene = m.server->channel("/scene");
   m.map_json = m.PlanViewJson();
-  m.console_rules = io::LoadValidationRules(SELENE_SOURCE_DIR "/hmi_bridge/config/console_rules.yaml");
+  m.console_rules = io::LoadValidationRules(DataFile("hmi_bridge/config/console_rules.yaml"));
   m.validator = std::make_unique<io::CommandValidator>(m.console_rules);
   // the two views, each on its own render thread
   auto camera = [&m](const render::RenderSnapshot& s) { return render::ScenarioCamera(m.rp, s.state); };

@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 
 #include "selene/runtime/check.h"
+#include "selene/runtime/data_dir.h"
 
 namespace selene::vehicle {
 namespace {
@@ -170,7 +171,7 @@ double SoilSinkageForLoad(const terrain::SoilClass& soil, const SoilModelParams&
   return 0.5 * (lo + hi);
 }
 
-std::filesystem::path ReferenceSoilSets() { return SELENE_REFERENCE_SOILS; }
+std::filesystem::path ReferenceSoilSets() { return DataFile("terrain_cache/soils/reference_sets.json"); }
 
 SoilFn MapSoil(const terrain::SoilMap* map) {
   return [map](double x, double y) { return &map->At(x, y); };

@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "selene/runtime/check.h"
+#include "selene/runtime/data_dir.h"
 
 namespace selene::vehicle {
 
@@ -112,6 +113,8 @@ DcMotorParams Motor(const Config& c, const std::string& k) {
   return m;
 }
 }  // namespace
+
+std::filesystem::path DefaultVehicleFile() { return DataFile("vehicle/models/ler.yaml"); }
 
 VehicleDescription LoadVehicle(const std::filesystem::path& file) {
   const Config c = LoadConfig(VehicleSchema(), file);

@@ -59,6 +59,9 @@ struct ValidationRules {
 
 // Reads validation.* keys from a YAML file; throws naming file:line:col.
 ValidationRules LoadValidationRules(const std::filesystem::path& file);
+// The shipped CAN rules, io/can/rules.yaml of the data folder
+// (selene::DataFile): the default of io.can.rules_file and of selene validate.
+std::filesystem::path DefaultCanRulesFile();
 
 struct Violation {
   double time_s = 0;

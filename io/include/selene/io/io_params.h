@@ -19,7 +19,7 @@ namespace selene::io {
 struct IoParams {
   bool can = false;
   std::string can_interface = "vcan0";
-  std::filesystem::path can_rules_file;  // io/can/rules.yaml unless given
+  std::filesystem::path can_rules_file;  // given, else with CAN on DefaultCanRulesFile(), else empty
   int can_receive_buffer_bytes = 2 << 20;  // SO_RCVBUF; 0: the system's default
   bool dds = false;
   DdsConfig dds_config;

@@ -65,5 +65,8 @@ const Schema& VehicleSchema();
 // cross-checks (a four-bar that cannot close, ride heights out of order,
 // unknown templates) name the keys involved.
 VehicleDescription LoadVehicle(const std::filesystem::path& file);
+// The LER's file, vehicle/models/ler.yaml of the data folder
+// (selene::DataFile): the vehicle when a scenario or command names none.
+std::filesystem::path DefaultVehicleFile();
 
 }  // namespace selene::vehicle
