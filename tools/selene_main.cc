@@ -122,6 +122,8 @@ int main(int argc, char** argv) {
   CLI::App app{"Selene: real-time teleoperation simulator for lunar surface vehicles"};
   app.set_version_flag("--version", std::string("selene ") + SELENE_VERSION);
   app.require_subcommand(1);
+  app.footer("Data (vehicle files, the console page, rules, scenarios): $SELENE_DATA_DIR, else share/selene beside "
+             "the binary (a build tree), else ../share/selene (an install).");
   std::string log_level = "info";
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")->capture_default_str();
 

@@ -92,11 +92,17 @@ echo "$code" >missing_code
 '
 export INSTALL_TEST_INNER work prefix data
 export hidden="${hide[*]}"
+ns=()
 if unshare -m --propagation private true 2>/dev/null; then
-  unshare -m --propagation private bash "$0" --hidden "${hide[@]}" || fail "the installed binary with the checkout hidden (above)"
+  ns=(unshare -m --propagation private)
+elif unshare -r -m --propagation private true 2>/dev/null; then
+  ns=(unshare -r -m --propagation private)  # as an ordinary user, in a user namespace of its own
+fi
+if ((${#ns[@]})); then
+  "${ns[@]}" bash "$0" --hidden "${hide[@]}" || fail "the installed binary with the checkout hidden (above)"
   ok "ran with ${hide[*]} covered by an empty tmpfs, from $work/elsewhere"
 else
-  echo "NOTE: no mount namespace here (unshare -m refused): the checkout stays visible for these runs"
+  echo "NOTE: no mount namespace here (unshare -m and -rm refused): the checkout stays visible for these runs"
   export hidden=
   bash -c "$INSTALL_TEST_INNER" || fail "the installed binary (above)"
 fi
@@ -125,7 +131,8 @@ grep -q "$work/empty/tools/scenarios/default.yaml: missing from Selene's data fo
   fail "an empty SELENE_DATA_DIR's error does not name the file: $out"
 (cd "$work/elsewhere" && SELENE_DATA_DIR=$data "$work/alone/selene" run "$data/tools/scenarios/default.yaml" \
   --batch --duration 0.5 --out alone-run >alone.log 2>&1) || { cat "$work/elsewhere/alone.log"; fail "SELENE_DATA_DIR=$data"; }
-ok "a lone binary fails naming SELENE_DATA_DIR; with SELENE_DATA_DIR=$data it runs"
+"$prefix/bin/selene" --help | grep -q 'SELENE_DATA_DIR' || fail "selene --help does not say where the data is found"
+ok "a lone binary fails naming SELENE_DATA_DIR; with SELENE_DATA_DIR=$data it runs; --help names it"
 
 # -- the Debian package ---------------------------------------------------------
 cpack --config "$build/CPackConfig.cmake" -B "$work/pkg" >"$work/cpack.log" 2>&1 || { cat "$work/cpack.log"; fail "cpack"; }
