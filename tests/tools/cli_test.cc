@@ -1218,16 +1218,19 @@ TEST(CliDrive, ConsoleInHeadlessChromiumDrivesAndStops) {
   EXPECT_GT(j["shown"]["delayed"]["n"].get<int>(), 0) << out;
   std::cout << "rendered -> shown in the browser: " << j["shown"].dump() << "\n";
   // a frame is shown after it exists (the delayed view's after its link
-  // delay too), and within a second: a clock or unit error fails one of
+  // delay too), and within seconds: a clock or unit error fails one of
   // them. The delayed view's link releases a frame on the tick its delay
   // ends, counted in simulated time from the snapshot's tick, while its
-  // stamp is the wall time the sim thread took the snapshot, a little
-  // after that tick began: a frame can come up to one 10 ms tick before
-  // stamp + delay (measured: -0.6 ms in 2 of 20 runs under TSan).
+  // stamp is the wall time the sim thread took the snapshot (carried in
+  // the snapshot itself), a little after that tick began: a frame can come
+  // up to one 10 ms tick before stamp + delay (measured: -0.6 ms in 2 of 20
+  // runs under TSan). The stamp includes the render: on a loaded 2-core
+  // machine a real-view frame took 2.3 s from snapshot to screen at p95
+  // (1.5 fps), so the upper bound is only there to catch a unit error.
   for (const char* view : {"predicted", "delayed"}) {
     EXPECT_GT(j["shown"][view]["p50_ms"].get<double>(), 0.0) << view << ": " << out;
     EXPECT_GT(j["shown"][view]["min_ms"].get<double>(), -10.0) << view << ": " << out;
-    EXPECT_LT(j["shown"][view]["p95_ms"].get<double>(), 1000.0 * selene_test::kWaitScale) << view << ": " << out;
+    EXPECT_LT(j["shown"][view]["p95_ms"].get<double>(), 10000.0 * selene_test::kWaitScale) << view << ": " << out;
   }
   // the run ended on SIGINT and still wrote its report
   const auto r = ReadJson(dir / "out/report.json");

@@ -175,17 +175,6 @@ struct DriveSession::Impl {
   std::unique_ptr<render::RenderThread> real_view, predicted_view;
   std::atomic<int64_t> predicted_frames{0};
   int64_t real_period_ticks = 1;
-  // the wall time of each real-view snapshot, by snapshot (sim thread
-  // writes, the render thread reads); a ring far longer than the render
-  // thread ever lags
-  static constexpr int64_t kSnapshotRing = 16;
-  std::array<std::atomic<int64_t>, kSnapshotRing> snapshot_tick{}, snapshot_unix_ns{};
-  int64_t SnapshotUnixNs(int64_t tick) const {
-    const auto k = static_cast<size_t>((tick / real_period_ticks) % kSnapshotRing);
-    if (snapshot_tick[k].load(std::memory_order_acquire) == tick)
-      return snapshot_unix_ns[k].load(std::memory_order_relaxed);
-    return UnixNs();  // already overwritten (never seen): when it finished
-  }
   // the operator's commands through the console rules, and line of sight
   io::ValidationRules console_rules;
   std::unique_ptr<io::CommandValidator> validator;
@@ -430,8 +419,8 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
       [&m](const render::RenderSnapshot& s, const render::Frame& f) {
         io::LinkImage im;
         // when it was rendered, as the image link counts: at its snapshot
-        // (the frame's own tick is in sent_s)
-        im.id = m.SnapshotUnixNs(s.tick);
+        // (the frame's own tick is in sent_s), however long the render took
+        im.id = s.taken_wall_ns;
         im.data = Jpeg(f, 80);
         std::lock_guard<std::mutex> lock(m.image_mutex);
         ++m.images_rendered;
@@ -485,10 +474,8 @@ void DriveSession::OnTick(int64_t tick, const vehicle::RoverState* state, double
     m.stop_measured_for = silent;
   }
   if (tick % m.real_period_ticks == 0) {
-    const auto k = static_cast<size_t>((tick / m.real_period_ticks) % Impl::kSnapshotRing);
-    m.snapshot_unix_ns[k].store(UnixNs(), std::memory_order_relaxed);
-    m.snapshot_tick[k].store(tick, std::memory_order_release);
     render::RenderSnapshot s;
+    s.taken_wall_ns = UnixNs();
     s.tick = tick;
     s.sim_time_s = t;
     s.state = *state;

@@ -32,6 +32,9 @@ struct RenderSnapshot {
   Illumination light;
   std::vector<Renderer::OverlayLine> overlays;  // drawn on this frame's 8-bit image
   std::vector<std::string> caption;  // text lines for the sink to print on the image (a HUD); not rendered here
+  // When the producer took the snapshot, on its own wall clock (e.g. Unix
+  // ns); carried to the sink with the frame, for latency measures. 0: not set.
+  int64_t taken_wall_ns = 0;
 };
 
 struct RenderThreadStats {
