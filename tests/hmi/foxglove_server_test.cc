@@ -343,7 +343,9 @@ TEST(FoxgloveLayout, EveryPanelTopicIsAConsoleChannel) {
         const std::string v = p.at("value");
         named.push_back(v.substr(0, v.find('.')));
       }
-    if (id.rfind("Teleop!", 0) == 0) EXPECT_EQ(panel.at("topic"), "/cmd_vel");
+    if (id.rfind("Teleop!", 0) == 0) {
+      EXPECT_EQ(panel.at("topic"), "/cmd_vel");
+    }
   }
   ASSERT_GE(named.size(), 6u);
   for (const auto& t : named) EXPECT_TRUE(served.count(t)) << t << " is not a console channel";

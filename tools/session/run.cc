@@ -517,7 +517,7 @@ int RunScenario(const RunOptions& options) {
     if (options.plan_own_period) {
       std::vector<double> times;
       for (const TimedCommand& r : inputs.trace) times.push_back(r.t_s);
-      if (const double period = io::NominalPeriod(times); period > 0) rules.cmd_period_s = period;
+      if (const double own = io::NominalPeriod(times); own > 0) rules.cmd_period_s = own;
     }
     io::CommandValidator pv(rules);
     for (const TimedCommand& r : inputs.trace) pv.OnVelocityCommand(r.v, r.w, r.t_s, r.t_s, 0);

@@ -1,7 +1,7 @@
 #include "session/scenario_schema.h"
 
 #include <fstream>
-#include <regex>
+#include <string_view>
 #include <string>
 
 #include <fmt/format.h>
@@ -36,11 +36,16 @@ namespace {
 // True when a YAML file's top level looks like a sweep file's.
 bool LooksLikeSweepFile(const std::filesystem::path& file) {
   std::ifstream in(file);
-  static const std::regex kScenario("^scenario\\s*:"), kSweep("^(runs|parameters|figures)\\s*:");
+  // a top-level key: at the line's start, a name, optional blanks, a colon
+  const auto key = [](const std::string& line, std::string_view name) {
+    if (line.compare(0, name.size(), name) != 0) return false;
+    const size_t colon = line.find_first_not_of(" \t", name.size());
+    return colon != std::string::npos && line[colon] == ':';
+  };
   bool scenario = false, sweep = false;
   for (std::string line; std::getline(in, line);) {
-    scenario = scenario || std::regex_search(line, kScenario);
-    sweep = sweep || std::regex_search(line, kSweep);
+    scenario = scenario || key(line, "scenario");
+    sweep = sweep || key(line, "runs") || key(line, "parameters") || key(line, "figures");
   }
   return scenario && sweep;
 }
