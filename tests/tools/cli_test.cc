@@ -1247,7 +1247,9 @@ TEST(CliDrive, ConsoleInHeadlessChromiumDrivesAndStops) {
   EXPECT_EQ(by_rule["acceleration"], 0) << r["drive"].dump();
   EXPECT_EQ(by_rule["jerk"], 0) << r["drive"].dump();
   EXPECT_EQ(r["drive"]["command_violations"].get<int64_t>(), by_rule["period"].get<int64_t>()) << r["drive"].dump();
-  if (r["deadline_misses"].get<int64_t>() == 0) EXPECT_EQ(by_rule["period"], 0) << r["drive"].dump();
+  if (r["deadline_misses"].get<int64_t>() == 0) {
+    EXPECT_EQ(by_rule["period"], 0) << r["drive"].dump();
+  }
   EXPECT_EQ(r["drive"]["command_rules"]["file"], "hmi_bridge/config/console_rules.yaml");
   // report.md says what was sent and what judged it
   const std::string md = Slurp(dir / "out/report.md");
