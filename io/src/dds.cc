@@ -110,8 +110,7 @@ dds_qos_t* TfQos() {
   return q;
 }
 dds_qos_t* LatchedQos() {
-  dds_qos_t* q = dds_create_qos();
-  dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+  dds_qos_t* q = RosQos();  // reliable
   dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
   dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
   return q;

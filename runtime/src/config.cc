@@ -489,14 +489,7 @@ std::string DescribeSchemaMarkdown(const Schema& schema) {
 std::string DescribeSchema(const Schema& schema) {
   std::string out;
   for (const auto& f : schema.fields()) {
-    std::string def = std::visit(
-        [](const auto& v) -> std::string {
-          using V = std::decay_t<decltype(v)>;
-          if constexpr (std::is_same_v<V, bool>) return v ? "true" : "false";
-          else if constexpr (std::is_same_v<V, std::string>) return v.empty() ? "\"\"" : v;
-          else return fmt::format("{}", v);
-        },
-        f.default_value);
+    const std::string def = DefaultText(f);
     std::string range;
     if (f.type == FieldType::kInt || f.type == FieldType::kDouble) range = "  [" + RangeText(f) + "]";
     if (f.type == FieldType::kEnum) range = "  {" + Join(f.choices) + "}";
