@@ -4,6 +4,7 @@
 // loopback by the shipped configuration; each test process takes its own
 // domain id and namespace so that parallel tests never hear each other.
 #include "selene/io/dds.h"
+#include "dds_test_peer.h"
 #include "selene/io/io_params.h"
 #include "selene/runtime/config.h"
 
@@ -27,21 +28,8 @@
 namespace selene::io {
 namespace {
 
-DdsConfig TestConfig(const std::string& name) {
-  DdsConfig c;
-  c.domain_id = 1 + static_cast<uint32_t>(getpid() % 200);
-  c.ns = "test" + std::to_string(getpid()) + "_" + name;
-  return c;
-}
-
-bool WaitFor(const std::function<bool()>& done, double seconds = 5) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-  while (std::chrono::steady_clock::now() < end) {
-    if (done()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
-  return done();
-}
+DdsConfig TestConfig(const std::string& name) { return selene_test::DdsTestConfig("test", name); }
+using selene_test::WaitFor;
 
 // A ROS 2-like publisher of geometry_msgs/Twist.
 struct TwistPeer {
@@ -241,12 +229,7 @@ struct PeerReader {
   PeerReader(DdsParticipant& p, const dds_topic_descriptor_t* desc, const std::string& topic, bool reliable,
              bool transient_local) {
     t = dds_create_topic(p.handle(), desc, topic.c_str(), nullptr, nullptr);
-    dds_qos_t* q = dds_create_qos();
-    dds_qset_reliability(q, reliable ? DDS_RELIABILITY_RELIABLE : DDS_RELIABILITY_BEST_EFFORT, DDS_MSECS(100));
-    dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
-    if (transient_local) dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
-    r = dds_create_reader(p.handle(), t, q, nullptr);
-    dds_delete_qos(q);
+    r = selene_test::CreatePeerReader(p.handle(), t, reliable, transient_local);
   }
   bool Matched() const {
     dds_subscription_matched_status_t s;

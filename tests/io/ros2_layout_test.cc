@@ -31,6 +31,7 @@
 
 #include "ros2.h"
 #include "selene/io/dds.h"
+#include "dds_test_peer.h"
 #include "selene/io/mcap.h"
 #include "ros2_msg_layout.h"
 #include "support.h"
@@ -214,21 +215,8 @@ TEST(Ros2Layout, TheComparisonCatchesAReorderedOrRetypedField) {
 }
 
 
-DdsConfig TestConfig(const std::string& name) {
-  DdsConfig c;
-  c.domain_id = 1 + static_cast<uint32_t>(getpid() % 200);
-  c.ns = "layout" + std::to_string(getpid()) + "_" + name;
-  return c;
-}
-
-bool WaitFor(const std::function<bool()>& done, double seconds = 5) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-  while (std::chrono::steady_clock::now() < end) {
-    if (done()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
-  return done();
-}
+DdsConfig TestConfig(const std::string& name) { return selene_test::DdsTestConfig("layout", name); }
+using selene_test::WaitFor;
 
 // A peer that takes the serialized samples of a topic (the descriptor only
 // names the type for matching; the bytes are decoded by the .msg layout).
@@ -236,12 +224,7 @@ struct RawReader {
   RawReader(DdsParticipant& p, const dds_topic_descriptor_t* desc, const std::string& topic, bool reliable,
             bool transient_local) {
     const dds_entity_t t = dds_create_topic(p.handle(), desc, topic.c_str(), nullptr, nullptr);
-    dds_qos_t* q = dds_create_qos();
-    dds_qset_reliability(q, reliable ? DDS_RELIABILITY_RELIABLE : DDS_RELIABILITY_BEST_EFFORT, DDS_MSECS(100));
-    dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
-    if (transient_local) dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
-    r = dds_create_reader(p.handle(), t, q, nullptr);
-    dds_delete_qos(q);
+    r = selene_test::CreatePeerReader(p.handle(), t, reliable, transient_local);
   }
   bool Matched() const {
     dds_subscription_matched_status_t s;
