@@ -26,3 +26,4 @@ io:
     record: true
     rules_file: ../../io/can/rules.yaml
     watchdog_ms: 500
+render: {window_m: 256}   # as the default scenario: the terrain drawn at its own detail
