@@ -124,6 +124,7 @@ selene_add_test(vehicle_test
   SOURCES
     vehicle/dc_motor_test.cc
     vehicle/drive_power_test.cc
+    vehicle/mission_step_test.cc
     vehicle/multibody_rover_test.cc
     vehicle/navigator_test.cc
     vehicle/power_test.cc

@@ -17,6 +17,10 @@ add_library(selene_vehicle
   src/traverse.cc
   src/route_planner.cc
   src/mission_params.cc
+  src/mission_series.cc
+  src/mission_step.cc
+  src/hazards.cc
+  src/sky.cc
   src/multibody_rover.cc
   src/soil_contact.cc
   src/wheel_contact.cc

@@ -295,7 +295,7 @@ int RunScenario(const RunOptions& options) {
   const auto advance = [&](int64_t tick, const LatchedCommand& cmd) {
     if (!mission.active()) return;
     mission.Step(tick, cmd.cmd);
-    if (mission.finished()) halt.store(true, std::memory_order_relaxed);
+    if (mission.finished() != vehicle::MissionEnd::kNone) halt.store(true, std::memory_order_relaxed);
   };
   const auto publish = [&](int64_t tick, const LatchedCommand& cmd) {
     if (camera) camera->OnTick(tick, mission.rover_state());
@@ -351,7 +351,7 @@ int RunScenario(const RunOptions& options) {
           t.wheel_angle[k] = r->wheel_angle[k];
         }
       } else if (mp.traverse) {
-        const Mission::Pose p = mission.pose();
+        const vehicle::TraverseState& p = mission.traverse();
         t.x = p.x;
         t.y = p.y;
         t.z = p.z;
@@ -437,7 +437,7 @@ int RunScenario(const RunOptions& options) {
   const LoopStats& st = loop.stats();
   const double sim_time_s = sim_clock.ElapsedS(st.ticks);
   const double wall_time_s = static_cast<double>(st.wall_ns()) * 1e-9;
-  const bool interrupted = st.ticks < total_ticks && mission.finished() == nullptr;
+  const bool interrupted = st.ticks < total_ticks && mission.finished() == vehicle::MissionEnd::kNone;
   nlohmann::json report = {
       {"schema_version", kReportSchemaVersion},
       {"scenario", rp.name},
