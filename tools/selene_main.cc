@@ -1,4 +1,5 @@
 // selene: the command line and composition root.
+#include <algorithm>
 #include <cmath>
 #include <csignal>
 #include <filesystem>
@@ -28,6 +29,7 @@
 #include "selene/runtime/config.h"
 #include "selene/runtime/data_dir.h"
 #include "selene/runtime/ephemeris.h"
+#include "selene/vehicle/regolith_thermal.h"
 #include "selene/runtime/sim_time.h"
 #include "selene/vehicle/vehicle_description.h"
 #include <nlohmann/json.hpp>
@@ -349,6 +351,21 @@ int main(int argc, char** argv) {
   auto* eph_cmd = app.add_subcommand("ephemeris", "Sun and Earth seen from the Moon at a UTC instant (JSON)");
   eph_cmd->add_option("--utc", eph_utc, "UTC instant, ISO 8601 (1950..2100)")->required();
   eph_cmd->add_option("--site", eph_site, "LAT,LON[,HEIGHT_M] on the Moon (east longitude)");
+
+  // thermal: the regolith's surface temperature at a site
+  std::string th_utc, th_site;
+  double th_slope = 0, th_azimuth = 0;
+  int th_lunations = vehicle::RegolithSpinUp{}.lunations;
+  auto* thermal_cmd = app.add_subcommand(
+      "thermal", "regolith surface temperature at a site and UTC instant, 1-D conduction after Hayne et al. 2017 (JSON)");
+  thermal_cmd->add_option("--site", th_site, "LAT,LON on the Moon (east longitude, degrees)")->required();
+  thermal_cmd->add_option("--utc", th_utc, "UTC instant, ISO 8601 (the spin-up before it must lie after 1950)")
+      ->required();
+  thermal_cmd->add_option("--slope", th_slope, "surface tilt in degrees [0, 90)")->capture_default_str();
+  thermal_cmd->add_option("--azimuth", th_azimuth, "direction the slope faces, degrees from north through east")
+      ->capture_default_str();
+  thermal_cmd->add_option("--lunations", th_lunations, "spin-up length in synodic months before the instant")
+      ->capture_default_str();
 
   // scenario schema / check
   auto* scen_cmd = app.add_subcommand("scenario", "scenario files");
@@ -673,6 +690,51 @@ int main(int argc, char** argv) {
         j["earth_azimuth_deg"] = earth.azimuth_deg;
         j["earth_elevation_deg"] = earth.elevation_deg;
       }
+      std::cout << j.dump(2) << "\n";
+      return 0;
+    }
+    if (*thermal_cmd) {
+      const int64_t tai = ParseUtcIso8601(th_utc);
+      const std::vector<double> ll = ParseNumbers(th_site, 2, 2, "--site", "LAT,LON in degrees");
+      const vehicle::RegolithSite site{ll[0], ll[1], th_slope, th_azimuth};
+      try {
+        vehicle::ValidateRegolithSite(site);
+      } catch (const Error& e) {
+        throw Error(fmt::format("--site {} --slope {} --azimuth {}: {}", th_site, th_slope, th_azimuth, e.what()));
+      }
+      vehicle::RegolithSpinUp spin;
+      spin.lunations = th_lunations;
+      const vehicle::RegolithParams rp;
+      const vehicle::RegolithAtSite r = vehicle::ComputeRegolithAtSite(rp, site, tai, spin);
+      nlohmann::json profile = nlohmann::json::array();
+      for (double z : {0.0, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5}) {
+        const auto& zs = r.state.z_m;
+        const size_t i = static_cast<size_t>(std::upper_bound(zs.begin(), zs.end(), z) - zs.begin());
+        double t = r.state.T_K.back();
+        if (i == 0) {
+          t = r.state.T_K.front();
+        } else if (i < zs.size()) {
+          const double f = (z - zs[i - 1]) / (zs[i] - zs[i - 1]);
+          t = r.state.T_K[i - 1] + f * (r.state.T_K[i] - r.state.T_K[i - 1]);
+        }
+        profile.push_back({{"depth_m", z}, {"temperature_K", t}});
+      }
+      nlohmann::json j = {{"utc", FormatUtcIso8601(tai)},
+                          {"site", {{"lat_deg", site.lat_deg}, {"lon_deg", site.lon_deg},
+                                    {"slope_deg", site.slope_deg}, {"slope_azimuth_deg", site.slope_azimuth_deg}}},
+                          {"surface_temperature_K", r.output.surface_temperature_K},
+                          {"sun_elevation_deg", r.insolation.sun_elevation_deg},
+                          {"sun_azimuth_deg", r.insolation.sun_azimuth_deg},
+                          {"solar_disc_visible", r.insolation.disc_visible},
+                          {"solar_W_m2", r.insolation.solar_W_m2},
+                          {"albedo", r.output.albedo},
+                          {"absorbed_W_m2", r.output.absorbed_W_m2},
+                          {"emitted_W_m2", r.output.emitted_W_m2},
+                          {"conducted_W_m2", r.output.conducted_W_m2},
+                          {"profile", profile},
+                          {"spinup_lunations", spin.lunations},
+                          {"model", "1-D conduction, Hayne et al. (2017) JGR Planets 122 standard regolith; flat "
+                                    "horizon (no terrain shadows)"}};
       std::cout << j.dump(2) << "\n";
       return 0;
     }

@@ -8,6 +8,7 @@ add_library(selene_vehicle
   src/drive_power.cc
   src/navigator.cc
   src/power.cc
+  src/regolith_thermal.cc
   src/predictor.cc
   src/vehicle_description.cc
   src/velocity_controller.cc

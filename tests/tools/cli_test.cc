@@ -317,6 +317,36 @@ TEST(CliEphemeris, PrintsTheContractFields) {
   EXPECT_NE(junk.output.find("expected LAT,LON[,HEIGHT_M]"), std::string::npos) << junk.output;
 }
 
+// selene thermal: the regolith column at a site. At the subsolar point the
+// surface sits just below zero-inertia radiative equilibrium
+// ((1 - A) S cos(i) / (eps sigma))^(1/4), computed here from the printed
+// insolation and albedo; bad input names the option.
+TEST(CliThermal, PrintsTheSurfaceTemperatureAndNamesBadInput) {
+  const Result r = Selene("thermal --site 0,0 --utc 2021-03-28T12:00:00Z --lunations 40", true);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.output);
+  for (const char* k : {"surface_temperature_K", "sun_elevation_deg", "sun_azimuth_deg", "solar_W_m2", "albedo",
+                        "absorbed_W_m2", "emitted_W_m2", "conducted_W_m2"})
+    EXPECT_TRUE(j[k].is_number()) << k;
+  EXPECT_GT(j["sun_elevation_deg"].get<double>(), 80.0);
+  const double t_eq = std::pow((1 - j["albedo"].get<double>()) * j["solar_W_m2"].get<double>() / (0.95 * 5.670374419e-8),
+                               0.25);
+  EXPECT_LT(j["surface_temperature_K"].get<double>(), t_eq);
+  EXPECT_GT(j["surface_temperature_K"].get<double>(), t_eq - 5);
+  ASSERT_EQ(j["profile"].size(), 7u);
+  EXPECT_EQ(j["profile"][0]["temperature_K"].get<double>(), j["surface_temperature_K"].get<double>());
+  const Result lat = Selene("thermal --site 95,0 --utc 2021-03-28T12:00:00Z");
+  EXPECT_EQ(lat.code, 1);
+  EXPECT_NE(lat.output.find("--site 95,0"), std::string::npos) << lat.output;
+  EXPECT_NE(lat.output.find("latitude 95"), std::string::npos) << lat.output;
+  const Result utc = Selene("thermal --site 0,0 --utc 2021-02-30T00:00:00Z");
+  EXPECT_EQ(utc.code, 1);
+  EXPECT_NE(utc.output.find("invalid UTC time '2021-02-30T00:00:00Z'"), std::string::npos) << utc.output;
+  const Result early = Selene("thermal --site 0,0 --utc 1952-01-01T00:00:00Z");
+  EXPECT_EQ(early.code, 1);
+  EXPECT_NE(early.output.find("spin-up of 100 lunations"), std::string::npos) << early.output;
+}
+
 }  // namespace
 
 namespace {
