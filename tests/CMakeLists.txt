@@ -129,6 +129,7 @@ selene_add_test(vehicle_test
     vehicle/navigator_test.cc
     vehicle/power_test.cc
     vehicle/regolith_thermal_test.cc
+    vehicle/rover_thermal_test.cc
     vehicle/predictor_test.cc
     vehicle/route_planner_test.cc
     vehicle/vehicle_description_test.cc
