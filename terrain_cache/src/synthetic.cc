@@ -618,6 +618,17 @@ void ValidateSyntheticParams(const SyntheticParams& p) {
       p.rock_density_scale, rocks, kMaxExpectedRocks);
 }
 
+SyntheticParams RoughGroundParams(int size) {
+  SyntheticParams p;
+  p.size = size;
+  p.spacing_m = 0.5;
+  p.seed = 3;
+  p.fbm_rms_m = 0.3;
+  p.crater_density_c = 0.01;
+  p.crater_max_diameter_m = 10;
+  return p;
+}
+
 SyntheticTerrain GenerateSynthetic(const SyntheticParams& p) {
   ValidateSyntheticParams(p);
   const int n = p.size;

@@ -258,13 +258,7 @@ namespace {
 // factor (a figure, not an assertion).
 TEST(MultibodyRover, HalvingTheStepChangesA100mDriveByLessThan1Percent) {
   namespace fs = std::filesystem;
-  terrain::SyntheticParams sp;
-  sp.size = 300;
-  sp.spacing_m = 0.5;
-  sp.seed = 3;
-  sp.fbm_rms_m = 0.3;
-  sp.crater_density_c = 0.01;
-  sp.crater_max_diameter_m = 10;
+  terrain::SyntheticParams sp = terrain::RoughGroundParams(300);
   // no rocks: their contacts are events that make trajectories diverge
   // (a wheel meets a rock or just misses it); the rock tests check them
   sp.rocks = false;

@@ -66,13 +66,7 @@ nlohmann::json BenchRover(const std::string& vehicle_file, double step_s, double
                       "--contact '{}': expected rigid, soil or both", contact);
   // rough ground: fBm, small craters and Surveyor 3 rocks; the rocks the
   // 0.5 m grid cannot show are collision shapes
-  terrain::SyntheticParams sp;
-  sp.size = static_cast<int>(std::min(8192.0, (distance_m + 60) / 0.5));
-  sp.spacing_m = 0.5;
-  sp.seed = 3;
-  sp.fbm_rms_m = 0.3;
-  sp.crater_density_c = 0.01;
-  sp.crater_max_diameter_m = 10;
+  terrain::SyntheticParams sp = terrain::RoughGroundParams(static_cast<int>(std::min(8192.0, (distance_m + 60) / 0.5)));
   // a rock field the rover can cross on a straight line, without a path
   // planner: a fifth of the Surveyor 3 density, and flat rocks (the small
   // ones at most 0.25 m high, well under the 0.5 m belly clearance)

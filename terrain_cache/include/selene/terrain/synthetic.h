@@ -148,6 +148,12 @@ void ValidateSyntheticParams(const SyntheticParams& p);
 // Validates p (throws as above) and builds the terrain.
 SyntheticTerrain GenerateSynthetic(const SyntheticParams& p);
 
+// Rough ground to drive the multibody rover over, size x size posts at
+// 0.5 m: fBm of 0.3 m RMS, small craters (c = 0.01 per m^2, up to 10 m),
+// seed 3, the default rocks. The step-halving test of the multibody rover
+// and `selene bench rover` drive over it (each sets its rocks).
+SyntheticParams RoughGroundParams(int size);
+
 // Seed 001 eq. (1) and (2) (Pike's fresh simple-crater relations):
 //   H  = 0.196 D^1.01  km, D < 11 km   (depth)
 //   Hr = 0.036 D^1.014 km, D < 21 km   (rim height above the surrounding terrain)
