@@ -6,7 +6,7 @@ include(GoogleTest)
 # and ccache reuses them across clones (CI builds a fresh clone).
 configure_file(support/paths.cc.in ${CMAKE_CURRENT_BINARY_DIR}/paths.cc.in @ONLY)
 file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/paths.cc INPUT ${CMAKE_CURRENT_BINARY_DIR}/paths.cc.in)
-add_library(selene_test_support STATIC support/support.cc ${CMAKE_CURRENT_BINARY_DIR}/paths.cc)
+add_library(selene_test_support STATIC support/support.cc support/scenario.cc ${CMAKE_CURRENT_BINARY_DIR}/paths.cc)
 target_include_directories(selene_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(selene_test_support PUBLIC GTest::gtest PRIVATE selene_warnings)
 
@@ -67,7 +67,7 @@ selene_add_test(tools_test
 add_dependencies(tools_test selene)
 
 selene_add_test(session_test
-  SOURCES session/command_source_test.cc session/command_ramp_test.cc
+  SOURCES session/command_source_test.cc session/command_ramp_test.cc support/scenario_test.cc
   LIBS selene_session nlohmann_json::nlohmann_json)
 
 selene_add_test(report_test

@@ -24,6 +24,7 @@
 
 #include "session/run.h"
 #include "cli_support.h"
+#include "scenario.h"
 #include "ros2.h"
 #include "selene/io/dds.h"
 #include "selene/terrain/terrain_query.h"
@@ -447,11 +448,19 @@ TEST(CliMission, TraverseOverSyntheticTerrain) {
                 .code,
             0);
   std::ofstream(dir / "w.csv") << "x_m,y_m\n100,0\n100,100\n";
-  std::ofstream(dir / "s.yaml") << "time: {epoch_utc: 2021-03-21T18:08:00Z, step_s: 0.1, duration_s: 600}\n"
-                                   "loop: {mode: batch}\nsite: {lat_deg: -89.45, lon_deg: 222}\n"
-                                   "terrain: {cache: cache}\ntraverse: {waypoints_file: w.csv, speed_m_s: 1.0}\n"
-                                   "power: {enabled: true}\n"
-                                   "comms: {enabled: true, base_x_m: -100, base_y_m: -100, base_antenna_height_m: 3}\n";
+  selene_test::Scenario()
+      .Time(0.1, 600)
+      .Epoch("2021-03-21T18:08:00Z")
+      .Batch()
+      .Site(-89.45, 222)
+      .Terrain("cache")
+      .Waypoints("w.csv", 1.0)
+      .Set("power.enabled", true)
+      .Set("comms.enabled", true)
+      .Set("comms.base_x_m", -100)
+      .Set("comms.base_y_m", -100)
+      .Set("comms.base_antenna_height_m", 3)
+      .Write(dir / "s.yaml");
   const Result r = Selene("run " + (dir / "s.yaml").string() + " --out " + (dir / "out").string());
   ASSERT_EQ(r.code, 0) << r.output;
   const auto j = ReadJson(dir / "out/report.json");
@@ -522,12 +531,14 @@ TEST(CliMission, MultibodyRoverDrivesTheWaypoints) {
   const fs::path dir = TempDir("multibody_run");
   fs::create_directories(dir);
   std::ofstream(dir / "w.csv") << "x_m,y_m\n30,0\n30,20\n";
-  std::ofstream(dir / "s.yaml") << "time: {step_s: 0.01, duration_s: 90}\nloop: {mode: batch}\n"
-                                   "traverse: {waypoints_file: w.csv, speed_m_s: 1.5}\n"
-                                   "rover: {model: multibody, vehicle_file: " +
-                                       selene_test::SourceDir() + "/vehicle/models/ler.yaml}\n"
-                                   "power: {enabled: true, vehicle_file: " +
-                                       selene_test::SourceDir() + "/vehicle/models/ler.yaml}\n";
+  selene_test::Scenario()
+      .Time(0.01, 90)
+      .Batch()
+      .Waypoints("w.csv", 1.5)
+      .Multibody(selene_test::LerVehicle())
+      .Set("power.enabled", true)
+      .Set("power.vehicle_file", selene_test::LerVehicle())
+      .Write(dir / "s.yaml");
   const Result r = Selene("run " + (dir / "s.yaml").string() + " --out " + (dir / "out").string());
   ASSERT_EQ(r.code, 0) << r.output;
   const auto j = ReadJson(dir / "out/report.json");
@@ -579,12 +590,17 @@ TEST(CliMission, MultibodyRoverStaysOnRoughTerrain) {
                 .code,
             0);
   std::ofstream(dir / "w.csv") << "x_m,y_m\n10,0\n";
-  std::ofstream(dir / "s.yaml") << "time: {epoch_utc: 2026-03-27T13:00:00Z, step_s: 0.01, duration_s: 6}\n"
-                                   "loop: {mode: batch}\nsite: {lat_deg: -30, lon_deg: 10}\n"
-                                   "terrain: {cache: cache}\n"
-                                   "traverse: {waypoints_file: w.csv, speed_m_s: 1.0, start_x_m: -20, start_y_m: 0}\n"
-                                   "rover: {model: multibody, vehicle_file: " +
-                                       selene_test::SourceDir() + "/vehicle/models/ler.yaml}\n";
+  selene_test::Scenario()
+      .Time(0.01, 6)
+      .Epoch("2026-03-27T13:00:00Z")
+      .Batch()
+      .Site(-30, 10)
+      .Terrain("cache")
+      .Waypoints("w.csv", 1.0)
+      .Set("traverse.start_x_m", -20)
+      .Set("traverse.start_y_m", 0)
+      .Multibody(selene_test::LerVehicle())
+      .Write(dir / "s.yaml");
   selene::terrain::TileCache tiles(dir / "cache", 16 << 20);
   selene::terrain::TerrainQuery q(&tiles);
   const std::string sets[] = {"", "--set rover.contact=rigid", "--set time.step_s=0.004"};
@@ -871,9 +887,13 @@ namespace {
 // A plot without data is not drawn; report.md says which and why.
 TEST(CliMission, PlotsWithoutDataAreListedNotDrawn) {
   const fs::path dir = TempDir("no_plots");
-  std::ofstream(dir / "s.yaml") << "time: {step_s: 0.01, duration_s: 2}\nloop: {mode: batch}\n"
-                                   "rover: {model: multibody, command: external, command_file: still.csv, "
-                                   "vehicle_file: " + selene_test::SourceDir() + "/vehicle/models/ler.yaml}\n";
+  selene_test::Scenario()
+      .Time(0.01, 2)
+      .Batch()
+      .Multibody(selene_test::LerVehicle())
+      .ExternalCommand()
+      .Set("rover.command_file", "still.csv")
+      .Write(dir / "s.yaml");
   std::ofstream(dir / "still.csv") << "t_s,linear_m_s,yaw_rate_rad_s\n0,0,0\n1,0,0\n2,0,0\n";
   const Result r = Selene("run " + (dir / "s.yaml").string() + " --out " + (dir / "out").string());
   ASSERT_EQ(r.code, 0) << r.output;
@@ -1354,8 +1374,7 @@ TEST(CliMission, StopAfterDistanceAndEndWhenComplete) {
   const fs::path dir = TempDir("stop_after");
   fs::create_directories(dir);
   std::ofstream(dir / "w.csv") << "x_m,y_m,dwell_s\n300,0,0\n300,100,20\n";
-  std::ofstream(dir / "s.yaml") << "time: {step_s: 0.1, duration_s: 3600}\nloop: {mode: batch}\n"
-                                   "traverse: {waypoints_file: w.csv, speed_m_s: 2.0}\n";
+  selene_test::Scenario().Time(0.1, 3600).Batch().Waypoints("w.csv", 2.0).Write(dir / "s.yaml");
   const Result a = Selene("run " + (dir / "s.yaml").string() + " --set traverse.stop_after_m=150 --out " +
                           (dir / "a").string());
   ASSERT_EQ(a.code, 0) << a.output;
