@@ -15,6 +15,7 @@ add_library(selene_io
   src/dds.cc
   src/io_params.cc
   src/mcap.cc
+  src/mcap_twist.cc
   src/can.cc
   src/can_flood.cc
   src/command_validation.cc

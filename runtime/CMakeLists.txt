@@ -1,4 +1,5 @@
 add_library(selene_runtime
+  src/cdr.cc
   src/check.cc
   src/config.cc
   src/data_dir.cc

@@ -158,7 +158,7 @@ selene_add_test(hmi_test
 target_include_directories(hmi_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 selene_add_test(io_test
-  SOURCES io/can_test.cc io/dds_test.cc io/link_test.cc io/mcap_test.cc io/ros2_layout_test.cc io/telemetry_log_test.cc
+  SOURCES io/can_test.cc io/cdr_test.cc io/dds_test.cc io/link_test.cc io/mcap_test.cc io/ros2_layout_test.cc io/telemetry_log_test.cc
   LIBS selene::io selene_io_msgs nlohmann_json::nlohmann_json)
 
 # Interop with Fast DDS (ROS 2 Humble's default middleware): its types are

@@ -7,7 +7,7 @@
 
 #include <fmt/format.h>
 
-#include "selene/io/dds.h"
+#include "selene/io/mcap.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/config.h"
 #include "selene/runtime/data_dir.h"

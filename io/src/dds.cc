@@ -840,46 +840,4 @@ DdsRecorder::~DdsRecorder() {
 
 uint64_t DdsRecorder::recorded() const { return impl_->recorded.load(); }
 
-std::vector<RecordedTwist> ReadMcapTwists(const std::filesystem::path& recording) {
-  const McapContents rec = ReadMcap(recording, /*recover=*/true);
-  if (rec.truncated) {
-    log::Warn("{}: the recording ends inside a record at offset {} (its writer never closed it): the {} messages "
-              "before it are used", recording.string(), rec.truncated_at, rec.messages.size());
-  } else if (!rec.closed) {
-    log::Warn("{}: the recording was never closed (its writer stopped after a whole record): its {} messages are "
-              "used", recording.string(), rec.messages.size());
-  }
-  std::vector<RecordedTwist> out;
-  for (const McapMessage& m : rec.messages) {
-    const McapChannelInfo& ch = rec.channels.at(m.channel_id);
-    if (ch.schema_name != "geometry_msgs/msg/Twist") continue;
-    RecordedTwist t;
-    t.log_time_s = 1e-9 * static_cast<double>(m.log_time_ns);
-    t.publish_time_s = 1e-9 * static_cast<double>(m.publish_time_ns);
-    t.channel_id = m.channel_id;
-    try {
-      DecodeTwistCdr(m.data, &t.linear_x, &t.angular_z);
-    } catch (const Error& e) {
-      t.error = fmt::format("{}: message {} on {}: {}", recording.string(), m.sequence, ch.topic, e.what());
-    }
-    out.push_back(std::move(t));
-  }
-  return out;
-}
-
-void DecodeTwistCdr(const std::vector<uint8_t>& b, double* linear_x, double* angular_z) {
-  SELENE_THROW_UNLESS(b.size() >= 4 + 48, "a Twist needs 52 CDR bytes, not {}", b.size());
-  SELENE_THROW_UNLESS(b[0] == 0 && (b[1] == 0 || b[1] == 1), "not a CDR encapsulation (0x{:02x}{:02x})", b[0], b[1]);
-  const bool little = b[1] == 1;
-  const auto f64 = [&](size_t at) {
-    uint64_t u = 0;
-    for (int k = 0; k < 8; ++k) u |= static_cast<uint64_t>(b[at + (little ? k : 7 - k)]) << (8 * k);
-    double d;
-    std::memcpy(&d, &u, 8);
-    return d;
-  };
-  *linear_x = f64(4);
-  *angular_z = f64(4 + 40);
-}
-
 }  // namespace selene::io

@@ -21,6 +21,7 @@
 #include "ros2.h"
 #include "selene/io/command_validation.h"
 #include "selene/io/dds.h"
+#include "selene/io/mcap.h"
 
 namespace {
 constexpr uint32_t kXcdr1 = 1;

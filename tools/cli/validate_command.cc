@@ -11,6 +11,7 @@
 
 #include "selene/io/command_validation.h"
 #include "selene/io/dds.h"
+#include "selene/io/mcap.h"
 #include "report/json_file.h"
 #include "report/validation_report.h"
 #include "session/run.h"

@@ -110,4 +110,20 @@ struct McapContents {
 // ends inside a record; damage inside complete records is still an error.
 McapContents ReadMcap(const std::filesystem::path& file, bool recover = false);
 
+// A geometry_msgs/Twist from its CDR bytes (with the 4-byte encapsulation
+// header): linear.x and angular.z. Throws selene::Error on a short or
+// non-CDR buffer.
+void DecodeTwistCdr(const std::vector<uint8_t>& bytes, double* linear_x, double* angular_z);
+
+// The velocity commands of an MCAP recording: every message on a
+// geometry_msgs/msg/Twist channel, in file order, decoded; one that does not
+// decode keeps its place with `error` naming file, topic and message.
+struct RecordedTwist {
+  double log_time_s = 0, publish_time_s = 0;
+  double linear_x = 0, angular_z = 0;
+  uint16_t channel_id = 0;
+  std::string error;  // empty: decoded
+};
+std::vector<RecordedTwist> ReadMcapTwists(const std::filesystem::path& recording);
+
 }  // namespace selene::io
