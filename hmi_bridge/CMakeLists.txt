@@ -2,6 +2,7 @@
 find_package(Boost 1.74 REQUIRED)  # Beast (WebSocket, HTTP) and Asio, header-only
 add_library(selene_hmi
   src/console_messages.cc
+  src/console_ros2.cc
   src/foxglove_protocol.cc
   src/foxglove_server.cc
   src/http_route.cc

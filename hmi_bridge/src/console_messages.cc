@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "selene/hmi/console_ros2.h"
 #include "selene/runtime/check.h"
 
 namespace selene::hmi {
@@ -102,7 +103,7 @@ std::vector<ChannelSpec> ConsoleChannels() {
   const std::string pose_in_frame = Schema({{"timestamp", TimeSchema()}, {"frame_id", {{"type", "string"}}}, {"pose", pose}});
   const std::string scene = Schema({{"deletions", {{"type", "array"}}},
                                     {"entities", {{"type", "array"}, {"items", {{"type", "object"}}}}}});
-  return {{"/camera/delayed", "foxglove.CompressedImage", image},
+  std::vector<ChannelSpec> out = {{"/camera/delayed", "foxglove.CompressedImage", image},
           {"/tf", "foxglove.FrameTransforms", transforms},
           {"/pose", "foxglove.PoseInFrame", pose_in_frame},
           {"/pose/predicted", "foxglove.PoseInFrame", pose_in_frame},
@@ -115,6 +116,8 @@ std::vector<ChannelSpec> ConsoleChannels() {
           {"/link", "selene.LinkStatus", link},
           {"/validation", "selene.ValidationEvent", validation},
           {"/map", "selene.PlanView", map}};
+  for (ChannelSpec& c : Ros2ConsoleChannels()) out.push_back(std::move(c));
+  return out;
 }
 
 Quaternion QuaternionFromYawPitchRoll(double yaw, double pitch, double roll) {

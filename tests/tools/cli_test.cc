@@ -1323,7 +1323,8 @@ TEST(CliDrive, ConsoleInHeadlessChromiumDrivesAndStops) {
 // schema (@foxglove/schemas, checked by ajv in scene_check.mjs), the
 // transforms place the rover, its predicted pose and both cameras (the
 // images' frame ids), and the scene holds the terrain mesh around the
-// rover, the base, the rover's body and the predicted path.
+// rover, the base, the rover's body and the predicted path; and the same
+// topics as ROS 2 CDR messages match them.
 TEST(CliDrive, FoxgloveStandardSchemasPlaceTheRoverCamerasAndScene) {
   DriveProcess drive(TempDir("drive_foxglove"), "--duration " + std::to_string(60 * selene_test::kWaitScale) +
                                                    " --set render.width=160 --set render.height=120");
@@ -1331,7 +1332,6 @@ TEST(CliDrive, FoxgloveStandardSchemasPlaceTheRoverCamerasAndScene) {
   const std::string ws = "ws://" + drive.url.substr(drive.url.find("://") + 3);
   const std::string out = selene_test::Run("node " + selene_test::SourceDir() +
                                            "/tests/hmi/foxglove_check/scene_check.mjs " + ws + " 2>&1").output;
-  drive.Stop();
   nlohmann::json j;
   ASSERT_NO_THROW(j = nlohmann::json::parse(out.substr(out.find('{')))) << out << drive.Diagnosis();
   EXPECT_TRUE(j["error"].is_null()) << out;
@@ -1352,6 +1352,30 @@ TEST(CliDrive, FoxgloveStandardSchemasPlaceTheRoverCamerasAndScene) {
   EXPECT_GT(j["path_points"].get<int>(), 1) << out;
   EXPECT_EQ(j["entities"]["rover"], "base_link") << out;
   EXPECT_EQ(j["entities"]["base"], "odom") << out;
+
+  // the same topics as ROS 2 messages (/ros2/...: cdr, ros2msg), read by
+  // Foxglove's own CDR reader against Foxglove's published definitions
+  // (ros2_check.mjs), equal to their JSON twins
+  const std::string ros2 = selene_test::Run("node " + selene_test::SourceDir() +
+                                            "/tests/hmi/foxglove_check/ros2_check.mjs " + ws + " 2>&1").output;
+  drive.Stop();
+  nlohmann::json r;
+  ASSERT_NO_THROW(r = nlohmann::json::parse(ros2.substr(ros2.find('{')))) << ros2 << drive.Diagnosis();
+  EXPECT_TRUE(r["error"].is_null()) << ros2;
+  EXPECT_TRUE(r["definition_mismatches"].empty()) << ros2;
+  EXPECT_TRUE(r["decode_errors"].empty()) << ros2;
+  EXPECT_TRUE(r["reencode_mismatches"].empty()) << ros2;
+  EXPECT_TRUE(r["value_mismatches"].empty()) << ros2;
+  EXPECT_TRUE(r["self_check"]["detects_swapped_fields"].get<bool>()) << ros2;
+  EXPECT_TRUE(r["self_check"]["detects_a_cut_message"].get<bool>()) << ros2;
+  for (const char* topic : {"/tf", "/pose", "/pose/predicted", "/scene", "/camera/delayed", "/camera/predicted"}) {
+    EXPECT_GT(r["matched"][topic].get<int>(), 0) << topic << ": " << ros2;
+    EXPECT_EQ(r["channels"][std::string("/ros2") + topic]["encoding"], "cdr") << ros2;
+  }
+  EXPECT_EQ(r["channels"]["/ros2/scene"]["schema"], "foxglove_msgs/msg/SceneUpdate") << ros2;
+  for (const char* e : {"terrain", "base", "rover", "predicted_path"})
+    EXPECT_NE(std::find(r["scene_entities"].begin(), r["scene_entities"].end(), e), r["scene_entities"].end())
+        << e << ": " << ros2;
 }
 
 }  // namespace

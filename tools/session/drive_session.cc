@@ -17,6 +17,7 @@
 
 #include "report/loop_summary.h"
 #include "selene/hmi/console_messages.h"
+#include "selene/hmi/console_ros2.h"
 #include "selene/hmi/foxglove_server.h"
 #include "selene/hmi/joystick.h"
 #include "selene/io/command_validation.h"
@@ -197,9 +198,37 @@ struct DriveSession::Impl {
   // the plan view for the console's map panel, sent every few seconds
   std::string map_json;
   double next_map = 0;
-  uint32_t ch_delayed = 0, ch_predicted = 0, ch_odom = 0, ch_odom_pred = 0, ch_power = 0, ch_link = 0;
-  // Foxglove's standard channels: transforms, poses and the 3D scene
-  uint32_t ch_tf = 0, ch_pose = 0, ch_pose_pred = 0, ch_scene = 0;
+  uint32_t ch_odom = 0, ch_odom_pred = 0, ch_power = 0, ch_link = 0;
+  // Foxglove's standard topics (the images, transforms, poses and the 3D
+  // scene), each as a JSON channel and its ROS 2 (CDR) twin; a message is
+  // encoded only for a channel someone subscribes to
+  struct Twin {
+    uint32_t json = 0, cdr = 0;
+  };
+  Twin ch_delayed, ch_predicted, ch_tf, ch_pose, ch_pose_pred, ch_scene;
+  Twin TwinOf(const std::string& topic) const { return {server->channel(topic), server->channel(hmi::Ros2Topic(topic))}; }
+  template <class Json, class Cdr>
+  void PublishTwin(const Twin& c, uint64_t t_ns, Json json, Cdr cdr) {
+    if (server->has_subscribers(c.json)) server->Publish(c.json, t_ns, json());
+    if (server->has_subscribers(c.cdr)) server->Publish(c.cdr, t_ns, cdr());
+  }
+  void PublishTransforms(uint64_t t_ns, const std::vector<hmi::FrameTransformMessage>& tf) {
+    PublishTwin(ch_tf, t_ns, [&] { return hmi::FrameTransformsJson(tf); }, [&] { return hmi::FrameTransformsCdr(tf); });
+  }
+  void PublishPose(const Twin& c, const hmi::OdometryMessage& om) {
+    const hmi::Quaternion q = hmi::QuaternionFromYawPitchRoll(om.yaw, om.pitch, om.roll);
+    PublishTwin(c, om.t_ns, [&] { return hmi::PoseInFrameJson(om.t_ns, "odom", om.x, om.y, om.z, q); },
+                [&] { return hmi::PoseInFrameCdr(om.t_ns, "odom", om.x, om.y, om.z, q); });
+  }
+  void PublishScene(uint64_t t_ns, const std::vector<hmi::SceneEntityMessage>& entities) {
+    PublishTwin(ch_scene, t_ns, [&] { return hmi::SceneUpdateJson(t_ns, entities); },
+                [&] { return hmi::SceneUpdateCdr(t_ns, entities); });
+  }
+  void PublishImage(const Twin& c, uint64_t t_ns, const std::string& frame_id, const std::string& jpeg,
+                    int64_t rendered_unix_ns) {
+    PublishTwin(c, t_ns, [&] { return ImageJson(t_ns, frame_id, jpeg, rendered_unix_ns); },
+                [&] { return hmi::CompressedImageCdr(t_ns, frame_id, "jpeg", jpeg); });
+  }
   double next_scene = 0;
 
   // The transforms of a rover pose (parent odom) and of its mast camera's
@@ -221,7 +250,7 @@ struct DriveSession::Impl {
   // The 3D scene around a point: the operator's terrain as a triangle mesh
   // (48 m square, 1.5 m cells, shaded by height), the base's habitat, and
   // the rover's body box riding on base_link.
-  std::string SceneJson(uint64_t t_ns, double cx, double cy) const {
+  std::vector<hmi::SceneEntityMessage> Scene(double cx, double cy) const {
     std::vector<hmi::SceneEntityMessage> out;
     if (op_terrain.query) {
       constexpr int kCells = 32;
@@ -260,7 +289,7 @@ struct DriveSession::Impl {
     rover.cubes.push_back({{0, 0, 0}, 0, vehicle.body_length_m, vehicle.body_width_m, vehicle.body_height_m,
                            {0.85, 0.75, 0.3, 1.0}});
     out.push_back(std::move(rover));
-    return hmi::SceneUpdateJson(t_ns, out);
+    return out;
   }
 
   render::Illumination Light(double t_s) const {
@@ -396,8 +425,8 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
     m.console_fresh = true;
     ++m.console_twists;
   });
-  m.ch_delayed = m.server->channel("/camera/delayed");
-  m.ch_predicted = m.server->channel("/camera/predicted");
+  m.ch_delayed = m.TwinOf("/camera/delayed");
+  m.ch_predicted = m.TwinOf("/camera/predicted");
   m.ch_odom = m.server->channel("/odom");
   m.ch_odom_pred = m.server->channel("/odom/predicted");
   m.ch_power = m.server->channel("/power");
@@ -405,10 +434,10 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
   m.ch_los = m.server->channel("/los");
   m.ch_validation = m.server->channel("/validation");
   m.ch_map = m.server->channel("/map");
-  m.ch_tf = m.server->channel("/tf");
-  m.ch_pose = m.server->channel("/pose");
-  m.ch_pose_pred = m.server->channel("/pose/predicted");
-  m.ch_scene = m.server->channel("/scene");
+  m.ch_tf = m.TwinOf("/tf");
+  m.ch_pose = m.TwinOf("/pose");
+  m.ch_pose_pred = m.TwinOf("/pose/predicted");
+  m.ch_scene = m.TwinOf("/scene");
   m.map_json = m.PlanViewJson();
   m.console_rules = io::LoadValidationRules(DataFile("hmi_bridge/config/console_rules.yaml"));
   m.validator = std::make_unique<io::CommandValidator>(m.console_rules);
@@ -430,7 +459,7 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
       rp.renderer, rp.rate_hz, m.SetupFn(), camera,
       [&m](const render::RenderSnapshot& s, const render::Frame& f) {
         const std::string jpeg = CaptionedJpeg(f, s.caption, 80);
-        m.server->Publish(m.ch_predicted, Ns(s.sim_time_s), ImageJson(Ns(s.sim_time_s), "mast_predicted", jpeg, UnixNs()));
+        m.PublishImage(m.ch_predicted, Ns(s.sim_time_s), "mast_predicted", jpeg, UnixNs());
         ++m.predicted_frames;
       });
   log::Info("drive: console at http://{}:{}/ (Foxglove: {}), link {:.2f} s up, {:.2f} s down", o.bind_address,
@@ -506,12 +535,9 @@ void DriveSession::Service() {
     hmi::OdometryMessage om{Ns(tel.t_s), st.position.x(), st.position.y(), st.position.z(), st.yaw, st.pitch,
                             st.roll, pt.v, pt.w};
     m.server->Publish(m.ch_odom, om.t_ns, hmi::OdometryJson(om));
-    m.server->Publish(m.ch_tf, om.t_ns,
-                      hmi::FrameTransformsJson(m.PoseTransforms(om.t_ns, "base_link", "mast", om.x, om.y, om.z, om.yaw,
-                                                                om.pitch, om.roll)));
-    m.server->Publish(m.ch_pose, om.t_ns,
-                      hmi::PoseInFrameJson(om.t_ns, "odom", om.x, om.y, om.z,
-                                           hmi::QuaternionFromYawPitchRoll(om.yaw, om.pitch, om.roll)));
+    m.PublishTransforms(om.t_ns,
+                        m.PoseTransforms(om.t_ns, "base_link", "mast", om.x, om.y, om.z, om.yaw, om.pitch, om.roll));
+    m.PublishPose(m.ch_pose, om);
     m.last_telemetry = tel;
   }
   // images that have come down
@@ -520,7 +546,7 @@ void DriveSession::Service() {
     io::LinkImage im;
     double at = 0;
     while (m.image_link->Receive(now, &im, &at))
-      m.server->Publish(m.ch_delayed, Ns(im.sent_s), ImageJson(Ns(im.sent_s), "mast", im.data, im.id));
+      m.PublishImage(m.ch_delayed, Ns(im.sent_s), "mast", im.data, im.id);
   }
   // the operator's command at 10 Hz: joystick first, else the console's
   // newest Twist while it is under half a second old. With neither (the
@@ -610,12 +636,9 @@ void DriveSession::Service() {
     hmi::OdometryMessage om{Ns(arrive), at_arrival.x, at_arrival.y, at_arrival.z, at_arrival.yaw, at_arrival.pitch,
                             at_arrival.roll, at_arrival.v, at_arrival.w};
     m.server->Publish(m.ch_odom_pred, om.t_ns, hmi::OdometryJson(om));
-    m.server->Publish(m.ch_tf, om.t_ns,
-                      hmi::FrameTransformsJson(m.PoseTransforms(om.t_ns, "base_link_predicted", "mast_predicted", om.x,
-                                                                om.y, om.z, om.yaw, om.pitch, om.roll)));
-    m.server->Publish(m.ch_pose_pred, om.t_ns,
-                      hmi::PoseInFrameJson(om.t_ns, "odom", om.x, om.y, om.z,
-                                           hmi::QuaternionFromYawPitchRoll(om.yaw, om.pitch, om.roll)));
+    m.PublishTransforms(om.t_ns, m.PoseTransforms(om.t_ns, "base_link_predicted", "mast_predicted", om.x, om.y, om.z,
+                                                  om.yaw, om.pitch, om.roll));
+    m.PublishPose(m.ch_pose_pred, om);
     {
       // the predicted path in the 3D scene, as on the predicted view
       hmi::SceneEntityMessage e;
@@ -625,7 +648,7 @@ void DriveSession::Service() {
       l.color = {1.0, 0.85, 0.0, 1.0};
       for (const auto& q : line.points) l.points.push_back({q.x(), q.y(), q.z()});
       if (l.points.size() >= 2) e.lines.push_back(std::move(l));
-      m.server->Publish(m.ch_scene, om.t_ns, hmi::SceneUpdateJson(om.t_ns, {e}));
+      m.PublishScene(om.t_ns, {e});
     }
     render::RenderSnapshot s;
     s.tick = static_cast<int64_t>(m.predictions);
@@ -670,7 +693,7 @@ void DriveSession::Service() {
     m.next_scene = now + 5.0;
     const Eigen::Vector3d at = m.last_telemetry ? m.last_telemetry->state.position
                                                 : Eigen::Vector3d(m.mp.traverse_params.start_x, m.mp.traverse_params.start_y, 0);
-    m.server->Publish(m.ch_scene, Ns(now), m.SceneJson(Ns(now), at.x(), at.y()));
+    m.PublishScene(Ns(now), m.Scene(at.x(), at.y()));
   }
   if (!m.map_json.empty() && now >= m.next_map) {
     m.next_map = now + 5.0;  // a console that connects later has it within 5 s

@@ -16,9 +16,10 @@ namespace selene::hmi {
 
 std::string Base64Encode(std::string_view bytes);
 
-// The channels of `selene drive`, in this order: /camera/delayed,
-// /camera/predicted, /odom, /odom/predicted, /power, /los, /link, /validation,
-// /map.
+// The channels of `selene drive`, in this order: /camera/delayed, /tf,
+// /pose, /pose/predicted, /scene, /camera/predicted, /odom, /odom/predicted,
+// /power, /los, /link, /validation, /map (JSON), then the ROS 2 (CDR) twins of
+// the first six (console_ros2.h).
 std::vector<ChannelSpec> ConsoleChannels();
 
 std::string CompressedImageJson(uint64_t t_ns, const std::string& frame_id, const std::string& format,
