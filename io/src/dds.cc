@@ -11,6 +11,7 @@
 #include <cstring>
 #include <fstream>
 #include <mutex>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -205,6 +206,8 @@ DdsParticipant::DdsParticipant(const DdsConfig& config) : config_(config) {
   dds_delete_qos(q);
   SELENE_THROW_UNLESS(participant_ > 0, "DDS participant on domain {}: {}", config.domain_id,
                       DdsError(participant_));
+  publications_ = dds_create_reader(participant_, DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr, nullptr);
+  SELENE_THROW_UNLESS(publications_ > 0, "DDS reader of DCPSPublication: {}", DdsError(publications_));
 }
 
 DdsParticipant::~DdsParticipant() {
@@ -220,6 +223,35 @@ std::array<uint8_t, 16> DdsParticipant::Guid(int32_t entity) {
   SELENE_THROW_UNLESS(rc == DDS_RETCODE_OK, "DDS entity {}: no GUID: {}", entity, DdsError(rc));
   std::array<uint8_t, 16> out;
   std::memcpy(out.data(), g.v, 16);
+  return out;
+}
+
+std::map<std::string, int> DdsParticipant::ForeignWriters() const {
+  dds_guid_t own;
+  SELENE_DEMAND(dds_get_guid(participant_, &own) == DDS_RETCODE_OK);
+  std::set<std::string> mine;
+  std::map<std::string, int> others;
+  // read, not take: every call sees the whole current set (a domain with
+  // more endpoints than this is read in part), alive instances only
+  constexpr size_t kMax = 4096;
+  std::vector<void*> samples(kMax, nullptr);
+  std::vector<dds_sample_info_t> info(kMax);
+  const int n = dds_read_mask(publications_, samples.data(), info.data(), kMax, kMax,
+                              DDS_ANY_SAMPLE_STATE | DDS_ANY_VIEW_STATE | DDS_ALIVE_INSTANCE_STATE);
+  for (int k = 0; k < n; ++k) {
+    if (!info[k].valid_data) continue;
+    const auto* e = static_cast<const dds_builtintopic_endpoint_t*>(samples[k]);
+    if (e->topic_name == nullptr) continue;
+    if (std::memcmp(e->participant_key.v, own.v, sizeof own.v) == 0) {
+      mine.insert(e->topic_name);
+    } else {
+      ++others[e->topic_name];
+    }
+  }
+  if (n > 0) dds_return_loan(publications_, samples.data(), n);
+  std::map<std::string, int> out;
+  for (const auto& [topic, count] : others)
+    if (mine.count(topic)) out[topic] = count;
   return out;
 }
 

@@ -16,6 +16,7 @@
 #include <cstring>
 #include <limits>
 #include <map>
+#include <memory>
 #include <set>
 #include <thread>
 
@@ -388,6 +389,32 @@ TEST(Dds, TfStaticReachesALateJoiner) {
   ExpectNear(Rotate(qc.data(), Rotate(qo.data(), {1, 0, 0})), {std::sin(0.3), -std::cos(0.3), 0}, "optical x");
   ExpectNear(Rotate(qo.data(), {0, 1, 0}), {0, 0, -1}, "optical y down");
   dds_return_loan(late.r, samples, 1);
+}
+
+// A second simulator on the same domain and namespace (a stale one left
+// running, say) writes the same topics: discovery finds each of its writers
+// on this participant's topics, readers are not counted, and when it goes
+// its writers are no longer listed.
+TEST(Dds, AnotherSimulatorsWritersOnOurTopicsAreFound) {
+  const DdsConfig c = TestConfig("foreign");
+  DdsParticipant sim(c);
+  DdsTelemetrySink sink(sim, 64, TestFrames());
+  EXPECT_TRUE(sim.ForeignWriters().empty());
+  const std::string odom = RosTopic(c.ns, "odom");
+  {
+    DdsParticipant stale_participant(c);
+    PeerReader reader(stale_participant, &nav_msgs_msg_dds__Odometry__desc, odom, true, false);
+    DdsTelemetrySink stale(stale_participant, 64, TestFrames());
+    std::map<std::string, int> found;
+    ASSERT_TRUE(WaitFor([&] {
+      found = sim.ForeignWriters();
+      return found.count(odom) && found.count("rt/tf_static") && found.count("rt/clock");
+    })) << found.size() << " topics";
+    EXPECT_EQ(found.at(odom), 1);  // its writer; its reader is not one
+    EXPECT_EQ(found.at("rt/tf_static"), 1);
+    EXPECT_EQ(found.count("ros_discovery_info"), 0u);  // neither announced a node
+  }  // the stale simulator goes, its participant with it
+  EXPECT_TRUE(WaitFor([&] { return sim.ForeignWriters().empty(); }));
 }
 
 // ros_discovery_info names the node and the GIDs of its entities: each

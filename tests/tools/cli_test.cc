@@ -653,6 +653,9 @@ TEST(CliDds, TwistDrivesTheRoverAndOdometryComesBack) {
   dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 10);
   const dds_entity_t writer = dds_create_writer(peer.handle(), cmd_topic, q, nullptr);
   const dds_entity_t reader = dds_create_reader(peer.handle(), odom_topic, q, nullptr);
+  // and a writer of odometry, as a second (stale) simulator in the namespace would have
+  const dds_entity_t stale_odom = dds_create_writer(peer.handle(), odom_topic, q, nullptr);
+  ASSERT_GT(stale_odom, 0);
   dds_delete_qos(q);
 
   auto run = std::async(std::launch::async, [&] {
@@ -699,6 +702,10 @@ TEST(CliDds, TwistDrivesTheRoverAndOdometryComesBack) {
   EXPECT_GE(j["dds"]["watchdog_stops"].get<int>(), 1);
   EXPECT_LE(j["dds"]["watchdog_stops"].get<int>(), 2);
   EXPECT_EQ(j["dds"]["telemetry_dropped"].get<int>(), 0);
+  // the other odometry writer is found and named; the command writer is not
+  // one (Selene reads cmd_vel, it does not write it)
+  EXPECT_EQ(j["dds"]["foreign_writers"], nlohmann::json({{selene::io::RosTopic(ns, "odom"), 1}})) << j["dds"];
+  EXPECT_NE(r.output.find("1 other writer on " + selene::io::RosTopic(ns, "odom")), std::string::npos) << r.output;
   // about 3.5 s of driving at up to 1 m/s (with the controller's acceleration
   // limit), then a stop: the odometry read back agrees with the report
   if (selene_test::kPaceChecked) {

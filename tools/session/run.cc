@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <optional>
 #include <sstream>
 #include <thread>
@@ -466,6 +467,10 @@ int RunScenario(const RunOptions& options) {
   mission.AddReportFields(&report);
   if (const report::ReportReference ref = report::ReportReferenceFromConfig(config); !ref.source.empty())
     report["reference"] = report::ReferenceJson(ref);
+  // other participants writing this run's topics (asked while its own
+  // writers still exist): a second simulator in the namespace, or a stale one
+  std::map<std::string, int> foreign_writers;
+  if (dds) foreign_writers = dds->ForeignWriters();
   io::TelemetryStats ts;
   if (telemetry) {
     // let the last telemetry reach the recorder, then close the recording
@@ -539,7 +544,14 @@ int RunScenario(const RunOptions& options) {
                      {"namespace", iop.dds_config.ns},
                      {"telemetry_queued", ts.queued},
                      {"telemetry_dropped", ts.dropped},
-                     {"clock_published", ts.clock_published}};
+                     {"clock_published", ts.clock_published},
+                     {"foreign_writers", foreign_writers}};
+    // /tf, /tf_static and the graph topic have many writers in any ROS 2
+    // system; on the others a second writer is a conflict
+    for (const auto& [topic, n] : foreign_writers)
+      if (topic != "rt/tf" && topic != "rt/tf_static" && topic != "ros_discovery_info")
+        log::Warn("DDS: {} other writer{} on {} besides this run (another simulator, or a stale one, on domain {}?): "
+                  "a subscriber gets both", n, n == 1 ? "" : "s", topic, iop.dds_config.domain_id);
     if (camera_images) {
       const io::CameraStats cs = camera_images->stats();
       report["dds"]["camera_images_published"] = cs.published;

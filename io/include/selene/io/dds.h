@@ -24,6 +24,7 @@
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -83,11 +84,19 @@ class DdsParticipant {
   // The GUID of a DDS entity (16 bytes), the first bytes of its ROS 2 Gid.
   static std::array<uint8_t, 16> Guid(int32_t entity);
 
+  // Writers of other participants on the topics this participant writes, by
+  // topic, as DDS discovery (DCPSPublication) knows them now: another
+  // simulator, or a stale one still running, on the same domain and
+  // namespace, whose odometry or /tf_static a subscriber would take for
+  // this one's. Empty when none. Any thread.
+  std::map<std::string, int> ForeignWriters() const;
+
  private:
   void PublishGraph();
   DdsConfig config_;
   int32_t domain_ = 0, participant_ = 0;
   int32_t graph_writer_ = 0;
+  int32_t publications_ = 0;  // DCPSPublication reader, from the start so discovery has filled it
   std::string node_name_;
   std::vector<std::array<uint8_t, 16>> readers_, writers_;
 };
