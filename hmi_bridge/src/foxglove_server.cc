@@ -69,6 +69,7 @@ struct FoxgloveServer::Impl : std::enable_shared_from_this<FoxgloveServer::Impl>
   asio::io_context& ioc = *ioc_owner;
   std::optional<tcp::acceptor> acceptor{std::in_place, ioc};
   uint16_t port = 0;
+  std::string own_origin;  // "http://<address>:<port>" when bound to one address beyond loopback
   std::set<std::shared_ptr<WsSession>> sessions;  // io thread only
   std::mutex subscribed_mutex;
   std::map<uint32_t, int> subscribers;  // channel -> subscriptions over all clients
@@ -291,6 +292,9 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     HttpPolicy policy;
     policy.port = s_->port;
     policy.allowed_origins = s_->o.allowed_origins;
+    // the page this server serves, when bound to one address beyond
+    // loopback, comes from that address: its own origin
+    if (!s_->own_origin.empty()) policy.allowed_origins.push_back(s_->own_origin);
     policy.token = s_->o.token;
     policy.web_root = s_->o.web_root;
     const HttpRoute route = RouteHttpRequest(view, policy);
@@ -342,6 +346,9 @@ FoxgloveServer::FoxgloveServer(const ServerOptions& o, std::vector<ChannelSpec> 
   if (!ec) m.acceptor->listen(asio::socket_base::max_listen_connections, ec);
   SELENE_THROW_UNLESS(!ec, "console: cannot listen on {}:{}: {}", o.bind_address, o.port, ec.message());
   m.port = m.acceptor->local_endpoint().port();
+  if (!address.is_unspecified() && !address.is_loopback())
+    m.own_origin = address.is_v6() ? fmt::format("http://[{}]:{}", o.bind_address, m.port)
+                                   : fmt::format("http://{}:{}", o.bind_address, m.port);
   m.Accept();
   m.thread = std::thread([&m] { m.ioc.run(); });
 }
