@@ -14,24 +14,72 @@
     // delay runs from, rendering included)
     shown_ms: { delayed: [], predicted: [] },
   });
-  const ws = new WebSocket(`ws://${location.host}/${location.search}`, ["foxglove.websocket.v1"]);
-  ws.binaryType = "arraybuffer";
+  // the connection: opened again whenever it is lost. A partition of the
+  // network closes nothing (TCP waits), so silence counts as a loss too: no
+  // message for kSilenceMs (the server sends telemetry several times a
+  // second), or no open within kConnectMs. A lost socket is dropped, not
+  // waited for, and its handlers ignore what it still delivers.
+  const kSilenceMs = 4000, kConnectMs = 4000, kRetryMs = 1000;
+  Object.assign(state, { connects: 0, losses: 0, lost_why: null });
+  let ws = null, wsStarted = 0, lastMessage = 0;
   const channels = new Map();  // channel id -> topic
   const subs = new Map();      // subscription id -> topic
-  let nextSub = 1, cmdChannel = 1;
+  let nextSub = 1, cmdAdvertised = false;  // the client channel of this connection
+  const cmdChannel = 1;
   const wanted = ["/camera/delayed", "/camera/predicted", "/odom", "/odom/predicted", "/link", "/power", "/los",
                   "/validation", "/map"];
+  const showConnection = (text, good) => { $("connection").textContent = text; $("connection").className = good ? "good" : "bad"; };
 
-  ws.onopen = () => { state.connected = true; $("connection").textContent = "connected"; $("connection").className = "good"; };
-  ws.onclose = () => { state.connected = false; $("connection").textContent = "disconnected"; $("connection").className = "bad"; };
-  ws.onmessage = (ev) => {
-    if (typeof ev.data === "string") return onJson(JSON.parse(ev.data));
-    const view = new DataView(ev.data);
-    if (view.getUint8(0) !== 1) return;
-    const topic = subs.get(view.getUint32(1, true));
-    const msg = JSON.parse(new TextDecoder().decode(new Uint8Array(ev.data, 13)));
-    onMessage(topic, msg);
-  };
+  function connect() {
+    const sock = new WebSocket(`ws://${location.host}/${location.search}`, ["foxglove.websocket.v1"]);
+    sock.binaryType = "arraybuffer";
+    ws = sock;
+    wsStarted = performance.now();
+    channels.clear();
+    subs.clear();
+    nextSub = 1;
+    cmdAdvertised = false;
+    sock.onopen = () => {
+      if (sock !== ws) return;
+      state.connected = true;
+      state.connects++;
+      lastMessage = performance.now();
+      showConnection(state.connects > 1 ? `connected (again, ${state.connects - 1} reconnects)` : "connected", true);
+    };
+    sock.onclose = () => { if (sock === ws) lost("closed by the server or the network"); };
+    sock.onmessage = (ev) => {
+      if (sock !== ws) return;
+      lastMessage = performance.now();
+      if (typeof ev.data === "string") return onJson(JSON.parse(ev.data));
+      const view = new DataView(ev.data);
+      if (view.getUint8(0) !== 1) return;
+      const topic = subs.get(view.getUint32(1, true));
+      const msg = JSON.parse(new TextDecoder().decode(new Uint8Array(ev.data, 13)));
+      onMessage(topic, msg);
+    };
+  }
+
+  function lost(why) {
+    const sock = ws;
+    ws = null;
+    state.connected = false;
+    state.losses++;
+    state.lost_why = why;
+    showConnection(`disconnected (${why}); reconnecting`, false);
+    if (sock) {
+      sock.onopen = sock.onclose = sock.onmessage = null;
+      try { sock.close(); } catch (e) { /* already closing */ }
+    }
+    setTimeout(connect, kRetryMs);
+  }
+
+  setInterval(() => {
+    if (!ws) return;
+    const now = performance.now();
+    if (ws.readyState === WebSocket.CONNECTING && now - wsStarted > kConnectMs) lost(`no answer in ${kConnectMs / 1000} s`);
+    else if (ws.readyState === WebSocket.OPEN && now - lastMessage > kSilenceMs) lost(`nothing received for ${kSilenceMs / 1000} s`);
+  }, 250);
+  connect();
 
   function onJson(m) {
     if (m.op === "advertise") {
@@ -43,6 +91,7 @@
       ws.send(JSON.stringify({ op: "subscribe", subscriptions }));
       ws.send(JSON.stringify({ op: "advertise", channels: [{ id: cmdChannel, topic: "/cmd_vel", encoding: "json",
                                                              schemaName: "geometry_msgs/msg/Twist" }] }));
+      cmdAdvertised = true;
     } else if (m.op === "status") {
       console.warn("server:", m.message);
     }
@@ -189,7 +238,7 @@
     $("drive").textContent = deadman ? "driving" : "released";
     $("drive").className = deadman ? "driving" : "idle";
     $("command").textContent = `v ${fmt(v)} m/s, ω ${fmt(w)} rad/s`;
-    if (!state.connected) return;
+    if (!state.connected || !cmdAdvertised || ws.readyState !== WebSocket.OPEN) return;
     const twist = JSON.stringify({ linear: { x: v, y: 0, z: 0 }, angular: { x: 0, y: 0, z: w } });
     const body = new TextEncoder().encode(twist), buf = new Uint8Array(5 + body.length);
     buf[0] = 1;
