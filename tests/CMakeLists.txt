@@ -198,6 +198,25 @@ target_link_libraries(vcan_test PRIVATE selene::io selene_test_support GTest::gt
 add_dependencies(vcan_test selene can_flood_sender)
 gtest_discover_tests(vcan_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 240)
 
+# Network faults (tests/interop/netem_test.cc): DDS and the console across
+# an impaired link between two network namespaces of the test's own
+# (netem_link: TUN devices and a seeded forwarder, as this kernel has no
+# netem qdisc), with a lean DDS peer on the far side. Labelled netfault:
+# the sanitizer presets leave them out (they judge real-time behaviour
+# against the watchdog's and the page's limits, which a build 2-15x slower
+# cannot keep; the code they drive runs there in dds_test, hmi_test and
+# tools_test). Skipped where namespaces or /dev/net/tun are not allowed.
+add_executable(netem_link interop/netem_link.cc)
+target_link_libraries(netem_link PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json selene_warnings)
+add_executable(dds_fault_peer interop/dds_fault_peer.cc)
+target_link_libraries(dds_fault_peer PRIVATE selene::io selene_io_msgs CLI11::CLI11 nlohmann_json::nlohmann_json
+  selene_warnings)
+selene_add_test(netem_test
+  SOURCES interop/netem_test.cc
+  LIBS selene::io nlohmann_json::nlohmann_json
+  LABELS netfault)
+add_dependencies(netem_test selene netem_link dds_fault_peer)
+
 # The soak (hardening): `selene drive` in real time with a console client
 # reconnecting, DDS telemetry and its recording on, watched from /proc for
 # growth (Release only). SELENE_SOAK_S sets its length (120 s by default,

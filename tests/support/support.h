@@ -18,6 +18,9 @@ std::string SourceDir();
 // The built `selene` binary and the lean CAN flood sender.
 std::string SeleneBinary();
 std::string CanFloodBinary();
+// The network-fault tests' impaired link and DDS peer (tests/interop).
+std::string NetemLinkBinary();
+std::string DdsFaultPeerBinary();
 
 // A file of the committed test data (tests/data; SOURCES.md says what each
 // is), or $SELENE_TEST_DATA_DIR/RELATIVE where that is set. A missing file
