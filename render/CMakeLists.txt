@@ -6,6 +6,7 @@ find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
 add_library(selene_render
   src/gl_context.cc
   src/gl_program.cc
+  src/image_metrics.cc
   src/photometry.cc
   src/camera.cc
   src/meshes.cc

@@ -141,7 +141,7 @@ selene_add_test(vehicle_test
   LIBS selene::vehicle)
 
 selene_add_test(render_test
-  SOURCES render/render_test.cc
+  SOURCES render/render_test.cc render/image_metrics_test.cc
   LIBS selene::render)
 
 # each shipped scenario's mast view through the one scene path, and selene render's

@@ -292,6 +292,9 @@ int main(int argc, char** argv) {
   bench_predict->add_option("--jitter", bp.jitter_s, "link jitter each way (s, standard deviation)")->capture_default_str();
   bench_predict->add_option("--seed", bp.seed, "terrain and link seed")->capture_default_str();
   bench_predict->add_flag("--flat", bp_flat, "flat ground instead of rough synthetic terrain");
+  bench_predict->add_option("--frames", bp.frames, "predicted views rendered and compared with the truth (0: none)")
+      ->capture_default_str();
+  bench_predict->add_option("--frames-dir", bp.frames_dir, "write each comparison's truth, predicted and delayed views (PNG)");
   std::string brn_sizes = "1280x720,640x480";
   bench::BenchRenderOptions brn;
   bool brn_no_shadows = false, brn_prepass = false;

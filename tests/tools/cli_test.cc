@@ -485,6 +485,37 @@ TEST(CliProgress, LineShowsFractionSimTimeFactorAndEta) {
 
 namespace {
 
+// The predictive display's figures: poses, and the views rendered from the
+// predicted pose and from the delayed one against the true view at the
+// same instant (SSIM, horizon angle). On this seeded drive the prediction's
+// view is the closer one.
+TEST(CliBench, PredictComparesThePredictedAndDelayedViewsWithTheTruth) {
+  const fs::path frames = TempDir("bench_predict_frames");
+  const Result r = Selene("bench predict --minutes 0.5 --frames 3 --frames-dir " + frames.string(), true);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.output);
+  EXPECT_GT(j["predictions"].get<int>(), 100);
+  const auto& v = j["views"];
+  ASSERT_TRUE(v.is_object()) << j.dump();
+  EXPECT_EQ(v["frames"].get<int>(), 3);
+  for (const char* k : {"ssim_predicted_vs_truth", "ssim_delayed_vs_truth"}) {
+    EXPECT_EQ(v[k]["samples"].get<int>(), 3) << k;
+    EXPECT_GT(v[k]["min"].get<double>(), 0.0) << k;
+    EXPECT_LT(v[k]["max"].get<double>(), 1.0) << k;  // never the very same image
+  }
+  EXPECT_GT(v["ssim_predicted_vs_truth"]["median"].get<double>(), v["ssim_delayed_vs_truth"]["median"].get<double>());
+  EXPECT_EQ(v["horizon_error_deg_predicted"]["samples"].get<int>(), 3) << "the mast camera sees the horizon";
+  int pngs = 0;
+  for (const auto& e : fs::directory_iterator(frames)) pngs += e.path().extension() == ".png";
+  EXPECT_EQ(pngs, 9);
+  const Result none = Selene("bench predict --minutes 0.2 --frames 0", true);
+  ASSERT_EQ(none.code, 0) << none.output;
+  EXPECT_TRUE(nlohmann::json::parse(none.output)["views"].is_null());
+  const Result bad = Selene("bench predict --frames -1");
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.output.find("--frames -1 must lie in [0, 10000]"), std::string::npos) << bad.output;
+}
+
 TEST(CliBench, RoverReportsItsRealTimeFactor) {
   const Result r = Selene("bench rover --distance 5 --repeats 1", true);
   ASSERT_EQ(r.code, 0) << r.output;

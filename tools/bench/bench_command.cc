@@ -103,6 +103,13 @@ std::string BenchSummary(const std::string& which, const nlohmann::json& j) {
                        Num(j, {"position_error_m", "rms"}), Num(j, {"position_error_m", "p95"}),
                        Num(j, {"heading_error_deg", "rms"}), Num(j, {"pitch_error_deg", "rms"}),
                        Num(j, {"roll_error_deg", "rms"}), Num(j, {"unpredicted_position_error_m", "rms"}));
+    if (j.contains("views") && j["views"].is_object())
+      out += fmt::format("views ({} frames): SSIM with the truth, median {:.3f} predicted, {:.3f} delayed (goal 0.85); "
+                         "horizon error median {:.2f} deg predicted, {:.2f} delayed\n",
+                         j["views"].value("frames", 0), Num(j, {"views", "ssim_predicted_vs_truth", "median"}),
+                         Num(j, {"views", "ssim_delayed_vs_truth", "median"}),
+                         Num(j, {"views", "horizon_error_deg_predicted", "median"}),
+                         Num(j, {"views", "horizon_error_deg_delayed", "median"}));
   } else if (which == "render") {
     out += fmt::format("{} ({}), shadows {}:\n", j.value("renderer", "?"), j.value("platform", "?"),
                        j.value("shadows", "?"));

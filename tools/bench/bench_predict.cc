@@ -6,9 +6,15 @@
 #include <filesystem>
 #include <numbers>
 
+#include <fmt/format.h>
+
 #include <unistd.h>
 
 #include "selene/io/link.h"
+#include "selene/render/camera.h"
+#include "selene/render/gl_context.h"
+#include "selene/render/image_metrics.h"
+#include "selene/render/renderer.h"
 #include "selene/runtime/check.h"
 #include "selene/terrain/soil_map.h"
 #include "selene/terrain/synthetic.h"
@@ -39,7 +45,7 @@ struct Stats {
 };
 
 struct Pose {
-  double t, x, y, yaw, pitch, roll;
+  double t, x, y, z, yaw, pitch, roll;
 };
 
 // The operator's joystick: about 1 m/s with gentle slowdowns, curving left
@@ -51,12 +57,112 @@ void Operator(double t, double speed, double* v, double* w) {
   *w = *v / 50.0 + 0.06 * std::sin(2 * std::numbers::pi * t / 23.0) + 0.03 * std::sin(2 * std::numbers::pi * t / 7.3);
 }
 
+struct Guess {
+  double t;  // rover time the command arrives
+  vehicle::PredictedPose predicted;
+  vehicle::PredictorTelemetry stale;  // the newest telemetry at the time: the unpredicted view
+};
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+nlohmann::json Distribution(const std::vector<double>& v) {
+  if (v.empty()) return nullptr;
+  std::vector<double> s = v;
+  std::sort(s.begin(), s.end());
+  const auto at = [&](double q) { return s[std::min(s.size() - 1, static_cast<size_t>(q * (s.size() - 1) + 0.5))]; };
+  return {{"median", at(0.5)}, {"p10", at(0.1)}, {"p90", at(0.9)}, {"min", s.front()}, {"max", s.back()},
+          {"samples", s.size()}};
+}
+
+// The mast camera's view of the rover standing at a pose, with world positions for the horizon.
+render::Frame View(render::Renderer& r, const render::MastMount& mast, int w, int h, double x, double y, double z,
+                   double yaw, double pitch, double roll) {
+  vehicle::RoverState s;
+  s.position = Eigen::Vector3d(x, y, z);
+  s.yaw = yaw;
+  s.pitch = pitch;
+  s.roll = roll;
+  r.SetRoverState(s);
+  render::Camera cam;
+  cam.intrinsics = render::Intrinsics::FromHorizontalFov(w, h, 70);
+  cam.camera_to_world = render::MastCameraPose(s, mast);
+  render::FrameRequest req;
+  req.positions = true;
+  return r.Render(cam, req);
+}
+
+// At `frames` predictions spread over the drive (after its first 10 s):
+// the predicted view, and the delayed real view (the true pose when the
+// newest telemetry was taken), each against the true view at the instant
+// the command arrives.
+template <class TruthAt>
+nlohmann::json CompareViews(const BenchPredictOptions& b, const terrain::HeightGrid& grid,
+                            const vehicle::VehicleDescription& v, const std::vector<Guess>& guesses,
+                            const TruthAt& truth_at) {
+  std::vector<const Guess*> chosen;
+  std::vector<const Guess*> usable;
+  for (const Guess& g : guesses)
+    if (g.t >= 10) usable.push_back(&g);
+  if (usable.empty()) return nullptr;
+  const size_t n = std::min<size_t>(static_cast<size_t>(b.frames), usable.size());
+  for (size_t k = 0; k < n; ++k) chosen.push_back(usable[(2 * k + 1) * usable.size() / (2 * n)]);
+  render::GlContext ctx;
+  render::Renderer r(&ctx, render::RendererOptions{});
+  r.SetTerrain(grid);
+  render::MastMount mast;
+  mast.head_body = render::MastHeadFor(v);
+  r.SetRover(v, mast);
+  render::Illumination light;  // the default scenario's Sun: 13 deg up in the north-west
+  const double el = 13.4 * std::numbers::pi / 180, az = 2.3;
+  light.sun_dir = Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+  light.earth_dir = Eigen::Vector3d(0.0, 0.95, 0.3).normalized();
+  light.earth_irradiance = 0.05;
+  r.SetIllumination(light);
+  std::vector<double> ssim, ssim_delayed, horizon, horizon_delayed;
+  for (const Guess* g : chosen) {
+    const Pose tr = truth_at(g->t), old = truth_at(g->stale.t_s);
+    const int w = b.frame_width, h = b.frame_height;
+    const render::Frame truth = View(r, mast, w, h, tr.x, tr.y, tr.z, tr.yaw, tr.pitch, tr.roll);
+    const vehicle::PredictedPose& p = g->predicted;
+    const render::Frame predicted = View(r, mast, w, h, p.x, p.y, p.z, p.yaw, p.pitch, p.roll);
+    const render::Frame delayed = View(r, mast, w, h, old.x, old.y, old.z, old.yaw, old.pitch, old.roll);
+    if (!b.frames_dir.empty()) {
+      const std::string stem = fmt::format("{:07.1f}s_", g->t);
+      std::filesystem::create_directories(b.frames_dir);
+      render::WriteImage(std::filesystem::path(b.frames_dir) / (stem + "truth.png"), truth);
+      render::WriteImage(std::filesystem::path(b.frames_dir) / (stem + "predicted.png"), predicted);
+      render::WriteImage(std::filesystem::path(b.frames_dir) / (stem + "delayed.png"), delayed);
+    }
+    ssim.push_back(render::Ssim(predicted, truth));
+    ssim_delayed.push_back(render::Ssim(delayed, truth));
+    const auto ht = render::HorizonAngleDeg(truth), hp = render::HorizonAngleDeg(predicted),
+               hd = render::HorizonAngleDeg(delayed);
+    if (ht && hp) horizon.push_back(std::abs(*hp - *ht));
+    if (ht && hd) horizon_delayed.push_back(std::abs(*hd - *ht));
+  }
+  return {{"frames", chosen.size()},
+          {"size", {b.frame_width, b.frame_height}},
+          {"ssim_predicted_vs_truth", Distribution(ssim)},
+          {"ssim_delayed_vs_truth", Distribution(ssim_delayed)},
+          {"horizon_error_deg_predicted", Distribution(horizon)},
+          {"horizon_error_deg_delayed", Distribution(horizon_delayed)},
+          {"median_ssim_goal", 0.85},
+          {"median_ssim_goal_met", Median(ssim) >= 0.85}};
+}
+
 }  // namespace
 
 nlohmann::json BenchPredict(const BenchPredictOptions& b) {
   SELENE_THROW_UNLESS(b.minutes > 0 && b.minutes <= 600, "bench predict: --minutes {} must lie in (0, 600]", b.minutes);
   SELENE_THROW_UNLESS(b.round_trip_s >= 0 && b.speed_m_s > 0, "bench predict: --rtt >= 0 and --speed > 0");
   SELENE_THROW_UNLESS(b.telemetry_hz > 0 && b.command_hz > 0, "bench predict: rates must be > 0");
+  SELENE_THROW_UNLESS(b.frames >= 0 && b.frames <= 10000, "bench predict: --frames {} must lie in [0, 10000]", b.frames);
+  SELENE_THROW_UNLESS(b.frame_width >= 32 && b.frame_height >= 32 && b.frame_width <= 4096 && b.frame_height <= 4096,
+                      "bench predict: frames of {}x{}: each side 32..4096", b.frame_width, b.frame_height);
   using Clock = std::chrono::steady_clock;
   // the terrain, shared by the rover (truth) and the operator (its copy)
   terrain::SyntheticParams sp;
@@ -107,18 +213,13 @@ nlohmann::json BenchPredict(const BenchPredictOptions& b) {
   Cmd applied{0, 0};
   std::vector<Pose> truth;  // every step
   truth.reserve(static_cast<size_t>(steps) + 1);
-  struct Guess {
-    double t;  // rover time the command arrives
-    vehicle::PredictedPose predicted;
-    vehicle::PredictorTelemetry stale;  // the newest telemetry at the time: the unpredicted view
-  };
   std::vector<Guess> guesses;
   vehicle::PredictorTelemetry last_tel;
   const auto t0 = Clock::now();
   for (int64_t k = 0; k <= steps; ++k) {
     const double now = k * h;
     const vehicle::RoverState& st = rover.state();
-    truth.push_back({now, st.position.x(), st.position.y(), st.yaw, st.pitch, st.roll});
+    truth.push_back({now, st.position.x(), st.position.y(), st.position.z(), st.yaw, st.pitch, st.roll});
     // operator side: telemetry that has come down, then a command, then the prediction
     vehicle::PredictorTelemetry tel;
     while (downlink.Receive(now, &tel)) {
@@ -163,6 +264,7 @@ nlohmann::json BenchPredict(const BenchPredictOptions& b) {
     return Pose{time,
                 a.x + u * (c.x - a.x),
                 a.y + u * (c.y - a.y),
+                a.z + u * (c.z - a.z),
                 a.yaw + u * std::remainder(c.yaw - a.yaw, 2 * std::numbers::pi),
                 a.pitch + u * (c.pitch - a.pitch),
                 a.roll + u * (c.roll - a.roll)};
@@ -185,6 +287,7 @@ nlohmann::json BenchPredict(const BenchPredictOptions& b) {
     stale_pos.v.push_back(std::hypot(g.stale.x - tr.x, g.stale.y - tr.y));
     stale_head.v.push_back(std::abs(std::remainder(g.stale.yaw - tr.yaw, 2 * std::numbers::pi)));
   }
+  const nlohmann::json views = b.frames > 0 ? CompareViews(b, t.grid, v, guesses, truth_at) : nlohmann::json(nullptr);
   terrain::RemoveCacheFiles(dir);
   std::filesystem::remove_all(dir);
   const double deg = 180 / std::numbers::pi;
@@ -204,6 +307,7 @@ nlohmann::json BenchPredict(const BenchPredictOptions& b) {
           {"unpredicted_heading_error_deg", stale_head.Json(deg)},
           {"learnt_speed_gain", predictor.speed_gain()},
           {"learnt_yaw_gain", predictor.yaw_gain()},
+          {"views", views},
           {"track_every_30s", track},
           {"end_state", {{"pitch_deg", rover.state().pitch * deg}, {"roll_deg", rover.state().roll * deg},
                          {"body_contact_force_N", rover.state().body_contact_force},

@@ -4,7 +4,12 @@
 // where the rover will be when that command arrives; the figures compare
 // those poses with the rover's true poses at those moments (RMS, p95, max
 // of position and heading error), beside the error of showing the newest
-// delayed telemetry unpredicted.
+// delayed telemetry unpredicted. And the views themselves: at `frames`
+// moments spread over the drive the mast camera is rendered from the
+// predicted pose, from the true pose at that instant and from the true pose
+// the newest telemetry showed (what the delayed real view shows), and the
+// predicted and delayed views are compared with the truth (SSIM, horizon
+// angle; selene/render/image_metrics.h).
 #pragma once
 
 #include <cstdint>
@@ -23,6 +28,9 @@ struct BenchPredictOptions {
   double command_hz = 10;
   uint64_t seed = 1;
   bool rough = true;  // false: flat ground
+  int frames = 24;    // rendered comparisons (0: none)
+  int frame_width = 320, frame_height = 240;
+  std::string frames_dir;  // non-empty: each comparison's three views as PNG there
 };
 
 nlohmann::json BenchPredict(const BenchPredictOptions& options);
