@@ -12,6 +12,11 @@ add_library(selene_render
   src/meshes.cc
   src/terrain_mesh.cc
   src/renderer.cc
+  src/gpu_resources.cc
+  src/shadow_map.cc
+  src/scene_draw.cc
+  src/render_los.cc
+  src/image_file.cc
   src/render_params.cc
   src/render_thread.cc
   src/scene.cc
