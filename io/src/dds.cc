@@ -8,7 +8,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <condition_variable>
 #include <cstring>
+#include <deque>
 #include <fstream>
 #include <mutex>
 #include <set>
@@ -443,11 +445,94 @@ std::string DdsCommandSource::last_rejection() const {
 
 double CommandClockSeconds() { return SteadySeconds(); }
 
+// ---- stamped commands (lockstep) ---------------------------------------------
+
+struct DdsStampedCommandReader::Impl {
+  dds_entity_t topic = 0, reader = 0;
+  dds_listener_t* listener = nullptr;
+  size_t capacity = 1024;
+  std::mutex mutex;
+  std::condition_variable arrived;
+  std::deque<StampedTwist> queue;  // guarded by mutex
+  std::atomic<uint64_t> received{0}, dropped{0};
+
+  // On Cyclone's listener thread (rd: the reader, which the member may not
+  // hold yet)
+  void OnData(dds_entity_t rd) {
+    void* samples[16] = {nullptr};
+    dds_sample_info_t infos[16];
+    for (;;) {
+      const dds_return_t n = dds_take(rd, samples, infos, 16, 16);
+      if (n <= 0) break;
+      const double now = SteadySeconds();
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        for (int k = 0; k < n; ++k) {
+          if (!infos[k].valid_data) continue;
+          ++received;
+          const auto* t = static_cast<const geometry_msgs_msg_dds__TwistStamped_*>(samples[k]);
+          if (queue.size() >= capacity) {
+            ++dropped;
+            continue;
+          }
+          const auto& v = t->twist;
+          queue.push_back({t->header.stamp.sec, t->header.stamp.nanosec,
+                           {v.linear.x, v.linear.y, v.linear.z, v.angular.x, v.angular.y, v.angular.z}, now});
+        }
+      }
+      dds_return_loan(rd, samples, n);
+      arrived.notify_one();
+    }
+  }
+  static void OnDataAvailable(dds_entity_t rd, void* arg) { static_cast<Impl*>(arg)->OnData(rd); }
+};
+
+DdsStampedCommandReader::DdsStampedCommandReader(DdsParticipant& p, const std::string& topic, size_t capacity)
+    : impl_(std::make_unique<Impl>()) {
+  SELENE_THROW_UNLESS(capacity > 0, "stamped command queue on '{}': a capacity of 0", topic);
+  Impl& m = *impl_;
+  m.capacity = capacity;
+  m.topic = MakeTopic(p.handle(), &geometry_msgs_msg_dds__TwistStamped__desc, topic);
+  m.listener = dds_create_listener(&m);
+  dds_lset_data_available(m.listener, &Impl::OnDataAvailable);
+  dds_qos_t* q = RosQos();
+  m.reader = dds_create_reader(p.handle(), m.topic, q, m.listener);
+  dds_delete_qos(q);
+  SELENE_THROW_UNLESS(m.reader > 0, "DDS reader on '{}': {}", topic, DdsError(m.reader));
+  p.AddToNode(m.reader, /*is_reader=*/true);
+}
+
+DdsStampedCommandReader::~DdsStampedCommandReader() {
+  dds_delete(impl_->reader);  // waits for a running listener call to end
+  dds_delete_listener(impl_->listener);
+}
+
+bool DdsStampedCommandReader::Next(double timeout_s, StampedTwist* out) {
+  Impl& m = *impl_;
+  std::unique_lock<std::mutex> lock(m.mutex);
+  if (!m.arrived.wait_for(lock, std::chrono::duration<double>(std::max(0.0, timeout_s)),
+                          [&m] { return !m.queue.empty(); }))
+    return false;
+  *out = m.queue.front();
+  m.queue.pop_front();
+  return true;
+}
+
+uint32_t DdsStampedCommandReader::writers() const {
+  dds_subscription_matched_status_t st;
+  return dds_get_subscription_matched_status(impl_->reader, &st) == DDS_RETCODE_OK ? st.current_count : 0;
+}
+
+uint64_t DdsStampedCommandReader::received() const { return impl_->received.load(); }
+uint64_t DdsStampedCommandReader::dropped() const { return impl_->dropped.load(); }
+
 // ---- telemetry sink --------------------------------------------------------
 
 struct DdsTelemetrySink::Impl {
   explicit Impl(size_t capacity) : queue(capacity) {}
   SpscQueue<TelemetrySample> queue;
+  bool on_caller = false;  // Delivery::kCaller: no thread, no queue
+  dds_entity_t participant = 0;
   std::atomic<uint64_t> queued{0}, published{0}, dropped{0}, clocks{0};
   std::atomic<bool> stop{false};
   std::atomic<int64_t> clock_ns{-1};  // the loop's newest time (-1: none yet)
@@ -586,9 +671,11 @@ struct DdsTelemetrySink::Impl {
   }
 };
 
-DdsTelemetrySink::DdsTelemetrySink(DdsParticipant& p, size_t capacity, const RosFrames& frames)
-    : impl_(std::make_unique<Impl>(capacity)) {
+DdsTelemetrySink::DdsTelemetrySink(DdsParticipant& p, size_t capacity, const RosFrames& frames, Delivery delivery)
+    : impl_(std::make_unique<Impl>(delivery == Delivery::kCaller ? 1 : capacity)) {
   Impl& m = *impl_;
+  m.on_caller = delivery == Delivery::kCaller;
+  m.participant = p.handle();
   const std::string& ns = p.config().ns;
   dds_qos_t* q = RosQos();
   const auto writer = [&](const dds_topic_descriptor_t* desc, const std::string& name) {
@@ -631,15 +718,20 @@ DdsTelemetrySink::DdsTelemetrySink(DdsParticipant& p, size_t capacity, const Ros
   sm.transforms = {static_cast<uint32_t>(st.size()), static_cast<uint32_t>(st.size()), st.data(), false};
   const dds_return_t rc = dds_write(m.tf_static, &sm);
   SELENE_THROW_UNLESS(rc == DDS_RETCODE_OK, "DDS write on 'rt/tf_static': {}", DdsError(rc));
-  m.thread = std::thread([&m] { m.Run(); });
+  if (!m.on_caller) m.thread = std::thread([&m] { m.Run(); });
 }
 
 DdsTelemetrySink::~DdsTelemetrySink() {
   impl_->stop.store(true, std::memory_order_release);
-  impl_->thread.join();
+  if (impl_->thread.joinable()) impl_->thread.join();
 }
 
 bool DdsTelemetrySink::Push(const TelemetrySample& s) {
+  if (impl_->on_caller) {
+    ++impl_->queued;
+    impl_->Publish(s);
+    return true;
+  }
   if (!impl_->queue.TryPush(s)) {
     ++impl_->dropped;
     return false;
@@ -654,6 +746,24 @@ TelemetryStats DdsTelemetrySink::stats() const {
 
 void DdsTelemetrySink::SetClock(double stamp_s) {
   impl_->clock_ns.store(std::llround(stamp_s * 1e9), std::memory_order_release);
+  if (impl_->on_caller) impl_->PublishClock();
+}
+
+uint32_t DdsTelemetrySink::remote_odometry_readers() const {
+  dds_instance_handle_t handles[64];
+  const dds_return_t n = dds_get_matched_subscriptions(impl_->odom, handles, 64);
+  if (n <= 0) return 0;
+  dds_guid_t own;
+  if (dds_get_guid(impl_->participant, &own) != DDS_RETCODE_OK) return 0;
+  uint32_t remote = 0;
+  for (int k = 0; k < std::min<int>(n, 64); ++k) {
+    dds_builtintopic_endpoint_t* e = dds_get_matched_subscription_data(impl_->odom, handles[k]);
+    if (e == nullptr) continue;
+    // a GUID's first 12 bytes are its participant's prefix
+    if (std::memcmp(e->participant_key.v, own.v, 12) != 0) ++remote;
+    dds_builtintopic_free_endpoint(e);
+  }
+  return remote;
 }
 
 // ---- camera ------------------------------------------------------------------
@@ -803,7 +913,7 @@ struct DdsRecorder::Impl {
 };
 
 DdsRecorder::DdsRecorder(DdsParticipant& p, McapWriter* writer, const std::string& cmd_topic,
-                         const std::string& camera)
+                         const std::string& camera, bool stamped_commands)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.writer = writer;
@@ -818,7 +928,9 @@ DdsRecorder::DdsRecorder(DdsParticipant& p, McapWriter* writer, const std::strin
   };
   const bool humble = p.config().ros_distro == RosDistro::kHumble;
   std::vector<Entry> entries = {
-      {&geometry_msgs_msg_dds__Twist__desc, cmd_topic, "geometry_msgs/msg/Twist", schemas::kTwist},
+      stamped_commands ? Entry{&geometry_msgs_msg_dds__TwistStamped__desc, cmd_topic, "geometry_msgs/msg/TwistStamped",
+                               schemas::kTwistStamped}
+                       : Entry{&geometry_msgs_msg_dds__Twist__desc, cmd_topic, "geometry_msgs/msg/Twist", schemas::kTwist},
       {&nav_msgs_msg_dds__Odometry__desc, RosTopic(ns, "odom"), "nav_msgs/msg/Odometry", schemas::kOdometry},
       {&sensor_msgs_msg_dds__Imu__desc, RosTopic(ns, "imu"), "sensor_msgs/msg/Imu", schemas::kImu},
       {&sensor_msgs_msg_dds__JointState__desc, RosTopic(ns, "joint_states"), "sensor_msgs/msg/JointState",

@@ -18,6 +18,11 @@ inline constexpr const char* kTwist =
   SELENE_MSG_SEP "MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n" SELENE_MSG_SEP \
                  "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n"
 
+inline constexpr const char* kTwistStamped =
+    "std_msgs/Header header\nTwist twist\n" SELENE_MSG_HEADER SELENE_MSG_SEP
+    "MSG: geometry_msgs/Twist\nVector3  linear\nVector3  angular\n" SELENE_MSG_SEP
+    "MSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z\n";
+
 inline constexpr const char* kOdometry =
     "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/PoseWithCovariance pose\n"
     "geometry_msgs/TwistWithCovariance twist\n" SELENE_MSG_HEADER SELENE_MSG_SEP

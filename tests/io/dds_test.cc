@@ -219,6 +219,87 @@ TEST(Dds, TelemetryIsPublishedAndAFullQueueDropsAndCounts) {
   dds_return_loan(reader, samples, 1);
 }
 
+// A lockstep controller's commands: every TwistStamped in the order it
+// came, its stamp as sent (what it means is the session's), and a wait that
+// ends empty when none comes.
+TEST(Dds, StampedCommandsComeInArrivalOrderAsSent) {
+  const DdsConfig c = TestConfig("stamped");
+  DdsParticipant sim(c), peer(c);
+  const std::string topic = RosTopic(c.ns, "cmd_vel");
+  DdsStampedCommandReader reader(sim, topic);
+  EXPECT_EQ(reader.writers(), 0u);
+  StampedTwist got;
+  EXPECT_FALSE(reader.Next(0.01, &got));
+  const dds_entity_t t =
+      dds_create_topic(peer.handle(), &geometry_msgs_msg_dds__TwistStamped__desc, topic.c_str(), nullptr, nullptr);
+  dds_qos_t* q = dds_create_qos();
+  dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 10);
+  const dds_entity_t w = dds_create_writer(peer.handle(), t, q, nullptr);
+  dds_delete_qos(q);
+  ASSERT_TRUE(WaitFor([&] { return reader.writers() == 1; }));
+  ASSERT_TRUE(WaitFor([&] {
+    dds_publication_matched_status_t st;
+    return dds_get_publication_matched_status(w, &st) == 0 && st.current_count > 0;
+  }));
+  const std::array<std::pair<int32_t, uint32_t>, 3> stamps = {{{0, 30000000}, {0, 10000000}, {-1, 1500000000}}};
+  for (size_t k = 0; k < stamps.size(); ++k) {
+    geometry_msgs_msg_dds__TwistStamped_ m{};
+    m.header.stamp.sec = stamps[k].first;
+    m.header.stamp.nanosec = stamps[k].second;
+    m.header.frame_id = const_cast<char*>("base_link");
+    m.twist.linear.x = 0.5 + static_cast<double>(k);
+    m.twist.angular.z = -0.25;
+    ASSERT_EQ(dds_write(w, &m), DDS_RETCODE_OK);
+  }
+  for (size_t k = 0; k < stamps.size(); ++k) {
+    ASSERT_TRUE(reader.Next(5, &got)) << k;
+    EXPECT_EQ(got.sec, stamps[k].first);
+    EXPECT_EQ(got.nanosec, stamps[k].second);
+    EXPECT_EQ(got.twist[0], 0.5 + static_cast<double>(k));
+    EXPECT_EQ(got.twist[5], -0.25);
+  }
+  EXPECT_FALSE(reader.Next(0.01, &got));
+  EXPECT_EQ(reader.received(), 3u);
+  EXPECT_EQ(reader.dropped(), 0u);
+}
+
+// Lockstep's telemetry: written by the caller, so on the wire when Push
+// returns; and the odometry readers that count are those of other
+// participants, not a recorder of Selene's own.
+TEST(Dds, TelemetryWrittenByTheCallerAndRemoteOdometryReaders) {
+  const DdsConfig c = TestConfig("caller");
+  DdsParticipant sim(c), peer(c);
+  DdsTelemetrySink sink(sim, 64, {}, DdsTelemetrySink::Delivery::kCaller);
+  EXPECT_EQ(sink.remote_odometry_readers(), 0u);
+  const dds_entity_t own_topic = dds_create_topic(sim.handle(), &nav_msgs_msg_dds__Odometry__desc,
+                                                  RosTopic(c.ns, "odom").c_str(), nullptr, nullptr);
+  const dds_entity_t own = selene_test::CreatePeerReader(sim.handle(), own_topic, true, false);
+  const dds_entity_t topic = dds_create_topic(peer.handle(), &nav_msgs_msg_dds__Odometry__desc,
+                                              RosTopic(c.ns, "odom").c_str(), nullptr, nullptr);
+  const dds_entity_t reader = selene_test::CreatePeerReader(peer.handle(), topic, true, false);
+  ASSERT_TRUE(WaitFor([&] { return sink.remote_odometry_readers() == 1; }));
+  ASSERT_TRUE(WaitFor([&] {
+    dds_subscription_matched_status_t m;
+    return dds_get_subscription_matched_status(own, &m) == 0 && m.current_count > 0;
+  }));
+  EXPECT_EQ(sink.remote_odometry_readers(), 1u);  // Selene's own reader matched too, and is not counted
+  TelemetrySample s;
+  s.topics = 1u << kOdom;
+  s.stamp_s = 0.37;
+  s.x = 2;
+  ASSERT_TRUE(sink.Push(s));
+  EXPECT_EQ(sink.stats().published, 1u);  // at once: no publisher thread
+  void* samples[1] = {nullptr};
+  dds_sample_info_t info;
+  ASSERT_TRUE(WaitFor([&] { return dds_take(reader, samples, &info, 1, 1) > 0; }));
+  const auto* o = static_cast<const nav_msgs_msg_dds__Odometry_*>(samples[0]);
+  EXPECT_EQ(o->header.stamp.sec, 0);
+  EXPECT_EQ(o->header.stamp.nanosec, 370000000u);
+  EXPECT_EQ(o->pose.pose.position.x, 2);
+  dds_return_loan(reader, samples, 1);
+}
+
 }  // namespace
 }  // namespace selene::io
 

@@ -411,23 +411,31 @@ TEST(Ros2Layout, TheRecordingsSchemasAreTheMsgFiles) {
     c.ros_distro = distro;
     const std::filesystem::path f = selene_test::TempPath("schemas_" + name + ".mcap");
     std::set<std::string> gid_layouts;
+    // the commands as Twist, and in the other pass as a lockstep controller's TwistStamped
+    const bool stamped = distro == RosDistro::kJazzy;
     {
       // a message on every channel: the file's data section names only those
       DdsParticipant sim(c), peer(c);
       sim.AnnounceNode("selene");
       McapWriter w(f, "ros2");
-      DdsRecorder recorder(sim, &w, RosTopic(c.ns, "cmd_vel"), "navcam");
+      DdsRecorder recorder(sim, &w, RosTopic(c.ns, "cmd_vel"), "navcam", stamped);
       DdsTelemetrySink sink(sim);
       DdsCameraSink camera(sim, CameraModel{"navcam", 64, 48, 50, 50, 31.5, 23.5});
-      const dds_entity_t topic = dds_create_topic(peer.handle(), &geometry_msgs_msg_dds__Twist__desc,
-                                                  RosTopic(c.ns, "cmd_vel").c_str(), nullptr, nullptr);
+      const dds_entity_t topic = dds_create_topic(
+          peer.handle(), stamped ? &geometry_msgs_msg_dds__TwistStamped__desc : &geometry_msgs_msg_dds__Twist__desc,
+          RosTopic(c.ns, "cmd_vel").c_str(), nullptr, nullptr);
       const dds_entity_t writer = dds_create_writer(peer.handle(), topic, nullptr, nullptr);
       ASSERT_TRUE(WaitFor([&] {
         dds_publication_matched_status_t st;
         return dds_get_publication_matched_status(writer, &st) == 0 && st.current_count > 0;
       }));
-      geometry_msgs_msg_dds__Twist_ twist{};
-      dds_write(writer, &twist);
+      geometry_msgs_msg_dds__TwistStamped_ command{};
+      command.header.frame_id = const_cast<char*>("base_link");
+      if (stamped) {
+        dds_write(writer, &command);
+      } else {
+        dds_write(writer, &command.twist);
+      }
       TelemetrySample s;
       s.battery = true;
       sink.Push(s);
@@ -439,6 +447,10 @@ TEST(Ros2Layout, TheRecordingsSchemasAreTheMsgFiles) {
     }
     const McapContents m = ReadMcap(f);
     ASSERT_EQ(m.channels.size(), 12u);
+    const bool command_channel = std::any_of(m.channels.begin(), m.channels.end(), [&](const auto& ch) {
+      return ch.second.schema_name == (stamped ? "geometry_msgs/msg/TwistStamped" : "geometry_msgs/msg/Twist");
+    });
+    EXPECT_TRUE(command_channel);
     int sections = 0;
     std::set<std::string> without_file;
     for (const auto& [id, ch] : m.channels) {

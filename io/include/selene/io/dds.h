@@ -9,10 +9,14 @@
 //                      listener validates each sample and hands the newest
 //                      valid one to the loop, which latches it once per
 //                      tick; a watchdog turns silence into a stop
+//   DdsStampedCommandReader
+//                      geometry_msgs/TwistStamped from a lockstep controller,
+//                      queued in arrival order for the loop, which waits
 //   DdsTelemetrySink   odometry, IMU, joint states, battery, link status,
 //                      /clock, /tf and /tf_static: the loop pushes into a
 //                      bounded queue, a publisher thread writes; a full
-//                      queue drops and counts
+//                      queue drops and counts (or, for lockstep, the loop
+//                      writes them itself)
 //
 // Frames (REP-103 axes, REP-105 names): map and odom coincide (Selene's
 // odometry is the simulator's truth: map -> odom is a static identity);
@@ -153,6 +157,42 @@ class DdsCommandSource {
   std::unique_ptr<Impl> impl_;
 };
 
+// A geometry_msgs/TwistStamped as it arrived: the header's stamp (as sent,
+// unchecked) and the twist (linear x, y, z, angular x, y, z).
+struct StampedTwist {
+  int32_t sec = 0;
+  uint32_t nanosec = 0;
+  TwistValues twist{};
+  double arrival_s = 0;  // CommandClockSeconds() when it arrived
+};
+
+// The commands of a lockstep controller (io.dds.lockstep): every
+// geometry_msgs/TwistStamped on the topic (reliable, keep-last 10, as ROS 2
+// publishes), in arrival order. Cyclone's listener copies each sample into a
+// bounded queue (a full one drops the newest and counts it); the loop takes
+// them with Next, which waits. What a stamp means, and which command a tick
+// takes, is the caller's (session::LockstepSource).
+class DdsStampedCommandReader {
+ public:
+  // Throws selene::Error naming the topic and Cyclone's reason.
+  DdsStampedCommandReader(DdsParticipant& participant, const std::string& topic, size_t capacity = 1024);
+  ~DdsStampedCommandReader();
+  DdsStampedCommandReader(const DdsStampedCommandReader&) = delete;
+  DdsStampedCommandReader& operator=(const DdsStampedCommandReader&) = delete;
+
+  // The oldest command not taken yet, waiting up to timeout_s (s) for one;
+  // false when none came. From one thread.
+  bool Next(double timeout_s, StampedTwist* out);
+  // Writers on the topic matched now (the controller's).
+  uint32_t writers() const;
+  uint64_t received() const;  // samples taken from Cyclone
+  uint64_t dropped() const;   // of them, lost to a full queue
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 // The telemetry topics, each with its own rate; /tf goes with odometry
 // (and /clock has its own path: DdsTelemetrySink::SetClock).
 enum TelemetryTopic { kOdom, kImu, kJointStates, kBattery, kLinkStatus, kTelemetryTopics };
@@ -216,7 +256,12 @@ class DdsTelemetrySink {
   // and rt/tf_static (reliable, transient local, keep-last 1: written once,
   // here, so that a subscriber joining later still gets it), with ROS 2's
   // tf2 QoS. queue_capacity samples wait at most.
-  DdsTelemetrySink(DdsParticipant& participant, size_t queue_capacity = 64, const RosFrames& frames = {});
+  // kCaller: Push and SetClock write at once, on the caller's thread, in
+  // the order called (lockstep: a tick's telemetry is on the wire when the
+  // tick ends); no publisher thread, no queue.
+  enum class Delivery { kPublisherThread, kCaller };
+  DdsTelemetrySink(DdsParticipant& participant, size_t queue_capacity = 64, const RosFrames& frames = {},
+                   Delivery delivery = Delivery::kPublisherThread);
   ~DdsTelemetrySink();
   DdsTelemetrySink(const DdsTelemetrySink&) = delete;
   DdsTelemetrySink& operator=(const DdsTelemetrySink&) = delete;
@@ -229,6 +274,9 @@ class DdsTelemetrySink {
   // times rather than filling the telemetry queue. Never blocks.
   void SetClock(double stamp_s);
   TelemetryStats stats() const;
+  // Readers of odometry matched now in other participants (a recorder of
+  // this one does not count).
+  uint32_t remote_odometry_readers() const;
 
  private:
   struct Impl;
@@ -287,8 +335,10 @@ class DdsRecorder {
  public:
   // The writer must outlive the recorder. camera: also the images and
   // camera info of the DdsCameraSink of that name (empty: none).
+  // stamped_commands: the command topic carries geometry_msgs/TwistStamped
+  // (a lockstep controller's) rather than Twist.
   DdsRecorder(DdsParticipant& participant, McapWriter* writer, const std::string& cmd_topic,
-              const std::string& camera = "");
+              const std::string& camera = "", bool stamped_commands = false);
   ~DdsRecorder();
   DdsRecorder(const DdsRecorder&) = delete;
   DdsRecorder& operator=(const DdsRecorder&) = delete;
