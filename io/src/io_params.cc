@@ -17,7 +17,8 @@ void AddIoSchema(Schema* s) {
   s->AddInt("io.dds.domain_id", 0, 0, 230, "", "DDS domain (ROS_DOMAIN_ID)");
   s->AddString("io.dds.namespace", "", "ROS 2 namespace of the topics, e.g. rover1; empty: none");
   s->AddPath("io.dds.config_file", PathKind::kInputFile, "Cyclone DDS XML configuration; empty: io/config/cyclonedds-loopback.xml (loopback only)");
-  s->AddString("io.dds.cmd_topic", "cmd_vel", "geometry_msgs/Twist command topic (rt/<namespace>/<topic>)");
+  s->AddString("io.dds.cmd_topic", "cmd_vel",
+               "command topic (rt/<namespace>/<topic>): geometry_msgs/Twist, or TwistStamped with io.dds.lockstep");
   s->AddDouble("io.dds.watchdog_ms", 250, 1, 60000, "ms", "no valid command for this long brings a controlled stop");
   s->AddDouble("io.dds.odom_rate_hz", 20, 0, 1000, "Hz", "nav_msgs/Odometry on odom (0: off)");
   s->AddDouble("io.dds.imu_rate_hz", 50, 0, 1000, "Hz", "sensor_msgs/Imu on imu (0: off)");
@@ -31,6 +32,15 @@ void AddIoSchema(Schema* s) {
                "ROS 2 distribution of the graph topic ros_discovery_info: humble (24-byte Gids) or jazzy (16-byte "
                "Gids: Iron, Jazzy and later)");
   s->AddPath("io.dds.rules_file", PathKind::kInputFile, "also check DDS commands against these validation rules (YAML, e.g. io/can/rules.yaml); empty: none");
+  s->AddBool("io.dds.lockstep", false,
+             "lockstep co-simulation: each tick waits for the controller's geometry_msgs/TwistStamped on "
+             "io.dds.cmd_topic stamped with the tick's simulated time, then advances and writes its odometry; "
+             "the loop runs as fast as the controller answers (docs/hil.md)");
+  s->AddDouble("io.dds.lockstep_timeout_s", 5, 0.001, 3600, "s",
+               "lockstep: no command for a tick within this long ends the run with an error");
+  s->AddDouble("io.dds.lockstep_connect_s", 30, 0.001, 3600, "s",
+               "lockstep: no controller (a command writer and an odometry reader matched) within this long after "
+               "the start ends the run with an error");
   s->AddBool("io.dds.record", false,
              "record every command received and every telemetry message to OUT/dds.mcap (MCAP, ros2 profile)");
   s->AddDouble("io.telemetry_log_hz", 0, 0, 10000, "Hz",
@@ -72,6 +82,11 @@ IoParams IoParamsFromConfig(const Config& c) {
                       c.Origin("io.dds.cmd_topic"));
   p.watchdog_s = c.GetDouble("io.dds.watchdog_ms") * 1e-3;
   p.record = c.GetBool("io.dds.record");
+  p.lockstep = c.GetBool("io.dds.lockstep");
+  p.lockstep_timeout_s = c.GetDouble("io.dds.lockstep_timeout_s");
+  p.lockstep_connect_s = c.GetDouble("io.dds.lockstep_connect_s");
+  SELENE_THROW_UNLESS(!p.lockstep || p.dds, "key 'io.dds.lockstep' ({}): lockstep needs io.dds.enabled: true",
+                      c.Origin("io.dds.lockstep"));
   p.telemetry_log_hz = c.GetDouble("io.telemetry_log_hz");
   const std::string& dds_rules = c.GetString("io.dds.rules_file");
   if (!dds_rules.empty()) {

@@ -33,6 +33,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "fastdds_peer.h"
 #include "ros2PubSubTypes.h"
 #include "ros2_msg_layout.h"
 #include "support.h"
@@ -41,6 +42,8 @@ namespace {
 
 namespace fs = std::filesystem;
 using namespace eprosima::fastdds::dds;
+using selene_test::LoopbackParticipant;
+using selene_test::RawType;
 
 std::string RunSelene(const std::string& args) {
   const std::string cmd = selene_test::SeleneBinary() + " " + args + " 2>&1";
@@ -52,24 +55,6 @@ std::string RunSelene(const std::string& args) {
   while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.append(buf, n);
   const int status = pclose(pipe);
   return (WIFEXITED(status) && WEXITSTATUS(status) == 0 ? "ok\n" : "failed\n") + out;
-}
-
-// The Fast DDS participant: UDPv4 on loopback only, discovery by unicast.
-DomainParticipant* LoopbackParticipant(int domain) {
-  DomainParticipantQos pq;
-  pq.name("selene_fastdds_peer");
-  pq.transport().use_builtin_transports = false;
-  auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
-  udp->interfaceWhiteList.push_back("127.0.0.1");
-  pq.transport().user_transports.push_back(udp);
-  // RTPS well-known ports (spec 9.6.1.1): participants 0..9 of the domain
-  for (int id = 0; id < 10; ++id) {
-    eprosima::fastrtps::rtps::Locator_t peer;
-    eprosima::fastrtps::rtps::IPLocator::setIPv4(peer, 127, 0, 0, 1);
-    peer.port = static_cast<uint32_t>(7400 + 250 * domain + 10 + 2 * id);
-    pq.wire_protocol().builtin.initialPeersList.push_back(peer);
-  }
-  return DomainParticipantFactory::get_instance()->create_participant(domain, pq);
 }
 
 TEST(FastDdsInterop, RosTwistFromFastDdsDrivesTheRoverAndOdometryComesBack) {
@@ -156,36 +141,6 @@ std::pair<int, int> JpegSize(const std::vector<uint8_t>& j) {
   }
   return {0, 0};
 }
-
-// A type that keeps each sample's serialized bytes (with the 4-byte
-// encapsulation header), under a ROS 2 type name: what the peer reads is
-// then decoded by the layout of the official .msg files
-// (tests/io/ros2_msg_layout.h), not by types generated from Selene's IDL.
-class RawType : public TopicDataType {
- public:
-  explicit RawType(const std::string& name) {
-    setName(name.c_str());
-    m_typeSize = 64 * 1024;
-    m_isGetKeyDefined = false;
-  }
-  bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
-    const auto* v = static_cast<std::vector<uint8_t>*>(data);
-    if (v->size() > payload->max_size) return false;
-    std::memcpy(payload->data, v->data(), v->size());
-    payload->length = static_cast<uint32_t>(v->size());
-    return true;
-  }
-  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
-    static_cast<std::vector<uint8_t>*>(data)->assign(payload->data, payload->data + payload->length);
-    return true;
-  }
-  std::function<uint32_t()> getSerializedSizeProvider(void* data) override {
-    return [data] { return static_cast<uint32_t>(static_cast<std::vector<uint8_t>*>(data)->size()); };
-  }
-  void* createData() override { return new std::vector<uint8_t>(); }
-  void deleteData(void* data) override { delete static_cast<std::vector<uint8_t>*>(data); }
-  bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t*, bool) override { return false; }
-};
 
 // A Fast DDS subscriber of a `selene run` (twice as fast as real time, as
 // a use_sim_time stack would follow it) to /clock, /tf, ros_discovery_info,

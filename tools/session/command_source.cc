@@ -15,6 +15,7 @@
 #include "selene/io/mcap.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/handoff.h"
+#include "selene/runtime/log.h"
 
 namespace selene::session {
 
@@ -262,6 +263,119 @@ class DdsSource final : public CommandSource {
 };
 
 }  // namespace
+
+// ---- lockstep ---------------------------------------------------------------------
+
+namespace {
+
+// Simulated nanoseconds as seconds, shortest form ("0.12").
+std::string Seconds(int64_t ns) { return fmt::format("{}", static_cast<double>(ns) / 1e9); }
+
+// The first few rejections are logged, the rest only counted.
+constexpr int kLoggedRejections = 5;
+
+}  // namespace
+
+LockstepSource::LockstepSource(io::DdsStampedCommandReader* reader, std::string topic, int64_t step_ns,
+                               double timeout_s, const io::CommandLimits& limits, const std::atomic<bool>* halt)
+    : reader_(reader), topic_(std::move(topic)), step_ns_(step_ns), timeout_s_(timeout_s), limits_(limits),
+      halt_(halt) {
+  SELENE_DEMAND(reader_ != nullptr && step_ns_ > 0);
+  SELENE_THROW_UNLESS(timeout_s_ > 0 && std::isfinite(timeout_s_), "lockstep timeout {} s must be > 0", timeout_s_);
+}
+
+double LockstepSource::watchdog_s() const { return kNoWatchdog; }
+
+std::string LockstepSource::Rejection(const io::StampedTwist& c, int64_t tick_ns) {
+  if (c.nanosec >= 1'000'000'000u) {
+    ++stats_.invalid;
+    return fmt::format("header.stamp.nanosec = {}, not below 1000000000", c.nanosec);
+  }
+  const int64_t ns = static_cast<int64_t>(c.sec) * 1'000'000'000 + c.nanosec;
+  if (ns != tick_ns) {
+    const bool on_tick = ns >= 0 && ns % step_ns_ == 0;
+    const std::string stamp = fmt::format("stamped {} s", Seconds(ns));
+    if (!on_tick) {
+      ++stats_.off_tick;
+      return fmt::format("{}, the time of no tick (ticks are {} s apart, from 0)", stamp, Seconds(step_ns_));
+    }
+    if (ns < tick_ns) {
+      ++stats_.stale;
+      return fmt::format("{}, for tick {}, which has run: stale", stamp, ns / step_ns_);
+    }
+    ++stats_.ahead;
+    return fmt::format("{}, for tick {}, {} ahead: a tick takes only the command stamped with its own time", stamp,
+                       ns / step_ns_, (ns - tick_ns) / step_ns_ == 1 ? std::string("one tick")
+                                                                      : fmt::format("{} ticks", (ns - tick_ns) / step_ns_));
+  }
+  if (std::string why = io::TwistRejection(c.twist, limits_); !why.empty()) {
+    ++stats_.invalid;
+    return why;
+  }
+  return {};
+}
+
+SourceCommand LockstepSource::Newest(double t_s, const vehicle::RoverState*) {
+  const int64_t tick_ns = std::llround(t_s * 1e9);
+  const int64_t tick = tick_ns / step_ns_;
+  const double start = io::CommandClockSeconds();
+  const uint64_t rejected_before = stats_.rejected();
+  for (;;) {
+    if (halt_ != nullptr && halt_->load(std::memory_order_relaxed)) throw LockstepHalted();
+    const double waited = io::CommandClockSeconds() - start;
+    if (waited >= timeout_s_) {
+      stats_.timed_out = true;
+      const uint64_t rejected = stats_.rejected() - rejected_before;
+      throw Error(fmt::format(
+          "lockstep: no command for tick {} (t = {} s) on {} within {} s (io.dds.lockstep_timeout_s); {}{}", tick,
+          Seconds(tick_ns), topic_, timeout_s_,
+          tick == 0 ? std::string("no tick was answered") : fmt::format("ticks 0 to {} were answered", tick - 1),
+          rejected > 0 ? fmt::format("; {} commands rejected during the wait, the last: {}", rejected,
+                                     stats_.last_rejection)
+                       : std::string()));
+    }
+    // in slices, so that a stop request ends a long wait soon
+    io::StampedTwist c;
+    if (!reader_->Next(std::min(0.05, timeout_s_ - waited), &c)) continue;
+    std::string why = Rejection(c, tick_ns);
+    if (!why.empty()) {
+      stats_.last_rejection = fmt::format("tick {} (t = {} s) rejected a command: {}", tick, Seconds(tick_ns), why);
+      if (logged_ < kLoggedRejections) {
+        ++logged_;
+        log::Warn("lockstep: {}{}", stats_.last_rejection,
+                  logged_ == kLoggedRejections ? " (further rejections are only counted: report.json, lockstep)" : "");
+      }
+      continue;
+    }
+    ++stats_.accepted;
+    stats_.wait_ns.Record(std::llround((io::CommandClockSeconds() - start) * 1e9));
+    SourceCommand out;
+    out.cmd = {c.twist[0], c.twist[5]};
+    out.now_s = out.arrival_s = t_s;
+    return out;
+  }
+}
+
+void LockstepSource::AwaitController(double connect_s, const std::function<uint32_t()>& odometry_readers,
+                                     const std::string& odom_topic) {
+  const double start = io::CommandClockSeconds();
+  for (;;) {
+    const bool writer = reader_->writers() > 0, odometry = odometry_readers() > 0;
+    if (writer && odometry) return;
+    if (halt_ != nullptr && halt_->load(std::memory_order_relaxed)) throw LockstepHalted();
+    if (io::CommandClockSeconds() - start >= connect_s) {
+      std::string missing;
+      if (!writer) missing = fmt::format("no writer of geometry_msgs/msg/TwistStamped on {}", topic_);
+      if (!odometry)
+        missing += fmt::format("{}no reader of nav_msgs/msg/Odometry on {} outside Selene", writer ? "" : " and ",
+                               odom_topic);
+      stats_.timed_out = true;
+      throw Error(fmt::format("lockstep: no controller within {} s (io.dds.lockstep_connect_s): {}", connect_s,
+                              missing));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+}
 
 std::unique_ptr<CommandSource> MakeCommandSource(const CommandInputs& in) {
   if (in.pilot) return std::make_unique<PilotSource>(in.pilot);

@@ -1,8 +1,9 @@
 // Where the rover's velocity commands come from in a run, behind one
 // interface: a plan or a recording replayed on the simulated clock, the
 // pilot, the operator's console (selene drive), CAN (SocketCAN, validated on
-// its own thread) or DDS (geometry_msgs/Twist). One is chosen per run by
-// MakeCommandSource, and every one goes through the same watchdog: the tick
+// its own thread), DDS (geometry_msgs/Twist) or a lockstep controller over DDS
+// (geometry_msgs/TwistStamped, one command per tick). One is chosen per run by
+// MakeCommandSource (a lockstep one by RunScenario itself), and every one goes through the same watchdog: the tick
 // applies the newest command while it is at most io.command_watchdog_s old by
 // its source's clock, and a stop after that (counted once per lapse).
 //
@@ -13,7 +14,9 @@
 //   Publish(tick, cmd);
 #pragma once
 
+#include <atomic>
 #include <cstdint>
+#include <exception>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -25,6 +28,7 @@
 #include "selene/io/command_validation.h"
 #include "selene/io/dds.h"
 #include "selene/io/socketcan.h"
+#include "selene/runtime/latency_histogram.h"
 #include "selene/vehicle/multibody_rover.h"
 #include "selene/vehicle/velocity_controller.h"
 
@@ -129,6 +133,63 @@ class CanLink {
 // up the link, by the simulated clock.
 using ConsoleFn = std::function<SourceCommand(double t_s)>;
 using PilotFn = std::function<std::pair<double, double>(double, const vehicle::RoverState&)>;
+
+// Lockstep co-simulation (io.dds.lockstep): a controller answers every tick.
+// Tick k runs from simulated time t_k = k * step to t_k + step; its
+// command is the geometry_msgs/TwistStamped whose header stamp is t_k
+// exactly (the stamp of the odometry that the tick before published, or
+// 0 for the first). Newest waits for it, up to the timeout, and takes
+// nothing else: a command stamped before t_k (stale: a tick that has
+// run), after it (ahead: the controller may not run ahead of the
+// simulation), at no tick's time, or with a value that is not finite or
+// beyond the limits is rejected, counted and logged (the first few), and
+// the wait goes on. No command within the timeout throws selene::Error
+// naming the tick, its time, the topic and the wait; a stop request
+// (*halt) during a wait throws LockstepHalted. Runs on the sim thread.
+class LockstepHalted : public std::exception {
+ public:
+  const char* what() const noexcept override { return "lockstep: the run was stopped during a wait"; }
+};
+
+struct LockstepStats {
+  uint64_t accepted = 0;  // ticks that got their command
+  uint64_t stale = 0, ahead = 0, off_tick = 0, invalid = 0;  // rejected, by reason
+  LatencyHistogram wait_ns;  // from the start of each tick's wait to its command
+  std::string last_rejection;
+  bool timed_out = false;
+  uint64_t rejected() const { return stale + ahead + off_tick + invalid; }
+};
+
+class LockstepSource final : public CommandSource {
+ public:
+  // reader and halt outlive the source; step_ns: the tick (> 0); timeout_s > 0.
+  LockstepSource(io::DdsStampedCommandReader* reader, std::string topic, int64_t step_ns, double timeout_s,
+                 const io::CommandLimits& limits, const std::atomic<bool>* halt);
+  std::string name() const override { return "lockstep:" + topic_; }
+  // none: a tick waits for its own command
+  double watchdog_s() const override;
+  SourceCommand Newest(double t_s, const vehicle::RoverState* rover) override;
+  // Before the first tick: waits up to connect_s for a controller, a
+  // writer on the command topic and a reader of odometry elsewhere
+  // (odometry_readers() > 0); throws selene::Error naming what is missing.
+  void AwaitController(double connect_s, const std::function<uint32_t()>& odometry_readers,
+                       const std::string& odom_topic);
+  const LockstepStats& stats() const { return stats_; }
+  double timeout_s() const { return timeout_s_; }
+
+ private:
+  // Why a command is not the tick's (tick_ns: the tick's time, counted);
+  // empty: it is.
+  std::string Rejection(const io::StampedTwist& c, int64_t tick_ns);
+  io::DdsStampedCommandReader* reader_;
+  std::string topic_;
+  int64_t step_ns_;
+  double timeout_s_;
+  io::CommandLimits limits_;
+  const std::atomic<bool>* halt_;
+  LockstepStats stats_;
+  int logged_ = 0;
+};
 
 // The inputs a run has; MakeCommandSource picks one, first of: the pilot,
 // a replayed trace (a replay, a plan, rover.command_file), the console, CAN,

@@ -121,9 +121,20 @@ std::vector<std::string> EffectiveOverrides(const RunOptions& o) {
 int RunScenario(const RunOptions& options) {
   // load and check everything before the loop starts
   const Config config = LoadScenario(options.scenario, EffectiveOverrides(options));
-  const RuntimeParams rp = RuntimeParamsFromConfig(config);
-  const vehicle::MissionParams mp = vehicle::MissionParamsFromConfig(config);
   const io::IoParams iop = io::IoParamsFromConfig(config);
+  const RuntimeParams rp = [&] {
+    RuntimeParams p = RuntimeParamsFromConfig(config);
+    // lockstep paces the loop by the controller's answers: ticks back to back, no sleeping
+    if (iop.lockstep) {
+      SELENE_THROW_UNLESS(p.mode == LoopMode::kBatch || config.Origin("loop.mode") == "default",
+                          "key 'loop.mode' ({}): realtime does not go with io.dds.lockstep, which runs each tick as "
+                          "soon as the controller has answered: leave loop.mode out or set batch",
+                          config.Origin("loop.mode"));
+      p.mode = LoopMode::kBatch;
+    }
+    return p;
+  }();
+  const vehicle::MissionParams mp = vehicle::MissionParamsFromConfig(config);
   log::SetLevel(rp.log_level);
   PrepareOutDir(options.out_dir);
 
@@ -156,6 +167,19 @@ int RunScenario(const RunOptions& options) {
     drive = std::make_unique<DriveSession>(config, mp, rnp, sim_clock, *options.drive);
     std::printf("console: %s\n", drive->console_url().c_str());
     std::fflush(stdout);
+  }
+  if (iop.lockstep) {
+    // the controller alone drives the rover
+    SELENE_THROW_UNLESS(mp.external_command, "{}: io.dds.lockstep needs rover.command: external", config.source());
+    SELENE_THROW_UNLESS(!options.pilot && !options.drive && options.replay_file.empty() && mp.command_file.empty() &&
+                            !iop.can,
+                        "{}: io.dds.lockstep: the lockstep controller drives the rover, so there can be no {}",
+                        config.source(),
+                        options.pilot                    ? "pilot"
+                        : options.drive                  ? "console (selene drive)"
+                        : !options.replay_file.empty()   ? "replay"
+                        : !mp.command_file.empty()       ? "rover.command_file"
+                                                         : "CAN input (io.can.enabled)");
   }
   // the command inputs the run has; one of them drives the rover (MakeCommandSource)
   CommandInputs inputs;
@@ -201,6 +225,7 @@ int RunScenario(const RunOptions& options) {
   // DDS: telemetry out, and commands in on the command topic
   std::unique_ptr<io::DdsParticipant> dds;
   std::unique_ptr<io::DdsCommandSource> commands;
+  std::unique_ptr<io::DdsStampedCommandReader> lockstep_commands;
   std::unique_ptr<io::DdsTelemetrySink> telemetry;
   std::unique_ptr<io::McapWriter> recording;
   std::unique_ptr<io::DdsRecorder> recorder;
@@ -211,7 +236,10 @@ int RunScenario(const RunOptions& options) {
     dds = std::make_unique<io::DdsParticipant>(iop.dds_config);
     dds->AnnounceNode("selene");  // the ROS 2 graph's /<namespace>/selene
     const io::RosFrames frames = RosFramesOf(mp, rnp);
-    telemetry = std::make_unique<io::DdsTelemetrySink>(*dds, 64, frames);
+    // lockstep: the sim thread writes each tick's telemetry itself, so that it is out when the tick ends
+    telemetry = std::make_unique<io::DdsTelemetrySink>(
+        *dds, 64, frames, iop.lockstep ? io::DdsTelemetrySink::Delivery::kCaller
+                                       : io::DdsTelemetrySink::Delivery::kPublisherThread);
     // the mast camera's images on <camera>/image_raw/compressed and camera_info
     // (a chase view is no sensor of the rover: not published)
     if (camera && frames.camera && rnp.camera == "mast") {
@@ -227,11 +255,25 @@ int RunScenario(const RunOptions& options) {
     if (iop.record) {
       recording = std::make_unique<io::McapWriter>(options.out_dir / "dds.mcap", "ros2");
       recorder = std::make_unique<io::DdsRecorder>(*dds, recording.get(), cmd_topic,
-                                                   camera_images ? frames.camera_name : std::string());
+                                                   camera_images ? frames.camera_name : std::string(), iop.lockstep);
     }
   }
+  // the loop stops on the caller's request (options.stop, mirrored by the
+  // status loop below) or when the mission is finished (traverse.stop_after_m,
+  // traverse.end_when_complete)
+  std::atomic<bool> halt{false};
   std::unique_ptr<CommandSource> source;
-  if (mp.external_command) {
+  LockstepSource* lockstep = nullptr;
+  if (iop.lockstep) {
+    lockstep_commands = std::make_unique<io::DdsStampedCommandReader>(*dds, cmd_topic);
+    auto l = std::make_unique<LockstepSource>(lockstep_commands.get(), cmd_topic, rp.step_ns, iop.lockstep_timeout_s,
+                                              iop.limits, &halt);
+    lockstep = l.get();
+    source = std::move(l);
+    log::Info("lockstep: each tick waits up to {} s for its geometry_msgs/TwistStamped on {}, stamped with its "
+              "start time; odometry every tick, written before the next tick waits", iop.lockstep_timeout_s,
+              cmd_topic);
+  } else if (mp.external_command) {
     // DDS commands are read only when nothing ahead of them drives the rover
     // (in selene drive the console does; DDS carries the telemetry there)
     inputs.dds = nullptr;
@@ -264,6 +306,7 @@ int RunScenario(const RunOptions& options) {
   std::array<int64_t, io::kTelemetryTopics> telemetry_every{};
   for (int k = 0; k < io::kTelemetryTopics; ++k)
     telemetry_every[k] = iop.rates_hz[k] > 0 ? std::max<int64_t>(1, sim_clock.TicksIn(1.0 / iop.rates_hz[k])) : 0;
+  if (lockstep) telemetry_every[io::kOdom] = 1;  // the controller answers each tick's odometry
   const int64_t clock_every =
       iop.clock_rate_hz > 0 ? std::max<int64_t>(1, sim_clock.TicksIn(1.0 / iop.clock_rate_hz)) : 0;
   // the telemetry log (io.telemetry_log_hz)
@@ -279,16 +322,14 @@ int RunScenario(const RunOptions& options) {
   TryLockBox<Snapshot> published;
   std::atomic<bool> finished{false};
   RealtimeOutcome rt_outcome;
-  // the loop stops on the caller's request (options.stop, mirrored by the
-  // status loop below) or when the mission is finished (traverse.stop_after_m,
-  // traverse.end_when_complete)
-  std::atomic<bool> halt{false};
 
   // One tick, in three calls: latch the command (the one source through the
   // one watchdog), advance the models with it, publish what the tick made
   // (the camera and the console's views, CAN and DDS telemetry, the
   // telemetry log, the status snapshot). Publishing never blocks: a full
-  // queue drops and counts, a reader holding the box misses one tick.
+  // queue drops and counts, a reader holding the box misses one tick. In
+  // lockstep the latch waits for the controller's command for the tick, and
+  // the sim thread writes the DDS telemetry itself.
   const auto latch = [&](int64_t tick) {
     if (!source) return LatchedCommand{};
     return watchdog.Latch(source->Newest(sim_clock.ElapsedS(tick), mission.rover_state()));
@@ -297,6 +338,58 @@ int RunScenario(const RunOptions& options) {
     if (!mission.active()) return;
     mission.Step(tick, cmd.cmd);
     if (mission.finished() != vehicle::MissionEnd::kNone) halt.store(true, std::memory_order_relaxed);
+  };
+  // What telemetry carries of the state now: the topics due, stamped stamp_s.
+  const auto sample = [&](uint32_t due, double stamp_s, const LatchedCommand& cmd) {
+    io::TelemetrySample t;
+    t.topics = due;
+    t.stamp_s = stamp_s;
+    if (const vehicle::RoverState* r = mission.rover_state()) {
+      t.x = r->position.x();
+      t.y = r->position.y();
+      t.z = r->position.z();
+      t.yaw = r->yaw;
+      t.pitch = r->pitch;
+      t.roll = r->roll;
+      t.vx = r->velocity.x();
+      t.vy = r->velocity.y();
+      t.vz = r->velocity.z();
+      t.wx = r->angular_velocity.x();
+      t.wy = r->angular_velocity.y();
+      t.wz = r->angular_velocity.z();
+      for (int k = 0; k < 3; ++k) {
+        t.gyro[k] = r->imu_gyro[k];
+        t.accel[k] = r->imu_accel[k];
+      }
+      for (int k = 0; k < 6; ++k) {
+        t.steer[k] = r->steer[k];
+        t.wheel_speed[k] = r->wheel_speed[k];
+        t.wheel_angle[k] = r->wheel_angle[k];
+      }
+    } else if (mp.traverse) {
+      const vehicle::TraverseState& p = mission.traverse();
+      t.x = p.x;
+      t.y = p.y;
+      t.z = p.z;
+    }
+    if (mp.power) {
+      t.battery = true;
+      t.battery_soc = mission.battery_soc();
+    }
+    if (commands) {
+      const io::CommandSourceStats st = commands->stats();
+      t.command_fresh = cmd.fresh;
+      t.command_age_s = cmd.age_s;
+      t.commands_received = st.received;
+      t.commands_rejected = st.rejected;
+    }
+    if (lockstep) {
+      t.command_fresh = cmd.fresh;
+      t.command_age_s = cmd.age_s;
+      t.commands_received = lockstep_commands->received();
+      t.commands_rejected = lockstep->stats().rejected();
+    }
+    return t;
   };
   const auto publish = [&](int64_t tick, const LatchedCommand& cmd) {
     if (camera) camera->OnTick(tick, mission.rover_state());
@@ -326,52 +419,21 @@ int RunScenario(const RunOptions& options) {
       if (telemetry_every[k] > 0 && tick % telemetry_every[k] == 0) due |= 1u << k;
     const bool log_due = telemetry_log && tick % telemetry_log_every == 0;
     if ((telemetry && due != 0) || log_due) {
-      io::TelemetrySample t;
-      t.topics = due;
-      t.stamp_s = sim_clock.ElapsedS(tick + 1);
-      if (const vehicle::RoverState* r = mission.rover_state()) {
-        t.x = r->position.x();
-        t.y = r->position.y();
-        t.z = r->position.z();
-        t.yaw = r->yaw;
-        t.pitch = r->pitch;
-        t.roll = r->roll;
-        t.vx = r->velocity.x();
-        t.vy = r->velocity.y();
-        t.vz = r->velocity.z();
-        t.wx = r->angular_velocity.x();
-        t.wy = r->angular_velocity.y();
-        t.wz = r->angular_velocity.z();
-        for (int k = 0; k < 3; ++k) {
-          t.gyro[k] = r->imu_gyro[k];
-          t.accel[k] = r->imu_accel[k];
-        }
-        for (int k = 0; k < 6; ++k) {
-          t.steer[k] = r->steer[k];
-          t.wheel_speed[k] = r->wheel_speed[k];
-          t.wheel_angle[k] = r->wheel_angle[k];
-        }
-      } else if (mp.traverse) {
-        const vehicle::TraverseState& p = mission.traverse();
-        t.x = p.x;
-        t.y = p.y;
-        t.z = p.z;
-      }
-      if (mp.power) {
-        t.battery = true;
-        t.battery_soc = mission.battery_soc();
-      }
-      if (commands) {
-        const io::CommandSourceStats st = commands->stats();
-        t.command_fresh = cmd.fresh;
-        t.command_age_s = cmd.age_s;
-        t.commands_received = st.received;
-        t.commands_rejected = st.rejected;
-      }
+      const io::TelemetrySample t = sample(due, sim_clock.ElapsedS(tick + 1), cmd);
       if (telemetry && due != 0) telemetry->Push(t);  // a full queue drops and counts; never waits
       if (log_due) telemetry_log->Push(t);  // real time: never waits; batch: loses nothing
     }
     published.TrySet({tick, loop.stats().missed_cycles});
+  };
+
+  // The first odometry of a lockstep run: the state before the first tick,
+  // stamped 0, once the controller is there to read it.
+  const auto lockstep_start = [&] {
+    lockstep->AwaitController(iop.lockstep_connect_s, [&] { return telemetry->remote_odometry_readers(); },
+                              io::RosTopic(iop.dds_config.ns, "odom"));
+    telemetry->SetClock(0);
+    telemetry->Push(sample(1u << io::kOdom, 0.0, LatchedCommand{}));
+    log::Info("lockstep: the controller is matched; the first odometry (t = 0) is out");
   };
 
   // The sim thread runs the ticks. A failure inside the loop (a tile that
@@ -382,11 +444,14 @@ int RunScenario(const RunOptions& options) {
   std::thread sim([&] {
     try {
       rt_outcome = ApplyRealtimeSettings(rp.realtime);
+      if (lockstep) lockstep_start();
       loop.Run(0, total_ticks, [&](int64_t tick) {
         const LatchedCommand cmd = latch(tick);
         advance(tick, cmd);
         publish(tick, cmd);
       }, &halt);
+    } catch (const LockstepHalted&) {
+      // a stop request during a lockstep wait: the tick did not run
     } catch (...) {
       failure = std::current_exception();
       failed.store(true);
@@ -515,6 +580,28 @@ int RunScenario(const RunOptions& options) {
                      {"arrival_to_application_us", report::HistogramJsonUs(can->validator().latency())}};
   }
   if (source) report["commands"] = {{"source", source->name()}, {"watchdog_stops", watchdog.stops()}};
+  if (lockstep) {
+    const LockstepStats& ls = lockstep->stats();
+    report["lockstep"] = {{"topic", cmd_topic},
+                          {"timeout_s", lockstep->timeout_s()},
+                          {"connect_s", iop.lockstep_connect_s},
+                          {"commands_received", lockstep_commands->received()},
+                          {"commands_taken", ls.accepted + ls.rejected()},
+                          {"commands_dropped", lockstep_commands->dropped()},
+                          {"ticks_answered", ls.accepted},
+                          {"rejected", ls.rejected()},
+                          {"rejected_stale", ls.stale},
+                          {"rejected_ahead", ls.ahead},
+                          {"rejected_off_tick", ls.off_tick},
+                          {"rejected_invalid", ls.invalid},
+                          {"last_rejection", ls.last_rejection.empty() ? nlohmann::json(nullptr)
+                                                                       : nlohmann::json(ls.last_rejection)},
+                          {"timed_out", ls.timed_out},
+                          {"wait_us", report::HistogramJsonUs(ls.wait_ns)}};
+    if (ls.rejected() > 0)
+      log::Warn("lockstep: {} commands rejected ({} stale, {} ahead, {} at no tick's time, {} invalid); the last: {}",
+                ls.rejected(), ls.stale, ls.ahead, ls.off_tick, ls.invalid, ls.last_rejection);
+  }
   if (!inputs.trace.empty()) report["replay"] = {{"file", replay_file.string()}, {"commands", inputs.trace.size()}};
   if (!inputs.trace.empty() && !options.plan_rules.empty()) {
     // the plan's own commands through the rules, on its own clock

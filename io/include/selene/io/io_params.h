@@ -3,7 +3,7 @@
 //   io.dds.enabled, io.dds.domain_id, io.dds.namespace, io.dds.config_file,
 //   io.dds.cmd_topic, io.dds.watchdog_ms, io.dds.{odom,imu,joint_states,battery,link_status,clock}_rate_hz,
 //   io.dds.ros_distro,
-//   io.dds.record, io.dds.max_linear_m_s, io.dds.max_angular_rad_s, io.telemetry_log_hz
+//   io.dds.record, io.dds.lockstep, io.dds.lockstep_timeout_s, io.dds.lockstep_connect_s, io.dds.max_linear_m_s, io.dds.max_angular_rad_s, io.telemetry_log_hz
 // Paths are relative to the scenario file's folder.
 #pragma once
 
@@ -29,6 +29,9 @@ struct IoParams {
   std::array<double, kTelemetryTopics> rates_hz{20, 50, 20, 1, 5};
   double clock_rate_hz = 100;  // /clock, simulated; 0: off
   bool record = false;  // OUT/dds.mcap
+  bool lockstep = false;  // one TwistStamped per tick from a controller (docs/hil.md)
+  double lockstep_timeout_s = 5;  // a tick's wait for its command
+  double lockstep_connect_s = 30;  // the start's wait for the controller
   double telemetry_log_hz = 0;  // OUT/telemetry.csv; 0: none
   std::filesystem::path dds_rules_file;  // empty: no rule checks on DDS commands
   CommandLimits limits;
