@@ -40,6 +40,7 @@
 
 #include "fastdds_peer.h"
 #include "ros2PubSubTypes.h"
+#include "scenario.h"
 #include "support.h"
 
 namespace {
@@ -54,8 +55,9 @@ struct Outcome {
   std::string output;
 };
 
-Outcome RunSelene(const std::string& args) {
-  const std::string cmd = selene_test::SeleneBinary() + " " + args + " 2>&1";
+// prefix: a command that runs selene, e.g. "timeout -s INT 3"
+Outcome RunSelene(const std::string& args, const std::string& prefix = "") {
+  const std::string cmd = prefix + " " + selene_test::SeleneBinary() + " " + args + " 2>&1";
   Outcome o;
   FILE* pipe = popen(cmd.c_str(), "r");
   if (!pipe) return {-1, "popen failed"};
@@ -221,17 +223,23 @@ struct LockstepRun {
 };
 
 // A lockstep run of `duration_s` simulated seconds against a controller
-// that behaves so.
-LockstepRun Lockstep(const std::string& name, Behaviour behaviour, double duration_s, double timeout_s) {
+// that behaves so; interrupt_s > 0: SIGINT to selene after that long.
+LockstepRun Lockstep(const std::string& name, Behaviour behaviour, double duration_s, double timeout_s,
+                     double interrupt_s = 0) {
   const int domain = 1 + (getpid() + 37) % 200;
   const std::string ns = "ls" + std::to_string(getpid()) + "_" + name;
   const fs::path dir = selene_test::TempDir("lockstep_" + name);
-  std::ofstream(dir / "s.yaml") << "time: {step_s: 0.01, duration_s: " << duration_s
-                                << "}\nrover: {model: multibody, command: external, vehicle_file: "
-                                << selene_test::SourceDir() << "/vehicle/models/ler.yaml}\n"
-                                << "io: {telemetry_log_hz: 100, dds: {enabled: true, domain_id: " << domain
-                                << ", namespace: " << ns << ", lockstep: true, lockstep_timeout_s: " << timeout_s
-                                << "}}\n";
+  const fs::path scenario = selene_test::Scenario()
+                                .Time(1e-9 * kStepNs, duration_s)
+                                .Multibody(selene_test::LerVehicle())
+                                .ExternalCommand()
+                                .Set("io.telemetry_log_hz", 100)
+                                .Set("io.dds.enabled", true)
+                                .Set("io.dds.domain_id", domain)
+                                .Set("io.dds.namespace", ns)
+                                .Set("io.dds.lockstep", true)
+                                .Set("io.dds.lockstep_timeout_s", timeout_s)
+                                .Write(dir / "s.yaml");
   LockstepRun r;
   Controller controller(domain, ns, behaviour);
   if (!controller.ok()) {
@@ -239,7 +247,8 @@ LockstepRun Lockstep(const std::string& name, Behaviour behaviour, double durati
     return r;
   }
   controller.Start();
-  r.outcome = RunSelene("run " + (dir / "s.yaml").string() + " --out " + (dir / "out").string());
+  r.outcome = RunSelene("run " + scenario.string() + " --out " + (dir / "out").string(),
+                        interrupt_s > 0 ? "timeout --preserve-status -s INT " + std::to_string(interrupt_s) : "");
   // the last odometry is on the wire when selene ends: until the controller
   // has seen nothing new for 300 ms (at most 5 s)
   const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(5);
@@ -388,16 +397,33 @@ TEST(LockstepFastDds, AStalledControllerEndsTheRunWithAnErrorNamingTheTick) {
   ExpectOnePerTick(r, kStallTick);
 }
 
+// Ctrl-C while a tick waits: the run stops there as any run does on SIGINT.
+TEST(LockstepFastDds, AnInterruptDuringAWaitStopsTheRunCleanly) {
+  const LockstepRun r = Lockstep("interrupt", Behaviour::kStalls, 3, 60, /*interrupt_s=*/4);
+  EXPECT_EQ(r.outcome.status, 130) << r.outcome.output;
+  ASSERT_TRUE(r.report.is_object()) << r.outcome.output;
+  EXPECT_EQ(r.report["interrupted"], true);
+  EXPECT_TRUE(r.report["error"].is_null());
+  EXPECT_EQ(r.report["ticks"], kStallTick);
+  EXPECT_EQ(r.report["lockstep"]["timed_out"], false);
+  ExpectOnePerTick(r, kStallTick);
+}
+
 TEST(LockstepFastDds, NoControllerEndsTheRunNamingWhatIsMissing) {
   const int domain = 1 + (getpid() + 53) % 200;
   const fs::path dir = selene_test::TempDir("lockstep_none");
-  std::ofstream(dir / "s.yaml") << "rover: {model: multibody, command: external, vehicle_file: "
-                                << selene_test::SourceDir() << "/vehicle/models/ler.yaml}\n"
-                                << "io: {dds: {enabled: true, domain_id: " << domain << ", namespace: none"
-                                << getpid() << ", lockstep: true, lockstep_connect_s: 0.3}}\n";
-  const Outcome o = RunSelene("run " + (dir / "s.yaml").string() + " --out " + (dir / "out").string());
-  EXPECT_EQ(o.status, 1) << o.output;
   const std::string ns = "none" + std::to_string(getpid());
+  const fs::path scenario = selene_test::Scenario()
+                                .Multibody(selene_test::LerVehicle())
+                                .ExternalCommand()
+                                .Set("io.dds.enabled", true)
+                                .Set("io.dds.domain_id", domain)
+                                .Set("io.dds.namespace", ns)
+                                .Set("io.dds.lockstep", true)
+                                .Set("io.dds.lockstep_connect_s", 0.3)
+                                .Write(dir / "s.yaml");
+  const Outcome o = RunSelene("run " + scenario.string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(o.status, 1) << o.output;
   EXPECT_NE(o.output.find("selene: error: lockstep: no controller within 0.3 s (io.dds.lockstep_connect_s): no writer "
                           "of geometry_msgs/msg/TwistStamped on rt/" + ns + "/cmd_vel and no reader of "
                           "nav_msgs/msg/Odometry on rt/" + ns + "/odom outside Selene"),
@@ -406,19 +432,30 @@ TEST(LockstepFastDds, NoControllerEndsTheRunNamingWhatIsMissing) {
 
 TEST(LockstepFastDds, LockstepKeysAreChecked) {
   const fs::path dir = selene_test::TempDir("lockstep_keys");
-  const std::string rover = "rover: {model: multibody, command: external, vehicle_file: " + selene_test::SourceDir() +
-                            "/vehicle/models/ler.yaml}\n";
-  std::ofstream(dir / "no_dds.yaml") << rover << "io: {dds: {lockstep: true}}\n";
-  Outcome o = RunSelene("run " + (dir / "no_dds.yaml").string() + " --out " + (dir / "out").string());
+  const auto lockstep = [] {
+    return selene_test::Scenario().Multibody(selene_test::LerVehicle()).ExternalCommand().Set("io.dds.lockstep", true);
+  };
+  const fs::path no_dds = lockstep().Write(dir / "no_dds.yaml");
+  Outcome o = RunSelene("run " + no_dds.string() + " --out " + (dir / "out").string());
   EXPECT_EQ(o.status, 1);
-  EXPECT_NE(o.output.find("key 'io.dds.lockstep' (" + (dir / "no_dds.yaml").string() +
-                          ":2): lockstep needs io.dds.enabled: true"),
-            std::string::npos) << o.output;
-  std::ofstream(dir / "rt.yaml") << rover << "loop: {mode: realtime}\nio: {dds: {enabled: true, lockstep: true}}\n";
-  o = RunSelene("run " + (dir / "rt.yaml").string() + " --out " + (dir / "out").string());
+  EXPECT_NE(o.output.find("key 'io.dds.lockstep' (" + no_dds.string() + ":"), std::string::npos) << o.output;
+  EXPECT_NE(o.output.find("): lockstep needs io.dds.enabled: true"), std::string::npos) << o.output;
+  const fs::path realtime = lockstep().Set("io.dds.enabled", true).Realtime().Write(dir / "realtime.yaml");
+  o = RunSelene("run " + realtime.string() + " --out " + (dir / "out").string());
   EXPECT_EQ(o.status, 1);
-  EXPECT_NE(o.output.find("key 'loop.mode' (" + (dir / "rt.yaml").string() +
-                          ":2): realtime does not go with io.dds.lockstep"),
+  EXPECT_NE(o.output.find("key 'loop.mode' (" + realtime.string() + ":"), std::string::npos) << o.output;
+  EXPECT_NE(o.output.find("): realtime does not go with io.dds.lockstep"), std::string::npos) << o.output;
+  std::ofstream(dir / "w.csv") << "x_m,y_m,dwell_s\n10,0,0\n";
+  const fs::path navigator = lockstep().Set("io.dds.enabled", true).Set("rover.command", "navigator")
+                                 .Waypoints("w.csv", 1.0).Write(dir / "navigator.yaml");
+  o = RunSelene("run " + navigator.string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(o.status, 1);
+  EXPECT_NE(o.output.find("io.dds.lockstep needs rover.command: external"), std::string::npos) << o.output;
+  const fs::path with_dds = lockstep().Set("io.dds.enabled", true).Write(dir / "with_dds.yaml");
+  o = RunSelene("replay " + selene_test::SourceDir() + "/tools/scenarios/field_trial_commands.csv --scenario " +
+                with_dds.string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(o.status, 1);
+  EXPECT_NE(o.output.find("io.dds.lockstep: the lockstep controller drives the rover, so there can be no replay"),
             std::string::npos) << o.output;
 }
 

@@ -135,6 +135,19 @@ int RunScenario(const RunOptions& options) {
     return p;
   }();
   const vehicle::MissionParams mp = vehicle::MissionParamsFromConfig(config);
+  if (iop.lockstep) {
+    // the controller alone drives the rover
+    SELENE_THROW_UNLESS(mp.external_command, "{}: io.dds.lockstep needs rover.command: external", config.source());
+    SELENE_THROW_UNLESS(!options.pilot && !options.drive && options.replay_file.empty() && mp.command_file.empty() &&
+                            !iop.can,
+                        "{}: io.dds.lockstep: the lockstep controller drives the rover, so there can be no {}",
+                        config.source(),
+                        options.pilot                    ? "pilot"
+                        : options.drive                  ? "console (selene drive)"
+                        : !options.replay_file.empty()   ? "replay"
+                        : !mp.command_file.empty()       ? "rover.command_file"
+                                                         : "CAN input (io.can.enabled)");
+  }
   log::SetLevel(rp.log_level);
   PrepareOutDir(options.out_dir);
 
@@ -167,19 +180,6 @@ int RunScenario(const RunOptions& options) {
     drive = std::make_unique<DriveSession>(config, mp, rnp, sim_clock, *options.drive);
     std::printf("console: %s\n", drive->console_url().c_str());
     std::fflush(stdout);
-  }
-  if (iop.lockstep) {
-    // the controller alone drives the rover
-    SELENE_THROW_UNLESS(mp.external_command, "{}: io.dds.lockstep needs rover.command: external", config.source());
-    SELENE_THROW_UNLESS(!options.pilot && !options.drive && options.replay_file.empty() && mp.command_file.empty() &&
-                            !iop.can,
-                        "{}: io.dds.lockstep: the lockstep controller drives the rover, so there can be no {}",
-                        config.source(),
-                        options.pilot                    ? "pilot"
-                        : options.drive                  ? "console (selene drive)"
-                        : !options.replay_file.empty()   ? "replay"
-                        : !mp.command_file.empty()       ? "rover.command_file"
-                                                         : "CAN input (io.can.enabled)");
   }
   // the command inputs the run has; one of them drives the rover (MakeCommandSource)
   CommandInputs inputs;
