@@ -10,6 +10,7 @@ add_library(selene_vehicle
   src/power.cc
   src/regolith_thermal.cc
   src/rover_thermal.cc
+  src/mission_thermal.cc
   src/predictor.cc
   src/vehicle_description.cc
   src/velocity_controller.cc

@@ -366,7 +366,8 @@ TEST(CliMission, PowerTraverseReportMatchesHandEnergy) {
     EXPECT_TRUE(j.contains(k)) << k;
   const double distance = j["distance_m"].get<double>();
   // 3000 kg x 1.625 m/s^2 x 0.05 at 1 m/s = 243.75 W while driving; 300 W hotel
-  const double by_hand = 300.0 * 3600 / 3600 + 243.75 * distance / 1.0 / 3600;
+  // plus the heaters' energy (thermal.enabled: part of the load)
+  const double by_hand = 300.0 * 3600 / 3600 + 243.75 * distance / 1.0 / 3600 + j["heater_energy_Wh"].get<double>();
   EXPECT_NEAR(j["energy_consumed_Wh"].get<double>() / by_hand, 1.0, 0.001);
   EXPECT_EQ(j["waypoints_reached"], 4);  // 800 m loop + 600 s stop < 1 h
   EXPECT_GT(j["energy_generated_Wh"].get<double>(), 0.0);  // low Sun at the pole, horizontal panel
@@ -374,6 +375,13 @@ TEST(CliMission, PowerTraverseReportMatchesHandEnergy) {
   EXPECT_TRUE(j["battery_empty_at_s"].is_null());
   EXPECT_TRUE(fs::exists(out / "energy.png"));
   EXPECT_TRUE(fs::exists(out / "soc.png"));
+  // the thermal model: the battery's temperature in the report, the series and a plot
+  ASSERT_TRUE(j.contains("thermal"));
+  EXPECT_TRUE(j["thermal"]["battery"]["min_K"].is_number());
+  EXPECT_FALSE(j["hazards"]["battery_below_min_temperature"].get<bool>());
+  EXPECT_TRUE(fs::exists(out / "battery_temperature.png"));
+  EXPECT_TRUE(fs::exists(out / "heater.png"));
+  EXPECT_NE(Slurp(out / "series.csv").find(",soc,battery_K,avionics_K,heater_W,ground_K\n"), std::string::npos);
   // Beside it, the LER's drive motors (vehicle/models/ler.yaml: R 0.2 ohm,
   // Kt = Ke 0.08, b 2e-5, N 80, eta 0.9, wheel radius 0.45 m), by hand at
   // 1 m/s on flat ground: 40.625 N per wheel, 18.28 N m at the axle,
@@ -399,6 +407,32 @@ TEST(CliMission, RunOutsideTheEphemerisRangeIsRefusedBeforeItStarts) {
             std::string::npos)
       << r.output;
   EXPECT_FALSE(fs::exists(out / "report.json"));
+}
+
+// The lunar-night scenario's first day: a parked rover whose load is the
+// survival hotel load plus its heaters (energy_consumed_Wh = 60 W * 24 h +
+// the heaters' energy), the battery held in its heater's band after sunset
+// while the battery lasts, and thermal.enabled refused without power.
+TEST(CliMission, LunarNightDayOneDrawsHotelLoadAndHeaters) {
+  const fs::path out = TempDir("lunar_night");
+  const Result r = Selene("run " + selene_test::SourceDir() + "/tools/scenarios/lunar_night.yaml --duration 86400 --out " +
+                          out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = ReadJson(out / "report.json");
+  const double heater_Wh = j["heater_energy_Wh"].get<double>();
+  EXPECT_GT(heater_Wh, 0.0);  // the night has begun
+  EXPECT_NEAR(j["energy_consumed_Wh"].get<double>(), 60.0 * 24 + heater_Wh, 1e-6 * (60.0 * 24 + heater_Wh));
+  EXPECT_TRUE(j["battery_empty_at_s"].is_null());
+  const auto& bat = j["thermal"]["battery"];
+  EXPECT_GT(bat["min_K"].get<double>(), 268.15 - 0.5);  // the thermostat's band
+  EXPECT_FALSE(j["thermal"]["hazards"]["battery_below_min"].get<bool>());
+  EXPECT_LT(j["thermal"]["ground_surface_final_K"].get<double>(), 130.0);  // regolith at night
+  const Result bad = Selene("run " + selene_test::SourceDir() +
+                            "/tools/scenarios/lunar_night.yaml --duration 10 --set power.enabled=false --out " +
+                            (out / "bad").string());
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.output.find("'thermal.enabled'"), std::string::npos) << bad.output;
+  EXPECT_NE(bad.output.find("needs power.enabled"), std::string::npos) << bad.output;
 }
 
 TEST(CliMission, BadWaypointFileNamesFileAndLine) {

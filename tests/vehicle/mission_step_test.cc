@@ -4,6 +4,7 @@
 // hazards of a tilted rover, and the sky at a site.
 #include "selene/vehicle/mission_step.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -76,6 +77,49 @@ TEST(MissionStep, FlatTraverseDrivesAtItsSpeedAndDrawsTheConsumersEnergy) {
     EXPECT_EQ(s.series.los[k], -1);  // comms off
   }
   EXPECT_EQ(s.end, MissionEnd::kNone);
+}
+
+// thermal.enabled: a parked rover whose battery (its links cut) starts below
+// its heater's threshold. Over an hour the 100 W heater stays on, so the
+// consumer draws hotel load + heater, 200 Wh, from the battery, and the
+// battery warms by (100 W + its discharge loss 200 W (1/0.95 - 1)) * 1 h / C
+// (the loss of each tick heats the next); once the battery is empty the
+// heater gets no power.
+TEST(MissionStep, HeatersDrawFromTheBatteryThroughTheConsumer) {
+  MissionParams p = FlatTraverse();
+  p.traverse = false;
+  p.thermal = true;
+  p.thermal_params.spin.lunations = 20;
+  ThermalNodeParams& bat = p.thermal_params.rover.nodes[kBatteryNode];
+  bat.initial_K = 260;
+  bat.heater_power_W = 100;
+  p.thermal_params.rover.nodes[kAvionicsNode].heater_power_W = 0;
+  for (int j = 0; j < kThermalNodes; ++j)
+    p.thermal_params.rover.conductance_W_K[std::min(j, 0)][std::max(j, 0)] = 0;  // the battery's links
+  {
+    MissionWorld w;
+    MissionState s;
+    const MissionModel m = OpenMission(p, TenthSecond(), 36000, &w, &s);
+    StepTicks(m, 0, 36000, &w, &s);
+    EXPECT_NEAR(s.thermal.rover.heater_energy_J / 3600, 100.0, 1e-9);
+    EXPECT_NEAR(s.power.consumed_Wh, 200.0, 1e-9);
+    EXPECT_NEAR(s.power.soc, 1.0 - 200.0 / 0.95 / 10'000, 1e-9);
+    const double t = s.thermal.rover.T_K[kBatteryNode];
+    EXPECT_NEAR(t, 260.0 + (100.0 * 3600 + 200.0 * (1 / 0.95 - 1) * 3599.9) / bat.capacity_J_K, 1e-6);
+    EXPECT_NEAR(s.series.battery_K.back(), t, 0.01);
+    EXPECT_EQ(s.series.heater_W.back(), 100.0f);
+    EXPECT_GT(s.thermal_now.ground.surface_temperature_K, 0.0);
+    EXPECT_FALSE(s.battery_cold_at_s.has_value());
+  }
+  p.battery.capacity_kWh = 0.05;  // 50 Wh: empty after ~14 min of 200 W
+  MissionWorld w;
+  MissionState s;
+  const MissionModel m = OpenMission(p, TenthSecond(), 36000, &w, &s);
+  StepTicks(m, 0, 36000, &w, &s);
+  ASSERT_TRUE(s.power.empty_at_s.has_value());
+  EXPECT_NEAR(*s.power.empty_at_s, 50 * 0.95 / 200 * 3600, 1.0);
+  EXPECT_EQ(s.thermal_now.rover.heater_power_W, 0.0);
+  EXPECT_NEAR(s.thermal.rover.heater_energy_J, 100 * (*s.power.empty_at_s), 100 * 0.2);
 }
 
 // traverse.stop_after_m ends the mission on the tick the distance is

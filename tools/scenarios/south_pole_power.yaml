@@ -35,3 +35,8 @@ comms:
   enabled: true
   base_x_m: 0
   base_y_m: 0
+# the rover's temperatures: the regolith under it, the battery, avionics,
+# radiator and structure nodes, heaters drawing from the battery
+thermal:
+  enabled: true
+  spinup_lunations: 40   # within 0.01 K of the default 100 here, in a fifth of the time (sweeps run it 100 times)

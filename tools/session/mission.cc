@@ -119,6 +119,35 @@ void Mission::AddReportFields(nlohmann::json* r) const {
                                                               static_cast<double>(state_.sky.samples)
                                                         : 0.0;
   }
+  if (p.thermal) {
+    // the rover's nodes (min, max, final), the heaters' energy (part of
+    // energy_consumed_Wh), the ground under the rover, and the limits
+    const vehicle::RoverThermalState& ts = state_.thermal.rover;
+    const vehicle::RoverThermalParams& tp = p.thermal_params.rover;
+    nlohmann::json th;
+    for (int i = 0; i < vehicle::kThermalNodes; ++i) {
+      th[vehicle::ThermalNodeName(i)] = {{"min_K", ts.min_seen_K[i]},
+                                         {"max_K", ts.max_seen_K[i]},
+                                         {"final_K", ts.T_K[i]},
+                                         {"limits_K", {tp.nodes[i].min_K, tp.nodes[i].max_K}},
+                                         {"below_min_s", ts.below_min_s[i]},
+                                         {"above_max_s", ts.above_max_s[i]},
+                                         {"heater_energy_Wh", ts.heater_node_energy_J[i] / 3600.0}};
+    }
+    th["heater_energy_Wh"] = ts.heater_energy_J / 3600.0;
+    th["ground_surface_final_K"] = state_.thermal_now.ground.surface_temperature_K;
+    const auto at = [](const std::optional<double>& t) { return t ? nlohmann::json(*t) : nlohmann::json(nullptr); };
+    th["hazards"] = {{"battery_below_min", state_.battery_cold_at_s.has_value()},
+                     {"battery_below_min_at_s", at(state_.battery_cold_at_s)},
+                     {"avionics_above_max", state_.avionics_hot_at_s.has_value()},
+                     {"avionics_above_max_at_s", at(state_.avionics_hot_at_s)}};
+    th["nonfinite_steps"] = ts.nonfinite_steps + state_.thermal.ground.nonfinite_steps;
+    (*r)["thermal"] = th;
+    (*r)["battery_temperature_min_K"] = ts.min_seen_K[vehicle::kBatteryNode];
+    (*r)["heater_energy_Wh"] = ts.heater_energy_J / 3600.0;
+    (*r)["hazards"]["battery_below_min_temperature"] = state_.battery_cold_at_s.has_value();
+    (*r)["hazards"]["avionics_above_max_temperature"] = state_.avionics_hot_at_s.has_value();
+  }
   if (p.comms) {
     const vehicle::MissionState& s = state_;
     (*r)["los_fraction"] =
@@ -145,11 +174,17 @@ report::PlotList Mission::WriteSeriesAndPlots(const std::filesystem::path& dir, 
     // at most ~100k rows
     const size_t every = std::max<size_t>(1, n / 100000);
     std::ofstream out(dir / "series.csv");
-    out << "t_h,x_m,y_m,z_m,distance_m,speed_m_s,slope_deg,slip,los,energy_kWh,soc\n";
-    for (size_t k = 0; k < n; k += every)
-      out << fmt::format("{:.6f},{:.2f},{:.2f},{:.2f},{:.2f},{:.3f},{:.2f},{:.4f},{},{:.5f},{:.5f}\n", se.t_h[k],
+    out << "t_h,x_m,y_m,z_m,distance_m,speed_m_s,slope_deg,slip,los,energy_kWh,soc"
+        << (p.thermal ? ",battery_K,avionics_K,heater_W,ground_K\n" : "\n");
+    for (size_t k = 0; k < n; k += every) {
+      out << fmt::format("{:.6f},{:.2f},{:.2f},{:.2f},{:.2f},{:.3f},{:.2f},{:.4f},{},{:.5f},{:.5f}", se.t_h[k],
                          se.x_m[k], se.y_m[k], se.z_m[k], se.distance_m[k], se.speed_m_s[k], se.slope_deg[k],
                          se.slip[k], se.los[k], se.consumed_kWh[k], se.soc[k]);
+      if (p.thermal)
+        out << fmt::format(",{:.2f},{:.2f},{:.1f},{:.2f}", se.battery_K[k], se.avionics_K[k], se.heater_W[k],
+                           se.ground_K[k]);
+      out << "\n";
+    }
   }
   const auto plot = [&](const char* name) {
     written.files.push_back(name);
@@ -159,6 +194,13 @@ report::PlotList Mission::WriteSeriesAndPlots(const std::filesystem::path& dir, 
   if (p.power) {
     report::WriteLinePlot(plot("energy.png"), "Energy consumed", "time (h)", "energy (kWh)", se.t_h, se.consumed_kWh);
     report::WriteLinePlot(plot("soc.png"), "Battery state of charge", "time (h)", "state of charge", se.t_h, se.soc);
+  }
+  if (p.thermal && n > 0) {
+    const auto doubles = [](const std::vector<float>& v) { return std::vector<double>(v.begin(), v.end()); };
+    report::WriteLinePlot(plot("battery_temperature.png"), "Battery temperature", "time (h)", "temperature (K)", se.t_h,
+                          doubles(se.battery_K));
+    report::WriteLinePlot(plot("heater.png"), "Heater power (battery and avionics)", "time (h)", "power (W)", se.t_h,
+                          doubles(se.heater_W));
   }
   if (!(p.traverse || rover) || n == 0) return written;
   const auto doubles = [](const std::vector<float>& v) { return std::vector<double>(v.begin(), v.end()); };

@@ -93,6 +93,33 @@ void AddMissionSchema(Schema* s) {
   s->AddDouble("power.consumer.hotel_load_w", 300, 0, 1e6, "W", "standing-still power (hotel load)");
   s->AddPath("power.vehicle_file", PathKind::kInputFile, "vehicle file (vehicle/models/*.yaml) whose drive motors give the motor-model power beside the "
                "LSOS consumer; empty: none");
+  // thermal: the regolith under the rover and the rover's four nodes (mission_thermal.h)
+  const RoverThermalParams th = DefaultRoverThermalParams();
+  const ThermalNodeParams& bat = th.nodes[kBatteryNode];
+  const ThermalNodeParams& av = th.nodes[kAvionicsNode];
+  s->AddBool("thermal.enabled", false,
+             "run the thermal model (needs power.enabled: the heaters draw from the battery): the regolith's "
+             "temperature under the rover and the battery, avionics, radiator and structure nodes");
+  s->AddDouble("thermal.battery.heater_w", bat.heater_power_W, 0, 1e5, "W", "the battery's thermostatic heater");
+  s->AddDouble("thermal.battery.heater_on_below_K", bat.heater_on_below_K, 1, 1000, "K", "battery heater on below");
+  s->AddDouble("thermal.battery.heater_off_above_K", bat.heater_off_above_K, 1, 1000, "K", "battery heater off above");
+  s->AddDouble("thermal.battery.min_K", bat.min_K, 0, 1000, "K",
+               "battery's minimum operating temperature (a hazard below it)");
+  s->AddDouble("thermal.battery.max_K", bat.max_K, 0, 1000, "K",
+               "battery's maximum operating temperature (a hazard above it)");
+  s->AddDouble("thermal.battery.initial_K", bat.initial_K, 1, 1000, "K", "battery temperature at the start");
+  s->AddDouble("thermal.battery.link_W_K", th.conductance_W_K[kBatteryNode][kStructureNode], 0, 1e4, "W/K",
+               "conductance from the battery box to the structure (its insulation and mounts)");
+  s->AddDouble("thermal.avionics.dissipation_w", av.dissipation_W, 0, 1e5, "W",
+               "heat the avionics dissipate (part of power.consumer.hotel_load_w)");
+  s->AddDouble("thermal.avionics.heater_w", av.heater_power_W, 0, 1e5, "W", "the avionics' thermostatic heater");
+  s->AddDouble("thermal.avionics.min_K", av.min_K, 0, 1000, "K", "avionics' minimum operating temperature");
+  s->AddDouble("thermal.avionics.max_K", av.max_K, 0, 1000, "K",
+               "avionics' maximum operating temperature (a hazard above it)");
+  s->AddDouble("thermal.radiator.area_m2", th.nodes[kRadiatorNode].faces[0].area_m2, 0, 5, "m^2",
+               "zenith radiator the avionics reject heat through (taken from the body's 6 m^2 top)");
+  s->AddInt("thermal.spinup_lunations", RegolithSpinUp{}.lunations, 1, 1000, "",
+            "synodic months the regolith column runs before the start (its steady periodic state)");
   s->AddBool("comms.enabled", false, "line of sight from the rover antenna to the base antenna");
   s->AddDouble("comms.base_x_m", 0, -1e7, 1e7, "m", "base (habitat) position, terrain frame");
   s->AddDouble("comms.base_y_m", 0, -1e7, 1e7, "m", "base (habitat) position, terrain frame");
@@ -227,6 +254,34 @@ MissionParams MissionParamsFromConfig(const Config& c) {
     throw Error(fmt::format("{}: {}", c.source(), e.what()));
   }
   m.vehicle_file = path("power.vehicle_file");
+  m.thermal = c.GetBool("thermal.enabled");
+  if (m.thermal) {
+    SELENE_THROW_UNLESS(m.power, "{}: key 'thermal.enabled' ({}) needs power.enabled: the heaters draw from the battery",
+                        c.source(), c.Origin("thermal.enabled"));
+    RoverThermalParams& th = m.thermal_params.rover;
+    ThermalNodeParams& bat = th.nodes[kBatteryNode];
+    ThermalNodeParams& av = th.nodes[kAvionicsNode];
+    bat.heater_power_W = c.GetDouble("thermal.battery.heater_w");
+    bat.heater_on_below_K = c.GetDouble("thermal.battery.heater_on_below_K");
+    bat.heater_off_above_K = c.GetDouble("thermal.battery.heater_off_above_K");
+    bat.min_K = c.GetDouble("thermal.battery.min_K");
+    bat.max_K = c.GetDouble("thermal.battery.max_K");
+    bat.initial_K = c.GetDouble("thermal.battery.initial_K");
+    th.conductance_W_K[kBatteryNode][kStructureNode] = c.GetDouble("thermal.battery.link_W_K");
+    av.dissipation_W = c.GetDouble("thermal.avionics.dissipation_w");
+    av.heater_power_W = c.GetDouble("thermal.avionics.heater_w");
+    av.min_K = c.GetDouble("thermal.avionics.min_K");
+    av.max_K = c.GetDouble("thermal.avionics.max_K");
+    const double area = c.GetDouble("thermal.radiator.area_m2");
+    th.nodes[kRadiatorNode].faces[0].area_m2 = area;
+    th.nodes[kStructureNode].faces[4].area_m2 = 6.0 - area;  // the body's top, less the radiator
+    m.thermal_params.spin.lunations = static_cast<int>(c.GetInt("thermal.spinup_lunations"));
+    try {
+      ValidateRoverThermalParams(th);
+    } catch (const Error& e) {
+      throw Error(fmt::format("{}: thermal.*: {}", c.source(), e.what()));
+    }
+  }
   m.comms = c.GetBool("comms.enabled");
   m.base_x = c.GetDouble("comms.base_x_m");
   m.base_y = c.GetDouble("comms.base_y_m");

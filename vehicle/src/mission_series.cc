@@ -5,7 +5,9 @@ namespace selene::vehicle {
 void MissionSeries::Reserve(size_t samples) {
   capacity = samples;
   for (auto* v : {&t_h, &consumed_kWh, &soc}) v->reserve(samples);
-  for (auto* v : {&x_m, &y_m, &z_m, &distance_m, &speed_m_s, &slope_deg, &slip}) v->reserve(samples);
+  for (auto* v : {&x_m, &y_m, &z_m, &distance_m, &speed_m_s, &slope_deg, &slip, &battery_K, &avionics_K,
+                  &heater_W, &ground_K})
+    v->reserve(samples);
   los.reserve(samples);
 }
 
@@ -22,6 +24,10 @@ void MissionSeries::Append(const MissionSample& s) {
   slope_deg.push_back(s.slope_deg);
   slip.push_back(s.slip);
   los.push_back(s.los);
+  battery_K.push_back(s.battery_K);
+  avionics_K.push_back(s.avionics_K);
+  heater_W.push_back(s.heater_W);
+  ground_K.push_back(s.ground_K);
 }
 
 }  // namespace selene::vehicle

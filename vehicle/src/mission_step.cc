@@ -136,7 +136,8 @@ void StepMultibody(const MissionModel& m, const VelocityCommand& command, Missio
   tr.done = s->navigator.done;
 }
 
-// Solar panel, consumer and battery over the tick; the drive motors' power
+// Solar panel, consumer, the thermal model (thermal.enabled: its heaters add
+// to the consumer's load) and battery over the tick; the drive motors' power
 // beside them (power.vehicle_file).
 void StepPower(const MissionModel& m, const TraverseOutput& motion, int64_t tick, MissionState* s) {
   const MissionParams& p = m.params;
@@ -150,8 +151,26 @@ void StepPower(const MissionModel& m, const TraverseOutput& motion, int64_t tick
   StepSolarPanel(p.panel, in, &panel);
   ConsumerOutput load;
   StepConsumer(p.consumer, {motion.horizontal_speed_m_s, motion.vertical_speed_m_s}, &load);
+  if (p.thermal) {
+    // the heaters are part of the load, powered while the battery is not empty
+    MissionThermalInput th;
+    th.dt_s = dt;
+    th.sun_enu = s->sky.sun_enu;
+    th.sun_distance_km = s->sky.sun_distance_km;
+    th.sun_visible = s->sky.sun_visible;
+    th.earth_enu = s->sky.earth_enu;
+    th.earth_visible = s->sky.earth_visible;
+    th.battery_loss_W = s->battery_loss_W;
+    th.heater_power_available = !pw.battery.empty;
+    StepMissionThermal(p.thermal_params, th, &s->thermal, &s->thermal_now);
+    load.power_w += s->thermal_now.rover.heater_power_W;
+    const double t = m.clock.ElapsedS(tick + 1);
+    if (s->thermal_now.rover.below_min[kBatteryNode] && !s->battery_cold_at_s) s->battery_cold_at_s = t;
+    if (s->thermal_now.rover.above_max[kAvionicsNode] && !s->avionics_hot_at_s) s->avionics_hot_at_s = t;
+  }
   BatteryOutput bat;
   StepBattery(p.battery, {panel.power_w, load.power_w, dt}, &pw.battery, &bat);
+  if (p.thermal) s->battery_loss_W = BatteryLossW(p.battery, panel.power_w, load.power_w);
   pw.generated_Wh += panel.power_w * dt / 3600.0;
   pw.consumed_Wh += load.power_w * dt / 3600.0;
   if (m.power_vehicle) {
@@ -214,7 +233,11 @@ void Sample(const MissionModel& m, int64_t tick, const TraverseOutput& motion, M
                     .speed_m_s = static_cast<float>(motion.horizontal_speed_m_s),
                     .slope_deg = static_cast<float>(slope_deg),
                     .slip = static_cast<float>(s->hazards.slip_now),
-                    .los = los});
+                    .los = los,
+                    .battery_K = static_cast<float>(s->thermal_now.rover.T_K[kBatteryNode]),
+                    .avionics_K = static_cast<float>(s->thermal_now.rover.T_K[kAvionicsNode]),
+                    .heater_W = static_cast<float>(s->thermal_now.rover.heater_power_W),
+                    .ground_K = static_cast<float>(s->thermal_now.ground.surface_temperature_K)});
 }
 
 }  // namespace
@@ -260,6 +283,13 @@ MissionModel OpenMission(const MissionParams& params, const SimClock& clock, int
   m.sky.antenna_height_m = p.rover_antenna_height_m;
   s->power.battery = InitialBatteryState(p.battery);
   s->power.soc = p.battery.initial_soc;
+  if (p.thermal) {
+    try {
+      s->thermal = InitialMissionThermalState(p.thermal_params, p.site_lat_deg, p.site_lon_deg, clock.TaiNs(0));
+    } catch (const Error& e) {
+      throw Error(fmt::format("keys 'thermal.spinup_lunations', 'time.epoch_utc' and 'site.*': {}", e.what()));
+    }
+  }
   m.sky_period_ticks = std::max<int64_t>(1, clock.TicksIn(kSkyPeriodS));
   m.sample_period_ticks = std::max<int64_t>(1, clock.TicksIn(kSamplePeriodS));
   s->series.Reserve(static_cast<size_t>(total_ticks / m.sample_period_ticks + 2));

@@ -234,6 +234,7 @@ void StepRoverThermal(const RoverThermalParams& p, const RoverThermalInput& in, 
     const double T = s->T_K[i];
     const ThermalNodeParams& np = p.nodes[i];
     out->T_K[i] = T;
+    s->heater_node_energy_J[i] += out->heater_W[i] * std::max(dt, 0.0);
     s->min_seen_K[i] = std::min(s->min_seen_K[i], T);
     s->max_seen_K[i] = std::max(s->max_seen_K[i], T);
     out->below_min[i] = T < np.min_K;

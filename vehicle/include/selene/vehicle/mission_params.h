@@ -10,6 +10,8 @@
 //   soil.classes_file, soil.class, soil.map_file, soil.perturb
 //   power.enabled, power.panel.*, power.battery.*, power.consumer.*,
 //   power.vehicle_file
+//   thermal.enabled, thermal.battery.*, thermal.avionics.*, thermal.radiator.area_m2,
+//   thermal.spinup_lunations
 //   comms.enabled, comms.base_x_m, comms.base_y_m, comms.base_at_start, comms.base_antenna_height_m,
 //   comms.rover_antenna_height_m, comms.clearance_m
 // Paths are relative to the scenario file's folder.
@@ -22,6 +24,7 @@
 #include "selene/runtime/config.h"
 #include "selene/terrain/soil_map.h"
 #include "selene/terrain/synthetic.h"
+#include "selene/vehicle/mission_thermal.h"
 #include "selene/vehicle/power.h"
 #include "selene/vehicle/traverse.h"
 
@@ -67,6 +70,10 @@ struct MissionParams {
   ConsumerParams consumer;
   // vehicle file whose drive motors give the motor-model power (empty: none)
   std::filesystem::path vehicle_file;
+  // thermal.*: the regolith under the rover and the rover's nodes; the
+  // heaters draw from the battery (needs power)
+  bool thermal = false;
+  MissionThermalParams thermal_params;
   bool comms = false;
   bool base_at_start = false;  // the base stands at the traverse's start
   double base_x = 0, base_y = 0, base_antenna_height_m = 10, rover_antenna_height_m = 2, comms_clearance_m = 0;

@@ -20,11 +20,15 @@ struct MissionSample {
   float slope_deg = 0;  // NaN off the terrain or over a hole
   float slip = 0;       // mean |slip| of the six wheels (0: kinematic rover)
   int8_t los = -1;      // 1 visible, 0 blocked, -1 not computed
+  // thermal.enabled: the battery's and the avionics' temperatures, the
+  // heaters' power and the regolith's surface temperature under the rover
+  float battery_K = 0, avionics_K = 0, heater_W = 0, ground_K = 0;
 };
 
 struct MissionSeries {
   std::vector<double> t_h, consumed_kWh, soc;
   std::vector<float> x_m, y_m, z_m, distance_m, speed_m_s, slope_deg, slip;
+  std::vector<float> battery_K, avionics_K, heater_W, ground_K;
   std::vector<int8_t> los;
   size_t capacity = 0;  // samples reserved
 

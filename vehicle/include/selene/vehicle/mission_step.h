@@ -12,7 +12,7 @@
 //   MissionState   everything else that changes: plain copyable data
 //   MissionInput / MissionOutput   the tick and its command / its motion
 // One tick: StepMission(model, {tick, command}, &world, &state, &out) runs
-// the stages in order: sky (every 10 s), motion, power, end, stops, sample
+// the stages in order: sky (every 10 s), motion, thermal and power, end, stops, sample
 // (every second). A new model adds its Params to MissionModel, its State to
 // MissionState and one stage to StepMission.
 // Frames: the terrain's (x east, y north, z up, metres); SI units.
@@ -32,6 +32,7 @@
 #include "selene/vehicle/hazards.h"
 #include "selene/vehicle/mission_params.h"
 #include "selene/vehicle/mission_series.h"
+#include "selene/vehicle/mission_thermal.h"
 #include "selene/vehicle/multibody_rover.h"
 #include "selene/vehicle/navigator.h"
 #include "selene/vehicle/power.h"
@@ -101,6 +102,13 @@ struct MissionState {
   SkyState sky;
   HazardState hazards;  // the multibody rover's
   MissionPower power;
+  // thermal.enabled: the regolith and the rover's nodes, this tick's output,
+  // the battery's losses of the last tick (heat into its node), and when the
+  // battery first fell below its minimum / the avionics rose above their maximum
+  MissionThermalState thermal;
+  MissionThermalOutput thermal_now;
+  double battery_loss_W = 0;
+  std::optional<double> battery_cold_at_s, avionics_hot_at_s;
   // line of sight to the base, sampled
   int64_t los_samples = 0, los_visible_samples = 0;
   // the terrain's slope under the rover, sampled (the kinematic rover's

@@ -76,7 +76,8 @@ struct RoverThermalState {
   std::array<bool, kThermalNodes> heater_on{};
   std::array<double, kThermalNodes> min_seen_K{}, max_seen_K{};
   std::array<double, kThermalNodes> below_min_s{}, above_max_s{};  // time spent past the limits
-  double heater_energy_J = 0;
+  double heater_energy_J = 0;                             // all heaters
+  std::array<double, kThermalNodes> heater_node_energy_J{};  // each node's
   double time_s = 0;
   int64_t nonfinite_steps = 0;  // steps whose solve failed (the temperatures were kept)
 };
