@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "selene/runtime/check.h"
+#include "selene/runtime/ephemeris.h"
 #include "selene/runtime/sim_time.h"
 #include "selene/vehicle/power.h"
 
@@ -207,26 +208,50 @@ TEST(RegolithAtSite, SpinUpHasConverged) {
 }
 
 TEST(RegolithAtSite, SunBelowTheHorizonAtNightAndHalfTheDiscAtSunset) {
-  // the Sun's centre on the horizon: half the disc, a grazing incidence
   const RegolithSite site{0.0, 0.0, 0.0, 0.0};
-  const int64_t t = ParseUtcIso8601("2021-03-21T18:08:00Z");
-  const SiteInsolation a = ComputeSiteInsolation(site, t);
-  EXPECT_GE(a.disc_visible, 0.0);
-  EXPECT_LE(a.disc_visible, 1.0);
-  if (a.sun_elevation_deg > 1) {
-    EXPECT_NEAR(a.disc_visible, 1.0, 1e-12);
-    EXPECT_NEAR(a.solar_W_m2 / std::sin(a.sun_elevation_deg * kPi / 180),
-                1361.0 * std::pow(kAuKm / a.sun_distance_km, 2), 1e-6);
-  } else if (a.sun_elevation_deg < -1) {
-    EXPECT_EQ(a.solar_W_m2, 0.0);
-  }
-  // a slope facing the Sun gets more than flat ground when the Sun is low
+  // day (the Sun 88.5 deg up): the whole disc, S0 (1 AU / d)^2 sin(elevation)
+  const SiteInsolation day = ComputeSiteInsolation(site, ParseUtcIso8601("2021-03-28T12:00:00Z"));
+  ASSERT_GT(day.sun_elevation_deg, 80);
+  EXPECT_NEAR(day.disc_visible, 1.0, 1e-12);
+  EXPECT_NEAR(day.solar_W_m2, 1361.0 * std::pow(kAuKm / day.sun_distance_km, 2) * std::sin(day.sun_elevation_deg * kPi / 180),
+              1e-6);
+  // night
+  const SiteInsolation night = ComputeSiteInsolation(site, ParseUtcIso8601("2021-04-12T00:00:00Z"));
+  ASSERT_LT(night.sun_elevation_deg, -10);
+  EXPECT_EQ(night.solar_W_m2, 0.0);
+  EXPECT_EQ(night.disc_visible, 0.0);
+  // sunset (found by bisection to 1 s, the Sun sinks ~0.5 deg an hour): the
+  // horizontal plane through the disc's centre leaves half of it, and when
+  // the centre is r/2 above it, (2 pi / 3 + sqrt(3) / 4) / pi of it (the
+  // circular segment's area)
+  int64_t lo = ParseUtcIso8601("2021-04-04T21:00:00Z"), hi = ParseUtcIso8601("2021-04-05T01:00:00Z");
+  ASSERT_GT(ComputeSiteInsolation(site, lo).sun_elevation_deg, 0.0);
+  ASSERT_LT(ComputeSiteInsolation(site, hi).sun_elevation_deg, 0.0);
+  const auto bisect = [&](double target_deg) {
+    int64_t a = lo, b = hi;
+    while (b - a > 1'000'000'000) {
+      const int64_t mid = a + (b - a) / 2;
+      (ComputeSiteInsolation(site, mid).sun_elevation_deg > target_deg ? a : b) = mid;
+    }
+    return ComputeSiteInsolation(site, a);
+  };
+  const SiteInsolation set = bisect(0.0);
+  EXPECT_NEAR(set.disc_visible, 0.5, 0.01);
+  const double r_deg = std::asin(kSunRadiusKm / set.sun_distance_km) * 180 / kPi;
+  const SiteInsolation half_r = bisect(r_deg / 2);
+  EXPECT_NEAR(half_r.disc_visible, (2 * kPi / 3 + std::sqrt(3.0) / 4) / kPi, 0.01);
+  EXPECT_GT(set.solar_W_m2, 0.0);  // the visible half's centroid is above the horizon
+  // a 30 deg slope facing the low Sun's azimuth: incidence 90 - (elevation + 30)
   RegolithSite sloped = site;
   sloped.slope_deg = 30;
-  sloped.slope_azimuth_deg = a.sun_azimuth_deg;
-  if (a.sun_elevation_deg > 1 && a.sun_elevation_deg < 60) {
-    EXPECT_GT(ComputeSiteInsolation(sloped, t).solar_W_m2, a.solar_W_m2);
-  }
+  const int64_t t_low = ParseUtcIso8601("2021-04-04T12:00:00Z");
+  const SiteInsolation flat_low = ComputeSiteInsolation(site, t_low);
+  sloped.slope_azimuth_deg = flat_low.sun_azimuth_deg;
+  ASSERT_GT(flat_low.sun_elevation_deg, 1.0);
+  ASSERT_LT(flat_low.sun_elevation_deg, 30.0);
+  EXPECT_NEAR(ComputeSiteInsolation(sloped, t_low).solar_W_m2,
+              1361.0 * std::pow(kAuKm / flat_low.sun_distance_km, 2) * std::sin((flat_low.sun_elevation_deg + 30) * kPi / 180),
+              1e-6);
 }
 
 TEST(RegolithAtSite, BadInputIsNamed) {
