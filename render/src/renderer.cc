@@ -53,6 +53,7 @@ GLuint BeginColorTarget(Renderer::Impl& m, bool full) {
 void SelectTerrain(Renderer::Impl& m, const RendererOptions& o, const Eigen::Matrix4d& clip, const Eigen::Vector3d& eye,
                    double focal, FrameStats* stats) {
   m.terrain->Select(clip, eye - m.origin, focal, o.lod_tolerance_px, o.triangle_budget, true, &m.selection);
+  SetChunkErrors(m, m.selection, 1);
   stats->terrain_triangles = m.selection.triangles;
   stats->chunks_drawn = static_cast<int>(m.selection.picks.size());
   stats->chunks_culled = m.selection.culled;
@@ -176,6 +177,7 @@ Renderer::~Renderer() {
   GLuint bufs[2] = {m.terrain_vbo, m.terrain_ibo};
   glDeleteBuffers(2, bufs);
   if (m.terrain_normals) glDeleteTextures(1, &m.terrain_normals);
+  if (m.chunk_error) glDeleteTextures(1, &m.chunk_error);
   for (Target* t : {&m.main, &m.sight}) {
     if (!t->fbo) continue;
     if (t->fbo_rgb) glDeleteFramebuffers(1, &t->fbo_rgb);
@@ -235,6 +237,22 @@ void Renderer::SetTerrain(const terrain::HeightGrid& grid, const std::vector<ter
                                    static_cast<float>(1 / (grid.height() * g.spacing_y)),
                                    static_cast<float>(g.X(0) - 0.5 * g.spacing_x - m.origin.x()),
                                    static_cast<float>(g.Y(0) - 0.5 * g.spacing_y - m.origin.y()));
+  m.chunk_nx = m.chunk_ny = 0;
+  for (const ChunkedTerrain::Chunk& c : m.terrain->chunks()) {
+    m.chunk_nx = std::max(m.chunk_nx, c.ci + 1);
+    m.chunk_ny = std::max(m.chunk_ny, c.cj + 1);
+  }
+  if (m.chunk_error) glDeleteTextures(1, &m.chunk_error);
+  glCreateTextures(GL_TEXTURE_2D, 1, &m.chunk_error);
+  glTextureStorage2D(m.chunk_error, 1, GL_RG32F, m.chunk_nx, m.chunk_ny);
+  for (GLenum f : {GL_TEXTURE_MIN_FILTER, GL_TEXTURE_MAG_FILTER}) glTextureParameteri(m.chunk_error, f, GL_NEAREST);
+  for (GLenum w : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T}) glTextureParameteri(m.chunk_error, w, GL_CLAMP_TO_EDGE);
+  m.chunk_error_rg.assign(2u * m.chunk_nx * m.chunk_ny, 0.0f);
+  glTextureSubImage2D(m.chunk_error, 0, 0, 0, m.chunk_nx, m.chunk_ny, GL_RG, GL_FLOAT, m.chunk_error_rg.data());
+  const double chunk_m = o_.terrain.chunk_quads * g.spacing_x, chunk_my = o_.terrain.chunk_quads * g.spacing_y;
+  m.chunk_xform = Eigen::Vector4f(static_cast<float>(1 / (m.chunk_nx * chunk_m)),
+                                  static_cast<float>(1 / (m.chunk_ny * chunk_my)),
+                                  static_cast<float>(g.X(0) - m.origin.x()), static_cast<float>(g.Y(0) - m.origin.y()));
   m.rock_buckets.clear();
   for (const terrain::Rock& r : rocks) {
     if (r.diameter >= 3 * m.spacing || r.diameter <= 0 || r.height <= 0) continue;  // in the grid already

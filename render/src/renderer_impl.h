@@ -72,6 +72,15 @@ struct Renderer::Impl {
   std::unique_ptr<ChunkedTerrain> terrain;
   GLuint terrain_vao = 0, terrain_vbo = 0, terrain_ibo = 0, terrain_normals = 0;
   Eigen::Vector4f normal_xform = Eigen::Vector4f::Zero();
+  // Per terrain chunk, the geometric error (m) of the level drawn: r into
+  // the static shadow map (the casters), g into this frame (the
+  // receivers). A receiver looks its shadow up that far above its surface,
+  // so a caster surface coarser than the receiver's does not shadow it
+  // (acne at grazing Sun). Texel (ci, cj); uv = (xy - zw) * xy.
+  GLuint chunk_error = 0;
+  int chunk_nx = 0, chunk_ny = 0;
+  std::vector<float> chunk_error_rg;
+  Eigen::Vector4f chunk_xform = Eigen::Vector4f::Zero();
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
   double spacing = 1;
   terrain::HeightGrid grid;  // for rock bases
@@ -143,6 +152,9 @@ void DrawColorPass(Renderer::Impl& m, const RendererOptions& o, const Eigen::Mat
 // The overlay lines and the LSOS debug line on the 8-bit image of fbo (full:
 // its other outputs are restored after).
 void DrawOverlayLines(Renderer::Impl& m, const Eigen::Matrix4d& clip, GLuint fbo, bool full);
+// Puts a selection's per-chunk errors into channel 0 (casters) or 1
+// (receivers) of m.chunk_error; chunks it does not draw get 0.
+void SetChunkErrors(Renderer::Impl& m, const ChunkedTerrain::Selection& selection, int channel);
 
 // ---- Sun shadow maps (shadow_map.cc)
 

@@ -249,6 +249,8 @@ void SetFrameUniforms(const Renderer::Impl& m, const RendererOptions& o, const G
   }
   glUniform1i(p.Uniform("u_normals"), 4);
   glUniform4fv(p.Uniform("u_normal_xform"), 1, m.normal_xform.data());
+  glUniform1i(p.Uniform("u_chunk_error"), 5);
+  glUniform4fv(p.Uniform("u_chunk_xform"), 1, m.chunk_xform.data());
 }
 
 // The colour pass: the scene through its shader variants (each given the
@@ -257,6 +259,8 @@ void DrawColorPass(Renderer::Impl& m, const RendererOptions& o, const Eigen::Mat
                    double focal, bool shadows, FrameStats* stats) {
   glBindTextureUnit(4, m.terrain_normals);
   glBindSampler(4, 0);
+  glBindTextureUnit(5, m.chunk_error);
+  glBindSampler(5, 0);
   const Illumination& sun = m.sun;
   const bool rover_shadow = shadows && m.vehicle && m.rover_state;
   const bool earth = sun.earth_irradiance > 0;

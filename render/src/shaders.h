@@ -62,6 +62,8 @@ uniform vec2 u_rover_texel;
 uniform float u_tan_sun;
 uniform sampler2D u_normals;      // xy of the unit normal (z >= 0 follows)
 uniform vec4 u_normal_xform;      // uv = (xy - zw) * xy scale
+uniform sampler2D u_chunk_error;  // per terrain chunk: LOD error (m) of the casters (r) and of this view (g)
+uniform vec4 u_chunk_xform;       // uv = (xy - zw) * xy scale
 uniform int u_lights;
 uniform vec3 u_light_pos[4];
 uniform vec3 u_light_dir[4];
@@ -105,7 +107,10 @@ vec3 ShadowCoord(mat4 clip, vec2 texel, vec3 p, vec3 n) {
 }
 
 float StaticVisibility(vec3 p, vec3 n) {
-  vec3 c = ShadowCoord(u_static_clip, u_static_texel, p, n);
+  // looked up above the surface by the two meshes' LOD errors, so a coarser
+  // caster surface above this one does not shadow it
+  vec2 lod = texture(u_chunk_error, (p.xy - u_chunk_xform.zw) * u_chunk_xform.xy).rg;
+  vec3 c = ShadowCoord(u_static_clip, u_static_texel, p + n * (lod.r + lod.g), n);
   if (any(lessThan(c.xy, vec2(0.0))) || any(greaterThan(c.xy, vec2(1.0))) || c.z > 1.0) return 1.0;
   float bias = 1.0 * u_static_texel.x / u_static_texel.y;
   vec2 ts = 1.0 / vec2(textureSize(u_static_raw, 0));

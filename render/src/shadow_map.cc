@@ -23,6 +23,25 @@ Eigen::Matrix4d LightClip(const Eigen::Vector3d& dir, const Eigen::Vector3d& cen
   return p * view;
 }
 
+// The static shadow map covers the whole square about the camera, not only
+// its view, and is redrawn rarely (when the Sun or the view has moved): it
+// gets four views' terrain triangles, so its casters near the camera are
+// about as fine as the surfaces they shadow, and the LOD bias below
+// (SetChunkErrors) stays small.
+constexpr int64_t kStaticShadowBudgetFactor = 4;
+
+void SetChunkErrors(Renderer::Impl& m, const ChunkedTerrain::Selection& sel, int channel) {
+  if (!m.chunk_error) return;
+  for (size_t k = static_cast<size_t>(channel); k < m.chunk_error_rg.size(); k += 2) m.chunk_error_rg[k] = 0.0f;
+  const auto& chunks = m.terrain->chunks();
+  for (const ChunkedTerrain::Pick& p : sel.picks) {
+    const ChunkedTerrain::Chunk& c = chunks[static_cast<size_t>(p.chunk)];
+    m.chunk_error_rg[2 * (static_cast<size_t>(c.cj) * m.chunk_nx + c.ci) + channel] = static_cast<float>(c.error[p.level]);
+  }
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+  glTextureSubImage2D(m.chunk_error, 0, 0, 0, m.chunk_nx, m.chunk_ny, GL_RG, GL_FLOAT, m.chunk_error_rg.data());
+}
+
 void RenderDepth(Renderer::Impl& m, const RendererOptions& o, ShadowMap* map, bool statics, bool rover,
                  const Eigen::Vector3d& eye_world, double focal) {
   glBindFramebuffer(GL_FRAMEBUFFER, map->fbo);
@@ -35,7 +54,9 @@ void RenderDepth(Renderer::Impl& m, const RendererOptions& o, ShadowMap* map, bo
   glPolygonOffset(1.5f, 2.0f);
   ChunkedTerrain::Selection sel;
   if (statics && m.terrain)
-    m.terrain->Select(map->clip, eye_world - m.origin, focal, o.lod_tolerance_px, o.triangle_budget, true, &sel);
+    m.terrain->Select(map->clip, eye_world - m.origin, focal, o.lod_tolerance_px, kStaticShadowBudgetFactor * o.triangle_budget,
+                      true, &sel);
+  if (statics && m.terrain) SetChunkErrors(m, sel, 0);
   DrawAll(m, o, DrawContext{&m.flat, Pass::kDepth, map->clip, {}}, sel, false, statics, rover, eye_world, focal, nullptr);
   glDisable(GL_POLYGON_OFFSET_FILL);
 }
