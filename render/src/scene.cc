@@ -32,10 +32,18 @@ RenderScene LoadRenderScene(const vehicle::MissionParams& mp, const RenderParams
   const double half = 0.5 * rp.window_m;
   if (terrain != nullptr) {
     const auto& levels = terrain->cache().index().levels;
+    // the window, cut to the terrain's extent: the mesh's triangle budget is
+    // spent on ground that exists (a 1024 m window over a 256 m terrain
+    // otherwise left the near field coarser than a 256 m one)
+    const terrain::GridGeometry& g0 = levels.front().geometry;
+    const double x0 = std::max(cx - half, g0.origin_x), x1 = std::min(cx + half, g0.X(g0.width - 1));
+    const double y0 = std::max(cy - half, g0.origin_y), y1 = std::min(cy + half, g0.Y(g0.height - 1));
+    SELENE_THROW_UNLESS(x0 < x1 && y0 < y1, "render: the terrain cache {} has no data within {} m of ({}, {})",
+                        terrain->cache().dir().string(), half, cx, cy);
+    const double side = std::max(x1 - x0, y1 - y0);
     int level = 0;
-    while (level + 1 < static_cast<int>(levels.size()) && rp.window_m / levels[level].geometry.spacing_x > 2048)
-      ++level;
-    s.grid = terrain->Window(cx, cy, half, half, level);
+    while (level + 1 < static_cast<int>(levels.size()) && side / levels[level].geometry.spacing_x > 2048) ++level;
+    s.grid = terrain->Window(0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.5 * (x1 - x0), 0.5 * (y1 - y0), level);
     SELENE_THROW_UNLESS(s.grid.ValidFraction() > 0, "render: the terrain cache {} has no data within {} m of ({}, {})",
                         terrain->cache().dir().string(), half, cx, cy);
   } else {

@@ -189,6 +189,70 @@ TEST_P(ShippedScenario, MastCameraShowsThePhysicsTerrain) {
   EXPECT_LT(differ, img.rows * img.cols / 20) << "selene render drew another scene than the library's scene path";
 }
 
+// The default scenario's Sun is 13 deg up: its shadows as the mast camera
+// shows them, with the level of detail on, against a ray cast toward the
+// Sun over the physics' own terrain from the rendered position of every
+// third ground pixel within 40 m. The static shadow map's casters are a
+// coarser mesh than the ground near the camera; without the lookup raised
+// by both meshes' LOD errors (render/src/shaders.h, StaticVisibility) that
+// ground shadowed itself in bands ("acne", measured with a quarter of the
+// casters' triangles and every pixel): 22.7 % of it rendered in shadow
+// where the ray reaches the Sun, against 2.5 % with it (the rest: the small
+// rocks' shadows, drawn as meshes the heights do not hold, and shadow
+// edges). The lookup also loses shadows the ray finds (40 % of them, 28 %
+// without it): the micro-relief under a normal offset of a few texels.
+TEST(DefaultScenario, SunShadowsMatchARayCastOverThePhysicsTerrain) {
+  const fs::path file = fs::path(selene_test::SourceDir()) / "tools/scenarios/default.yaml";
+  const fs::path cache = selene_test::TempDir("cache");
+  const Config config = LoadConfig(session::ScenarioSchema(), file, {"terrain.synthetic.cache_root=" + cache.string()});
+  const vehicle::MissionParams mp = vehicle::MissionParamsFromConfig(config);
+  const render::RenderParams rp = render::RenderParamsFromConfig(config);
+  const double x = mp.traverse_params.start_x, y = mp.traverse_params.start_y;
+  render::GlContext ctx;
+  const render::SceneTerrain t = render::OpenSceneTerrain(mp);
+  ASSERT_NE(t.query, nullptr);
+  const render::RenderScene scene =
+      render::LoadRenderScene(mp, rp, t.query.get(), x, y, RuntimeParamsFromConfig(config).epoch_tai_ns);
+  const vehicle::RoverState state = render::StandingRover(t.query.get(), &*scene.vehicle, x, y, 0.0);
+  render::Renderer r(&ctx, rp.renderer);
+  render::ApplyRenderScene(scene, rp, &r);
+  r.SetRoverState(state);
+  r.SetIllumination(scene.light);
+  render::RenderParams cam_params = rp;
+  cam_params.mast.head_body = render::MastHeadFor(*scene.vehicle);
+  const render::Frame f = r.Render(render::ScenarioCamera(cam_params, state), render::FrameRequest{true, true, true});
+  const Eigen::Vector3d sun = scene.light.sun_dir;
+  ASSERT_GT(sun.z(), 0.1);
+  int ground = 0, shadowed = 0, false_shadow = 0, false_light = 0;
+  for (size_t px = 0; px < f.sun_visibility.size(); px += 3) {
+    if (std::isnan(f.position[3 * px])) continue;
+    const Eigen::Vector3d p(f.position[3 * px], f.position[3 * px + 1], f.position[3 * px + 2]);
+    if (std::hypot(p.x() - x, p.y() - y) > 40) continue;
+    const std::optional<double> h = t.query->Height(p.x(), p.y());
+    if (!h || std::abs(*h - p.z()) > 0.05) continue;  // not the terrain (the rover, the habitat, a rock mesh)
+    bool in_shadow = false;
+    for (double s = 0.05; s < 150 && !in_shadow; s += 0.1) {
+      const Eigen::Vector3d q = Eigen::Vector3d(p.x(), p.y(), *h + 0.02) + sun * s;
+      const std::optional<double> hq = t.query->Height(q.x(), q.y());
+      if (!hq) break;
+      in_shadow = *hq > q.z();
+    }
+    const bool rendered = f.sun_visibility[px] < 0.5;
+    ++ground;
+    shadowed += in_shadow;
+    false_shadow += rendered && !in_shadow;
+    false_light += !rendered && in_shadow;
+  }
+  std::printf("default scenario, Sun %.1f deg up: %d ground pixels within 40 m, %d in shadow by the ray cast; "
+              "rendered in shadow but lit %d (%.2f %%), rendered lit but in shadow %d (%.0f %% of the shadows)\n",
+              std::asin(sun.z()) * 180 / M_PI, ground, shadowed, false_shadow, 100.0 * false_shadow / ground,
+              false_light, 100.0 * false_light / std::max(1, shadowed));
+  ASSERT_GT(ground, 20000);
+  EXPECT_GT(shadowed, ground / 100);  // there are shadows to compare
+  EXPECT_LT(false_shadow, ground / 20);
+  EXPECT_LT(false_light, shadowed / 2);
+}
+
 INSTANTIATE_TEST_SUITE_P(Scenarios, ShippedScenario, testing::ValuesIn(ShippedScenarios()),
                          [](const testing::TestParamInfo<std::string>& i) { return i.param; });
 
