@@ -141,8 +141,9 @@ selene_add_test(vehicle_test
   LIBS selene::vehicle)
 
 selene_add_test(render_test
-  SOURCES render/render_test.cc render/image_metrics_test.cc
-  LIBS selene::render)
+  SOURCES render/render_test.cc render/image_file_test.cc render/image_metrics_test.cc
+  LIBS selene::render opencv_core opencv_imgcodecs)
+target_include_directories(render_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 # each shipped scenario's mast view through the one scene path, and selene render's
 selene_add_test(scene_test

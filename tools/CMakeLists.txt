@@ -42,8 +42,7 @@ target_include_directories(selene_session PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(selene_session
   PUBLIC selene_report selene::runtime selene::terrain selene::vehicle selene::render selene::io selene::hmi
     nlohmann_json::nlohmann_json
-  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs selene_warnings)
-target_include_directories(selene_session SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  PRIVATE selene_warnings)
 selene_unity(selene_session)
 
 # parameter sweeps: the spec, statistics, process spawning, the local pool,

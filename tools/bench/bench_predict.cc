@@ -13,6 +13,7 @@
 #include "selene/io/link.h"
 #include "selene/render/camera.h"
 #include "selene/render/gl_context.h"
+#include "selene/render/image_file.h"
 #include "selene/render/image_metrics.h"
 #include "selene/render/renderer.h"
 #include "selene/runtime/check.h"

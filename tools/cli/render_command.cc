@@ -9,6 +9,7 @@
 #include "session/run.h"
 #include "session/scenario_schema.h"
 #include "selene/render/gl_context.h"
+#include "selene/render/image_file.h"
 #include "selene/render/scene.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/runtime_params.h"

@@ -11,10 +11,6 @@
 #include <numbers>
 #include <optional>
 
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include "report/loop_summary.h"
 #include "selene/hmi/console_messages.h"
 #include "selene/hmi/console_ros2.h"
@@ -23,6 +19,7 @@
 #include "selene/io/command_validation.h"
 #include "selene/io/link.h"
 #include "selene/vehicle/sight.h"
+#include "selene/render/image_file.h"
 #include "selene/render/render_thread.h"
 #include "selene/render/scene.h"
 #include "selene/terrain/terrain_maps.h"
@@ -49,54 +46,6 @@ struct RoverSample {
   vehicle::RoverState state;
   double soc = 0;
 };
-
-std::string Jpeg(const cv::Mat& img, int quality) {
-  // OpenCV builds its codec registry on first use, in a function-local
-  // static of its own library; the other view's render thread then reads
-  // it through the static's inline guard check, an ordering that is real
-  // but invisible to ThreadSanitizer (OpenCV is not instrumented). The
-  // first encode happens inside this static of Selene's instead, whose
-  // guard both threads take, so the hand-off is seen.
-  static const bool codecs_ready = [] {
-    std::vector<uchar> warm;
-    return cv::imencode(".jpg", cv::Mat(8, 8, CV_8UC3, cv::Scalar::all(0)), warm);
-  }();
-  (void)codecs_ready;
-  std::vector<uchar> out;
-  cv::imencode(".jpg", img, out, {cv::IMWRITE_JPEG_QUALITY, quality});
-  return std::string(out.begin(), out.end());
-}
-
-// A frame's pixels as OpenCV takes them: the frame is RGB, OpenCV's codecs
-// read BGR (the overlays' colours would swap: the yellow path shown cyan)
-cv::Mat Bgr(int width, int height, const std::vector<uint8_t>& rgb) {
-  cv::Mat bgr;
-  cv::cvtColor(cv::Mat(height, width, CV_8UC3, const_cast<uint8_t*>(rgb.data())), bgr, cv::COLOR_RGB2BGR);
-  return bgr;
-}
-cv::Mat Bgr(const render::Frame& f) { return Bgr(f.width, f.height, f.rgb); }
-
-std::string Jpeg(const render::Frame& f, int quality) { return Jpeg(Bgr(f), quality); }
-
-// The predicted view with its caption printed in the top-left corner: white
-// text on a dark band, so it reads over bright regolith and black sky alike.
-std::string CaptionedJpeg(const render::Frame& f, const std::vector<std::string>& caption, int quality) {
-  if (caption.empty()) return Jpeg(f, quality);
-  cv::Mat img = Bgr(f);
-  const double scale = std::max(0.3, f.height / 900.0);
-  const int line_h = static_cast<int>(std::lround(26 * scale)) + 4;
-  int width = 0;
-  for (const auto& l : caption) {
-    int base = 0;
-    width = std::max(width, cv::getTextSize(l, cv::FONT_HERSHEY_SIMPLEX, scale, 1, &base).width);
-  }
-  const cv::Rect band(0, 0, std::min(img.cols, width + 12), std::min(img.rows, line_h * static_cast<int>(caption.size()) + 6));
-  img(band) *= 0.35;
-  for (size_t k = 0; k < caption.size(); ++k)
-    cv::putText(img, caption[k], {6, static_cast<int>(line_h * (k + 1))}, cv::FONT_HERSHEY_SIMPLEX, scale,
-                cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
-  return Jpeg(img, quality);
-}
 
 uint64_t Ns(double t_s) { return static_cast<uint64_t>(std::llround(std::max(0.0, t_s) * 1e9)); }
 
@@ -309,9 +258,9 @@ struct DriveSession::Impl {
       el = std::asin(std::clamp(sky.sun_dir.z(), -1.0, 1.0)) * 180 / M_PI;
     }
     const terrain::RgbImage img = terrain::ShadedRelief(op_terrain.query.get(), level, az < 0 ? az + 360 : az, el);
-    const cv::Mat bgr = Bgr(img.width, img.height, img.rgb);
     const terrain::GridGeometry& g = index.levels[level].geometry;
-    nlohmann::json j = nlohmann::json::parse(hmi::CompressedImageJson(0, "map", "jpeg", Jpeg(bgr, 80)));
+    nlohmann::json j = nlohmann::json::parse(
+        hmi::CompressedImageJson(0, "map", "jpeg", render::EncodeJpeg(img.width, img.height, img.rgb, 80)));
     // the image's west and south edges and its pixel size (ShadedRelief may
     // draw a post as several pixels); row 0 is the north edge
     const double px = g.spacing_x * g.width / img.width;
@@ -366,16 +315,7 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
   m.downlink = std::make_unique<io::DelayLine<RoverSample>>(m.lp.downlink, m.lp.seed + 1);
   m.image_link = std::make_unique<io::ImageLink>(m.lp, [](io::LinkImage* im, size_t fits) {
     // re-encode smaller: the same frame at lower JPEG quality until it fits
-    cv::Mat img = cv::imdecode(std::vector<uchar>(im->data.begin(), im->data.end()), cv::IMREAD_COLOR);
-    for (int q = 60; q >= 10 && !img.empty(); q -= 15) {
-      std::vector<uchar> out;
-      cv::imencode(".jpg", img, out, {cv::IMWRITE_JPEG_QUALITY, q});
-      if (out.size() <= fits) {
-        im->data.assign(out.begin(), out.end());
-        return true;
-      }
-    }
-    return false;
+    return render::ShrinkJpeg(&im->data, fits);
   });
   m.sample_every = std::max<int64_t>(1, clock.TicksIn(0.05));  // telemetry at 20 Hz
   m.real_period_ticks = std::max<int64_t>(1, clock.TicksIn(1.0 / rp.rate_hz));
@@ -450,7 +390,7 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
         // when it was rendered, as the image link counts: at its snapshot
         // (the frame's own tick is in sent_s), however long the render took
         im.id = s.taken_wall_ns;
-        im.data = Jpeg(f, 80);
+        im.data = render::EncodeJpeg(f, 80);
         std::lock_guard<std::mutex> lock(m.image_mutex);
         ++m.images_rendered;
         m.image_link->Send(s.sim_time_s, std::move(im));
@@ -458,7 +398,7 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
   m.predicted_view = std::make_unique<render::RenderThread>(
       rp.renderer, rp.rate_hz, m.SetupFn(), camera,
       [&m](const render::RenderSnapshot& s, const render::Frame& f) {
-        const std::string jpeg = CaptionedJpeg(f, s.caption, 80);
+        const std::string jpeg = render::EncodeCaptionedJpeg(f, s.caption, 80);
         m.PublishImage(m.ch_predicted, Ns(s.sim_time_s), "mast_predicted", jpeg, UnixNs());
         ++m.predicted_frames;
       });

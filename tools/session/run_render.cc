@@ -4,11 +4,9 @@
 #include <chrono>
 #include <mutex>
 
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "selene/render/gl_context.h"
+#include "selene/render/image_file.h"
 #include "selene/render/scene.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/log.h"
@@ -84,12 +82,8 @@ struct RunRender::Impl {
       jpeg = jpeg_sink;
     }
     if (jpeg && !f.rgb.empty()) {
-      // OpenCV's codecs read BGR; the frame is RGB
-      cv::Mat bgr;
-      cv::cvtColor(cv::Mat(f.height, f.width, CV_8UC3, const_cast<uint8_t*>(f.rgb.data())), bgr, cv::COLOR_RGB2BGR);
-      std::vector<uint8_t> bytes;
-      cv::imencode(".jpg", bgr, bytes, {cv::IMWRITE_JPEG_QUALITY, 85});
-      jpeg(s.sim_time_s, bytes);
+      const std::string bytes = render::EncodeJpeg(f, 85);
+      jpeg(s.sim_time_s, std::vector<uint8_t>(bytes.begin(), bytes.end()));
     }
     if (p.save_every > 0 && n % p.save_every == 0) {
       render::WriteImage(frames_dir / fmt::format("frame_{:08d}.png", s.tick), f);

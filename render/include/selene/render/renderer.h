@@ -172,10 +172,6 @@ class Renderer {
   RendererOptions o_;
 };
 
-// Writes an 8-bit frame as PNG or JPEG (by the extension). Throws
-// selene::Error naming the file when the extension is unknown or the write fails.
-void WriteImage(const std::filesystem::path& file, const Frame& frame);
-// Writes the linear radiance as a 32-bit float TIFF.
-void WriteRadiance(const std::filesystem::path& file, const Frame& frame);
+// Image files and JPEG bytes of a frame: image_file.h.
 
 }  // namespace selene::render
