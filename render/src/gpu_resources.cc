@@ -9,6 +9,16 @@
 
 namespace selene::render {
 
+void SetVertexLayout(GLuint vao, GLuint vbo, GLuint ibo) {
+  glVertexArrayVertexBuffer(vao, 0, vbo, 0, 6 * sizeof(float));
+  glVertexArrayElementBuffer(vao, ibo);
+  for (GLuint a = 0; a < 2; ++a) {
+    glEnableVertexArrayAttrib(vao, a);
+    glVertexArrayAttribFormat(vao, a, 3, GL_FLOAT, GL_FALSE, a * 3 * sizeof(float));
+    glVertexArrayAttribBinding(vao, a, 0);
+  }
+}
+
 GpuMesh Upload(const Mesh& m) {
   GpuMesh g;
   glCreateVertexArrays(1, &g.vao);
@@ -16,13 +26,7 @@ GpuMesh Upload(const Mesh& m) {
   glCreateBuffers(1, &g.ibo);
   glNamedBufferStorage(g.vbo, static_cast<GLsizeiptr>(m.vertices.size() * sizeof(float)), m.vertices.data(), 0);
   glNamedBufferStorage(g.ibo, static_cast<GLsizeiptr>(m.indices.size() * sizeof(uint32_t)), m.indices.data(), 0);
-  glVertexArrayVertexBuffer(g.vao, 0, g.vbo, 0, 6 * sizeof(float));
-  glVertexArrayElementBuffer(g.vao, g.ibo);
-  for (GLuint a = 0; a < 2; ++a) {
-    glEnableVertexArrayAttrib(g.vao, a);
-    glVertexArrayAttribFormat(g.vao, a, 3, GL_FLOAT, GL_FALSE, a * 3 * sizeof(float));
-    glVertexArrayAttribBinding(g.vao, a, 0);
-  }
+  SetVertexLayout(g.vao, g.vbo, g.ibo);
   g.count = static_cast<GLsizei>(m.indices.size());
   return g;
 }

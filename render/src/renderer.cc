@@ -215,13 +215,7 @@ void Renderer::SetTerrain(const terrain::HeightGrid& grid, const std::vector<ter
   glNamedBufferStorage(m.terrain_vbo, static_cast<GLsizeiptr>(v.size() * sizeof(float)), v.data(), 0);
   glNamedBufferStorage(m.terrain_ibo, static_cast<GLsizeiptr>(std::max<size_t>(idx.size(), 1) * sizeof(uint32_t)),
                        idx.empty() ? nullptr : idx.data(), 0);
-  glVertexArrayVertexBuffer(m.terrain_vao, 0, m.terrain_vbo, 0, 6 * sizeof(float));
-  glVertexArrayElementBuffer(m.terrain_vao, m.terrain_ibo);
-  for (GLuint a = 0; a < 2; ++a) {
-    glEnableVertexArrayAttrib(m.terrain_vao, a);
-    glVertexArrayAttribFormat(m.terrain_vao, a, 3, GL_FLOAT, GL_FALSE, a * 3 * sizeof(float));
-    glVertexArrayAttribBinding(m.terrain_vao, a, 0);
-  }
+  SetVertexLayout(m.terrain_vao, m.terrain_vbo, m.terrain_ibo);
   // the full-resolution normals as a texture (texel centres on the posts)
   if (m.terrain_normals) glDeleteTextures(1, &m.terrain_normals);
   glCreateTextures(GL_TEXTURE_2D, 1, &m.terrain_normals);

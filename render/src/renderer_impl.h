@@ -33,6 +33,9 @@ struct GpuMesh {
   GLsizei count = 0;
 };
 
+// The vertex layout of the meshes and the terrain: x y z nx ny nz
+// interleaved in vbo (attributes 0 and 1 of binding 0), indices in ibo.
+void SetVertexLayout(GLuint vao, GLuint vbo, GLuint ibo);
 GpuMesh Upload(const Mesh& m);
 void Free(GpuMesh* g);
 
