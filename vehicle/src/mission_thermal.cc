@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <utility>
+
+#include "selene/runtime/check.h"
 
 namespace selene::vehicle {
 namespace {
@@ -13,7 +16,11 @@ MissionThermalState InitialMissionThermalState(const MissionThermalParams& p, do
                                                int64_t epoch_tai_ns) {
   ValidateRoverThermalParams(p.rover);
   MissionThermalState s;
-  s.ground = ComputeRegolithAtSite(p.regolith, {lat_deg, lon_deg, 0.0, 0.0}, epoch_tai_ns, p.spin).state;
+  SELENE_THROW_UNLESS(p.ground_step_s > 0 && p.ground_step_s <= 3600, "thermal ground_step_s {} must lie in (0, 3600]",
+                      p.ground_step_s);
+  RegolithAtSite g = ComputeRegolithAtSite(p.regolith, {lat_deg, lon_deg, 0.0, 0.0}, epoch_tai_ns, p.spin);
+  s.ground = std::move(g.state);
+  s.ground_now = g.output;
   s.rover = InitialRoverThermalState(p.rover);
   return s;
 }
@@ -27,10 +34,15 @@ void StepMissionThermal(const MissionThermalParams& p, const MissionThermalInput
   // the ground under the rover: flat, lit as the rover is (its own shadow
   // on the ground is left out [assumed])
   RegolithInput g;
-  g.dt_s = in.dt_s;
   g.solar_W_m2 = solar * cos_ground * visible;
   g.incidence_rad = std::acos(cos_ground);
-  StepRegolith(p.regolith, g, &s->ground, &out->ground);
+  s->ground_pending_s += in.dt_s;
+  if (s->ground_pending_s >= p.ground_step_s) {
+    g.dt_s = s->ground_pending_s;
+    StepRegolith(p.regolith, g, &s->ground, &s->ground_now);
+    s->ground_pending_s = 0;
+  }
+  out->ground = s->ground_now;
 
   // the Earth's phase from the Moon: the Sun is far enough that the
   // Sun-Earth-Moon angle is pi less the Sun-Moon-Earth one
@@ -44,7 +56,7 @@ void StepMissionThermal(const MissionThermalParams& p, const MissionThermalInput
   r.sun_visible = in.sun_enu[2] > 0 ? visible : 0.0;
   r.up_body = {0, 0, 1};
   r.ground_temperature_K = out->ground.surface_temperature_K;
-  r.ground_reflected_W_m2 = out->ground.albedo * g.solar_W_m2;
+  r.ground_reflected_W_m2 = RegolithAlbedo(p.regolith, g.incidence_rad) * g.solar_W_m2;
   r.earth_dir_body = in.earth_enu;
   r.earth_reflected_W_m2 = es.reflected_W_m2;
   r.earth_infrared_W_m2 = es.infrared_W_m2;

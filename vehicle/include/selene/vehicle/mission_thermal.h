@@ -19,10 +19,16 @@ struct MissionThermalParams {
   RoverThermalParams rover = DefaultRoverThermalParams();
   RegolithParams regolith;
   RegolithSpinUp spin;
+  // the ground's column is stepped once this much simulated time has
+  // gathered (its fastest mode, the surface node's radiative one, takes
+  // ~80 s at noon; the implicit step is stable at any dt) [assumed]
+  double ground_step_s = 60.0;
 };
 
 struct MissionThermalState {
   RegolithState ground;
+  RegolithOutput ground_now;    // its latest step's output
+  double ground_pending_s = 0;  // simulated time since that step
   RoverThermalState rover;
 };
 
