@@ -306,6 +306,7 @@ int main(int argc, char** argv) {
   bench_render->add_flag("--soft-shadows", brn.soft_shadows, "soft shadows from the Sun's disc");
   bench_render->add_flag("--no-shadows", brn_no_shadows, "no Sun shadows");
   bench_render->add_flag("--prepass", brn_prepass, "lay depth first, then shade each pixel once");
+  bench_render->add_flag("--auto-exposure", brn.auto_exposure, "meter every frame as the scenarios' cameras do");
   bench_render->add_option("--lod-tolerance", brn.lod_tolerance_px, "screen-space error allowed (px)");
   bench_render->add_option("--budget", brn.triangle_budget, "terrain triangles per view");
   bench_render->add_option("--rock-range", brn.rock_range_m, "rocks drawn within (m)");

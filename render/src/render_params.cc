@@ -22,6 +22,10 @@ void AddRenderSchema(Schema* s) {
   s->AddDouble("render.window_m", 1024, 16, 20000, "m", "terrain square drawn about the start, metres a side");
   s->AddInt("render.save_every", 0, 0, 1000000, "", "write every Nth frame to OUT/frames as PNG (0: none)");
   s->AddBool("render.headlights", false, "the rover's two headlights");
+  s->AddBool("render.auto_exposure", true,
+             "meter each view like a navigation camera: the lit ground's median to mid grey, only ever brighter than "
+             "the fixed exposure (twice a sunlit surface's radiance as white), by at most render.auto_exposure_max_stops");
+  s->AddDouble("render.auto_exposure_max_stops", 10, 0, 24, "stops", "the most auto-exposure brightens a dark view");
 }
 
 RenderParams RenderParamsFromConfig(const Config& c) {
@@ -46,6 +50,8 @@ RenderParams RenderParamsFromConfig(const Config& c) {
   p.window_m = c.GetDouble("render.window_m");
   p.save_every = c.GetInt("render.save_every");
   p.headlights = c.GetBool("render.headlights");
+  p.renderer.auto_exposure = c.GetBool("render.auto_exposure");
+  p.renderer.auto_exposure_max_stops = c.GetDouble("render.auto_exposure_max_stops");
   return p;
 }
 

@@ -22,6 +22,8 @@ void RendererOptions::Validate() const {
   SELENE_THROW_UNLESS(triangle_budget >= 1000, "triangle budget {} must be >= 1000", triangle_budget);
   SELENE_THROW_UNLESS(rock_range_m >= 0, "rock range {} m must be >= 0", rock_range_m);
   SELENE_THROW_UNLESS(white_radiance >= 0 && ambient_radiance >= 0, "white and ambient radiance must be >= 0");
+  SELENE_THROW_UNLESS(auto_exposure_max_stops >= 0 && auto_exposure_max_stops <= 24,
+                      "auto-exposure: at most {} stops brighter is outside [0, 24]", auto_exposure_max_stops);
 }
 
 namespace {
@@ -178,6 +180,8 @@ Renderer::~Renderer() {
   glDeleteBuffers(2, bufs);
   if (m.terrain_normals) glDeleteTextures(1, &m.terrain_normals);
   if (m.chunk_error) glDeleteTextures(1, &m.chunk_error);
+  if (m.meter_fbo) glDeleteFramebuffers(1, &m.meter_fbo);
+  if (m.meter_tex) glDeleteTextures(1, &m.meter_tex);
   for (Target* t : {&m.main, &m.sight}) {
     if (!t->fbo) continue;
     if (t->fbo_rgb) glDeleteFramebuffers(1, &t->fbo_rgb);
@@ -290,7 +294,48 @@ void Renderer::SetIllumination(const Illumination& light) {
   impl_->sun.earth_dir.normalize();
 }
 
+std::optional<double> MeteredExposureGain(const std::vector<float>& radiance, double fixed_white, double max_stops) {
+  std::vector<float> lit;
+  lit.reserve(radiance.size() / 2);
+  for (float l : radiance)
+    if (l > 0 && std::isfinite(l)) lit.push_back(l);
+  if (lit.empty() || lit.size() * 100 < radiance.size()) return std::nullopt;
+  auto mid = lit.begin() + static_cast<std::ptrdiff_t>(lit.size() / 2);
+  std::nth_element(lit.begin(), mid, lit.end());
+  const double gain = kAutoExposureKey * fixed_white / *mid;
+  return std::clamp(gain, 1.0, std::exp2(max_stops));
+}
+
+double StepExposureGain(double gain, double target) {
+  const double stops = std::log2(target / gain);
+  if (std::abs(stops) < kAutoExposureDeadbandStops) return gain;
+  return gain * std::exp2(std::clamp(stops, -kAutoExposureStepStops, kAutoExposureStepStops));
+}
+
+double Renderer::exposure_gain() const { return impl_->exposure_gain; }
+
 Frame Renderer::Render(const Camera& camera, const FrameRequest& req) {
+  if (!o_.auto_exposure) return RenderOnce(camera, req, false);
+  Impl& m = *impl_;
+  Frame f = RenderOnce(camera, req, true);
+  const double white = FixedWhite(o_, m.sun);
+  for (int pass = 1;; ++pass) {
+    const std::optional<double> target = MeteredExposureGain(m.meter_samples, white, o_.auto_exposure_max_stops);
+    f.stats.exposure_gain = m.exposure_gain;
+    f.stats.exposure_passes = pass;
+    if (!target) break;
+    if (!req.settle_exposure) {
+      m.exposure_gain = StepExposureGain(m.exposure_gain, *target);  // for the next frame
+      break;
+    }
+    if (std::abs(std::log2(*target / m.exposure_gain)) < kAutoExposureDeadbandStops || pass == 4) break;
+    m.exposure_gain = *target;  // a still: this frame again at the metered exposure
+    f = RenderOnce(camera, req, true);
+  }
+  return f;
+}
+
+Frame Renderer::RenderOnce(const Camera& camera, const FrameRequest& req, bool meter) {
   Impl& m = *impl_;
   SELENE_THROW_UNLESS(m.terrain != nullptr, "render: no terrain in the scene (SetTerrain was not called)");
   camera.intrinsics.Validate();
@@ -305,7 +350,7 @@ Frame Renderer::Render(const Camera& camera, const FrameRequest& req) {
   const double focal = std::max(k.fx, k.fy);
   // the passes of a frame
   const bool shadows = RenderShadowMaps(m, o_, eye, focal, &f.stats);
-  const bool full = req.radiance || req.positions;
+  const bool full = req.radiance || req.positions || meter;
   const GLuint fbo = BeginColorTarget(m, full);
   SelectTerrain(m, o_, clip, eye, focal, &f.stats);
   DrawColorPass(m, o_, clip, eye, focal, shadows, &f.stats);
@@ -314,6 +359,23 @@ Frame Renderer::Render(const Camera& camera, const FrameRequest& req) {
   glDepthMask(GL_TRUE);
   glFinish();
   f.stats.gpu_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  if (meter) {
+    if (!m.meter_fbo) {
+      glCreateFramebuffers(1, &m.meter_fbo);
+      glCreateTextures(GL_TEXTURE_2D, 1, &m.meter_tex);
+      glTextureStorage2D(m.meter_tex, 1, GL_R32F, Impl::kMeterWidth, Impl::kMeterHeight);
+      glNamedFramebufferTexture(m.meter_fbo, GL_COLOR_ATTACHMENT0, m.meter_tex, 0);
+    }
+    glNamedFramebufferReadBuffer(m.main.fbo, GL_COLOR_ATTACHMENT0);
+    glBlitNamedFramebuffer(m.main.fbo, m.meter_fbo, 0, 0, k.width, k.height, 0, 0, Impl::kMeterWidth,
+                           Impl::kMeterHeight, GL_COLOR_BUFFER_BIT, GL_LINEAR);
+    m.meter_samples.resize(static_cast<size_t>(Impl::kMeterWidth) * Impl::kMeterHeight);
+    glNamedFramebufferReadBuffer(m.meter_fbo, GL_COLOR_ATTACHMENT0);
+    glPixelStorei(GL_PACK_ALIGNMENT, 4);
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, m.meter_fbo);
+    glReadPixels(0, 0, Impl::kMeterWidth, Impl::kMeterHeight, GL_RED, GL_FLOAT, m.meter_samples.data());
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo);  // the frame's own read-back follows
+  }
   ReadBack(m, fbo, full, req, &f);
   return f;
 }

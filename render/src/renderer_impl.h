@@ -80,6 +80,12 @@ struct Renderer::Impl {
   // receivers). A receiver looks its shadow up that far above its surface,
   // so a caster surface coarser than the receiver's does not shadow it
   // (acne at grazing Sun). Texel (ci, cj); uv = (xy - zw) * xy.
+  double exposure_gain = 1;  // auto-exposure: over the fixed exposure, for the next frame
+  // auto-exposure's metering: the frame's radiance scaled down to
+  // kMeterWidth x kMeterHeight (a blit, linear filter), read back
+  static constexpr int kMeterWidth = 80, kMeterHeight = 60;
+  GLuint meter_fbo = 0, meter_tex = 0;
+  std::vector<float> meter_samples;
   GLuint chunk_error = 0;
   int chunk_nx = 0, chunk_ny = 0;
   std::vector<float> chunk_error_rg;
@@ -157,6 +163,9 @@ void DrawColorPass(Renderer::Impl& m, const RendererOptions& o, const Eigen::Mat
 void DrawOverlayLines(Renderer::Impl& m, const Eigen::Matrix4d& clip, GLuint fbo, bool full);
 // Puts a selection's per-chunk errors into channel 0 (casters) or 1
 // (receivers) of m.chunk_error; chunks it does not draw get 0.
+// The fixed exposure's white (W/m^2/sr): white_radiance, else twice a
+// sunlit Lambert surface's (earthshine's when the Sun is down).
+double FixedWhite(const RendererOptions& o, const Illumination& sun);
 void SetChunkErrors(Renderer::Impl& m, const ChunkedTerrain::Selection& selection, int channel);
 
 // ---- Sun shadow maps (shadow_map.cc)

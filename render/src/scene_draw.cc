@@ -193,6 +193,12 @@ void DrawAll(Renderer::Impl& m, const RendererOptions& o, DrawContext dc, const 
   }
 }
 
+double FixedWhite(const RendererOptions& o, const Illumination& sun) {
+  return o.white_radiance > 0 ? o.white_radiance
+                              : 2 * o.photometry.albedo / std::numbers::pi *
+                                    std::max({sun.sun_irradiance, 50 * sun.earth_irradiance, 1e-3});
+}
+
 // The uniforms every scene shader variant of a frame shares: photometry,
 // the Sun and the Earth, exposure, the shadow maps, the headlights (nl of
 // them) and the terrain's normal texture.
@@ -213,11 +219,7 @@ void SetFrameUniforms(const Renderer::Impl& m, const RendererOptions& o, const G
                                                                            std::max(0.0, sun.sun_dir.z()))
                                                        : 0.0f);
   glUniform1f(p.Uniform("u_ambient"), static_cast<float>(o.ambient_radiance));
-  const double white = o.white_radiance > 0
-                           ? o.white_radiance
-                           : 2 * o.photometry.albedo / std::numbers::pi *
-                                 std::max({sun.sun_irradiance, 50 * sun.earth_irradiance, 1e-3});
-  glUniform1f(p.Uniform("u_exposure"), static_cast<float>(1 / white));
+  glUniform1f(p.Uniform("u_exposure"), static_cast<float>(m.exposure_gain / FixedWhite(o, sun)));
   glUniform1f(p.Uniform("u_tan_sun"), static_cast<float>(std::tan(sun.sun_angular_radius_rad)));
   glBindTextureUnit(1, m.static_map.depth);
   glBindSampler(1, m.cmp_sampler);

@@ -148,6 +148,91 @@ TEST(Renderer, NeedsTerrain) {
   }
 }
 
+// Auto-exposure's metering: the median of the pixels that receive light
+// (the black sky left out) brought to 18 % of white, only ever brighter,
+// by at most max_stops; nothing to meter under 1 % lit. And its steps in
+// video: none inside a sixth of a stop, at most half a stop a frame, so a
+// steady scene settles and then holds.
+TEST(AutoExposure, MetersTheLitPixelsMedianAndStepsWithoutFlicker) {
+  const double white = 100;
+  std::vector<float> dim(1000, 0.5f);
+  EXPECT_DOUBLE_EQ(*MeteredExposureGain(dim, white, 10), 0.18 * 100 / 0.5);  // 36x
+  std::vector<float> half_sky(1000, 0.0f);
+  for (size_t k = 0; k < 500; ++k) half_sky[k] = k < 250 ? 0.4f : 0.6f;
+  EXPECT_NEAR(*MeteredExposureGain(half_sky, white, 10), 0.18 * 100 / 0.6, 1e-5);  // the lit half's median
+  EXPECT_DOUBLE_EQ(*MeteredExposureGain(std::vector<float>(1000, 80.0f), white, 10), 1.0) << "never darker";
+  EXPECT_DOUBLE_EQ(*MeteredExposureGain(std::vector<float>(1000, 1e-6f), white, 10), 1024.0) << "10 stops at most";
+  std::vector<float> dark(1000, 0.0f);
+  dark[3] = 1.0f;
+  EXPECT_FALSE(MeteredExposureGain(dark, white, 10).has_value());
+  EXPECT_DOUBLE_EQ(StepExposureGain(4.0, 4.0 * std::exp2(0.1)), 4.0) << "inside the deadband";
+  double g = 1;
+  int frames = 0;
+  for (; frames < 100 && std::abs(std::log2(36.0 / g)) >= 1.0 / 6; ++frames) {
+    const double next = StepExposureGain(g, 36.0);
+    EXPECT_LE(std::log2(next / g), 0.5 + 1e-12);
+    g = next;
+  }
+  EXPECT_EQ(frames, 11);  // log2(36) = 5.17 stops at half a stop a frame
+  EXPECT_DOUBLE_EQ(StepExposureGain(g, 36.0), g) << "settled: it holds";
+}
+
+// A scene lit by earthshine alone (the Sun below the horizon) is dim at the
+// fixed exposure (white there is 50 times earthshine's Lambert radiance);
+// with auto-exposure a still settles with its ground at
+// mid grey, and in video it gets there half a stop a frame. A sunlit scene
+// keeps the fixed exposure, to the byte.
+TEST(Renderer, AutoExposureMakesAnEarthshineLitSceneLegible) {
+  RendererOptions fixed;
+  fixed.photometry.model = ReflectanceModel::kLambert;
+  fixed.terrain_bounce = false;
+  fixed.shadows = false;
+  RendererOptions ae = fixed;
+  ae.auto_exposure = true;
+  Camera cam;
+  cam.intrinsics = Intrinsics::FromHorizontalFov(64, 64, 40);
+  cam.camera_to_world = LookAt({0, 0, 30}, {0, 0, 0}, Eigen::Vector3d::UnitY());
+  Illumination earthshine;
+  earthshine.sun_dir = Eigen::Vector3d(1, 0, -0.2).normalized();
+  earthshine.sun_irradiance = 0;
+  earthshine.earth_dir = Eigen::Vector3d(0, 0.5, 1).normalized();
+  earthshine.earth_irradiance = 0.05;
+  const auto centre = [](const Frame& f) { return static_cast<int>(f.rgb[3 * (32 * 64 + 32)]); };
+  Renderer a(&Context(), fixed), b(&Context(), ae);
+  for (Renderer* r : {&a, &b}) {
+    r->SetTerrain(FlatGrid(65, 1.0));
+    r->SetIllumination(earthshine);
+  }
+  FrameRequest still;
+  still.settle_exposure = true;
+  const Frame dark = a.Render(cam, still), legible = b.Render(cam, still);
+  const double srgb_mid = 255 * (1.055 * std::pow(0.18, 1 / 2.4) - 0.055);  // 118
+  std::printf("earthshine only: centre grey %d at the fixed exposure, %d with auto-exposure (+%.1f stops, %d passes)\n",
+              centre(dark), centre(legible), std::log2(legible.stats.exposure_gain), legible.stats.exposure_passes);
+  EXPECT_LE(centre(dark), 40);
+  EXPECT_NEAR(centre(legible), srgb_mid, 4);
+  EXPECT_GT(legible.stats.exposure_gain, 4.0);
+  EXPECT_TRUE(legible.radiance.empty()) << "metered on radiance it was not asked for";
+  // video: half a stop a frame from the fixed exposure
+  Renderer c(&Context(), ae);
+  c.SetTerrain(FlatGrid(65, 1.0));
+  c.SetIllumination(earthshine);
+  double last = 1;
+  for (int k = 0; k < 5; ++k) {
+    const Frame f = c.Render(cam);
+    EXPECT_DOUBLE_EQ(f.stats.exposure_gain, last) << "frame " << k << " was exposed as metered before it";
+    EXPECT_NEAR(std::log2(c.exposure_gain() / last), 0.5, 1e-9) << "frame " << k;
+    last = c.exposure_gain();
+  }
+  // sunlit (60 deg up): the ground is brighter than mid grey at the fixed exposure, which it keeps
+  Illumination sun;
+  sun.sun_dir = Eigen::Vector3d(0.5, 0, std::sqrt(0.75));
+  for (Renderer* r : {&a, &b}) r->SetIllumination(sun);
+  const Frame fa = a.Render(cam, still), fb = b.Render(cam, still);
+  EXPECT_EQ(fa.rgb, fb.rgb);
+  EXPECT_DOUBLE_EQ(fb.stats.exposure_gain, 1.0);
+}
+
 // A Lambert plane seen from straight above: radiance follows
 // E albedo cos(i) / pi within 2 % at every incidence (no shadows to cast).
 TEST(Renderer, LambertPlaneFollowsCosineOfIncidence) {

@@ -133,7 +133,9 @@ TEST_P(ShippedScenario, MastCameraShowsThePhysicsTerrain) {
       double spacing;
     };
     const double spacing = scene.grid.geometry().spacing_x;
-    return Out{r.Render(cam, render::FrameRequest{true, false, true}), state, scene.habitat, spacing};
+    render::FrameRequest req{true, false, true};
+    req.settle_exposure = true;  // a still, as selene render meters it
+    return Out{r.Render(cam, req), state, scene.habitat, spacing};
   };
 
   const auto shown = draw(false);

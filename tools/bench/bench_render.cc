@@ -41,6 +41,7 @@ nlohmann::json BenchRender(const BenchRenderOptions& b) {
   o.soft_shadows = b.soft_shadows;
   o.shadows = b.shadows;
   o.depth_prepass = b.depth_prepass;
+  o.auto_exposure = b.auto_exposure;
   if (b.lod_tolerance_px > 0) o.lod_tolerance_px = b.lod_tolerance_px;
   if (b.triangle_budget > 0) o.triangle_budget = b.triangle_budget;
   if (b.rock_range_m >= 0) o.rock_range_m = b.rock_range_m;
@@ -63,6 +64,7 @@ nlohmann::json BenchRender(const BenchRenderOptions& b) {
                         {"shadows", !b.shadows ? "off" : b.soft_shadows ? "soft (PCSS, Sun disc)" : "hard (2x2 PCF)"},
                         {"reflectance", b.reflectance},
                         {"depth_prepass", b.depth_prepass},
+                        {"auto_exposure", b.auto_exposure},
                         {"lod_tolerance_px", o.lod_tolerance_px},
                         {"triangle_budget", o.triangle_budget},
                         {"rock_range_m", o.rock_range_m}};

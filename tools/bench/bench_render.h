@@ -19,6 +19,7 @@ struct BenchRenderOptions {
   bool soft_shadows = false;
   bool shadows = true;
   bool depth_prepass = false;
+  bool auto_exposure = false;   // meter every frame (its radiance read back)
   double lod_tolerance_px = 0;  // 0: the renderer's default
   int64_t triangle_budget = 0;  // 0: the renderer's default
   double rock_range_m = -1;     // < 0: the renderer's default

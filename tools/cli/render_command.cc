@@ -67,7 +67,9 @@ int RenderFrame(const RenderOptions& o) {
   } else {
     cam = render::ScenarioCamera(rp, state);
   }
-  const render::Frame f = r.Render(cam, render::FrameRequest{true, !o.radiance_out.empty(), false});
+  render::FrameRequest req{true, !o.radiance_out.empty(), false};
+  req.settle_exposure = true;  // a still: metered on itself
+  const render::Frame f = r.Render(cam, req);
   if (o.out.has_parent_path()) std::filesystem::create_directories(o.out.parent_path());
   render::WriteImage(o.out, f);
   if (!o.radiance_out.empty()) render::WriteRadiance(o.radiance_out, f);
@@ -84,14 +86,17 @@ int RenderFrame(const RenderOptions& o) {
                       {"earthshine_W_m2", scene.light.earth_irradiance},
                       {"terrain_triangles", f.stats.terrain_triangles},
                       {"chunks_drawn", f.stats.chunks_drawn},
+                      {"exposure_stops", std::log2(f.stats.exposure_gain)},
+                      {"exposure_passes", f.stats.exposure_passes},
                       {"render_ms", f.stats.gpu_ms}};
   if (o.json) {
     std::printf("%s\n", j.dump(2).c_str());
   } else {
-    std::printf("wrote %s (%dx%d, %s) at %s: Sun %.2f deg elevation, %.1f deg azimuth; %lld terrain triangles, %.1f ms\n",
+    std::printf("wrote %s (%dx%d, %s) at %s: Sun %.2f deg elevation, %.1f deg azimuth; %lld terrain triangles, "
+                "exposure +%.1f stops, %.1f ms\n",
                 o.out.string().c_str(), f.width, f.height, ctx.renderer().c_str(), FormatUtcIso8601(tai_ns).c_str(),
                 sun_elev, j["sun_azimuth_deg"].get<double>(), static_cast<long long>(f.stats.terrain_triangles),
-                f.stats.gpu_ms);
+                std::log2(f.stats.exposure_gain), f.stats.gpu_ms);
   }
   if (f.stats.terrain_triangles == 0) {
     // nothing of the ground in view: say so rather than leave a black frame unexplained

@@ -57,6 +57,10 @@ struct RendererOptions {
   bool terrain_bounce = true;        // light reflected from the surrounding terrain
   bool depth_prepass = false;        // lay depth first, then shade each pixel once (slower on llvmpipe)
   double ambient_radiance = 0;       // W/m^2/sr added everywhere (0: physical, black shadows)
+  // Auto-exposure, as a rover's navigation camera meters (AutoExposure
+  // below): off, every frame has the fixed exposure of white_radiance.
+  bool auto_exposure = false;
+  double auto_exposure_max_stops = 10;  // at most this much brighter than the fixed exposure
 
   void Validate() const;  // throws selene::Error naming the bad value
 };
@@ -79,7 +83,25 @@ struct FrameRequest {
   bool rgb = true;
   bool radiance = false;     // linear radiance and Sun visibility
   bool positions = false;    // world position per pixel (NaN for the sky)
+  // With auto-exposure: meter this very frame and render it again until its
+  // exposure holds (a still, e.g. selene render); otherwise a frame meters
+  // for the next one (video: no flicker, at most a step a frame).
+  bool settle_exposure = false;
 };
+
+// Auto-exposure (RendererOptions::auto_exposure). A frame is metered on its
+// linear radiance: the median of the pixels that receive any light (the
+// black sky and unlit shadow are left out, as a navigation camera's
+// metering window ignores them) is brought to kAutoExposureKey of white,
+// only ever brighter than the fixed exposure (a sunlit scene keeps it) and
+// by at most max_stops. Returned as the gain over the fixed exposure;
+// nullopt when under 1 % of the pixels receive light (nothing to meter).
+inline constexpr double kAutoExposureKey = 0.18;   // mid grey (linear), as photographic metering
+inline constexpr double kAutoExposureStepStops = 0.5;     // per frame, in video
+inline constexpr double kAutoExposureDeadbandStops = 1.0 / 6;  // changes smaller than this are not made
+std::optional<double> MeteredExposureGain(const std::vector<float>& radiance, double fixed_white, double max_stops);
+// The next frame's gain: toward target by at most a step, none inside the deadband.
+double StepExposureGain(double gain, double target);
 
 struct FrameStats {
   int64_t terrain_triangles = 0;
@@ -89,6 +111,8 @@ struct FrameStats {
   bool static_shadow_refreshed = false;
   int64_t static_shadow_refreshes = 0;  // so far
   double gpu_ms = 0;  // submission to finish, readback excluded
+  double exposure_gain = 1;  // over the fixed exposure (auto-exposure; 1 without)
+  int exposure_passes = 1;   // renders of this frame (settle_exposure)
 };
 
 struct Frame {
@@ -152,6 +176,7 @@ class Renderer {
 
   // Throws selene::Error when no terrain was set or the camera is invalid.
   Frame Render(const Camera& camera, const FrameRequest& request = {});
+  double exposure_gain() const;  // what the next frame gets
 
   // LSOS line of sight from a to b: a 32 x 32 render from a towards b with
   // an octahedral ornament of radius ornament_m in the sensor colour at b;
@@ -168,6 +193,7 @@ class Renderer {
   struct Impl;  // opaque (GL objects)
 
  private:
+  Frame RenderOnce(const Camera& camera, const FrameRequest& request, bool meter);
   std::unique_ptr<Impl> impl_;
   RendererOptions o_;
 };
