@@ -13,6 +13,10 @@ target_include_directories(selene_io_msgs PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 
 add_library(selene_io
   src/dds.cc
+  src/dds_commands.cc
+  src/dds_internal.cc
+  src/dds_recorder.cc
+  src/dds_telemetry.cc
   src/io_params.cc
   src/mcap.cc
   src/mcap_twist.cc
