@@ -91,6 +91,30 @@ DepthAgreement CompareDepth(const render::Frame& f, const Eigen::Vector3d& rover
 
 class ShippedScenario : public testing::TestWithParam<std::string> {};
 
+// A scenario's mast-camera frame at its start through the one scene path
+// (terrain null: a flat plane), a still as selene render meters it.
+struct MastView {
+  render::Frame frame;
+  vehicle::RoverState state;
+  render::RenderScene scene;
+};
+MastView RenderMastView(render::GlContext* ctx, const vehicle::MissionParams& mp, const render::RenderParams& rp,
+                        terrain::TerrainQuery* q, int64_t tai_ns, render::FrameRequest req) {
+  const double x = mp.traverse_params.start_x, y = mp.traverse_params.start_y;
+  MastView v;
+  v.scene = render::LoadRenderScene(mp, rp, q, x, y, tai_ns);
+  v.state = render::StandingRover(q, &*v.scene.vehicle, x, y, 0.0);
+  render::Renderer r(ctx, rp.renderer);
+  render::ApplyRenderScene(v.scene, rp, &r);
+  r.SetRoverState(v.state);
+  r.SetIllumination(v.scene.light);
+  render::RenderParams cam_params = rp;
+  cam_params.mast.head_body = render::MastHeadFor(*v.scene.vehicle);
+  req.settle_exposure = true;
+  v.frame = r.Render(render::ScenarioCamera(cam_params, v.state), req);
+  return v;
+}
+
 TEST_P(ShippedScenario, MastCameraShowsThePhysicsTerrain) {
   const fs::path file = fs::path(selene_test::SourceDir()) / "tools/scenarios" / (GetParam() + ".yaml");
   const fs::path cache = selene_test::TempDir("cache");
@@ -102,7 +126,6 @@ TEST_P(ShippedScenario, MastCameraShowsThePhysicsTerrain) {
   const double hfov = 2 * std::atan(0.5 * rp.intrinsics.width / rp.intrinsics.fx);
   rp.intrinsics = render::Intrinsics::FromHorizontalFov(320, 240, hfov * 180 / M_PI);
   const int64_t tai_ns = RuntimeParamsFromConfig(config).epoch_tai_ns;
-  const double x = mp.traverse_params.start_x, y = mp.traverse_params.start_y;
 
   // the physics' terrain, opened as Mission opens it
   const fs::path physics_cache = vehicle::ScenarioTerrainCache(mp);
@@ -116,26 +139,14 @@ TEST_P(ShippedScenario, MastCameraShowsThePhysicsTerrain) {
   render::GlContext ctx;
   const auto draw = [&](bool flat) {
     const render::SceneTerrain t = render::OpenSceneTerrain(mp);
-    terrain::TerrainQuery* q = flat ? nullptr : t.query.get();
-    const render::RenderScene scene = render::LoadRenderScene(mp, rp, q, x, y, tai_ns);
-    const vehicle::RoverState state = render::StandingRover(q, &*scene.vehicle, x, y, 0.0);
-    render::Renderer r(&ctx, rp.renderer);
-    render::ApplyRenderScene(scene, rp, &r);
-    r.SetRoverState(state);
-    r.SetIllumination(scene.light);
-    render::RenderParams cam_params = rp;
-    cam_params.mast.head_body = render::MastHeadFor(*scene.vehicle);
-    const render::Camera cam = render::ScenarioCamera(cam_params, state);
+    MastView v = RenderMastView(&ctx, mp, rp, flat ? nullptr : t.query.get(), tai_ns, render::FrameRequest{true, false, true});
     struct Out {
       render::Frame frame;
       vehicle::RoverState state;
       std::optional<Eigen::Vector3d> habitat;
       double spacing;
     };
-    const double spacing = scene.grid.geometry().spacing_x;
-    render::FrameRequest req{true, false, true};
-    req.settle_exposure = true;  // a still, as selene render meters it
-    return Out{r.Render(cam, req), state, scene.habitat, spacing};
+    return Out{std::move(v.frame), v.state, v.scene.habitat, v.scene.grid.geometry().spacing_x};
   };
 
   const auto shown = draw(false);
@@ -213,16 +224,10 @@ TEST(DefaultScenario, SunShadowsMatchARayCastOverThePhysicsTerrain) {
   render::GlContext ctx;
   const render::SceneTerrain t = render::OpenSceneTerrain(mp);
   ASSERT_NE(t.query, nullptr);
-  const render::RenderScene scene =
-      render::LoadRenderScene(mp, rp, t.query.get(), x, y, RuntimeParamsFromConfig(config).epoch_tai_ns);
-  const vehicle::RoverState state = render::StandingRover(t.query.get(), &*scene.vehicle, x, y, 0.0);
-  render::Renderer r(&ctx, rp.renderer);
-  render::ApplyRenderScene(scene, rp, &r);
-  r.SetRoverState(state);
-  r.SetIllumination(scene.light);
-  render::RenderParams cam_params = rp;
-  cam_params.mast.head_body = render::MastHeadFor(*scene.vehicle);
-  const render::Frame f = r.Render(render::ScenarioCamera(cam_params, state), render::FrameRequest{true, true, true});
+  const MastView v = RenderMastView(&ctx, mp, rp, t.query.get(), RuntimeParamsFromConfig(config).epoch_tai_ns,
+                                    render::FrameRequest{true, true, true});
+  const render::Frame& f = v.frame;
+  const render::RenderScene& scene = v.scene;
   const Eigen::Vector3d sun = scene.light.sun_dir;
   ASSERT_GT(sun.z(), 0.1);
   int ground = 0, shadowed = 0, false_shadow = 0, false_light = 0;
