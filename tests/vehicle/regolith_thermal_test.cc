@@ -16,7 +16,7 @@
 #include "selene/vehicle/power.h"
 
 namespace selene::vehicle {
-namespace {
+namespace regolith_thermal_test {  // named: the sanitizer presets compile test files together
 
 constexpr double kPi = std::numbers::pi;
 constexpr double kSigma = 5.670374419e-8;
@@ -273,5 +273,5 @@ TEST(RegolithAtSite, BadInputIsNamed) {
   EXPECT_THROW(ValidateRegolithParams(p), Error);
 }
 
-}  // namespace
+}  // namespace regolith_thermal_test
 }  // namespace selene::vehicle

@@ -14,7 +14,7 @@
 #include "selene/vehicle/power.h"
 
 namespace selene::vehicle {
-namespace {
+namespace rover_thermal_test {  // named: the sanitizer presets compile test files together
 
 constexpr double kPi = std::numbers::pi;
 constexpr double kSigma = 5.670374419e-8;
@@ -224,5 +224,5 @@ TEST(RoverThermal, BadParamsNameTheNode) {
   }
 }
 
-}  // namespace
+}  // namespace rover_thermal_test
 }  // namespace selene::vehicle

@@ -10,6 +10,7 @@
 
 #include <unistd.h>
 
+#include "bench/bench_command.h"
 #include "selene/io/link.h"
 #include "selene/render/camera.h"
 #include "selene/render/gl_context.h"
@@ -63,12 +64,6 @@ struct Guess {
   vehicle::PredictedPose predicted;
   vehicle::PredictorTelemetry stale;  // the newest telemetry at the time: the unpredicted view
 };
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
 
 nlohmann::json Distribution(const std::vector<double>& v) {
   if (v.empty()) return nullptr;

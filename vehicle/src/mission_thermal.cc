@@ -9,7 +9,6 @@
 
 namespace selene::vehicle {
 namespace {
-double Dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 }  // namespace
 
 MissionThermalState InitialMissionThermalState(const MissionThermalParams& p, double lat_deg, double lon_deg,

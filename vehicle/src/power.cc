@@ -6,10 +6,6 @@
 #include "selene/runtime/check.h"
 
 namespace selene::vehicle {
-namespace {
-double Norm(const Vec3& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
-}  // namespace
-
 void ValidateSolarPanelParams(const SolarPanelParams& p) {
   SELENE_THROW_UNLESS(std::isfinite(p.max_power_w) && p.max_power_w >= 0, "solar panel max_power_w {} must be >= 0",
                       p.max_power_w);

@@ -13,8 +13,7 @@
 namespace selene::vehicle {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = kPi / 180.0;
+constexpr double kDeg = std::numbers::pi / 180.0;
 
 // Hayne et al. (2017) Eq. A6 coefficients, J/(kg K^(n+1)) [sourced]
 constexpr double kCp[5] = {-3.6125, 2.7431, 2.3616e-3, -1.2340e-5, 8.9093e-9};
@@ -22,7 +21,7 @@ constexpr double kCp[5] = {-3.6125, 2.7431, 2.3616e-3, -1.2340e-5, 8.9093e-9};
 double SurfaceSkinDepth(const RegolithParams& p) {
   const double c = p.polynomial_heat_capacity ? RegolithHeatCapacity(p, 250.0) : p.heat_capacity_J_kgK;
   const double kappa = p.conductivity_surface_W_mK / (p.density_surface_kg_m3 * c);
-  return std::sqrt(kappa * p.period_s / kPi);
+  return std::sqrt(kappa * p.period_s / std::numbers::pi);
 }
 
 }  // namespace
@@ -60,8 +59,8 @@ void ValidateRegolithParams(const RegolithParams& p) {
 }
 
 double RegolithAlbedo(const RegolithParams& p, double incidence_rad) {
-  const double i = std::clamp(incidence_rad, 0.0, kPi / 2);
-  return p.albedo_normal + p.albedo_a * std::pow(i / (kPi / 4), 3) + p.albedo_b * std::pow(i / (kPi / 2), 8);
+  const double i = std::clamp(incidence_rad, 0.0, std::numbers::pi / 2);
+  return p.albedo_normal + p.albedo_a * std::pow(i / (std::numbers::pi / 4), 3) + p.albedo_b * std::pow(i / (std::numbers::pi / 2), 8);
 }
 
 double RegolithHeatCapacity(const RegolithParams& p, double T_K) {
@@ -220,7 +219,7 @@ SiteInsolation ComputeSiteInsolation(const RegolithSite& site, int64_t tai_ns) {
   out.sun_distance_km = e.sun_distance_km;
   const double el = std::asin(std::clamp(u[2], -1.0, 1.0));
   double az = std::atan2(u[0], u[1]);
-  if (az < 0) az += 2 * kPi;
+  if (az < 0) az += 2 * std::numbers::pi;
   out.sun_elevation_deg = el / kDeg;
   out.sun_azimuth_deg = az / kDeg;
   // the disc cut by the horizontal: the segment above the line y = -el
@@ -233,7 +232,7 @@ SiteInsolation ComputeSiteInsolation(const RegolithSite& site, int64_t tai_ns) {
     const double a = -el;
     const double h = std::sqrt(r * r - a * a);
     const double area = r * r * std::acos(a / r) - a * h;
-    frac = area / (kPi * r * r);
+    frac = area / (std::numbers::pi * r * r);
     centroid_el = el + (area > 0 ? 2.0 * h * h * h / (3.0 * area) : 0.0);
   }
   frac *= SunFractionNotEclipsed(SitePosition(site.lat_deg, site.lon_deg, 0.0), e.sun_km, e.earth_km);

@@ -10,8 +10,6 @@
 namespace selene::vehicle {
 namespace {
 
-double Dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-double Norm(const Vec3& v) { return std::sqrt(Dot(v, v)); }
 Vec3 Unit(const Vec3& v) {
   const double n = Norm(v);
   return n > 0 ? Vec3{v[0] / n, v[1] / n, v[2] / n} : Vec3{0, 0, 0};

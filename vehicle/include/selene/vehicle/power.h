@@ -20,10 +20,13 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 
 namespace selene::vehicle {
 
 using Vec3 = std::array<double, 3>;
+inline double Dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+inline double Norm(const Vec3& v) { return std::sqrt(Dot(v, v)); }
 
 inline constexpr double kAuKm = 149597870.7;
 
