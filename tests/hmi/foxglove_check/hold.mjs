@@ -1,5 +1,6 @@
 // A console client that stays: connects with the Foxglove client library,
-// subscribes to every channel, drives in a slow circle for SECONDS, and
+// subscribes to every channel (the ROS 2 CDR twins too, counted, not
+// decoded), drives in a slow circle for SECONDS, and
 // prints what it received and the frame latency: from the wall time a frame
 // finished rendering to its arrival here, minus the simulated downlink for
 // the delayed view. Usage: node hold.mjs ws://host:port SECONDS
@@ -13,13 +14,14 @@ const counts = {}, latency = { delayed: [], predicted: [] };
 const topics = new Map();
 let downlink = 0, cmd = -1;
 client.on("advertise", (channels) => {
-  for (const c of channels) topics.set(client.subscribe(c.id), c.topic);
+  for (const c of channels) topics.set(client.subscribe(c.id), { topic: c.topic, json: c.encoding === "json" });
   cmd = client.advertise({ topic: "/cmd_vel", encoding: "json", schemaName: "geometry_msgs/msg/Twist" });
 });
 const decoder = new TextDecoder();
 client.on("message", ({ subscriptionId, data }) => {
-  const topic = topics.get(subscriptionId);
+  const { topic, json } = topics.get(subscriptionId);
   counts[topic] = (counts[topic] ?? 0) + 1;
+  if (!json) return;
   const m = JSON.parse(decoder.decode(data));
   const now = BigInt(Date.now()) * 1000000n;
   if (topic === "/link") downlink = m.downlink_delay_s;
