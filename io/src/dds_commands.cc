@@ -110,14 +110,8 @@ DdsCommandSource::DdsCommandSource(DdsParticipant& p, const std::string& topic, 
   Impl& m = *impl_;
   m.limits = limits;
   m.watchdog_s = watchdog_s;
-  m.topic = MakeTopic(p.handle(), &geometry_msgs_msg_dds__Twist__desc, topic);
-  m.listener = dds_create_listener(&m);
-  dds_lset_data_available(m.listener, &Impl::OnDataAvailable);
-  dds_qos_t* q = RosQos();
-  m.reader = dds_create_reader(p.handle(), m.topic, q, m.listener);
-  dds_delete_qos(q);
-  SELENE_THROW_UNLESS(m.reader > 0, "DDS reader on '{}': {}", topic, DdsError(m.reader));
-  p.AddToNode(m.reader, /*is_reader=*/true);
+  m.reader = CreateListeningReader(p, &geometry_msgs_msg_dds__Twist__desc, topic, &m, &Impl::OnDataAvailable, &m.topic,
+                                   &m.listener);
 }
 
 DdsCommandSource::~DdsCommandSource() {
@@ -204,14 +198,8 @@ DdsStampedCommandReader::DdsStampedCommandReader(DdsParticipant& p, const std::s
   SELENE_THROW_UNLESS(capacity > 0, "stamped command queue on '{}': a capacity of 0", topic);
   Impl& m = *impl_;
   m.capacity = capacity;
-  m.topic = MakeTopic(p.handle(), &geometry_msgs_msg_dds__TwistStamped__desc, topic);
-  m.listener = dds_create_listener(&m);
-  dds_lset_data_available(m.listener, &Impl::OnDataAvailable);
-  dds_qos_t* q = RosQos();
-  m.reader = dds_create_reader(p.handle(), m.topic, q, m.listener);
-  dds_delete_qos(q);
-  SELENE_THROW_UNLESS(m.reader > 0, "DDS reader on '{}': {}", topic, DdsError(m.reader));
-  p.AddToNode(m.reader, /*is_reader=*/true);
+  m.reader = CreateListeningReader(p, &geometry_msgs_msg_dds__TwistStamped__desc, topic, &m, &Impl::OnDataAvailable,
+                                   &m.topic, &m.listener);
 }
 
 DdsStampedCommandReader::~DdsStampedCommandReader() {

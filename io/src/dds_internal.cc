@@ -140,4 +140,18 @@ const dds_topic_descriptor_t* JazzyGraphDescriptor() {
   return &d;
 }
 
+dds_entity_t CreateListeningReader(DdsParticipant& p, const dds_topic_descriptor_t* desc, const std::string& name,
+                                   void* arg, void (*on_data)(dds_entity_t, void*), dds_entity_t* topic,
+                                   dds_listener_t** listener) {
+  *topic = MakeTopic(p.handle(), desc, name);
+  *listener = dds_create_listener(arg);
+  dds_lset_data_available(*listener, on_data);
+  dds_qos_t* q = RosQos();
+  const dds_entity_t reader = dds_create_reader(p.handle(), *topic, q, *listener);
+  dds_delete_qos(q);
+  SELENE_THROW_UNLESS(reader > 0, "DDS reader on '{}': {}", name, DdsError(reader));
+  p.AddToNode(reader, /*is_reader=*/true);
+  return reader;
+}
+
 }  // namespace selene::io::dds_internal

@@ -31,6 +31,13 @@ geometry_msgs_msg_dds__TransformStamped_ ToTransformStamped(const FrameTransform
 dds_qos_t* ClockQos();
 dds_qos_t* TfQos();
 dds_qos_t* LatchedQos();
+// A reader of `name` with ROS 2's default QoS whose data-available callback
+// is on_data(reader, arg), added to the participant's node. Fills the topic
+// and listener it made (the caller deletes the reader, then the listener).
+// Throws selene::Error naming the topic when Cyclone refuses the reader.
+dds_entity_t CreateListeningReader(DdsParticipant& p, const dds_topic_descriptor_t* desc, const std::string& name,
+                                   void* arg, void (*on_data)(dds_entity_t, void*), dds_entity_t* topic,
+                                   dds_listener_t** listener);
 // Iron's and Jazzy's ParticipantEntitiesInfo (16-byte Gids) under the ROS 2 type name.
 const dds_topic_descriptor_t* JazzyGraphDescriptor();
 
