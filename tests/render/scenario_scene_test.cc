@@ -230,6 +230,10 @@ TEST(DefaultScenario, SunShadowsMatchARayCastOverThePhysicsTerrain) {
   const render::RenderScene& scene = v.scene;
   const Eigen::Vector3d sun = scene.light.sun_dir;
   ASSERT_GT(sun.z(), 0.1);
+  // a ray above the terrain's highest post can no longer be blocked: the
+  // march ends there (exact; it once went the whole 150 m every time)
+  ASSERT_NE(t.tiles, nullptr);
+  const double top_z = t.tiles->index().max_z;
   int ground = 0, shadowed = 0, false_shadow = 0, false_light = 0;
   for (size_t px = 0; px < f.sun_visibility.size(); px += 3) {
     if (std::isnan(f.position[3 * px])) continue;
@@ -240,6 +244,7 @@ TEST(DefaultScenario, SunShadowsMatchARayCastOverThePhysicsTerrain) {
     bool in_shadow = false;
     for (double s = 0.05; s < 150 && !in_shadow; s += 0.1) {
       const Eigen::Vector3d q = Eigen::Vector3d(p.x(), p.y(), *h + 0.02) + sun * s;
+      if (q.z() > top_z) break;
       const std::optional<double> hq = t.query->Height(q.x(), q.y());
       if (!hq) break;
       in_shadow = *hq > q.z();
