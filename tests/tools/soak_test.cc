@@ -4,7 +4,9 @@
 // it should not (resident memory, descriptors, threads), and checked at the
 // end for counters that disagree. SELENE_SOAK_S: the run's length (120 s
 // by default, CI's share); SELENE_SOAK_RECONNECT_S: a client's session
-// (30 s); SELENE_SOAK_STRICT=1 also bounds the deadline misses.
+// (30 s); SELENE_SOAK_STRICT=1 also bounds the deadline misses;
+// SELENE_SOAK_ARGS: more arguments for `selene drive` (a deployment's
+// settings, e.g. "--set loop.rt_priority=50" for a SCHED_FIFO loop).
 #include <dirent.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -145,6 +147,7 @@ TEST(Soak, DriveWithConsoleDdsAndRecordingStaysFlat) {
                      std::to_string(1 + getpid() % 200) + " --set io.dds.namespace=" + ns +
                      " --set render.width=320 --set render.height=240 --set render.window_m=256";
   for (const auto& [topic, hz] : rates_hz) args += " --set io.dds." + rate_keys.at(topic) + "=" + std::to_string(hz);
+  if (const char* extra = std::getenv("SELENE_SOAK_ARGS"); extra && *extra) args += std::string(" ") + extra;
 
   const Clock::time_point t0 = Clock::now();
   const pid_t pid = fork();
