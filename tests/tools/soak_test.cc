@@ -206,6 +206,10 @@ TEST(Soak, DriveWithConsoleDdsAndRecordingStaysFlat) {
       s.t_s = Since(t0);
       const int k = session_now.load();
       s.session = k >= 0 && s.t_s >= session_from.load() ? k : -1;
+      // printed as taken, so that a long run that fails keeps its figures
+      std::printf("soak sample t %.0f s client %d: rss %ld kB, threads %d, descriptors %d\n", s.t_s, s.session,
+                  s.rss_kb, s.threads, s.fds);
+      std::fflush(stdout);
       std::lock_guard<std::mutex> lock(samples_mutex);
       samples.push_back(s);
     }
@@ -245,9 +249,14 @@ TEST(Soak, DriveWithConsoleDdsAndRecordingStaysFlat) {
     sessions.push_back(s);
     ASSERT_FALSE(child.Exited()) << "selene drive ended during session " << sessions.size() - 1 << diagnosis();
   }
-  // the run ends at its duration by itself
-  while (!child.Exited() && Since(t0) < duration_s + 120) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  ASSERT_TRUE(child.Exited()) << "selene drive still running " << Since(t0) - duration_s << " s past its duration"
+  // the run ends at its duration (simulated time) by itself; a loop that
+  // misses cycles on a loaded machine falls behind the wall clock (an hour
+  // on this 2-core machine beside three builds ended 3.5 % late), so the
+  // wait allows a quarter of the duration on top
+  const double wait_s = 1.25 * duration_s + 120;
+  while (!child.Exited() && Since(t0) < wait_s) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  ASSERT_TRUE(child.Exited()) << "selene drive still running " << Since(t0) - duration_s
+                              << " s past its duration (simulated time lags the wall clock by the missed cycles)"
                               << diagnosis();
   stop_sampling.store(true);
   sampler.join();
