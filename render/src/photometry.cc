@@ -93,6 +93,13 @@ double EarthshineFactor(const Vec3& sun_km, const Vec3& earth_km) {
   return kFullEarthToSun * 0.5 * (1 + to_sun.dot(to_moon));
 }
 
+double EarthLitFraction(const Illumination& light) {
+  const Eigen::Vector3d to_sun =
+      light.earth_sun_dir.squaredNorm() > 0 ? light.earth_sun_dir.normalized() : light.sun_dir.normalized();
+  // cos psi: at the Earth, between the Sun and the Moon (the site)
+  return 0.5 * (1 + to_sun.dot(-light.earth_dir.normalized()));
+}
+
 Illumination SkyIllumination(int64_t tai_ns, double lat_deg, double lon_deg, double height_m) {
   const MoonEphemeris eph = ComputeMoonEphemeris(tai_ns);
   Illumination s;
@@ -103,6 +110,12 @@ Illumination SkyIllumination(int64_t tai_ns, double lat_deg, double lon_deg, dou
   s.sun_irradiance = full_sun * SunFractionNotEclipsed(SitePosition(lat_deg, lon_deg, height_m), eph.sun_km, eph.earth_km);
   s.sun_angular_radius_rad = std::asin(kSunRadiusKm / eph.sun_distance_km);
   s.earth_irradiance = full_sun * EarthshineFactor(eph.sun_km, eph.earth_km);
+  // the disc: its size from the site, and the Earth-to-Sun direction as the
+  // difference of the two bodies' positions in the site's axes
+  const double earth_km = SiteHorizontal(eph.earth_km, lat_deg, lon_deg, height_m).distance_km;
+  const double sun_km = SiteHorizontal(eph.sun_km, lat_deg, lon_deg, height_m).distance_km;
+  s.earth_angular_radius_rad = std::asin(kEarthRadiusKm / earth_km);
+  s.earth_sun_dir = (sun_km * s.sun_dir - earth_km * s.earth_dir).normalized();
   return s;
 }
 

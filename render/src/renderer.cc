@@ -126,6 +126,7 @@ Renderer::Renderer(GlContext* ctx, const RendererOptions& o) : impl_(std::make_u
   Variant(m, 0, false, false, false, false, false, false);  // compile errors surface here
   m.flat = GlProgram("flat", shaders::kSceneVertex, shaders::kFlatFragment);
   m.overlay = GlProgram("overlay", shaders::kSceneVertex, shaders::kOverlayFragment);
+  m.earth = GlProgram("earth", shaders::kEarthVertex, shaders::kEarthFragment);
   glCreateVertexArrays(1, &m.line_vao);
   glCreateBuffers(1, &m.line_vbo);
   glNamedBufferData(m.line_vbo, 6 * sizeof(float), nullptr, GL_STREAM_DRAW);
@@ -175,6 +176,8 @@ Renderer::~Renderer() {
   glDeleteBuffers(1, &m.rock_instances);
   glDeleteVertexArrays(1, &m.line_vao);
   glDeleteBuffers(1, &m.line_vbo);
+  if (m.earth_vao) glDeleteVertexArrays(1, &m.earth_vao);
+  if (m.earth_vbo) glDeleteBuffers(1, &m.earth_vbo);
   if (m.terrain_vao) glDeleteVertexArrays(1, &m.terrain_vao);
   GLuint bufs[2] = {m.terrain_vbo, m.terrain_ibo};
   glDeleteBuffers(2, bufs);
@@ -289,9 +292,12 @@ void Renderer::SetHeadlights(std::vector<Headlight> lights) {
 void Renderer::SetIllumination(const Illumination& light) {
   SELENE_THROW_UNLESS(light.sun_irradiance >= 0 && light.earth_irradiance >= 0, "irradiances must be >= 0");
   SELENE_THROW_UNLESS(light.sun_dir.norm() > 0.5 && light.earth_dir.norm() > 0.5, "light directions must be unit vectors");
+  SELENE_THROW_UNLESS(light.earth_angular_radius_rad >= 0 && light.earth_angular_radius_rad < 0.2,
+                      "the Earth's angular radius {} rad must lie in [0, 0.2)", light.earth_angular_radius_rad);
   impl_->sun = light;
   impl_->sun.sun_dir.normalize();
   impl_->sun.earth_dir.normalize();
+  if (light.earth_sun_dir.squaredNorm() > 0) impl_->sun.earth_sun_dir.normalize();
 }
 
 std::optional<double> MeteredExposureGain(const std::vector<float>& radiance, double fixed_white, double max_stops) {
@@ -354,6 +360,7 @@ Frame Renderer::RenderOnce(const Camera& camera, const FrameRequest& req, bool m
   const GLuint fbo = BeginColorTarget(m, full);
   SelectTerrain(m, o_, clip, eye, focal, &f.stats);
   DrawColorPass(m, o_, clip, eye, focal, shadows, &f.stats);
+  DrawEarth(m, o_, clip, eye, focal);
   if (m.sight_overlay || !m.overlay_lines.empty()) DrawOverlayLines(m, clip, fbo, full);
   glDepthFunc(GL_LESS);
   glDepthMask(GL_TRUE);

@@ -62,8 +62,9 @@ inline Eigen::Matrix4f F(const Eigen::Matrix4d& m) { return m.cast<float>(); }
 
 struct Renderer::Impl {
   GlContext* ctx = nullptr;
-  GlProgram flat, overlay;
+  GlProgram flat, overlay, earth;
   GLuint line_vao = 0, line_vbo = 0;
+  GLuint earth_vao = 0, earth_vbo = 0;  // the Earth's quad: 4 directions
   std::optional<Renderer::SightOverlay> sight_overlay;
   std::vector<Renderer::OverlayLine> overlay_lines;
   size_t line_capacity = 2;  // vertices line_vbo holds
@@ -157,6 +158,12 @@ void SetFrameUniforms(const Renderer::Impl& m, const RendererOptions& o, const G
 // frame's uniforms on first use), after a depth prepass when asked for.
 void DrawColorPass(Renderer::Impl& m, const RendererOptions& o, const Eigen::Matrix4d& clip, const Eigen::Vector3d& eye,
                    double focal, bool shadows, FrameStats* stats);
+
+// The Earth's disc (Illumination::earth_angular_radius_rad > 0) on the
+// frame's sky: behind everything drawn, none when it is wholly below the
+// horizontal plane (the Moon's limb hides it) or the pixel scale is 0.
+void DrawEarth(Renderer::Impl& m, const RendererOptions& o, const Eigen::Matrix4d& clip, const Eigen::Vector3d& eye,
+               double focal);
 
 // The overlay lines and the LSOS debug line on the 8-bit image of fbo (full:
 // its other outputs are restored after).

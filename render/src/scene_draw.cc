@@ -293,6 +293,56 @@ void DrawColorPass(Renderer::Impl& m, const RendererOptions& o, const Eigen::Mat
   DrawAll(m, o, dc, m.selection, false, true, true, eye, focal, stats);
 }
 
+void DrawEarth(Renderer::Impl& m, const RendererOptions& o, const Eigen::Matrix4d& clip, const Eigen::Vector3d& eye,
+               double focal) {
+  const Illumination& sky = m.sun;
+  const double r = sky.earth_angular_radius_rad;
+  if (r <= 0 || focal <= 0) return;
+  const Eigen::Vector3d e = sky.earth_dir.normalized();
+  if (e.z() < -std::sin(r)) return;
+  // a square about e a pixel or two wider than the disc, on the plane at distance 1
+  const Eigen::Vector3d t1 = e.unitOrthogonal(), t2 = e.cross(t1);
+  const double k = std::tan(r) + 3 / focal;
+  float quad[12];
+  const double corner[4][2] = {{-1, -1}, {1, -1}, {-1, 1}, {1, 1}};
+  for (int i = 0; i < 4; ++i) {
+    const Eigen::Vector3f q = (e + k * (corner[i][0] * t1 + corner[i][1] * t2)).cast<float>();
+    quad[3 * i] = q.x();
+    quad[3 * i + 1] = q.y();
+    quad[3 * i + 2] = q.z();
+  }
+  if (!m.earth_vao) {
+    glCreateVertexArrays(1, &m.earth_vao);
+    glCreateBuffers(1, &m.earth_vbo);
+    glNamedBufferData(m.earth_vbo, sizeof(quad), nullptr, GL_STREAM_DRAW);
+    glVertexArrayVertexBuffer(m.earth_vao, 0, m.earth_vbo, 0, 3 * sizeof(float));
+    glEnableVertexArrayAttrib(m.earth_vao, 0);
+    glVertexArrayAttribFormat(m.earth_vao, 0, 3, GL_FLOAT, GL_FALSE, 0);
+    glVertexArrayAttribBinding(m.earth_vao, 0, 0);
+  }
+  glNamedBufferSubData(m.earth_vbo, 0, sizeof(quad), quad);
+  const Eigen::Vector3d to_sun =
+      sky.earth_sun_dir.squaredNorm() > 0 ? sky.earth_sun_dir.normalized() : sky.sun_dir.normalized();
+  const GlProgram& p = m.earth;
+  glUseProgram(p.id());
+  const Eigen::Matrix4f cf = F(clip);
+  glUniformMatrix4fv(p.Uniform("u_clip"), 1, GL_FALSE, cf.data());
+  const Eigen::Vector3f eye_rel = (eye - m.origin).cast<float>(), ef = e.cast<float>(), sf = to_sun.cast<float>();
+  glUniform3f(p.Uniform("u_eye"), eye_rel.x(), eye_rel.y(), eye_rel.z());
+  glUniform3f(p.Uniform("u_dir"), ef.x(), ef.y(), ef.z());
+  glUniform3f(p.Uniform("u_to_sun"), sf.x(), sf.y(), sf.z());
+  glUniform1f(p.Uniform("u_radius"), static_cast<float>(r));
+  glUniform1f(p.Uniform("u_pixel_rad"), static_cast<float>(1 / focal));
+  glUniform1f(p.Uniform("u_radiance"), static_cast<float>(kEarthAlbedo * sky.sun_irradiance / std::numbers::pi));
+  glUniform1f(p.Uniform("u_exposure"), static_cast<float>(m.exposure_gain / FixedWhite(o, sky)));
+  glDepthFunc(GL_LEQUAL);  // the cleared depth (1) only: the sky
+  glDepthMask(GL_FALSE);
+  glBindVertexArray(m.earth_vao);
+  glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+  glDepthMask(GL_TRUE);
+  glDepthFunc(GL_LESS);
+}
+
 // The overlay lines and the LSOS debug line on the 8-bit image of fbo (full:
 // its other outputs are restored after).
 void DrawOverlayLines(Renderer::Impl& m, const Eigen::Matrix4d& clip, GLuint fbo, bool full) {

@@ -200,4 +200,51 @@ uniform vec3 u_color;
 void main() { o_rgb = vec4(u_color, 1.0); }
 )";
 
+// The Earth's disc in the sky: a quad about its direction, at the far
+// plane (depth 1, drawn where the cleared depth is: behind everything),
+// each pixel its ray's hit on a sphere of angular radius u_radius about
+// u_dir (distance 1, radius sin u_radius: the tangent cone's half-angle is
+// u_radius), shaded as a Lambert sphere lit from u_to_sun, its edge
+// antialiased over a pixel (u_pixel_rad). The sky stays sky: position w 0.
+inline constexpr const char* kEarthVertex = R"(#version 450 core
+layout(location = 0) in vec3 a_dir;  // from the eye, world axes
+uniform mat4 u_clip;
+uniform vec3 u_eye;
+out vec3 v_dir;
+void main() {
+  v_dir = a_dir;
+  gl_Position = u_clip * vec4(u_eye + a_dir, 1.0);
+  gl_Position.z = gl_Position.w;  // the far plane
+}
+)";
+
+inline constexpr const char* kEarthFragment = R"(#version 450 core
+in vec3 v_dir;
+layout(location = 0) out vec4 o_radiance;
+layout(location = 1) out vec4 o_position;
+layout(location = 2) out vec4 o_rgb;
+uniform vec3 u_dir;
+uniform vec3 u_to_sun;
+uniform float u_radius;
+uniform float u_pixel_rad;
+uniform float u_radiance;  // albedo x E_sun / pi: the subsolar point's
+uniform float u_exposure;
+float Srgb(float x) { return x <= 0.0031308 ? 12.92 * x : 1.055 * pow(x, 1.0 / 2.4) - 0.055; }
+void main() {
+  vec3 d = normalize(v_dir);
+  float c = clamp(dot(d, u_dir), -1.0, 1.0);
+  float theta = acos(c);
+  float cover = clamp((u_radius - theta) / u_pixel_rad + 0.5, 0.0, 1.0);
+  if (cover <= 0.0) discard;
+  float R = sin(u_radius);
+  float t = c - sqrt(max(c * c - 1.0 + R * R, 0.0));
+  vec3 n = normalize(t * d - u_dir);
+  float L = u_radiance * max(dot(n, u_to_sun), 0.0) * cover;
+  o_radiance = vec4(L, 0.0, 0.0, 1.0);
+  o_position = vec4(0.0);
+  float s = Srgb(clamp(L * u_exposure, 0.0, 1.0));
+  o_rgb = vec4(s, s, s, 1.0);
+}
+)";
+
 }  // namespace selene::render::shaders

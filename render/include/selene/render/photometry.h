@@ -62,7 +62,22 @@ struct Illumination {
   double sun_angular_radius_rad = 0.004654;  // 0.2667 deg at 1 AU (half the 0.53 deg disc)
   Eigen::Vector3d earth_dir{0, 0, 1};
   double earth_irradiance = 0.0;   // W/m^2, earthshine
+  // The Earth's disc in the sky (drawn behind the scene, lit on the side
+  // that faces the Sun): its angular radius, asin(R_earth / distance)
+  // (0.95 deg at the mean distance; 0: no disc), and the direction from the
+  // Earth to the Sun (zero: sun_dir, which differs from it by the Sun's
+  // parallax across the Earth-Moon distance, under 0.15 deg).
+  double earth_angular_radius_rad = 0.0;
+  Eigen::Vector3d earth_sun_dir{0, 0, 0};
 };
+
+// The Earth's disc seen from the Moon: a Lambert sphere of the Earth's Bond
+// albedo (0.306, NASA's Earth fact sheet), lit by the Sun's irradiance.
+inline constexpr double kEarthAlbedo = 0.306;
+// The lit fraction of the Earth's disc seen from the Moon at phase angle
+// psi (Sun-Earth-Moon): (1 + cos psi) / 2, the area of a sphere's lit
+// phase over its disc's.
+double EarthLitFraction(const Illumination& light);
 
 inline constexpr double kSolarConstant = 1361.0;  // W/m^2 at 1 AU (Kopp & Lean 2011, GRL 38, L01706)
 inline constexpr double kAuKm = 149597870.7;
@@ -77,7 +92,8 @@ double EarthshineFactor(const Vec3& sun_km, const Vec3& earth_km);
 
 // Sun and Earth for a site at a time: directions in the site's east, north,
 // up axes, the Sun's irradiance from its distance (inverse square, eclipse
-// by the Earth included) and earthshine from the phase law. Bodies below
+// by the Earth included), earthshine from the phase law and the Earth's
+// disc (its angular radius from its distance, the Sun's direction from it). Bodies below
 // the horizontal are kept (the terrain's shadows hide them).
 Illumination SkyIllumination(int64_t tai_ns, double lat_deg, double lon_deg, double height_m);
 
