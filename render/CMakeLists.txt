@@ -20,6 +20,7 @@ add_library(selene_render
   src/render_params.cc
   src/render_thread.cc
   src/scene.cc
+  src/time_warp.cc
 )
 add_library(selene::render ALIAS selene_render)
 target_include_directories(selene_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -141,7 +141,7 @@ selene_add_test(vehicle_test
   LIBS selene::vehicle)
 
 selene_add_test(render_test
-  SOURCES render/render_test.cc render/image_file_test.cc render/image_metrics_test.cc render/earth_disc_test.cc
+  SOURCES render/render_test.cc render/image_file_test.cc render/image_metrics_test.cc render/earth_disc_test.cc render/time_warp_test.cc
   LIBS selene::render opencv_core opencv_imgcodecs)
 target_include_directories(render_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 

@@ -64,7 +64,8 @@ void SelectTerrain(Renderer::Impl& m, const RendererOptions& o, const Eigen::Mat
 
 // Reads the requested images back into f, flipping rows (GL's row 0 is the
 // bottom).
-void ReadBack(const Renderer::Impl& m, GLuint fbo, bool full, const FrameRequest& req, Frame* f) {
+void ReadBack(const Renderer::Impl& m, GLuint fbo, bool full, const FrameRequest& req, double near_m, double far_m,
+              Frame* f) {
   const int w = f->width, h = f->height;
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
   if (req.rgb) {
@@ -79,6 +80,22 @@ void ReadBack(const Renderer::Impl& m, GLuint fbo, bool full, const FrameRequest
         dst[3 * x] = src[4 * x];
         dst[3 * x + 1] = src[4 * x + 1];
         dst[3 * x + 2] = src[4 * x + 2];
+      }
+    }
+  }
+  if (req.depth) {
+    // window depth d of GlProjection: z_ndc = 2 d - 1, z = 2 f n / (f + n - z_ndc (f - n))
+    std::vector<float> d(static_cast<size_t>(w) * h);
+    glReadPixels(0, 0, w, h, GL_DEPTH_COMPONENT, GL_FLOAT, d.data());
+    const double n = near_m, fa = far_m;
+    f->depth.resize(d.size());
+    for (int y = 0; y < h; ++y) {
+      const float* src = &d[static_cast<size_t>(h - 1 - y) * w];
+      float* dst = &f->depth[static_cast<size_t>(y) * w];
+      for (int x = 0; x < w; ++x) {
+        const double zn = 2.0 * src[x] - 1;
+        dst[x] = src[x] >= 1.0f ? std::numeric_limits<float>::infinity()
+                                : static_cast<float>(2 * fa * n / (fa + n - zn * (fa - n)));
       }
     }
   }
@@ -383,7 +400,7 @@ Frame Renderer::RenderOnce(const Camera& camera, const FrameRequest& req, bool m
     glReadPixels(0, 0, Impl::kMeterWidth, Impl::kMeterHeight, GL_RED, GL_FLOAT, m.meter_samples.data());
     glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo);  // the frame's own read-back follows
   }
-  ReadBack(m, fbo, full, req, &f);
+  ReadBack(m, fbo, full, req, k.near_m, k.far_m, &f);
   return f;
 }
 

@@ -83,6 +83,7 @@ struct FrameRequest {
   bool rgb = true;
   bool radiance = false;     // linear radiance and Sun visibility
   bool positions = false;    // world position per pixel (NaN for the sky)
+  bool depth = false;        // depth per pixel along the optical axis (m; +inf for the sky), for time_warp.h
   // With auto-exposure: meter this very frame and render it again until its
   // exposure holds (a still, e.g. selene render); otherwise a frame meters
   // for the next one (video: no flicker, at most a step a frame).
@@ -121,6 +122,7 @@ struct Frame {
   std::vector<float> radiance;    // W/m^2/sr
   std::vector<float> sun_visibility;
   std::vector<float> position;    // x y z a pixel, world
+  std::vector<float> depth;       // m along the camera's z (+inf: sky, the Earth included)
   FrameStats stats;
 };
 
