@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <iostream>
 #include <sstream>
+#include <tuple>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -311,6 +312,17 @@ int main(int argc, char** argv) {
   bench_render->add_option("--budget", brn.triangle_budget, "terrain triangles per view");
   bench_render->add_option("--rock-range", brn.rock_range_m, "rocks drawn within (m)");
   bench_render->add_option("--reflectance", brn.reflectance, "lambert, lunar_lambert or hapke")->capture_default_str();
+  std::string brn_pipeline = "1280x720";
+  bench_render->add_option("--pipeline", brn_pipeline,
+                           "the predicted-view pipeline (full renders, time-warped frames between) at WxH; none: skip")
+      ->capture_default_str();
+  bench_render->add_option("--pipeline-seconds", brn.pipeline_seconds, "its real-time run (s)")->capture_default_str();
+  bench_render->add_option("--display-hz", brn.display_hz, "its displayed frame rate asked (Hz)")->capture_default_str();
+  bench_render->add_option("--warp-samples", brn.warp_samples, "poses whose warps are compared with full renders")
+      ->capture_default_str();
+  bench_render->add_option("--source-scale", brn.source_scale,
+                           "full renders at this fraction of the pipeline's size, warped up to it")
+      ->capture_default_str();
   auto* bench_can = bench_cmd->add_subcommand("can", "frames per second of the CAN decoder and validator, one core");
   bench_can->add_option("--frames", bc_frames, "frames per run")->capture_default_str();
   bench_can->add_option("--repeats", bc_repeats, "runs; the median is reported")->capture_default_str();
@@ -626,6 +638,15 @@ int main(int argc, char** argv) {
       for (std::string part; std::getline(ss, part, ',');) brn.sizes.push_back(parse_size(part, "--sizes"));
       brn.shadows = !brn_no_shadows;
       brn.depth_prepass = brn_prepass;
+      if (brn_pipeline == "none") {
+        brn.pipeline_width = brn.pipeline_height = 0;
+      } else {
+        std::tie(brn.pipeline_width, brn.pipeline_height) = parse_size(brn_pipeline, "--pipeline");
+      }
+      if (!(brn.pipeline_seconds > 0 && brn.pipeline_seconds <= 600 && brn.display_hz > 0 && brn.display_hz <= 240 &&
+            brn.warp_samples >= 1 && brn.source_scale > 0 && brn.source_scale <= 1))
+        throw Error("bench render: --pipeline-seconds must lie in (0, 600], --display-hz in (0, 240], "
+                    "--warp-samples >= 1 and --source-scale in (0, 1]");
       const auto j = bench::BenchRender(brn);
       std::cout << j.dump(2) << "\n";
       std::cerr << bench::BenchSummary("render", j);

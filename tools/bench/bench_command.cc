@@ -118,6 +118,27 @@ std::string BenchSummary(const std::string& which, const nlohmann::json& j) {
         out += fmt::format("  {}x{}: {:.1f} fps (median frame {:.1f} ms, p90 {:.1f} ms), {:.0f} terrain triangles\n",
                            v.value("width", 0), v.value("height", 0), Num(v, {"fps_median"}),
                            Num(v, {"frame_ms_median"}), Num(v, {"frame_ms_p90"}), Num(v, {"terrain_triangles_median"}));
+    if (j.contains("predicted_view")) {
+      const auto& p = j["predicted_view"];
+      out += fmt::format("  predicted view at {}x{} (full renders {}x{} with depth, time-warped between):\n",
+                         p.value("width", 0), p.value("height", 0), p.value("source_width", 0), p.value("source_height", 0));
+      out += fmt::format("    real time: {:.1f} displayed fps (asked {:.0f}) over {:.1f} Hz of full renders; "
+                         "a displayed frame {:.1f} ms (warp {:.1f}, JPEG {:.1f}), its render {:.0f} ms old\n",
+                         Num(p, {"realtime", "displayed_fps"}), Num(p, {"display_hz_asked"}),
+                         Num(p, {"realtime", "full_render_hz"}), Num(p, {"realtime", "display_frame_ms_median"}),
+                         Num(p, {"warp_ms_median"}), Num(p, {"jpeg_ms_median"}),
+                         Num(p, {"realtime", "source_age_ms_median"}));
+      out += fmt::format("    CPU time: a full render {:.0f} ms, a warp {:.1f} ms, its JPEG {:.1f} ms; full renders at 10 Hz "
+                         "take {:.2f} cores, displayed frames at {:.0f} Hz {:.2f}\n",
+                         Num(p, {"full_render_with_depth_cpu_ms_median"}), Num(p, {"warp_cpu_ms_median"}),
+                         Num(p, {"jpeg_cpu_ms_median"}), Num(p, {"cpu_cores_full_10hz"}), Num(p, {"display_hz_asked"}),
+                         Num(p, {"cpu_cores_display"}));
+      if (p.contains("quality"))
+        for (const auto& q : p["quality"])
+          out += fmt::format("    warped {:.0f} ms ahead: SSIM with the full render there {:.3f} (unwarped {:.3f})\n",
+                             Num(q, {"warp_ahead_ms"}), Num(q, {"ssim_warped_median"}),
+                             Num(q, {"ssim_unwarped_median"}));
+    }
     if (j.contains("line_of_sight"))
       out += fmt::format("  line of sight: {:.0f} us median, {:.0f} us p95 per 32x32 query\n",
                          Num(j, {"line_of_sight", "latency_us_median"}), Num(j, {"line_of_sight", "latency_us_p95"}));

@@ -1,13 +1,23 @@
 #include "bench/bench_render.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <memory>
+#include <mutex>
 #include <numbers>
+#include <thread>
 
+#include <time.h>
+
+#include "bench/bench_command.h"
 #include "selene/render/camera.h"
 #include "selene/render/gl_context.h"
+#include "selene/render/image_file.h"
+#include "selene/render/image_metrics.h"
 #include "selene/render/renderer.h"
+#include "selene/render/time_warp.h"
 #include "selene/runtime/check.h"
 #include "selene/runtime/random.h"
 #include "selene/terrain/synthetic.h"
@@ -20,6 +30,181 @@ namespace {
 double Percentile(std::vector<double> v, double q) {
   std::sort(v.begin(), v.end());
   return v[std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5))];
+}
+
+double CpuMs(clockid_t clock) {
+  timespec ts{};
+  clock_gettime(clock, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
+
+// The predicted view: the rover on an arc (1 m/s, 0.2 rad/s), its mast
+// camera at wall time t.
+struct PipelinePose {
+  const terrain::HeightGrid* grid;
+  const vehicle::VehicleDescription* ler;
+  vehicle::RoverState At(double t) const {
+    vehicle::RoverState s;
+    const double v = 1.0, w = 0.2, yaw0 = 0.1;
+    const double yaw = yaw0 + w * t;
+    const double x = 100 + v / w * (std::sin(yaw) - std::sin(yaw0)), y = 256 - v / w * (std::cos(yaw) - std::cos(yaw0));
+    s.position = Eigen::Vector3d(x, y, grid->Sample(x, y).value_or(0) + ler->cg_height_m);
+    s.yaw = yaw;
+    return s;
+  }
+};
+
+nlohmann::json PredictedViewPipeline(render::Renderer& r, const render::MastMount& mast, const PipelinePose& pose,
+                                     const BenchRenderOptions& b) {
+  using Clock = std::chrono::steady_clock;
+  const int w = b.pipeline_width, h = b.pipeline_height;
+  const double hfov = 70;
+  render::Camera display;
+  display.intrinsics = render::Intrinsics::FromHorizontalFov(w, h, hfov);
+  render::Camera source;
+  source.intrinsics = render::Intrinsics::FromHorizontalFov(std::max(16, static_cast<int>(std::lround(w * b.source_scale))),
+                                                            std::max(16, static_cast<int>(std::lround(h * b.source_scale))),
+                                                            hfov);
+  render::FrameRequest with_depth;
+  with_depth.depth = true;
+  const auto render_at = [&](double t, render::Camera* cam, const render::FrameRequest& req) {
+    const vehicle::RoverState s = pose.At(t);
+    r.SetRoverState(s);
+    cam->camera_to_world = render::MastCameraPose(s, mast);
+    return r.Render(*cam, req);
+  };
+  // quality: a full render at t warped to t + dt for the two displayed
+  // frames between 10 Hz full renders and for a whole period, against the
+  // full render at t + dt; the unwarped frame beside it
+  const double dts[3] = {1.0 / 30, 2.0 / 30, 0.1};
+  // CPU time beside wall time: on a shared machine the wall clock measures
+  // the others' load too; the process's CPU time (the rasterizer's workers
+  // included) and the warping thread's are what the pipeline itself costs
+  std::vector<double> ssim[3], ssim_stale[3], full_ms, full_cpu_ms, warp_ms, warp_cpu_ms, jpeg_ms, jpeg_cpu_ms, covered;
+  render::TimeWarp warp;
+  for (int k = -1; k < b.warp_samples; ++k) {  // one warm-up
+    const double t = 2.0 + 3.0 * std::max(k, 0);
+    render::Camera src_cam = source;
+    const auto t0 = Clock::now();
+    const double c0 = CpuMs(CLOCK_PROCESS_CPUTIME_ID);
+    const render::Frame src = render_at(t, &src_cam, with_depth);
+    const double cpu = CpuMs(CLOCK_PROCESS_CPUTIME_ID) - c0;
+    const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    if (k < 0) continue;
+    full_ms.push_back(ms);
+    full_cpu_ms.push_back(cpu);
+    for (int d = 0; d < 3; ++d) {
+      render::Camera truth_cam = display;
+      const render::Frame truth = render_at(t + dts[d], &truth_cam, {});
+      render::Frame warped;
+      render::WarpStats st;
+      warp.Warp(src, src_cam, truth_cam, &warped, &st);
+      warp_ms.push_back(st.ms);
+      warp_cpu_ms.push_back(st.cpu_ms);
+      covered.push_back(st.covered_fraction);
+      const auto e0 = Clock::now();
+      const double j0 = CpuMs(CLOCK_THREAD_CPUTIME_ID);
+      const std::string jpeg = render::EncodeJpeg(warped, 80);
+      jpeg_cpu_ms.push_back(CpuMs(CLOCK_THREAD_CPUTIME_ID) - j0);
+      jpeg_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - e0).count());
+      ssim[d].push_back(render::Ssim(warped, truth));
+      if (b.source_scale == 1) ssim_stale[d].push_back(render::Ssim(src, truth));
+    }
+  }
+  nlohmann::json quality = nlohmann::json::array();
+  for (int d = 0; d < 3; ++d)
+    quality.push_back({{"warp_ahead_ms", 1000 * dts[d]},
+                       {"ssim_warped_median", Median(ssim[d])},
+                       {"ssim_unwarped_median", ssim_stale[d].empty() ? nlohmann::json(nullptr) : nlohmann::json(Median(ssim_stale[d]))},
+                       {"samples", ssim[d].size()}});
+
+  // real time: this thread renders (with depth) the pose of the moment as
+  // fast as it can; a display thread, each 1 / display_hz, warps the newest
+  // render to the pose of its moment and encodes it
+  struct Source {
+    render::Frame frame;
+    render::Camera camera;
+    double t = 0;
+  };
+  std::mutex mu;
+  std::shared_ptr<const Source> newest;
+  std::atomic<bool> stop{false};
+  std::vector<double> display_ms, source_age_ms;
+  int64_t displayed = 0, late = 0;
+  const auto start = Clock::now();
+  const auto now_s = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
+  std::thread display_thread([&] {
+    render::TimeWarp tw;
+    render::Frame out;
+    const auto period = std::chrono::duration<double>(1.0 / b.display_hz);
+    auto next = Clock::now();
+    while (!stop.load()) {
+      std::this_thread::sleep_until(next);
+      next += std::chrono::duration_cast<Clock::duration>(period);
+      std::shared_ptr<const Source> src;
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        src = newest;
+      }
+      if (!src) continue;
+      const auto t0 = Clock::now();
+      const double t = now_s();
+      render::Camera cam = display;
+      cam.camera_to_world = render::MastCameraPose(pose.At(t), mast);
+      tw.Warp(src->frame, src->camera, cam, &out);
+      const std::string jpeg = render::EncodeJpeg(out, 80);
+      const auto t1 = Clock::now();
+      display_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+      source_age_ms.push_back(1000 * (t - src->t));
+      ++displayed;
+      if (t1 > next) {
+        ++late;
+        next = t1;  // a late frame pushes the next one back, never a burst
+      }
+    }
+  });
+  int64_t full_renders = 0;
+  double first_display = -1;
+  while (now_s() < b.pipeline_seconds) {
+    auto s = std::make_shared<Source>();
+    s->camera = source;
+    s->t = now_s();
+    s->frame = render_at(s->t, &s->camera, with_depth);
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      newest = s;
+    }
+    if (first_display < 0) first_display = now_s();
+    ++full_renders;
+  }
+  stop = true;
+  display_thread.join();
+  const double span = b.pipeline_seconds - first_display;
+  return {{"width", w},
+          {"height", h},
+          {"source_width", source.intrinsics.width},
+          {"source_height", source.intrinsics.height},
+          {"display_hz_asked", b.display_hz},
+          {"full_render_with_depth_ms_median", Median(full_ms)},
+          {"full_render_with_depth_cpu_ms_median", Median(full_cpu_ms)},
+          {"warp_ms_median", Median(warp_ms)},
+          {"warp_cpu_ms_median", Median(warp_cpu_ms)},
+          {"jpeg_ms_median", Median(jpeg_ms)},
+          {"jpeg_cpu_ms_median", Median(jpeg_cpu_ms)},
+          // what each costs the machine: full renders at 10 Hz and displayed frames at display_hz, CPU s per s
+          {"cpu_cores_full_10hz", 10 * Median(full_cpu_ms) / 1000},
+          {"cpu_cores_display", b.display_hz * (Median(warp_cpu_ms) + Median(jpeg_cpu_ms)) / 1000},
+          {"warp_covered_fraction_median", Median(covered)},
+          {"quality", quality},
+          {"realtime",
+           {{"seconds", b.pipeline_seconds},
+            {"full_renders", full_renders},
+            {"full_render_hz", (full_renders - 1) / span},
+            {"displayed_frames", displayed},
+            {"displayed_fps", displayed / span},
+            {"late_frames", late},
+            {"display_frame_ms_median", Median(display_ms)},
+            {"source_age_ms_median", Median(source_age_ms)}}}};
 }
 
 }  // namespace
@@ -110,6 +295,8 @@ nlohmann::json BenchRender(const BenchRenderOptions& b) {
                      {"static_shadow_refreshes", refreshes1 - refreshes0}});
   }
   out["views"] = views;
+  if (b.pipeline_width > 0 && b.pipeline_height > 0)
+    out["predicted_view"] = PredictedViewPipeline(r, mast, PipelinePose{&t.grid, &ler}, b);
   // line of sight: random pairs 20-400 m apart, sensors 1-3 m above the ground
   Random rng(9);
   std::vector<double> los_us;

@@ -36,6 +36,7 @@ struct WarpStats {
   int64_t holes = 0;            // filled in pass 3
   int fill_rings = 0;           // pass 3's iterations
   double ms = 0;                // wall time of the warp
+  double cpu_ms = 0;            // the calling thread's CPU time in it (a shared machine's fair figure)
 };
 
 class TimeWarp {
@@ -50,7 +51,6 @@ class TimeWarp {
  private:
   std::vector<float> zbuf_;     // target depth (m along its axis); < 0 none, +inf sky
   std::vector<int32_t> holes_, next_;
-  std::vector<float> ray_x_, ray_y_;  // source pixel centres, normalised image coordinates
 };
 
 }  // namespace selene::render
