@@ -26,6 +26,10 @@ void AddRenderSchema(Schema* s) {
              "meter each view like a navigation camera: the lit ground's median to mid grey, only ever brighter than "
              "the fixed exposure (twice a sunlit surface's radiance as white), by at most render.auto_exposure_max_stops");
   s->AddDouble("render.auto_exposure_max_stops", 10, 0, 24, "stops", "the most auto-exposure brightens a dark view");
+  s->AddDouble("render.predicted_display_hz", 30, 0, 120, "Hz",
+               "selene drive: the predicted view's displayed rate, the newest full render (at render.rate_hz) "
+               "time-warped by its depth to the newest predicted pose (render/include/selene/render/time_warp.h); "
+               "0: full renders only");
 }
 
 RenderParams RenderParamsFromConfig(const Config& c) {
@@ -48,6 +52,7 @@ RenderParams RenderParamsFromConfig(const Config& c) {
   p.renderer.soft_shadows = c.GetBool("render.soft_shadows");
   p.renderer.shadow_map_size = static_cast<int>(c.GetInt("render.shadow_map_size"));
   p.window_m = c.GetDouble("render.window_m");
+  p.predicted_display_hz = c.GetDouble("render.predicted_display_hz");
   p.save_every = c.GetInt("render.save_every");
   p.headlights = c.GetBool("render.headlights");
   p.renderer.auto_exposure = c.GetBool("render.auto_exposure");

@@ -11,11 +11,11 @@
 namespace selene::render {
 
 RenderThread::RenderThread(const RendererOptions& options, double rate_hz, Setup setup, CameraOf camera, Sink sink,
-                           Prepare prepare) {
+                           Prepare prepare, const FrameRequest& request) {
   SELENE_THROW_UNLESS(rate_hz > 0 && rate_hz <= 1000, "render rate {} Hz must lie in (0, 1000]", rate_hz);
   options.Validate();
   thread_ = std::thread(&RenderThread::Run, this, options, rate_hz, std::move(setup), std::move(camera), std::move(sink),
-                        std::move(prepare));
+                        std::move(prepare), request);
 }
 
 RenderThread::~RenderThread() { Stop(); }
@@ -41,7 +41,7 @@ std::string RenderThread::renderer_name() const {
 }
 
 void RenderThread::Run(RendererOptions options, double rate_hz, Setup setup, CameraOf camera, Sink sink,
-                       Prepare prepare) {
+                       Prepare prepare, FrameRequest request) {
   using Clock = std::chrono::steady_clock;
   // below the sim thread: this thread and the rasterizer's workers it
   // starts (they inherit its nice value) yield the cores to the loop
@@ -68,7 +68,7 @@ void RenderThread::Run(RendererOptions options, double rate_hz, Setup setup, Cam
         renderer.SetOverlayLines(snap.overlays);
         const auto t0 = Clock::now();
         if (prepare) prepare(snap, &renderer);
-        const Frame f = renderer.Render(camera(snap));
+        const Frame f = renderer.Render(camera(snap), request);
         const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
         sink(snap, f);
         std::lock_guard<std::mutex> lock(mutex_);

@@ -550,6 +550,35 @@ TEST(CliBench, PredictComparesThePredictedAndDelayedViewsWithTheTruth) {
   EXPECT_NE(bad.output.find("--frames -1 must lie in [0, 10000]"), std::string::npos) << bad.output;
 }
 
+// The predicted-view pipeline beside the full render: full renders with
+// depth and time-warped frames between them, each part's cost, and the
+// warp's SSIM with a full render at the warped pose, above the unwarped
+// frame's (figures, never timings, are asserted).
+TEST(CliBench, RenderReportsThePredictedViewPipeline) {
+  const Result r = Selene(
+      "bench render --sizes 160x120 --frames 1 --los 1 --pipeline 320x180 --pipeline-seconds 1 --warp-samples 1", true);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.output);
+  const auto& p = j["predicted_view"];
+  ASSERT_TRUE(p.is_object()) << j.dump();
+  EXPECT_EQ(p["width"], 320);
+  EXPECT_EQ(p["source_width"], 320);
+  for (const char* k : {"full_render_with_depth_ms_median", "warp_ms_median", "warp_cpu_ms_median", "jpeg_ms_median"})
+    EXPECT_GT(p[k].get<double>(), 0.0) << k;
+  ASSERT_EQ(p["quality"].size(), 3u);
+  for (const auto& q : p["quality"]) {
+    EXPECT_GT(q["ssim_warped_median"].get<double>(), q["ssim_unwarped_median"].get<double>()) << q.dump();
+    EXPECT_LT(q["ssim_warped_median"].get<double>(), 1.0);
+  }
+  EXPECT_GE(p["realtime"]["full_renders"].get<int>(), 1);
+  const Result none = Selene("bench render --sizes 160x120 --frames 1 --los 1 --pipeline none", true);
+  ASSERT_EQ(none.code, 0) << none.output;
+  EXPECT_FALSE(nlohmann::json::parse(none.output).contains("predicted_view"));
+  const Result bad = Selene("bench render --source-scale 2");
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.output.find("--source-scale in (0, 1]"), std::string::npos) << bad.output;
+}
+
 TEST(CliBench, RoverReportsItsRealTimeFactor) {
   const Result r = Selene("bench rover --distance 5 --repeats 1", true);
   ASSERT_EQ(r.code, 0) << r.output;

@@ -28,7 +28,7 @@ limits=(
   'run tools/scenarios/shackleton_malapert_analog\.yaml|--set traverse.stop_after_m=3000|the 570 km run takes about a minute'
   'run tools/scenarios/field_trial_analog\.yaml|--duration 300|the 56 min drive takes half a minute'
   'run tools/scenarios/default\.yaml --batch --out runs/demo|--duration 60|the whole loop takes a minute'
-  'bench render$|--frames 3 --los 20|sixty frames a size take seconds each'
+  'bench render$|--frames 3 --los 20 --pipeline-seconds 1 --warp-samples 1|sixty frames a size and the pipeline take seconds each'
 )
 # pattern -> the exit status the documentation promises, when not 0
 expect=(

@@ -10,6 +10,11 @@
 #include <mutex>
 #include <numbers>
 #include <optional>
+#include <thread>
+
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 
 #include "report/loop_summary.h"
 #include "selene/hmi/console_messages.h"
@@ -22,6 +27,7 @@
 #include "selene/render/image_file.h"
 #include "selene/render/render_thread.h"
 #include "selene/render/scene.h"
+#include "selene/render/time_warp.h"
 #include "selene/terrain/terrain_maps.h"
 #include "session/command_ramp.h"
 #include "selene/runtime/check.h"
@@ -83,6 +89,7 @@ render::Renderer::OverlayLine Footprint(const vehicle::VehicleDescription& v, do
 
 struct DriveSession::Impl {
   explicit Impl(const SimClock& c) : clock(c) {}
+  ~Impl() { StopDisplay(); }
   DriveOptions o;
   vehicle::MissionParams mp;
   render::RenderParams rp;
@@ -124,6 +131,29 @@ struct DriveSession::Impl {
   // views
   std::unique_ptr<render::RenderThread> real_view, predicted_view;
   std::atomic<int64_t> predicted_frames{0};
+  // the predicted view's display (render.predicted_display_hz > 0): the
+  // newest full render with its depth and camera (the render thread's sink)
+  // and the newest predicted pose (Service); a thread warps the one to the
+  // other at the display rate (render/time_warp.h) and publishes the frames
+  struct WarpSource {
+    render::Frame frame;
+    render::Camera camera;
+    std::vector<std::string> caption;
+    double t_s = 0;
+  };
+  struct DisplayPose {
+    double t_s = 0;  // the arrival time it is predicted for
+    vehicle::PredictedPose pose;
+  };
+  std::mutex display_mutex;
+  std::shared_ptr<const WarpSource> warp_source;
+  std::optional<DisplayPose> display_pose;
+  double next_display_pose = 0;
+  std::atomic<bool> display_stop{false};
+  std::thread display_thread;
+  std::atomic<int64_t> warped_frames{0};
+  std::chrono::steady_clock::time_point display_first{}, display_last{};
+  std::string display_error;  // display_mutex
   int64_t real_period_ticks = 1;
   // the operator's commands through the console rules, and line of sight
   io::ValidationRules console_rules;
@@ -239,6 +269,60 @@ struct DriveSession::Impl {
                            {0.85, 0.75, 0.3, 1.0}});
     out.push_back(std::move(rover));
     return out;
+  }
+
+  // The predicted view's display thread: each 1 / predicted_display_hz, the
+  // newest full render warped to the newest predicted pose, captioned and
+  // published. At nice 10, with the renderers: below the sim loop.
+  void DisplayLoop() {
+    using Clock = std::chrono::steady_clock;
+    setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
+    render::TimeWarp warp;
+    render::Frame out;
+    const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rp.predicted_display_hz));
+    auto next = Clock::now();
+    while (!display_stop.load()) {
+      std::this_thread::sleep_until(next);
+      next += period;
+      std::shared_ptr<const WarpSource> src;
+      std::optional<DisplayPose> pose;
+      {
+        std::lock_guard<std::mutex> lock(display_mutex);
+        src = warp_source;
+        pose = display_pose;
+      }
+      if (src) {
+        render::Camera cam = src->camera;
+        double t = src->t_s;
+        if (pose) {
+          vehicle::RoverState st;
+          st.position = Eigen::Vector3d(pose->pose.x, pose->pose.y, pose->pose.z);
+          st.yaw = pose->pose.yaw;
+          st.pitch = pose->pose.pitch;
+          st.roll = pose->pose.roll;
+          cam = render::ScenarioCamera(rp, st);
+          t = pose->t_s;
+        }
+        try {
+          warp.Warp(src->frame, src->camera, cam, &out);
+        } catch (const std::exception& e) {
+          std::lock_guard<std::mutex> lock(display_mutex);
+          display_error = e.what();
+          return;
+        }
+        PublishImage(ch_predicted, Ns(t), "mast_predicted", render::EncodeCaptionedJpeg(out, src->caption, 80), UnixNs());
+        ++predicted_frames;
+        const auto done = Clock::now();
+        if (warped_frames++ == 0) display_first = done;
+        display_last = done;
+      }
+      const auto now = Clock::now();
+      if (next < now) next = now;  // behind: the next frame at once, never a burst
+    }
+  }
+  void StopDisplay() {
+    display_stop.store(true);
+    if (display_thread.joinable()) display_thread.join();
   }
 
   render::Illumination Light(double t_s) const {
@@ -395,13 +479,30 @@ DriveSession::DriveSession(const Config& config, const vehicle::MissionParams& m
         ++m.images_rendered;
         m.image_link->Send(s.sim_time_s, std::move(im));
       });
+  // the predicted view: each full render published, or with a display
+  // rate handed (with its depth) to the display thread that time-warps it
+  const bool warp = rp.predicted_display_hz > 0;
+  render::FrameRequest predicted_request;
+  predicted_request.depth = warp;
   m.predicted_view = std::make_unique<render::RenderThread>(
       rp.renderer, rp.rate_hz, m.SetupFn(), camera,
-      [&m](const render::RenderSnapshot& s, const render::Frame& f) {
+      [&m, warp](const render::RenderSnapshot& s, const render::Frame& f) {
+        if (warp) {
+          auto src = std::make_shared<Impl::WarpSource>();
+          src->frame = f;
+          src->camera = render::ScenarioCamera(m.rp, s.state);
+          src->caption = s.caption;
+          src->t_s = s.sim_time_s;
+          std::lock_guard<std::mutex> lock(m.display_mutex);
+          m.warp_source = std::move(src);
+          return;
+        }
         const std::string jpeg = render::EncodeCaptionedJpeg(f, s.caption, 80);
         m.PublishImage(m.ch_predicted, Ns(s.sim_time_s), "mast_predicted", jpeg, UnixNs());
         ++m.predicted_frames;
-      });
+      },
+      nullptr, predicted_request);
+  if (warp) m.display_thread = std::thread([&m] { m.DisplayLoop(); });
   log::Info("drive: console at http://{}:{}/ (Foxglove: {}), link {:.2f} s up, {:.2f} s down", o.bind_address,
             m.server->port(), m.server->url(), m.lp.uplink.delay_s + m.lp.uplink.processing_s,
             m.lp.downlink.delay_s + m.lp.downlink.processing_s);
@@ -627,6 +728,15 @@ void DriveSession::Service() {
     }
     m.predicted_view->Publish(s);
   }
+  // the pose the predicted view's display warps to, at its rate: where the
+  // rover is when a command sent now arrives
+  if (m.rp.predicted_display_hz > 0 && m.predictor->has_telemetry() && now >= m.next_display_pose) {
+    m.next_display_pose = now + 1.0 / m.rp.predicted_display_hz;
+    const double arrive = now + m.lp.uplink.delay_s + m.lp.uplink.processing_s;
+    const Impl::DisplayPose p{arrive, m.predictor->Predict(arrive)};
+    std::lock_guard<std::mutex> lock(m.display_mutex);
+    m.display_pose = p;
+  }
   if (now >= m.next_scene) {
     // the terrain around the last known pose, the base and the rover's body,
     // again every 5 s (a client that connects later has them within 5 s)
@@ -689,6 +799,7 @@ nlohmann::json DriveSession::Finish() {
   Impl& m = *impl_;
   m.real_view->Stop();
   m.predicted_view->Stop();
+  m.StopDisplay();
   const hmi::ServerStats ss = m.server->stats();
   nlohmann::json j = {
       {"console", {{"url", console_url()},
@@ -726,11 +837,27 @@ nlohmann::json DriveSession::Finish() {
       {"line_of_sight", {{"samples", m.los_samples}, {"visible", m.los_visible}}},
       {"predictions", m.predictions},
       {"predicted_frames", m.predicted_frames.load()},
+      {"predicted_view",
+       [&] {
+         // full renders, and the frames displayed between them (time-warped)
+         const render::RenderThreadStats st = m.predicted_view->stats();
+         const int64_t warped = m.warped_frames.load();
+         const double span = std::chrono::duration<double>(m.display_last - m.display_first).count();
+         return nlohmann::json{{"full_renders", st.frames},
+                               {"full_render_ms_mean", st.frames > 0 ? st.total_ms / static_cast<double>(st.frames) : 0.0},
+                               {"display_hz_asked", m.rp.predicted_display_hz},
+                               {"warped_frames", warped},
+                               {"displayed_fps", warped > 1 && span > 0 ? static_cast<double>(warped - 1) / span : 0.0}};
+       }()},
       {"real_view_frames", m.real_view->stats().frames},
       {"predictor_speed_gain", m.predictor->speed_gain()},
       {"predictor_yaw_gain", m.predictor->yaw_gain()}};
   for (auto* v : {m.real_view.get(), m.predicted_view.get()})
     if (!v->error().empty()) j["render_error"] = v->error();
+  {
+    std::lock_guard<std::mutex> lock(m.display_mutex);
+    if (!m.display_error.empty()) j["render_error"] = m.display_error;
+  }
   return j;
 }
 

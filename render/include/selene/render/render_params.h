@@ -3,7 +3,8 @@
 //   render.enabled, render.rate_hz, render.width, render.height, render.hfov_deg
 //   render.camera (mast | chase), render.mast_pan_deg, render.mast_tilt_deg
 //   render.reflectance, render.photometry_file, render.shadows, render.soft_shadows
-//   render.shadow_map_size, render.window_m, render.save_every, render.headlights
+//   render.shadow_map_size, render.window_m, render.save_every, render.headlights,
+//   render.predicted_display_hz
 #pragma once
 
 #include <filesystem>
@@ -25,6 +26,7 @@ struct RenderParams {
   double window_m = 1024;  // terrain square drawn about the start, metres a side
   int64_t save_every = 0;  // write every Nth frame as PNG to OUT/frames (0: none)
   bool headlights = false;
+  double predicted_display_hz = 30;  // selene drive's predicted view, time-warped between full renders (0: none)
 };
 
 void AddRenderSchema(Schema* schema);

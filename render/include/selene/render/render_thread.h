@@ -56,8 +56,9 @@ class RenderThread {
   // prepare (optional) runs before each frame, on the render thread (e.g. a
   // line-of-sight query and its overlay)
   using Prepare = std::function<void(const RenderSnapshot&, Renderer*)>;
+  // request: what each frame reads back (e.g. its depth, for a time warp).
   RenderThread(const RendererOptions& options, double rate_hz, Setup setup, CameraOf camera, Sink sink,
-               Prepare prepare = nullptr);
+               Prepare prepare = nullptr, const FrameRequest& request = {});
   ~RenderThread();  // stops and joins
   RenderThread(const RenderThread&) = delete;
   RenderThread& operator=(const RenderThread&) = delete;
@@ -72,7 +73,8 @@ class RenderThread {
   std::string renderer_name() const;
 
  private:
-  void Run(RendererOptions options, double rate_hz, Setup setup, CameraOf camera, Sink sink, Prepare prepare);
+  void Run(RendererOptions options, double rate_hz, Setup setup, CameraOf camera, Sink sink, Prepare prepare,
+           FrameRequest request);
   TryLockBox<RenderSnapshot> box_;
   std::atomic<bool> stop_{false}, running_{true};
   mutable std::mutex mutex_;  // error_, stats_, renderer_
