@@ -1391,6 +1391,9 @@ TEST(CliDrive, ConsoleInHeadlessChromiumDrivesAndStops) {
   EXPECT_GT(r["drive"]["console"]["twists"].get<int>(), 10);
   EXPECT_EQ(r["drive"]["console"]["twists_rejected"], 0);
   EXPECT_GT(r["drive"]["link"]["images_rendered"].get<int>(), 3);
+  // the predicted view went out time-warped between its full renders
+  EXPECT_GT(r["drive"]["predicted_view"]["warped_frames"].get<int>(), 3) << r["drive"].dump();
+  EXPECT_GT(r["drive"]["predicted_view"]["full_renders"].get<int>(), 0) << r["drive"].dump();
   // the keyboard's steps went up ramped within the console's rules: no
   // acceleration or jerk beyond them; the 10 Hz period slips only when the
   // loop itself missed deadlines (a loaded machine, a sanitizer build)
