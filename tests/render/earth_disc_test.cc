@@ -63,7 +63,7 @@ EarthPixels EarthOf(const Frame& f, const Eigen::Vector2d& c) {
 }
 
 // Where a world direction lands in a camera's image.
-Eigen::Vector2d Project(const Camera& cam, const Eigen::Vector3d& dir_world) {
+Eigen::Vector2d EarthTestProject(const Camera& cam, const Eigen::Vector3d& dir_world) {
   const Eigen::Vector3d d = cam.camera_to_world.linear().transpose() * dir_world;
   const Intrinsics& k = cam.intrinsics;
   return {k.fx * d.x() / d.z() + k.cx, k.fy * d.y() / d.z() + k.cy};
@@ -92,7 +92,7 @@ TEST(EarthDisc, FullEarthSitsWhereItsDirectionProjectsWithItsAngularSize) {
   FrameRequest req;
   req.radiance = req.positions = true;
   const Frame f = r.Render(cam, req);
-  const Eigen::Vector2d c = Project(cam, light.earth_dir);
+  const Eigen::Vector2d c = EarthTestProject(cam, light.earth_dir);
   const double r_px = cam.intrinsics.fx * std::tan(light.earth_angular_radius_rad);
   ASSERT_GT(c.x(), cam.intrinsics.cx + 20);  // off-centre as meant
   ASSERT_LT(c.y(), cam.intrinsics.cy - 10);
@@ -160,7 +160,7 @@ TEST(EarthDisc, DefaultScenarioEarthHasTheEphemerisPositionSizeAndPhase) {
     const Frame f = r.Render(cam, req);
     if (std::string(utc).starts_with("2027-01-25"))
       WriteImage(std::filesystem::path(::testing::TempDir()) / "earth_default_scenario.png", f);
-    const Eigen::Vector2d c = Project(cam, enu);
+    const Eigen::Vector2d c = EarthTestProject(cam, enu);
     EXPECT_NEAR(c.x(), 200, 1e-6);
     const double r_px = cam.intrinsics.fx * std::tan(radius);
     const EarthPixels e = EarthOf(f, c);

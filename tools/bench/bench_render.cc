@@ -32,7 +32,7 @@ double Percentile(std::vector<double> v, double q) {
   return v[std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5))];
 }
 
-double CpuMs(clockid_t clock) {
+double BenchRenderCpuMs(clockid_t clock) {
   timespec ts{};
   clock_gettime(clock, &ts);
   return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
@@ -86,9 +86,9 @@ nlohmann::json PredictedViewPipeline(render::Renderer& r, const render::MastMoun
     const double t = 2.0 + 3.0 * std::max(k, 0);
     render::Camera src_cam = source;
     const auto t0 = Clock::now();
-    const double c0 = CpuMs(CLOCK_PROCESS_CPUTIME_ID);
+    const double c0 = BenchRenderCpuMs(CLOCK_PROCESS_CPUTIME_ID);
     const render::Frame src = render_at(t, &src_cam, with_depth);
-    const double cpu = CpuMs(CLOCK_PROCESS_CPUTIME_ID) - c0;
+    const double cpu = BenchRenderCpuMs(CLOCK_PROCESS_CPUTIME_ID) - c0;
     const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
     if (k < 0) continue;
     full_ms.push_back(ms);
@@ -103,9 +103,9 @@ nlohmann::json PredictedViewPipeline(render::Renderer& r, const render::MastMoun
       warp_cpu_ms.push_back(st.cpu_ms);
       covered.push_back(st.covered_fraction);
       const auto e0 = Clock::now();
-      const double j0 = CpuMs(CLOCK_THREAD_CPUTIME_ID);
+      const double j0 = BenchRenderCpuMs(CLOCK_THREAD_CPUTIME_ID);
       const std::string jpeg = render::EncodeJpeg(warped, 80);
-      jpeg_cpu_ms.push_back(CpuMs(CLOCK_THREAD_CPUTIME_ID) - j0);
+      jpeg_cpu_ms.push_back(BenchRenderCpuMs(CLOCK_THREAD_CPUTIME_ID) - j0);
       jpeg_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - e0).count());
       ssim[d].push_back(render::Ssim(warped, truth));
       if (b.source_scale == 1) ssim_stale[d].push_back(render::Ssim(src, truth));
