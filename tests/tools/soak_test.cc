@@ -328,8 +328,11 @@ TEST(Soak, DriveWithConsoleDdsAndRecordingStaysFlat) {
   EXPECT_EQ(console["dropped_for_slow_clients"].get<int64_t>(), 0);
   EXPECT_EQ(console["slow_clients_disconnected"].get<int64_t>(), 0);
   // the console is the rover's command source (hold.mjs drives at 0.5 m/s):
-  // at a fifth of that it moved, not merely counted
-  EXPECT_GT(j["distance_m"].get<double>(), 0.1 * connected_s);
+  // at a fifth of that it moved, not merely counted -- over the first
+  // minute: on the default scenario's rocky ground the circle it drives
+  // ends against a rock or a crater wall sooner or later (a 5-minute run
+  // drove 24.6 m and then stood), which says nothing of the session
+  EXPECT_GT(j["distance_m"].get<double>(), 0.1 * std::min(connected_s, 60.0));
 
   // -- images: each rendered frame goes onto the image link; a client sees
   // at most those not dropped on it, and about all of them while connected
