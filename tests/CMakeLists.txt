@@ -67,7 +67,8 @@ selene_add_test(tools_test
 add_dependencies(tools_test selene)
 
 selene_add_test(session_test
-  SOURCES session/command_source_test.cc session/command_ramp_test.cc support/scenario_test.cc
+  SOURCES session/assets_test.cc session/command_source_test.cc session/command_ramp_test.cc
+    support/scenario_test.cc
   LIBS selene_session nlohmann_json::nlohmann_json)
 
 selene_add_test(report_test
@@ -131,6 +132,7 @@ selene_add_test(vehicle_test
     vehicle/regolith_thermal_test.cc
     vehicle/rover_thermal_test.cc
     vehicle/predictor_test.cc
+    vehicle/relay_link_test.cc
     vehicle/route_planner_test.cc
     vehicle/vehicle_description_test.cc
     vehicle/velocity_controller_test.cc

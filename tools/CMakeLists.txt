@@ -13,6 +13,7 @@ target_link_libraries(selene_can_command PUBLIC selene::io nlohmann_json::nlohma
 # report.json, report.md and the plots; validation and loop summaries; the
 # one checked, atomic writer of report files
 add_library(selene_report STATIC
+  report/assets_report.cc
   report/json_file.cc
   report/loop_summary.cc
   report/mission_report.cc
@@ -33,6 +34,8 @@ add_library(selene_session STATIC
   session/command_source.cc
   session/drive_session.cc
   session/mission.cc
+  session/assets.cc
+  session/assets_run.cc
   session/pilot.cc
   session/run.cc
   session/run_render.cc

@@ -21,6 +21,7 @@
 #include "cli/can_command.h"
 #include "cli/validate_command.h"
 #include "bench/bench_terrain.h"
+#include "session/assets.h"
 #include "session/pilot.h"
 #include "session/run.h"
 #include "session/scenario_schema.h"
@@ -771,6 +772,8 @@ int main(int argc, char** argv) {
     if (*check_cmd) {
       const Config c = session::LoadScenario(check_file, check_sets);
       RuntimeParamsFromConfig(c);
+      // the assets' list across its items: names, namespaces, placement, relays
+      if (!c.GetList("assets").empty()) session::AssetsFromConfig(c, vehicle::MissionParamsFromConfig(c));
       std::cout << check_file << ": ok\n";
       return 0;
     }

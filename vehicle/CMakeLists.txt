@@ -15,6 +15,7 @@ add_library(selene_vehicle
   src/vehicle_description.cc
   src/velocity_controller.cc
   src/sensors.cc
+  src/relay_link.cc
   src/sight.cc
   src/stance.cc
   src/traverse.cc

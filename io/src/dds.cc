@@ -45,10 +45,11 @@ size_t GidBytes(RosDistro d) { return d == RosDistro::kHumble ? 24 : 16; }
 
 std::vector<FrameTransform> StaticTransforms(const RosFrames& f) {
   std::vector<FrameTransform> out;
-  out.push_back({"map", "odom"});
-  out.push_back({"base_link", "imu_link"});
+  const std::string& pre = f.frame_prefix;
+  out.push_back({"map", pre + "odom"});
+  out.push_back({pre + "base_link", pre + "imu_link"});
   if (f.camera) {
-    FrameTransform cam{"base_link", f.camera_name};
+    FrameTransform cam{pre + "base_link", pre + f.camera_name};
     for (int k = 0; k < 3; ++k) cam.translation[k] = f.camera_position[k];
     // pan about z, then tilt (+ up: a negative rotation about the panned y)
     double pan[4], tilt[4];
@@ -58,7 +59,7 @@ std::vector<FrameTransform> StaticTransforms(const RosFrames& f) {
     out.push_back(cam);
     // REP-103's optical frame: x right (-y), y down (-z), z forward (x):
     // roll -90 deg, then yaw -90 deg
-    FrameTransform optical{f.camera_name, f.camera_name + "_optical_frame"};
+    FrameTransform optical{pre + f.camera_name, pre + f.camera_name + "_optical_frame"};
     const double optical_q[4] = {-0.5, 0.5, -0.5, 0.5};
     std::copy(optical_q, optical_q + 4, optical.rotation);
     out.push_back(optical);

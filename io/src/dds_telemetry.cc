@@ -48,6 +48,7 @@ struct DdsTelemetrySink::Impl {
   RosFrames frames;
   // the frame names of /tf, made once (the messages point into them)
   std::array<FrameTransform, 13> moving;
+  std::string odom_frame = "odom", base_frame = "base_link", imu_frame = "imu_link";
   std::thread thread;
 
   void PublishTf(const TelemetrySample& s) {
@@ -82,8 +83,8 @@ struct DdsTelemetrySink::Impl {
     if (on(kOdom)) {
       nav_msgs_msg_dds__Odometry_ o{};
       Stamp(&o.header.stamp, s.stamp_s);
-      o.header.frame_id = const_cast<char*>("odom");
-      o.child_frame_id = const_cast<char*>("base_link");
+      o.header.frame_id = odom_frame.data();
+      o.child_frame_id = base_frame.data();
       o.pose.pose.position = {s.x, s.y, s.z};
       Quaternion(s.yaw, s.pitch, s.roll, &o.pose.pose.orientation);
       // ROS: the twist is in the child (body) frame
@@ -95,7 +96,7 @@ struct DdsTelemetrySink::Impl {
     if (on(kImu)) {
       sensor_msgs_msg_dds__Imu_ m{};
       Stamp(&m.header.stamp, s.stamp_s);
-      m.header.frame_id = const_cast<char*>("imu_link");
+      m.header.frame_id = imu_frame.data();
       Quaternion(s.yaw, s.pitch, s.roll, &m.orientation);
       m.angular_velocity = {s.gyro[0], s.gyro[1], s.gyro[2]};
       m.linear_acceleration = {s.accel[0], s.accel[1], s.accel[2]};
@@ -209,12 +210,16 @@ DdsTelemetrySink::DdsTelemetrySink(DdsParticipant& p, size_t capacity, const Ros
   for (const dds_entity_t w : {m.odom, m.imu, m.joints, m.battery, m.link, m.clock, m.tf, m.tf_static})
     p.AddToNode(w, /*is_reader=*/false);
   m.frames = frames;
-  m.moving[0] = {"odom", "base_link"};
+  const std::string& pre = frames.frame_prefix;
+  m.odom_frame = pre + "odom";
+  m.base_frame = pre + "base_link";
+  m.imu_frame = pre + "imu_link";
+  m.moving[0] = {m.odom_frame, m.base_frame};
   for (int k = 0; k < 6; ++k) {
-    const std::string steer = fmt::format("steer_{}_link", kWheelNames[k]);
-    m.moving[1 + 2 * k] = {"base_link", steer};
+    const std::string steer = fmt::format("{}steer_{}_link", pre, kWheelNames[k]);
+    m.moving[1 + 2 * k] = {m.base_frame, steer};
     for (int i = 0; i < 3; ++i) m.moving[1 + 2 * k].translation[i] = frames.hub[k][i];
-    m.moving[2 + 2 * k] = {steer, fmt::format("wheel_{}_link", kWheelNames[k])};
+    m.moving[2 + 2 * k] = {steer, fmt::format("{}wheel_{}_link", pre, kWheelNames[k])};
   }
   // /tf_static once, stamped at the start of the run: transient local keeps
   // it for every subscriber that comes later

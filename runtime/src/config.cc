@@ -18,7 +18,8 @@ namespace selene {
 // ---------------------------------------------------------------- schema
 
 Schema& Schema::Add(Field field) {
-  SELENE_DEMAND_MSG(Find(field.key) == nullptr, "schema key '{}' defined twice", field.key);
+  SELENE_DEMAND_MSG(Find(field.key) == nullptr && FindList(field.key) == nullptr, "schema key '{}' defined twice",
+                    field.key);
   SELENE_DEMAND_MSG(!IsSection(field.key), "schema key '{}' is also a section", field.key);
   fields_.push_back(std::move(field));
   return *this;
@@ -78,6 +79,19 @@ Schema& Schema::AddPath(std::string key, PathKind kind, std::string help) {
   Field f = MakeField(std::move(key), FieldType::kPath, std::string(), "", std::move(help));
   f.path_kind = kind;
   return Add(std::move(f));
+}
+
+Schema& Schema::AddList(std::string key, Schema item, std::string help) {
+  SELENE_DEMAND_MSG(Find(key) == nullptr && FindList(key) == nullptr && !IsSection(key),
+                    "schema key '{}' defined twice", key);
+  lists_.push_back({std::move(key), std::move(help), std::make_shared<const Schema>(std::move(item))});
+  return *this;
+}
+
+const Schema* Schema::FindList(std::string_view key) const {
+  for (const auto& l : lists_)
+    if (l.key == key) return l.item.get();
+  return nullptr;
 }
 
 const Field* Schema::Find(std::string_view key) const {
@@ -176,6 +190,13 @@ std::filesystem::path Config::GetPath(std::string_view key) const {
 int64_t Config::GetUtcTaiNs(std::string_view key) const {
   return ParseUtcIso8601(std::get<std::string>(At(key, FieldType::kUtcTime).value));
 }
+const std::vector<Config>& Config::GetList(std::string_view key) const {
+  SELENE_DEMAND_MSG(schema_->FindList(key) != nullptr, "config list '{}' is not in the schema", key);
+  static const std::vector<Config> kNone;
+  const auto it = lists_.find(key);
+  return it == lists_.end() ? kNone : it->second;
+}
+
 const std::string& Config::Origin(std::string_view key) const {
   const auto it = entries_.find(key);
   SELENE_DEMAND_MSG(it != entries_.end(), "config key '{}' is not in the schema", key);
@@ -219,15 +240,27 @@ std::string Join(const std::vector<std::string>& v) {
   return out;
 }
 
+// The first name of each key, in schema order, once.
+std::vector<std::string> TopKeys(const Schema& schema) {
+  std::vector<std::string> out;
+  for (const auto& f : schema.fields()) {
+    const std::string top = f.key.substr(0, f.key.find('.'));
+    if (std::find(out.begin(), out.end(), top) == out.end()) out.push_back(top);
+  }
+  return out;
+}
+
 
 }  // namespace
 
 // Walks the YAML tree and fills a Config. Errors carry "SOURCE:LINE:COL: ".
 class ConfigLoader {
  public:
-  ConfigLoader(const Schema& schema, std::string source) : schema_(schema) {
+  ConfigLoader(const Schema& schema, std::string source, std::string item_name = "")
+      : schema_(schema), item_(item_name.empty() ? "" : item_name + ".") {
     config_.schema_ = &schema;
     config_.source_ = std::move(source);
+    config_.item_name_ = std::move(item_name);
     for (const auto& f : schema.fields()) config_.entries_[f.key] = {f.default_value, "default"};
   }
 
@@ -255,6 +288,8 @@ class ConfigLoader {
     const std::string key = Trim(assignment.substr(0, eq));
     const std::string value = Trim(assignment.substr(eq + 1));
     const Field* f = schema_.Find(key);
+    if (schema_.FindList(key) != nullptr)
+      throw Error(fmt::format("--set {}: '{}' is a list of maps; write it in the scenario file", key, key));
     if (f == nullptr) {
       if (schema_.IsSection(key)) {
         throw Error(fmt::format("--set {}: '{}' is a section; set one of its keys ({})", key, key,
@@ -266,6 +301,9 @@ class ConfigLoader {
   }
 
   Config Take() { return std::move(config_); }
+
+  // One item of a list: a map of the item schema's keys.
+  void LoadItem(const YAML::Node& map) { Walk(map, ""); }
 
  private:
   std::string Where(const YAML::Mark& m) const {
@@ -286,13 +324,32 @@ class ConfigLoader {
       if (!k.IsScalar()) throw Error(Where(k.Mark()) + "keys must be plain names");
       const std::string path = prefix.empty() ? k.Scalar() : prefix + "." + k.Scalar();
       const std::string where = Where(k.Mark());
-      if (const Field* f = schema_.Find(path)) {
+      if (const Schema* item = schema_.FindList(path)) {
         if (!seen_.insert(path).second) throw Error(where + fmt::format("duplicate key '{}'", path));
+        if (v.IsNull()) continue;  // an empty list
+        if (!v.IsSequence())
+          throw Error(where + fmt::format("'{}' is a list; expected a sequence of maps (- key: value), got a {}",
+                                          path, v.IsMap() ? "map" : "value"));
+        std::vector<Config>& items = config_.lists_[path];
+        for (size_t i = 0; i < v.size(); ++i) {
+          const YAML::Node e = v[i];
+          const std::string name = fmt::format("{}[{}]", path, i);
+          if (!e.IsMap())
+            throw Error(Where(e.Mark()) + fmt::format("{}: expected a map of its keys ({})", name,
+                                                      Join(TopKeys(*item))));
+          ConfigLoader sub(*item, config_.source_, name);
+          sub.LoadItem(e);
+          items.push_back(sub.Take());
+        }
+        continue;
+      }
+      if (const Field* f = schema_.Find(path)) {
+        if (!seen_.insert(path).second) throw Error(where + fmt::format("duplicate key '{}{}'", item_, path));
         if (v.IsNull()) {
-          throw Error(where + fmt::format("key '{}' has no value; expected a {}", path, TypeName(f->type)));
+          throw Error(where + fmt::format("key '{}{}' has no value; expected a {}", item_, path, TypeName(f->type)));
         }
         if (!v.IsScalar()) {
-          throw Error(where + fmt::format("key '{}': expected a {}, got a {}", path, TypeName(f->type),
+          throw Error(where + fmt::format("key '{}{}': expected a {}, got a {}", item_, path, TypeName(f->type),
                                           v.IsMap() ? "map" : "list"));
         }
         Assign(*f, v.Scalar(), fmt::format("{}:{}", config_.source_, k.Mark().line + 1), where);
@@ -304,7 +361,7 @@ class ConfigLoader {
         }
         Walk(v, path);
       } else {
-        throw Error(where + fmt::format("unknown key '{}'{}", path, SuggestText(path)));
+        throw Error(where + fmt::format("unknown key '{}{}'{}", item_, path, SuggestText(path)));
       }
     }
   }
@@ -312,7 +369,7 @@ class ConfigLoader {
   // Converts text to the field's type, checks the range, stores it.
   void Assign(const Field& f, const std::string& text, const std::string& origin, const std::string& where) {
     const auto bad = [&](const std::string& what) {
-      throw Error(where + fmt::format("key '{}': {}", f.key, what));
+      throw Error(where + fmt::format("key '{}{}': {}", item_, f.key, what));
     };
     const std::string unit = f.unit.empty() ? "" : " (" + f.unit + ")";
     ConfigValue value;
@@ -386,8 +443,9 @@ class ConfigLoader {
     const fs::path resolved = written.is_absolute() ? written.lexically_normal() : (base / written).lexically_normal();
     const auto missing = [&](const char* what) {
       if (written.is_absolute())
-        throw Error(where + fmt::format("key '{}': {} '{}' not found", f.key, what, resolved.string()));
-      throw Error(where + fmt::format("key '{}': {} '{}' not found: relative to {} ({}) it is '{}'", f.key, what, text,
+        throw Error(where + fmt::format("key '{}{}': {} '{}' not found", item_, f.key, what, resolved.string()));
+      throw Error(where + fmt::format("key '{}{}': {} '{}' not found: relative to {} ({}) it is '{}'", item_, f.key,
+                                      what, text,
                                       from_set ? "the current directory" : "the scenario's folder", base.string(),
                                       resolved.string()) +
                   (from_set ? "" : "; paths in a scenario file are relative to the file"));
@@ -395,16 +453,18 @@ class ConfigLoader {
     if (f.path_kind == PathKind::kInputFile) {
       if (!fs::exists(resolved, ec)) missing("file");
       if (fs::is_directory(resolved, ec))
-        throw Error(where + fmt::format("key '{}': '{}' is a directory; expected a file", f.key, resolved.string()));
+        throw Error(where + fmt::format("key '{}{}': '{}' is a directory; expected a file", item_, f.key,
+                                        resolved.string()));
     } else if (f.path_kind == PathKind::kInputDirectory) {
       if (!fs::exists(resolved, ec)) missing("directory");
       if (!fs::is_directory(resolved, ec))
-        throw Error(where + fmt::format("key '{}': '{}' is not a directory", f.key, resolved.string()));
+        throw Error(where + fmt::format("key '{}{}': '{}' is not a directory", item_, f.key, resolved.string()));
     }
     return resolved.string();
   }
 
   const Schema& schema_;
+  std::string item_;  // "assets[1]." inside a list's item, for messages
   Config config_;
   std::set<std::string> seen_;
 };
@@ -483,6 +543,25 @@ std::string DescribeSchemaMarkdown(const Schema& schema) {
     out += fmt::format("| `{}` | {} | `{}`{} | {} | {} |\n", f.key, TypeName(f.type), Cell(DefaultText(f)), unit,
                        Cell(range), Cell(f.help));
   }
+  for (const Schema::List& l : schema.lists()) {
+    // a list's items: a table of their keys under the list's own section
+    std::string items = DescribeSchemaMarkdown(*l.item);
+    items = items.substr(items.find("\n## "));
+    std::string body;
+    for (size_t at = 0; at < items.size();) {
+      const size_t end = items.find('\n', at);
+      std::string line = items.substr(at, end == std::string::npos ? std::string::npos : end - at);
+      at = end == std::string::npos ? items.size() : end + 1;
+      if (line.rfind("## ", 0) == 0) continue;  // the item schema's own sections
+      if (line.rfind("| `", 0) == 0) line = "| `" + l.key + "[]." + line.substr(3);
+      // one table: the item schema's first header only
+      if (line.rfind("| key |", 0) == 0 && body.find("| key |") != std::string::npos) continue;
+      if (line.rfind("|---", 0) == 0 && body.find("|---") != std::string::npos) continue;
+      body += line + "\n";
+    }
+    while (body.size() > 1 && body[0] == '\n') body.erase(0, 1);
+    out += fmt::format("\n## {} (a list)\n\n{}\n\n{}", l.key, l.help, body);
+  }
   return out;
 }
 
@@ -495,6 +574,16 @@ std::string DescribeSchema(const Schema& schema) {
     if (f.type == FieldType::kEnum) range = "  {" + Join(f.choices) + "}";
     out += fmt::format("{:<28} {:<9} default {}{}{}\n    {}\n", f.key, TypeName(f.type), def,
                        f.unit.empty() || f.type == FieldType::kUtcTime ? "" : " " + f.unit, range, f.help);
+  }
+  for (const Schema::List& l : schema.lists()) {
+    out += fmt::format("{:<28} {:<9}\n    {}\n", l.key, "list", l.help);
+    std::string items = DescribeSchema(*l.item);
+    for (size_t at = 0; at < items.size();) {
+      const size_t end = items.find('\n', at);
+      const std::string line = items.substr(at, end - at);
+      at = end + 1;
+      out += (line.rfind("    ", 0) == 0 ? line : l.key + "[]." + line) + "\n";
+    }
   }
   return out;
 }

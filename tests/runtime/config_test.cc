@@ -177,6 +177,45 @@ TEST_F(ConfigTest, PathsResolveAgainstTheScenarioFolderAndMustExist) {
                      dir.string() + ") it is '" + (dir / "data" / "x.csv").string() + "'");
 }
 
+TEST(Schema, AListOfMapsIsCheckedItemByItem) {
+  Schema item;
+  item.AddString("name", "", "a name");
+  item.AddDouble("x_m", 1, -10, 10, "m", "where");
+  Schema s;
+  s.AddInt("n", 0, 0, 9, "", "a number");
+  s.AddList("things", item, "a list");
+  const Config c = LoadConfigFromString(s, "n: 2\nthings:\n  - {name: a}\n  - name: b\n    x_m: -3\n", "f.yaml");
+  const std::vector<Config>& t = c.GetList("things");
+  ASSERT_EQ(t.size(), 2u);
+  EXPECT_EQ(t[0].GetString("name"), "a");
+  EXPECT_EQ(t[0].GetDouble("x_m"), 1);  // the item's default
+  EXPECT_EQ(t[1].GetDouble("x_m"), -3);
+  EXPECT_EQ(t[1].Origin("x_m"), "f.yaml:5");
+  EXPECT_EQ(t[1].item_name(), "things[1]");
+  EXPECT_TRUE(LoadConfigFromString(s, "n: 1\n", "f.yaml").GetList("things").empty());
+  const auto error = [&](const std::string& yaml, const std::vector<std::string>& sets = {}) {
+    try {
+      LoadConfigFromString(s, yaml, "f.yaml", sets);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error("things:\n  - {name: a, x_m: 11}\n"),
+            "f.yaml:2:15: key 'things[0].x_m': value 11 is out of range: expected -10 <= x_m <= 10 m");
+  EXPECT_EQ(error("things:\n  - {name: a}\n  - {nam: b}\n"),
+            "f.yaml:3:6: unknown key 'things[1].nam'; did you mean 'name'?");
+  EXPECT_EQ(error("things:\n  - 3\n"), "f.yaml:2:5: things[0]: expected a map of its keys (name, x_m)");
+  EXPECT_EQ(error("things: {name: a}\n"),
+            "f.yaml:1:1: 'things' is a list; expected a sequence of maps (- key: value), got a map");
+  EXPECT_EQ(error("", {"things=1"}), "--set things: 'things' is a list of maps; write it in the scenario file");
+  // the listings name the items' keys under the list
+  EXPECT_NE(DescribeSchemaMarkdown(s).find("| `things[].x_m` | number | `1` m | -10 .. 10 m | where |"),
+            std::string::npos)
+      << DescribeSchemaMarkdown(s);
+  EXPECT_NE(DescribeSchema(s).find("things[].name"), std::string::npos);
+}
+
 TEST(Schema, SuggestAndEditDistance) {
   EXPECT_EQ(EditDistance("kitten", "sitting"), 3u);
   EXPECT_EQ(EditDistance("", "abc"), 3u);

@@ -435,6 +435,45 @@ TEST(CliMission, LunarNightDayOneDrawsHotelLoadAndHeaters) {
   EXPECT_NE(bad.output.find("needs power.enabled"), std::string::npos) << bad.output;
 }
 
+// The shipped relay scenario (issue 19): rover1 parks on the crater's rim,
+// rover2 drives down to the floor, loses the direct line to the habitat and
+// keeps its link through rover1; the report says when and through whom.
+TEST(CliAssets, RelayCraterKeepsTheCraterRoverLinkedThroughTheRelay) {
+  const fs::path out = TempDir("relay_crater");
+  const Result r = Selene("run " + selene_test::SourceDir() + "/tools/scenarios/relay_crater.yaml --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = ReadJson(out / "report.json");
+  ASSERT_EQ(j["rovers"], 2);
+  const auto& rover1 = j["assets"][1];
+  const auto& rover2 = j["assets"][2];
+  ASSERT_EQ(rover2["name"], "rover2");
+  // both arrived: rover1 on the rim, rover2 on the floor well below it
+  EXPECT_EQ(rover1["end_reason"], "traverse_complete");
+  EXPECT_EQ(rover2["end_reason"], "traverse_complete");
+  EXPECT_LT(rover2["final_position_m"][2].get<double>(), rover1["final_position_m"][2].get<double>() - 8);
+  // the relay kept its own direct link; the crater rover lost its direct
+  // line and was never without a link: through rover1 to the end
+  EXPECT_EQ(rover1["link"]["direct_s"].get<double>(), rover1["link"]["samples"].get<double>());
+  EXPECT_TRUE(rover2["link"]["lost_direct"].get<bool>());
+  EXPECT_GT(rover2["link"]["direct_s"].get<double>(), 10);
+  EXPECT_GT(rover2["link"]["via_s"]["rover1"].get<double>(), 20);
+  EXPECT_EQ(rover2["link"]["none_s"].get<double>(), 0);
+  const auto& iv = rover2["link"]["intervals"];
+  ASSERT_GE(iv.size(), 2u);
+  EXPECT_EQ(iv.front()["route"], "rover2 > hab");
+  EXPECT_EQ(iv.back()["route"], "rover2 > rover1 > hab");
+  EXPECT_EQ(iv.back()["to_s"], j["sim_time_s"]);
+  // the floor lies in the rim's shadow part of the time; the rim does not
+  EXPECT_LT(rover2["sun_visible_fraction"].get<double>(), rover1["sun_visible_fraction"].get<double>());
+  EXPECT_GT(rover2["link"]["margin_min_db"].get<double>(), 0);
+  EXPECT_EQ(rover2["link"]["margin_db"].size(), rover2["link"]["samples"].get<size_t>());
+  for (const char* f : {"plan.png", "links.csv", "report.md", "rover1/series.csv", "rover2/plan.png"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  std::ifstream md(out / "report.md");
+  const std::string text((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("rover2 > rover1 > hab"), std::string::npos) << text;
+}
+
 TEST(CliMission, BadWaypointFileNamesFileAndLine) {
   const fs::path dir = TempDir("bad_waypoints");
   fs::create_directories(dir);

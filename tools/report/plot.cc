@@ -199,6 +199,12 @@ void WritePlanView(const std::filesystem::path& png, const PlanView& v) {
     for (const auto& m : v.marks) {
       x0 = std::min(x0, m.x), x1 = std::max(x1, m.x), y0 = std::min(y0, m.y), y1 = std::max(y1, m.y);
     }
+    for (const auto& path : v.paths) {
+      for (size_t k = 0; k < path.x.size(); ++k) {
+        x0 = std::min(x0, path.x[k]), x1 = std::max(x1, path.x[k]);
+        y0 = std::min(y0, path.y[k]), y1 = std::max(y1, path.y[k]);
+      }
+    }
     const double span = std::max({x1 - x0, y1 - y0, 1.0}) * 1.1;
     sx = kMap / span;
     ox = 0.5 * (x0 + x1) - 0.5 * span;
@@ -211,6 +217,21 @@ void WritePlanView(const std::filesystem::path& png, const PlanView& v) {
   for (size_t k = 1; k < v.x.size(); ++k) {
     const cv::Scalar c = v.ok.empty() ? blue : v.ok[k] ? green : red;
     cv::line(map, P(v.x[k - 1], v.y[k - 1]), P(v.x[k], v.y[k]), c, 2, cv::LINE_AA);
+  }
+  const cv::Scalar palette[5] = {green, cv::Scalar(0, 140, 255), red, cv::Scalar(160, 40, 160),
+                                 cv::Scalar(128, 128, 128)};
+  for (const auto& path : v.paths) {
+    SELENE_DEMAND(path.x.size() == path.y.size() && path.state.size() == path.x.size());
+    for (size_t k = 1; k < path.x.size(); ++k)
+      cv::line(map, P(path.x[k - 1], path.y[k - 1]), P(path.x[k], path.y[k]), palette[std::min<int>(path.state[k], 4)],
+               3, cv::LINE_AA);
+    if (path.x.empty()) continue;
+    const cv::Point p = P(path.x.front(), path.y.front());
+    cv::drawMarker(map, p, black, cv::MARKER_TRIANGLE_UP, 14, 2);
+    const cv::Point q = P(path.x.back(), path.y.back());
+    cv::drawMarker(map, q, black, cv::MARKER_SQUARE, 10, 2);
+    PutText(map, path.label, q + cv::Point(8, 14), 0.5, 2);
+    PutText(map, path.label, q + cv::Point(8, 14), 0.5, 1, cv::Scalar(255, 255, 255));
   }
   // marks at one spot share one label ("0, 14, base")
   std::vector<std::pair<cv::Point, std::string>> spots;
@@ -249,7 +270,9 @@ void WritePlanView(const std::filesystem::path& png, const PlanView& v) {
     PutText(img, text, {lx + 36, by + 5}, 0.5);
     lx += 60 + 9 * static_cast<int>(text.size());
   };
-  if (v.ok.empty()) {
+  if (!v.paths.empty()) {
+    for (size_t k = 0; k < v.state_legends.size() && k < 5; ++k) legend(palette[k], v.state_legends[k]);
+  } else if (v.ok.empty()) {
     legend(blue, "path");
   } else {
     legend(green, v.ok_legend);

@@ -49,6 +49,16 @@ struct PlanView {
     std::string label;
   };
   std::vector<Mark> marks;
+  // More paths (several rovers), each point coloured by its state k:
+  // state_legends[k] names it, in the colours green, orange, red, purple,
+  // grey (k = 0..4); each path is labelled at its start.
+  struct Path {
+    std::vector<double> x, y;
+    std::vector<uint8_t> state;
+    std::string label;
+  };
+  std::vector<Path> paths;
+  std::vector<std::string> state_legends;
   std::vector<uint8_t> background;  // RGB, row 0 at the top
   int background_width = 0, background_height = 0;
   terrain::GridGeometry geometry;

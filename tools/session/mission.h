@@ -45,6 +45,12 @@ class Mission {
   vehicle::MissionEnd finished() const { return state_.end; }
   // The terrain cache in use (a generated synthetic one included); empty: flat.
   const std::filesystem::path& terrain_cache() const { return model_.params.terrain_cache; }
+  // The terrain's heights (null: flat ground), for the sim thread only.
+  terrain::TerrainQuery* terrain_query() const { return world_.terrain.get(); }
+  // The terrain's tiles (null: flat ground).
+  const terrain::TileCache* tile_cache() const { return world_.tiles.get(); }
+  // The multibody rover (null without one), for the sim thread only.
+  vehicle::MultibodyRover* rover() { return world_.rover.get(); }
   // The step's pieces, read-only.
   const vehicle::MissionModel& model() const { return model_; }
   const vehicle::MissionState& state() const { return state_; }

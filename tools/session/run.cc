@@ -24,6 +24,7 @@
 #include "session/run_render.h"
 #include "report/json_file.h"
 #include "report/validation_report.h"
+#include "session/assets_run.h"
 #include "session/command_source.h"
 #include "session/scenario_schema.h"
 #include "selene/io/dds.h"
@@ -90,6 +91,8 @@ void PrepareOutDir(const std::filesystem::path& dir) {
 }
 
 
+}  // namespace
+
 // The rover's frames for /tf and /tf_static: the wheel hubs of the vehicle
 // file (as the multibody rover places them: the chassis centre of mass is
 // base_link) and the mast camera as the renderer mounts it.
@@ -108,8 +111,6 @@ io::RosFrames RosFramesOf(const vehicle::MissionParams& mp, const render::Render
   return f;
 }
 
-}  // namespace
-
 std::vector<std::string> EffectiveOverrides(const RunOptions& o) {
   std::vector<std::string> out = o.overrides;
   if (o.batch) out.push_back(*o.batch ? "loop.mode=batch" : "loop.mode=realtime");
@@ -121,6 +122,8 @@ std::vector<std::string> EffectiveOverrides(const RunOptions& o) {
 int RunScenario(const RunOptions& options) {
   // load and check everything before the loop starts
   const Config config = LoadScenario(options.scenario, EffectiveOverrides(options));
+  // several rovers, the habitat and masts in one world (session/assets_run.h)
+  if (!config.GetList("assets").empty()) return RunAssets(options, config);
   const io::IoParams iop = io::IoParamsFromConfig(config);
   const RuntimeParams rp = [&] {
     RuntimeParams p = RuntimeParamsFromConfig(config);

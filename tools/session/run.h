@@ -3,6 +3,9 @@
 #pragma once
 
 #include "session/drive_session.h"
+#include "selene/io/dds.h"
+#include "selene/render/render_params.h"
+#include "selene/vehicle/mission_params.h"
 
 #include <atomic>
 #include <cstdint>
@@ -48,6 +51,10 @@ int RunScenario(const RunOptions& options);
 // One progress-bar line (starting with a carriage return): done fraction,
 // simulated time, achieved real-time factor and time left.
 std::string ProgressLine(double fraction, double sim_s, double wall_s);
+
+// The rover's frames for /tf and /tf_static (the multibody rover's wheel
+// hubs and the mast camera; none for a kinematic rover).
+io::RosFrames RosFramesOf(const vehicle::MissionParams& mp, const render::RenderParams& rnp);
 
 // The overrides a RunOptions stands for: --set ones first, then the flags.
 std::vector<std::string> EffectiveOverrides(const RunOptions& options);

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "report/mission_report.h"
+#include "session/assets.h"
 
 #include "selene/io/io_params.h"
 #include "selene/io/link.h"
@@ -26,6 +27,7 @@ const Schema& ScenarioSchema() {
     io::AddLinkSchema(&s);
     render::AddRenderSchema(&s);
     report::AddReportSchema(&s);
+    AddAssetSchema(&s);
     return s;
   }();
   return schema;

@@ -127,6 +127,12 @@ void AddMissionSchema(Schema* s) {
   s->AddDouble("comms.base_antenna_height_m", 10, 0, 1000, "m", "base antenna above the ground");
   s->AddDouble("comms.rover_antenna_height_m", 2, 0, 100, "m", "rover antenna above the ground");
   s->AddDouble("comms.clearance_m", 0, 0, 100, "m", "terrain must stay this far below the line");
+  s->AddDouble("comms.link.frequency_hz", 2.4e9, 1e6, 1e12, "Hz",
+               "carrier of the links between assets (free-space loss 20 log10(4 pi d f / c))");
+  s->AddDouble("comms.link.tx_power_dbm", 30, -50, 80, "dBm", "transmitter power of every asset's radio");
+  s->AddDouble("comms.link.antenna_gain_dbi", 6, -20, 60, "dBi", "antenna gain at each end of a hop");
+  s->AddDouble("comms.link.system_loss_db", 3, 0, 100, "dB", "cable, pointing and polarisation losses of a hop");
+  s->AddDouble("comms.link.rx_sensitivity_dbm", -95, -200, 0, "dBm", "the weakest signal a receiver decodes");
 }
 
 MissionParams MissionParamsFromConfig(const Config& c) {
@@ -208,7 +214,9 @@ MissionParams MissionParamsFromConfig(const Config& c) {
                       "{}: key 'rover.command_file' needs rover.command: external", c.source());
   SELENE_THROW_UNLESS(!m.external_command || m.multibody,
                       "{}: key 'rover.command' is external, which needs rover.model multibody", c.source());
-  SELENE_THROW_UNLESS(!m.multibody || m.traverse || m.external_command,
+  // (a scenario's `assets` list gives each rover its own drive)
+  const bool assets = c.schema().FindList("assets") != nullptr && !c.GetList("assets").empty();
+  SELENE_THROW_UNLESS(!m.multibody || m.traverse || m.external_command || assets,
                       "{}: key 'rover.model' is multibody but 'traverse.waypoints_file' gives it nowhere to drive (or set "
                       "rover.command: external)",
                       c.source());
@@ -289,6 +297,11 @@ MissionParams MissionParamsFromConfig(const Config& c) {
   m.base_antenna_height_m = c.GetDouble("comms.base_antenna_height_m");
   m.rover_antenna_height_m = c.GetDouble("comms.rover_antenna_height_m");
   m.comms_clearance_m = c.GetDouble("comms.clearance_m");
+  m.link.frequency_hz = c.GetDouble("comms.link.frequency_hz");
+  m.link.tx_power_dbm = c.GetDouble("comms.link.tx_power_dbm");
+  m.link.antenna_gain_dbi = c.GetDouble("comms.link.antenna_gain_dbi");
+  m.link.system_loss_db = c.GetDouble("comms.link.system_loss_db");
+  m.link.rx_sensitivity_dbm = c.GetDouble("comms.link.rx_sensitivity_dbm");
   return m;
 }
 

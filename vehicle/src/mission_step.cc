@@ -74,10 +74,10 @@ void OpenRover(MissionModel* m, MissionWorld* w, const TraverseState& start) {
   o.step_s = m->clock.dt_s() / m->substeps;
   o.gravity = p.rover_gravity_m_s2;
   o.collision.ground = ground;  // the body against the terrain, in a window streamed around it
-  // standing on the terrain, heading east: wheels and body clear of the
+  // standing on the terrain, heading east (or rover_start_yaw_rad): wheels and body clear of the
   // ground (the terrain height under the centre alone can put them metres
   // into rough ground)
-  PlaceOnGround(v, ground, start.x, start.y, 0.0, &o);
+  PlaceOnGround(v, ground, start.x, start.y, p.rover_start_yaw_rad, &o);
   w->rover = std::make_unique<MultibodyRover>(v, o, std::move(contacts));
   m->navigator.points = p.traverse_params.waypoints;
   m->navigator.capture_radius = p.traverse_params.capture_radius_m;

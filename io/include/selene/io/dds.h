@@ -219,6 +219,9 @@ struct RosFrames {
   std::string camera_name = "mast_camera";
   double camera_position[3] = {0, 0, 0};  // m, base_link frame
   double pan_rad = 0, tilt_rad = 0;
+  // put before every frame but map ("rover1/": rover1/odom, rover1/base_link,
+  // ...): one /tf subtree per rover when several share the world; "": none
+  std::string frame_prefix;
 };
 
 // The /tf_static transforms of a rover: map -> odom (identity),

@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <variant>
@@ -57,8 +58,20 @@ class Schema {
   Schema& AddUtcTime(std::string key, std::string def, std::string help);
   // A file or folder (default: none, read as an empty path).
   Schema& AddPath(std::string key, PathKind kind, std::string help);
+  // A list of maps (a top-level YAML sequence), each item checked against
+  // item: its keys, types, ranges and defaults, with messages naming the
+  // item ("assets[1].x_m"); read with Config::GetList. Absent: empty.
+  // --set cannot reach into a list.
+  Schema& AddList(std::string key, Schema item, std::string help);
 
   const Field* Find(std::string_view key) const;
+  // A list key's item schema, or null.
+  const Schema* FindList(std::string_view key) const;
+  struct List {
+    std::string key, help;
+    std::shared_ptr<const Schema> item;
+  };
+  const std::vector<List>& lists() const { return lists_; }
   // True when some key starts with "prefix.".
   bool IsSection(std::string_view prefix) const;
   const std::vector<Field>& fields() const { return fields_; }
@@ -70,6 +83,7 @@ class Schema {
  private:
   Schema& Add(Field field);
   std::vector<Field> fields_;
+  std::vector<List> lists_;
 };
 
 // Validated values for every key of a schema.
@@ -86,6 +100,11 @@ class Config {
   const std::string& Origin(std::string_view key) const;
   const std::string& source() const { return source_; }
   const Schema& schema() const { return *schema_; }
+  // A list key's items in file order (empty when absent). Each item is a
+  // Config of the list's item schema; its Origin and source are the file's.
+  const std::vector<Config>& GetList(std::string_view key) const;
+  // "assets[1]" for an item of a list, "" for a scenario.
+  const std::string& item_name() const { return item_name_; }
 
  private:
   friend class ConfigLoader;
@@ -96,7 +115,9 @@ class Config {
   const Entry& At(std::string_view key, FieldType type) const;
   const Schema* schema_ = nullptr;
   std::string source_;
+  std::string item_name_;
   std::map<std::string, Entry, std::less<>> entries_;
+  std::map<std::string, std::vector<Config>, std::less<>> lists_;
 };
 
 // Reads and validates a scenario file. The schema must outlive the Config.

@@ -13,7 +13,7 @@
 //   thermal.enabled, thermal.battery.*, thermal.avionics.*, thermal.radiator.area_m2,
 //   thermal.spinup_lunations
 //   comms.enabled, comms.base_x_m, comms.base_y_m, comms.base_at_start, comms.base_antenna_height_m,
-//   comms.rover_antenna_height_m, comms.clearance_m
+//   comms.rover_antenna_height_m, comms.clearance_m, comms.link.*
 // Paths are relative to the scenario file's folder.
 #pragma once
 
@@ -26,6 +26,7 @@
 #include "selene/terrain/synthetic.h"
 #include "selene/vehicle/mission_thermal.h"
 #include "selene/vehicle/power.h"
+#include "selene/vehicle/relay_link.h"
 #include "selene/vehicle/traverse.h"
 
 namespace selene::vehicle {
@@ -56,6 +57,7 @@ struct MissionParams {
   bool multibody = false;
   std::filesystem::path rover_vehicle_file;
   double rover_gravity_m_s2 = 1.625;
+  double rover_start_yaw_rad = 0;  // the multibody rover's heading at the start (from east, counter-clockwise)
   bool external_command = false;  // rover.command: velocity commands from io instead of the navigator
   // rover.contact: the wheel-soil model on soil.* (else the rigid contact)
   bool soil_contact = true;
@@ -77,6 +79,7 @@ struct MissionParams {
   bool comms = false;
   bool base_at_start = false;  // the base stands at the traverse's start
   double base_x = 0, base_y = 0, base_antenna_height_m = 10, rover_antenna_height_m = 2, comms_clearance_m = 0;
+  LinkBudgetParams link;  // comms.link.*: each hop's budget between assets (relay_link.h)
 };
 
 void AddMissionSchema(Schema* schema);
