@@ -758,6 +758,90 @@ TEST(CliMission, MultibodyRoverStaysOnRoughTerrain) {
 }
 
 
+// Two rovers of one scenario over DDS (issue 19): each in its own namespace,
+// rover1 driven by Twist on rt/<ns>/rover1/cmd_vel, rover2 parked; each
+// publishes its own odometry under its namespace, with frames of its own
+// /tf subtree (rover1/odom -> rover1/base_link).
+TEST(CliDds, TwoRoversEachDriveAndReportInTheirOwnNamespace) {
+  const fs::path dir = TempDir("dds_assets");
+  fs::create_directories(dir);
+  const int domain = 1 + (getpid() + 77) % 200;
+  const std::string ns = "two" + std::to_string(getpid());
+  std::ofstream(dir / "s.yaml") << "time: {step_s: 0.01, duration_s: 6}\nloop: {mode: realtime}\n"
+                                   "rover: {model: multibody, vehicle_file: " +
+                                       selene_test::SourceDir() + "/vehicle/models/ler.yaml}\n"
+                                   "io: {dds: {enabled: true, domain_id: " +
+                                       std::to_string(domain) + ", namespace: " + ns + "}}\n"
+                                   "assets:\n"
+                                   "  - {name: rover1, x_m: 0, y_m: 0, command: external}\n"
+                                   "  - {name: rover2, x_m: 0, y_m: 12}\n";
+  selene::io::DdsConfig c;
+  c.domain_id = static_cast<uint32_t>(domain);
+  selene::io::DdsParticipant peer(c);
+  const auto topic = [&](const dds_topic_descriptor_t* d, const std::string& name) {
+    return dds_create_topic(peer.handle(), d, selene::io::RosTopic(ns, name).c_str(), nullptr, nullptr);
+  };
+  dds_qos_t* q = dds_create_qos();
+  dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 10);
+  const dds_entity_t writer = dds_create_writer(peer.handle(), topic(&geometry_msgs_msg_dds__Twist__desc, "rover1/cmd_vel"), q, nullptr);
+  const dds_entity_t odom1 = dds_create_reader(peer.handle(), topic(&nav_msgs_msg_dds__Odometry__desc, "rover1/odom"), q, nullptr);
+  const dds_entity_t odom2 = dds_create_reader(peer.handle(), topic(&nav_msgs_msg_dds__Odometry__desc, "rover2/odom"), q, nullptr);
+  dds_delete_qos(q);
+  auto run = std::async(std::launch::async, [&] {
+    return Selene("run " + (dir / "s.yaml").string() + " --out " + (dir / "out").string());
+  });
+  struct Seen {
+    int n = 0;
+    double x = 0, y = 0;
+    std::string child;
+  } seen[2];
+  const auto take = [](dds_entity_t reader, Seen* s) {
+    void* samples[8] = {nullptr};
+    dds_sample_info_t infos[8];
+    const int n = dds_take(reader, samples, infos, 8, 8);
+    for (int k = 0; k < n; ++k) {
+      if (!infos[k].valid_data) continue;
+      const auto* o = static_cast<const nav_msgs_msg_dds__Odometry_*>(samples[k]);
+      s->x = o->pose.pose.position.x;
+      s->y = o->pose.pose.position.y;
+      s->child = o->child_frame_id;
+      ++s->n;
+    }
+    if (n > 0) dds_return_loan(reader, samples, n);
+  };
+  const auto start = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - start < std::chrono::seconds(30)) {
+    if (seen[0].n > 0) {
+      geometry_msgs_msg_dds__Twist_ m{};
+      m.linear.x = 1.0;
+      dds_write(writer, &m);
+    }
+    take(odom1, &seen[0]);
+    take(odom2, &seen[1]);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    if (run.wait_for(std::chrono::seconds(0)) == std::future_status::ready) break;
+  }
+  const Result r = run.get();
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = ReadJson(dir / "out/report.json");
+  EXPECT_GT(seen[0].n, 20);
+  EXPECT_GT(seen[1].n, 20);
+  EXPECT_EQ(seen[0].child, "rover1/base_link");
+  EXPECT_EQ(seen[1].child, "rover2/base_link");
+  const auto& r1 = j["assets"][0];
+  const auto& r2 = j["assets"][1];
+  EXPECT_EQ(r1["cmd_topic"], selene::io::RosTopic(ns, "rover1/cmd_vel"));
+  EXPECT_EQ(r1["commands"]["source"], "dds:" + selene::io::RosTopic(ns, "rover1/cmd_vel"));
+  EXPECT_GT(r1["dds"]["commands_received"].get<int>(), 10);
+  EXPECT_FALSE(r2.contains("commands"));
+  // rover1 drove on its commands, rover2 stood; the odometry agrees
+  EXPECT_GT(r1["distance_m"].get<double>(), 0.2);
+  EXPECT_LT(r2["distance_m"].get<double>(), 0.05);
+  EXPECT_NEAR(seen[0].x, r1["final_position_m"][0].get<double>(), 0.3);
+  EXPECT_NEAR(seen[1].y, 12, 0.3);
+}
+
 // Teleoperation over DDS end to end: a ROS 2-style peer (its own Cyclone
 // participant, on loopback through the shipped configuration) publishes
 // geometry_msgs/Twist on rt/<ns>/cmd_vel at 20 Hz to a real-time run of the
