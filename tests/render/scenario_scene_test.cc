@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "session/assets.h"
 #include "session/scenario_schema.h"
 #include "selene/render/camera.h"
 #include "selene/render/gl_context.h"
@@ -27,6 +28,8 @@
 #include "selene/runtime/config.h"
 #include "selene/runtime/runtime_params.h"
 #include "selene/vehicle/mission_params.h"
+#include "selene/vehicle/sight.h"
+#include "selene/vehicle/traverse.h"
 #include "support.h"
 
 namespace selene {
@@ -103,7 +106,7 @@ MastView RenderMastView(render::GlContext* ctx, const vehicle::MissionParams& mp
   const double x = mp.traverse_params.start_x, y = mp.traverse_params.start_y;
   MastView v;
   v.scene = render::LoadRenderScene(mp, rp, q, x, y, tai_ns);
-  v.state = render::StandingRover(q, &*v.scene.vehicle, x, y, 0.0);
+  v.state = render::StandingRover(q, &*v.scene.vehicle, x, y, mp.rover_start_yaw_rad);
   render::Renderer r(ctx, rp.renderer);
   render::ApplyRenderScene(v.scene, rp, &r);
   r.SetRoverState(v.state);
@@ -120,7 +123,8 @@ TEST_P(ShippedScenario, MastCameraShowsThePhysicsTerrain) {
   const fs::path cache = selene_test::TempDir("cache");
   const std::vector<std::string> sets = {"terrain.synthetic.cache_root=" + cache.string()};
   const Config config = LoadConfig(session::ScenarioSchema(), file, sets);
-  const vehicle::MissionParams mp = vehicle::MissionParamsFromConfig(config);
+  // with assets: the first rover's start and heading (as selene render shows it)
+  const vehicle::MissionParams mp = session::ScenarioMissionParams(config);
   render::RenderParams rp = render::RenderParamsFromConfig(config);
   rp.camera = "mast";
   const double hfov = 2 * std::atan(0.5 * rp.intrinsics.width / rp.intrinsics.fx);
@@ -267,6 +271,53 @@ TEST(DefaultScenario, SunShadowsMatchARayCastOverThePhysicsTerrain) {
 
 INSTANTIATE_TEST_SUITE_P(Scenarios, ShippedScenario, testing::ValuesIn(ShippedScenarios()),
                          [](const testing::TestParamInfo<std::string>& i) { return i.param; });
+
+}  // namespace
+}  // namespace selene
+
+namespace selene {
+namespace {
+
+// The relay scenario's three sight lines at the rovers' goals, by the LSOS
+// render-based check and by the terrain ray the run's links use: the
+// habitat's antenna cannot see the crater floor, the relay on the rim sees
+// both the habitat and the floor.
+TEST(RelayCraterScenario, RenderedSightAgreesWithTheRunsTerrainRay) {
+  const fs::path dir = fs::path(selene_test::SourceDir()) / "tools/scenarios";
+  const fs::path cache = selene_test::TempDir("cache");
+  const Config config = LoadConfig(session::ScenarioSchema(), dir / "relay_crater.yaml",
+                                   {"terrain.synthetic.cache_root=" + cache.string()});
+  vehicle::MissionParams mp = vehicle::MissionParamsFromConfig(config);
+  mp.comms = false;  // the terrain alone occludes here, as it does for the ray
+  const render::RenderParams rp = render::RenderParamsFromConfig(config);
+  const render::SceneTerrain t = render::OpenSceneTerrain(mp);
+  ASSERT_TRUE(t.query);
+  const std::vector<vehicle::Waypoint> ridge = vehicle::LoadWaypoints(dir / "relay_crater_ridge.csv");
+  const std::vector<vehicle::Waypoint> floor = vehicle::LoadWaypoints(dir / "relay_crater_floor.csv");
+  const auto antenna = [&](double x, double y, double h) {
+    return Eigen::Vector3d(x, y, *t.query->Height(x, y) + h);
+  };
+  // as the scenario places them: the habitat's antenna 4 m up, the rovers' 2 m
+  const Eigen::Vector3d hab = antenna(40, -90, 4);
+  const Eigen::Vector3d relay = antenna(ridge.back().x, ridge.back().y, mp.rover_antenna_height_m);
+  const Eigen::Vector3d crater = antenna(floor.back().x, floor.back().y, mp.rover_antenna_height_m);
+  render::GlContext ctx;
+  render::Renderer r(&ctx, rp.renderer);
+  render::ApplyRenderScene(render::LoadRenderScene(mp, rp, t.query.get(), 0, -85, RuntimeParamsFromConfig(config).epoch_tai_ns), rp, &r);
+  const auto ray = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return vehicle::AntennaLineOfSight(t.query.get(), a, b, mp.comms_clearance_m, mp.body_radius_m) ==
+           terrain::Visibility::kVisible;
+  };
+  EXPECT_FALSE(r.SightLine(hab, crater).visible);
+  EXPECT_FALSE(ray(hab, crater));
+  EXPECT_TRUE(r.SightLine(relay, crater).visible);
+  EXPECT_TRUE(ray(relay, crater));
+  EXPECT_TRUE(r.SightLine(relay, hab).visible);
+  EXPECT_TRUE(ray(relay, hab));
+  // both ways
+  EXPECT_FALSE(r.SightLine(crater, hab).visible);
+  EXPECT_TRUE(r.SightLine(crater, relay).visible);
+}
 
 }  // namespace
 }  // namespace selene

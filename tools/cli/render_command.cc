@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "session/assets.h"
 #include "session/run.h"
 #include "session/scenario_schema.h"
 #include "selene/render/gl_context.h"
@@ -27,7 +28,8 @@ int RenderFrame(const RenderOptions& o) {
   run.overrides = o.overrides;
   const Config config = session::LoadScenario(o.scenario, session::EffectiveOverrides(run));
   const RuntimeParams runtime = RuntimeParamsFromConfig(config);
-  const vehicle::MissionParams mp = vehicle::MissionParamsFromConfig(config);
+  // with assets: the first rover's view, the habitat at the base
+  const vehicle::MissionParams mp = session::ScenarioMissionParams(config);
   render::RenderParams rp = render::RenderParamsFromConfig(config);
   if (!o.camera.empty()) rp.camera = o.camera;
   SELENE_THROW_UNLESS(rp.camera == "mast" || rp.camera == "chase" || rp.camera == "free",
@@ -51,7 +53,7 @@ int RenderFrame(const RenderOptions& o) {
   terrain::TerrainQuery* query = terrain.query.get();
   const double x = o.pose ? o.pose->x() : mp.traverse_params.start_x;
   const double y = o.pose ? o.pose->y() : mp.traverse_params.start_y;
-  const double yaw = o.pose ? o.pose->z() * kDeg : 0.0;
+  const double yaw = o.pose ? o.pose->z() * kDeg : mp.rover_start_yaw_rad;
   const render::RenderScene scene = render::LoadRenderScene(mp, rp, query, x, y, tai_ns);
   const vehicle::RoverState state = render::StandingRover(query, scene.vehicle ? &*scene.vehicle : nullptr, x, y, yaw);
   if (scene.vehicle) rp.mast.head_body = render::MastHeadFor(*scene.vehicle);

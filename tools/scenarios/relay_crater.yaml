@@ -48,5 +48,5 @@ comms:
   enabled: true
 assets:
   - {name: hab, type: habitat, x_m: 40, y_m: -90, antenna_height_m: 4}
-  - {name: rover1, type: rover, x_m: 30, y_m: -80, waypoints_file: relay_crater_ridge.csv, relay: true}
-  - {name: rover2, type: rover, x_m: 30, y_m: -100, waypoints_file: relay_crater_floor.csv, via: rover1}
+  - {name: rover1, type: rover, x_m: 30, y_m: -80, yaw_deg: 180, waypoints_file: relay_crater_ridge.csv, relay: true}
+  - {name: rover2, type: rover, x_m: 30, y_m: -100, yaw_deg: 180, waypoints_file: relay_crater_floor.csv, via: rover1}

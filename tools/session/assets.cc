@@ -217,6 +217,29 @@ std::vector<AssetSpec> AssetsFromConfig(const Config& config, const vehicle::Mis
   return out;
 }
 
+vehicle::MissionParams ScenarioMissionParams(const Config& config) {
+  vehicle::MissionParams mp = vehicle::MissionParamsFromConfig(config);
+  if (config.GetList("assets").empty()) return mp;
+  const std::vector<AssetSpec> assets = AssetsFromConfig(config, mp);
+  const auto rover = std::find_if(assets.begin(), assets.end(), [](const AssetSpec& a) { return a.kind == AssetKind::kRover; });
+  const auto habitat =
+      std::find_if(assets.begin(), assets.end(), [](const AssetSpec& a) { return a.kind == AssetKind::kHabitat; });
+  if (habitat != assets.end()) {
+    mp.base_x = habitat->x_m;
+    mp.base_y = habitat->y_m;
+    mp.base_antenna_height_m = habitat->antenna_height_m;
+  } else if (mp.base_at_start) {
+    mp.base_x = rover->x_m;
+    mp.base_y = rover->y_m;
+  }
+  mp.base_at_start = false;
+  mp.traverse_params.start_x = rover->x_m;
+  mp.traverse_params.start_y = rover->y_m;
+  mp.rover_start_yaw_rad = rover->yaw_rad;
+  mp.rover_vehicle_file = rover->vehicle_file;
+  return mp;
+}
+
 vehicle::MissionParams RoverMissionParams(const vehicle::MissionParams& scenario, const AssetSpec& a) {
   vehicle::MissionParams p = scenario;
   p.multibody = true;

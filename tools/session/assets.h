@@ -64,6 +64,13 @@ void AddAssetSchema(Schema* schema);
 // vehicle file, DDS driving without io.dds.enabled, more than one habitat.
 std::vector<AssetSpec> AssetsFromConfig(const Config& config, const vehicle::MissionParams& mission);
 
+// The scenario's mission parameters as the commands that show one view of
+// it read them (selene render, the scene tests): MissionParamsFromConfig,
+// and with assets the first rover's start, heading and vehicle, the base at
+// the habitat (else comms.base_*, or the first rover's start with
+// comms.base_at_start).
+vehicle::MissionParams ScenarioMissionParams(const Config& config);
+
 // The mission parameters of one rover: the scenario's (terrain, soil, Sun,
 // power, comms) with the rover's start, heading, vehicle and drive.
 vehicle::MissionParams RoverMissionParams(const vehicle::MissionParams& scenario, const AssetSpec& rover);

@@ -121,8 +121,9 @@ std::string RouteText(const std::vector<int>& route, const std::vector<std::stri
 int RunAssets(const RunOptions& options, const Config& config) {
   const io::IoParams iop = io::IoParamsFromConfig(config);
   const RuntimeParams rp = RuntimeParamsFromConfig(config);
-  vehicle::MissionParams mp = vehicle::MissionParamsFromConfig(config);
-  const std::vector<AssetSpec> assets = AssetsFromConfig(config, mp);
+  // the base at the habitat (ScenarioMissionParams); each rover's own start below
+  const vehicle::MissionParams mp = ScenarioMissionParams(config);
+  const std::vector<AssetSpec> assets = AssetsFromConfig(config, vehicle::MissionParamsFromConfig(config));
   // what a run of several rovers does not have (yet)
   SELENE_THROW_UNLESS(!options.pilot && !options.drive && options.replay_file.empty() && !iop.lockstep,
                       "{}: key 'assets': several rovers run with their own waypoints, command files or DDS "
@@ -144,20 +145,8 @@ int RunAssets(const RunOptions& options, const Config& config) {
                         "--out {}: cannot create the output directory ({})", options.out_dir.string(),
                         ec ? ec.message() : "not a directory");
   }
-  // the base: the habitat, else comms.base_*
   const auto habitat =
       std::find_if(assets.begin(), assets.end(), [](const AssetSpec& a) { return a.kind == AssetKind::kHabitat; });
-  if (habitat != assets.end()) {
-    mp.base_x = habitat->x_m;
-    mp.base_y = habitat->y_m;
-    mp.base_antenna_height_m = habitat->antenna_height_m;
-  } else if (mp.base_at_start) {
-    const auto first =
-        std::find_if(assets.begin(), assets.end(), [](const AssetSpec& a) { return a.kind == AssetKind::kRover; });
-    mp.base_x = first->x_m;
-    mp.base_y = first->y_m;
-  }
-  mp.base_at_start = false;
   vehicle::ValidateLinkBudgetParams(mp.link);
 
   const SimClock sim_clock(rp.step_ns, rp.epoch_tai_ns);
