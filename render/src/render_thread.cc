@@ -1,5 +1,7 @@
 #include "selene/render/render_thread.h"
 
+#include <algorithm>
+#include <cerrno>
 #include <chrono>
 
 #include <sys/resource.h>
@@ -44,8 +46,13 @@ void RenderThread::Run(RendererOptions options, double rate_hz, Setup setup, Cam
                        Prepare prepare, FrameRequest request) {
   using Clock = std::chrono::steady_clock;
   // below the sim thread: this thread and the rasterizer's workers it
-  // starts (they inherit its nice value) yield the cores to the loop
-  setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
+  // starts (they inherit its nice value) yield the cores to the loop, 10
+  // nice levels below the thread that started it (a process started at
+  // nice 10 keeps the order)
+  const auto tid = static_cast<id_t>(syscall(SYS_gettid));
+  errno = 0;
+  const int nice_base = getpriority(PRIO_PROCESS, tid);
+  setpriority(PRIO_PROCESS, tid, std::min((errno == 0 ? nice_base : 0) + 10, 19));
   try {
     GlContext ctx;
     Renderer renderer(&ctx, options);

@@ -16,6 +16,7 @@
 #include "selene/render/gl_context.h"
 #include "selene/render/image_file.h"
 #include "selene/render/image_metrics.h"
+#include "selene/render/render_thread.h"
 #include "selene/render/renderer.h"
 #include "selene/render/time_warp.h"
 #include "selene/runtime/check.h"
@@ -54,7 +55,9 @@ struct PipelinePose {
   }
 };
 
+// setup: puts the scene into a renderer (the render thread's own); light: its sky.
 nlohmann::json PredictedViewPipeline(render::Renderer& r, const render::MastMount& mast, const PipelinePose& pose,
+                                     const render::RenderThread::Setup& setup, const render::Illumination& light,
                                      const BenchRenderOptions& b) {
   using Clock = std::chrono::steady_clock;
   const int w = b.pipeline_width, h = b.pipeline_height;
@@ -118,9 +121,10 @@ nlohmann::json PredictedViewPipeline(render::Renderer& r, const render::MastMoun
                        {"ssim_unwarped_median", ssim_stale[d].empty() ? nlohmann::json(nullptr) : nlohmann::json(Median(ssim_stale[d]))},
                        {"samples", ssim[d].size()}});
 
-  // real time: this thread renders (with depth) the pose of the moment as
-  // fast as it can; a display thread, each 1 / display_hz, warps the newest
-  // render to the pose of its moment and encodes it
+  // real time, as selene drive runs it: a render thread (10 nice levels
+  // below this one) renders, with depth, the newest pose published here, as
+  // fast as it can; this thread, each 1 / display_hz, publishes the pose of
+  // the moment and warps the newest full render to it, and encodes it
   struct Source {
     render::Frame frame;
     render::Camera camera;
@@ -128,57 +132,68 @@ nlohmann::json PredictedViewPipeline(render::Renderer& r, const render::MastMoun
   };
   std::mutex mu;
   std::shared_ptr<const Source> newest;
-  std::atomic<bool> stop{false};
   std::vector<double> display_ms, source_age_ms;
-  int64_t displayed = 0, late = 0;
+  int64_t displayed = 0, late = 0, full_renders = 0;
   const auto start = Clock::now();
   const auto now_s = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
-  std::thread display_thread([&] {
-    render::TimeWarp tw;
-    render::Frame out;
-    const auto period = std::chrono::duration<double>(1.0 / b.display_hz);
-    auto next = Clock::now();
-    while (!stop.load()) {
-      std::this_thread::sleep_until(next);
-      next += std::chrono::duration_cast<Clock::duration>(period);
-      std::shared_ptr<const Source> src;
-      {
+  const auto source_camera = [&](const vehicle::RoverState& st) {
+    render::Camera c = source;
+    c.camera_to_world = render::MastCameraPose(st, mast);
+    return c;
+  };
+  render::RenderThread thread(
+      r.options(), 1000, setup, [&](const render::RenderSnapshot& snap) { return source_camera(snap.state); },
+      [&](const render::RenderSnapshot& snap, const render::Frame& f) {
+        auto s = std::make_shared<Source>();
+        s->frame = f;
+        s->camera = source_camera(snap.state);
+        s->t = snap.sim_time_s;
         std::lock_guard<std::mutex> lock(mu);
-        src = newest;
-      }
-      if (!src) continue;
-      const auto t0 = Clock::now();
-      const double t = now_s();
-      render::Camera cam = display;
-      cam.camera_to_world = render::MastCameraPose(pose.At(t), mast);
-      tw.Warp(src->frame, src->camera, cam, &out);
-      const std::string jpeg = render::EncodeJpeg(out, 80);
-      const auto t1 = Clock::now();
-      display_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-      source_age_ms.push_back(1000 * (t - src->t));
-      ++displayed;
-      if (t1 > next) {
-        ++late;
-        next = t1;  // a late frame pushes the next one back, never a burst
-      }
-    }
-  });
-  int64_t full_renders = 0;
+        newest = std::move(s);
+        ++full_renders;
+      },
+      nullptr, with_depth);
+  render::TimeWarp tw;
+  render::Frame out;
+  const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / b.display_hz));
+  auto next = Clock::now();
   double first_display = -1;
-  while (now_s() < b.pipeline_seconds) {
-    auto s = std::make_shared<Source>();
-    s->camera = source;
-    s->t = now_s();
-    s->frame = render_at(s->t, &s->camera, with_depth);
+  int64_t renders_at_first = 0;
+  for (int64_t tick = 0; now_s() < b.pipeline_seconds && thread.running(); ++tick) {
+    std::this_thread::sleep_until(next);
+    next += period;
+    const double t = now_s();
+    render::RenderSnapshot snap;
+    snap.tick = tick;
+    snap.sim_time_s = t;
+    snap.state = pose.At(t);
+    snap.light = light;
+    thread.Publish(snap);
+    std::shared_ptr<const Source> src;
     {
       std::lock_guard<std::mutex> lock(mu);
-      newest = s;
+      src = newest;
+      if (src && first_display < 0) renders_at_first = full_renders;
     }
-    if (first_display < 0) first_display = now_s();
-    ++full_renders;
+    if (!src) continue;
+    const auto t0 = Clock::now();
+    render::Camera cam = display;
+    cam.camera_to_world = render::MastCameraPose(snap.state, mast);
+    tw.Warp(src->frame, src->camera, cam, &out);
+    const std::string jpeg = render::EncodeJpeg(out, 80);
+    const auto t1 = Clock::now();
+    if (first_display < 0) first_display = t;
+    display_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    source_age_ms.push_back(1000 * (t - src->t));
+    ++displayed;
+    if (t1 > next) {
+      ++late;
+      next = t1;  // a late frame pushes the next one back, never a burst
+    }
   }
-  stop = true;
-  display_thread.join();
+  thread.Stop();
+  SELENE_THROW_UNLESS(thread.error().empty(), "bench render: the pipeline's render thread: {}", thread.error());
+  full_renders -= renders_at_first;
   const double span = b.pipeline_seconds - first_display;
   return {{"width", w},
           {"height", h},
@@ -199,7 +214,7 @@ nlohmann::json PredictedViewPipeline(render::Renderer& r, const render::MastMoun
           {"realtime",
            {{"seconds", b.pipeline_seconds},
             {"full_renders", full_renders},
-            {"full_render_hz", (full_renders - 1) / span},
+            {"full_render_hz", full_renders / span},
             {"displayed_frames", displayed},
             {"displayed_fps", displayed / span},
             {"late_frames", late},
@@ -296,7 +311,14 @@ nlohmann::json BenchRender(const BenchRenderOptions& b) {
   }
   out["views"] = views;
   if (b.pipeline_width > 0 && b.pipeline_height > 0)
-    out["predicted_view"] = PredictedViewPipeline(r, mast, PipelinePose{&t.grid, &ler}, b);
+    out["predicted_view"] = PredictedViewPipeline(
+        r, mast, PipelinePose{&t.grid, &ler},
+        [&](render::Renderer* q) {
+          q->SetTerrain(t.grid, t.rocks);
+          q->SetRover(ler, mast);
+          q->SetIllumination(light);
+        },
+        light, b);
   // line of sight: random pairs 20-400 m apart, sensors 1-3 m above the ground
   Random rng(9);
   std::vector<double> los_us;

@@ -274,15 +274,15 @@ struct DriveSession::Impl {
 
   // The predicted view's display thread: each 1 / predicted_display_hz, the
   // newest full render warped to the newest predicted pose, captioned and
-  // published. At nice 5 (or the process's, when that is lower): below the
-  // sim loop, above the renderers (10), so the operator's view keeps its
-  // rate while the full renders behind it slow down.
+  // published. 5 nice levels below the thread that starts it: below the
+  // sim loop, above the renderers (10 below), so the operator's view keeps
+  // its rate while the full renders behind it slow down.
   void DisplayLoop() {
     using Clock = std::chrono::steady_clock;
     const auto tid = static_cast<id_t>(syscall(SYS_gettid));
     errno = 0;
-    const int nice_now = getpriority(PRIO_PROCESS, tid);
-    if (errno == 0) setpriority(PRIO_PROCESS, tid, std::max(nice_now, 5));
+    const int nice_base = getpriority(PRIO_PROCESS, tid);
+    if (errno == 0) setpriority(PRIO_PROCESS, tid, std::min(nice_base + 5, 19));
     render::TimeWarp warp;
     render::Frame out;
     const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rp.predicted_display_hz));

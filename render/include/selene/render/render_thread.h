@@ -1,7 +1,8 @@
 // The renderer in real time: its own thread owns the GL context (created
 // there), takes the newest published snapshot at the camera rate (wall
-// clock) and hands each frame to a sink. It runs at nice 10 (and so do the
-// software rasterizer's worker threads it starts), below the sim loop. The sim thread only publishes
+// clock) and hands each frame to a sink. It runs 10 nice levels below the
+// thread that made it (and so do the software rasterizer's worker threads it
+// starts), below the sim loop. The sim thread only publishes
 // (a try-lock box: it never waits on the renderer); a slow renderer skips
 // snapshots, it never delays the loop.
 //
