@@ -1,6 +1,7 @@
 find_package(GDAL REQUIRED)
 
 add_library(selene_terrain
+  src/deformation_layer.cc
   src/dem.cc
   src/synthetic.cc
   src/synthetic_cache.cc

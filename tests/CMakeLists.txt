@@ -112,6 +112,7 @@ set_tests_properties(slurm_sweep PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 240)
 
 selene_add_test(terrain_test
   SOURCES
+    terrain/deformation_layer_test.cc
     terrain/dem_test.cc
     terrain/refined_terrain_test.cc
     terrain/soil_map_test.cc
