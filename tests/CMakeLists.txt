@@ -140,6 +140,7 @@ selene_add_test(vehicle_test
     vehicle/sensors_test.cc
     vehicle/sight_test.cc
     vehicle/soil_contact_test.cc
+    vehicle/soil_multipass_test.cc
     vehicle/stance_test.cc
   LIBS selene::vehicle)
 

@@ -67,15 +67,46 @@ void ValidateSoil(const terrain::SoilClass& soil, double width, const SoilModelP
                           p.low_speed_damping_s_m >= 0 && p.low_speed_m_s > 0,
                       "soil model: grouser height, Hunt-Crossley alpha and damping must be >= 0, the unloading "
                       "stiffness ratio >= 1 and the low speed > 0");
+  SELENE_THROW_UNLESS(p.slip_sinkage_n1 >= 0 && p.slip_sinkage_n1 <= 2,
+                      "soil model: slip_sinkage_n1 {} must lie in [0, 2]", p.slip_sinkage_n1);
+  if (p.bulldozing) {
+    SELENE_THROW_UNLESS(p.gravity_m_s2 > 0, "soil model: gravity_m_s2 {} must be > 0 for bulldozing", p.gravity_m_s2);
+    SELENE_THROW_UNLESS(soil.friction_angle > 0 && soil.friction_angle < 0.5 * std::numbers::pi && soil.density >= 0,
+                        "soil '{}': bulldozing needs a friction angle in (0, 90) deg and a density >= 0", soil.name);
+  }
+}
+
+double BulldozingResistance(const terrain::SoilClass& soil, double b, double z, double g) {
+  if (z <= 0) return 0;
+  const double phi = soil.friction_angle, tan_phi = std::tan(phi), cos2 = std::cos(phi) * std::cos(phi);
+  const double t = std::tan(0.25 * std::numbers::pi + 0.5 * phi);
+  const double n_q = std::exp(std::numbers::pi * tan_phi) * t * t;
+  const double n_c = (n_q - 1) / tan_phi, n_gamma = 2 * (n_q + 1) * tan_phi;
+  const double k_pc = (n_c - tan_phi) * cos2, k_pgamma = (2 * n_gamma / tan_phi + 1) * cos2;
+  return b * (0.67 * soil.cohesion * z * k_pc + 0.5 * soil.density * g * z * z * k_pgamma);
 }
 
 SoilWheelForces SoilStresses(const terrain::SoilClass& soil, const SoilModelParams& p, double r, double b,
                              const SoilWheelState& st) {
   SoilWheelForces f;
-  const double z = std::min(st.sinkage_m, r);
-  if (z <= 0 || st.stress_scale <= 0) return f;
+  const double z_total = std::min(st.sinkage_m, r);
+  if (z_total <= 0 || st.stress_scale <= 0) return f;
   const double rho = std::clamp(st.standing, 0.0, 1.0);
   const double i = std::clamp(st.slip, -1.0, 1.0);
+  // slip sinkage (Ding et al.): the exponent grows with the slip; exactly
+  // the soil's n when slip_sinkage_n1 = 0
+  const double n_exp = soil.n + p.slip_sinkage_n1 * std::abs(i);
+  // multi-pass: soil compacted to p_u at depth z_u reloads along the stiff
+  // line p_u + k_u (d - z_u), which is positive below d0; the contact
+  // starts there
+  const bool rut = st.rut_depth_m > 0 && st.rut_pressure_pa > 0;
+  const double k_virgin = soil.k_c / b + soil.k_phi;  // sigma = k_virgin d^n on virgin soil
+  const double z_u = rut ? std::min(st.rut_depth_m, r) : 0.0;
+  const double k_u = rut ? p.unloading_stiffness_ratio * k_virgin * std::pow(z_u, n_exp - 1) : 0.0;
+  const double p_u = rut ? st.rut_pressure_pa : 0.0;
+  const double d0 = rut ? std::max(0.0, z_u - p_u / k_u) : 0.0;
+  const double z = z_total - d0;
+  if (z <= 0) return f;
   const double tf = std::acos(1 - z / r);
   const double tr = -rho * tf;
   const double tm = (1 - rho) * (p.c1 + p.c2 * std::abs(i)) * tf;
@@ -83,8 +114,8 @@ SoilWheelForces SoilStresses(const terrain::SoilClass& soil, const SoilModelPara
   f.exit_angle = tr;
   f.max_stress_angle = tm;
   const double cos_tf = std::cos(tf), sin_tf = std::sin(tf);
-  const double k = (soil.k_c / b + soil.k_phi) * std::pow(r, soil.n);
-  const bool linear = soil.n == 1.0;
+  const double k = k_virgin * std::pow(r, n_exp);
+  const bool linear = n_exp == 1.0;
   const double tan_phi = std::tan(soil.friction_angle);
   const double lambda = st.stress_scale;
   const double cohesion = soil.cohesion * lambda;
@@ -131,7 +162,11 @@ SoilWheelForces SoilStresses(const terrain::SoilClass& soil, const SoilModelPara
       const double theta = mid + half * g.x[n][kq];
       const double c = std::cos(theta), s = std::sin(theta);
       const double d = c - cos_tf;
-      const double sigma = d <= 0 ? 0.0 : sigma_scale * (linear ? d : std::pow(d, soil.n));
+      double sigma = d <= 0 ? 0.0 : sigma_scale * (linear ? d : std::pow(d, n_exp));
+      if (rut) {  // the depth below the undisturbed surface is d0 + r d
+        const double depth = d0 + r * std::max(d, 0.0);
+        sigma = lambda * std::min(k_virgin * (linear ? depth : std::pow(depth, n_exp)), p_u + k_u * (depth - z_u));
+      }
       sigma_at[kq] = sigma;
       node(theta, half * g.w[n][kq], sigma, c, s);
     }
@@ -143,7 +178,17 @@ SoilWheelForces SoilStresses(const terrain::SoilClass& soil, const SoilModelPara
       node(theta, half * g.w[n][kq], sigma_at[n - 1 - kq], std::cos(theta), std::sin(theta));
     }
   }
-  f.drawbar_pull = b * (rs * tx_cos - r * sx);
+  {  // the largest normal stress: at theta_m, where the front law peaks
+    const double dm = std::cos(tm) - cos_tf;
+    const double depth = d0 + r * dm;
+    f.max_pressure = rut ? lambda * std::min(k_virgin * std::pow(depth, n_exp), p_u + k_u * (depth - z_u))
+                         : sigma_scale * std::pow(dm, n_exp);
+  }
+  if (p.bulldozing && rho < 1 && st.bulldozing_scale > 0) {
+    f.bulldozing = (1 - rho) * std::min(st.bulldozing_scale, 1.0) * lambda *
+                   BulldozingResistance(soil, b, z, p.gravity_m_s2);
+  }
+  f.drawbar_pull = b * (rs * tx_cos - r * sx) - f.bulldozing;
   f.vertical = b * (r * sz + rs * tx_sin);
   f.lateral = -b * rs * ty;
   f.torque = b * rs * rs * tx;
@@ -177,8 +222,9 @@ SoilFn MapSoil(const terrain::SoilMap* map) {
   return [map](double x, double y) { return &map->At(x, y); };
 }
 
-SoilWheelContact::SoilWheelContact(GroundFn ground, SoilFn soil, const SoilModelParams& params)
-    : ground_(std::move(ground)), soil_(std::move(soil)), p_(params) {
+SoilWheelContact::SoilWheelContact(GroundFn ground, SoilFn soil, const SoilModelParams& params,
+                                   terrain::DeformationLayer* layer)
+    : ground_(std::move(ground)), soil_(std::move(soil)), p_(params), layer_(layer) {
   SELENE_THROW_UNLESS(ground_ != nullptr && soil_ != nullptr, "a soil contact needs a ground and a soil");
 }
 
@@ -254,6 +300,16 @@ void SoilWheelContact::Compute(const WheelContactInput& in, WheelContactOutput* 
     st.standing = standing;
     // Hunt-Crossley on the rate of sinkage
     st.stress_scale = stress_scale * std::max(0.0, 1 - p_.hunt_crossley_alpha_s_m * vn);
+    st.bulldozing_scale = std::clamp(direction * vx / p_.low_speed_m_s, 0.0, 1.0);
+    if (layer_ != nullptr) {
+      // the rut where the soil enters the contact (never the cell under the
+      // wheel's own bottom, which it writes)
+      const double ahead = std::max(r * std::sin(theta_f), 1.5 * layer_->params().cell_m);
+      const Eigen::Vector3d entry = rim + direction * ahead * fwd;
+      const terrain::SoilDeformation d = layer_->At(entry.x(), entry.y());
+      st.rut_depth_m = d.rut_depth_m;
+      st.rut_pressure_pa = d.max_pressure_pa;
+    }
     f = SoilStresses(*validated_, p_, r, in.width, st);
     out->slip = st.slip;
   }
@@ -268,6 +324,11 @@ void SoilWheelContact::Compute(const WheelContactInput& in, WheelContactOutput* 
   if (z_plastic_ <= 0 && z <= 0) rolled_ = 0;  // lifted clear: it lands pressed in again
 
   if (!touching || f.vertical <= 0) return;
+  if (layer_ != nullptr && z > 0) {  // the rut this wheel leaves, across its width
+    const Eigen::Vector3d half = 0.5 * in.width * in.axle;
+    layer_->PressLine(rim.x() - half.x(), rim.y() - half.y(), rim.x() + half.x(), rim.y() + half.y(), z,
+                      f.max_pressure);
+  }
   // the low-speed damper on the contact point's slip
   const double u2 = (vref / p_.low_speed_m_s) * (vref / p_.low_speed_m_s);
   const double fade = 1 / (1 + u2 * u2);
@@ -286,9 +347,10 @@ void SoilWheelContact::Compute(const WheelContactInput& in, WheelContactOutput* 
 }
 
 std::array<std::unique_ptr<WheelContact>, 6> SoilContacts(const GroundFn& ground, const SoilFn& soil,
-                                                          const SoilModelParams& params) {
+                                                          const SoilModelParams& params,
+                                                          terrain::DeformationLayer* layer) {
   std::array<std::unique_ptr<WheelContact>, 6> c;
-  for (auto& w : c) w = std::make_unique<SoilWheelContact>(ground, soil, params);
+  for (auto& w : c) w = std::make_unique<SoilWheelContact>(ground, soil, params, layer);
   return c;
 }
 

@@ -43,9 +43,39 @@
 //   a parked wheel holds like a stiff spring up to the traction limit and
 //   does not creep, and nothing divides by a vanishing speed.
 //
-// Not modelled: multi-pass (a rear wheel in a front wheel's rut meets
-// virgin soil here), bulldozing of the side walls, slip sinkage beyond what
-// the shear's vertical term gives.
+//
+// Off by default (SoilModelParams; the defaults give the model above):
+// - Bulldozing (bulldozing = true): Bekker's resistance of the soil pushed
+//   ahead of a sunk wheel, as Wong gives it (Theory of Ground Vehicles,
+//   ch. 2, "bulldozing resistance", after Bekker 1960/1969), for a wheel of
+//   width b sunk z into soil of cohesion c, friction angle phi, unit weight
+//   gamma = rho g:
+//     R_b = b (0.67 c z K_pc + 0.5 gamma z^2 K_pgamma),
+//     K_pc = (N_c - tan phi) cos^2 phi,  K_pgamma = (2 N_gamma / tan phi + 1) cos^2 phi,
+//   with the bearing-capacity factors N_q = exp(pi tan phi) tan^2(pi/4 + phi/2)
+//   (Prandtl-Reissner), N_c = (N_q - 1) / tan phi, N_gamma = 2 (N_q + 1) tan phi
+//   (Vesic 1973). It acts against the travel on the rim's front (a normal
+//   stress on a rigid rim: through the centre, no torque), fades in with the
+//   rolling (not on a standing wheel) and below low_speed_m_s.
+// - Slip sinkage (slip_sinkage_n1 > 0): the sinkage exponent grows with the
+//   slip, n = n0 + n1 |i| (Ding, Gao, Deng, Nagatani, Yoshida, J.
+//   Terramechanics 48(1), 27-45, 2011), so a spinning wheel digs in deeper
+//   than the shear's vertical term alone makes it.
+// - Multi-pass (a terrain::DeformationLayer given to the contact): every
+//   wheel writes the rut it leaves (depth below the undisturbed surface and
+//   the largest normal stress it put on the soil) and reads the rut ahead of
+//   it. Wong's repetitive-loading model (Theory of Ground Vehicles, ch. 2,
+//   "response to repetitive loading"; Wong, Terramechanics and Off-Road
+//   Vehicles, 1989): soil loaded to p_u at sinkage z_u reloads along a stiff
+//   line p = p_u - k_u (z_u - z) and follows the virgin curve k z^n again
+//   once that is exceeded; here sigma(z) = min(k z^n, max(0, p_u + k_u (z - z_u)))
+//   with k_u = unloading_stiffness_ratio * k z_u^(n - 1) (the ratio over the
+//   virgin secant), and the contact starts where that is positive. A rear
+//   wheel in a front wheel's rut sinks a little further and meets far less
+//   compaction resistance.
+//
+// Not modelled: bulldozing of the side walls in a turn, the rut's elastic
+// rebound behind the wheel (the exit angle stays at the bottom).
 #pragma once
 
 #include <array>
@@ -54,6 +84,7 @@
 #include <functional>
 #include <memory>
 
+#include "selene/terrain/deformation_layer.h"
 #include "selene/terrain/soil_map.h"
 #include "selene/vehicle/wheel_contact.h"
 
@@ -75,6 +106,12 @@ struct SoilModelParams {
   double low_speed_damping_s_m = 2.0;  // s/m, times the normal load
   double low_speed_m_s = 0.05;
   int quadrature_points = 8;  // Gauss-Legendre points on each side of theta_m (2..16)
+  // Bekker's bulldozing resistance (see above); gravity gives the soil's
+  // unit weight rho g
+  bool bulldozing = false;
+  double gravity_m_s2 = 1.625;
+  // Ding et al.'s slip sinkage: n = n0 + slip_sinkage_n1 |i| (0: off)
+  double slip_sinkage_n1 = 0;
 };
 
 // The quasi-static stresses of one wheel at a given sinkage and slip.
@@ -86,6 +123,10 @@ struct SoilWheelState {
   // 0: rolling (Wong-Reece)
   double standing = 0;
   double stress_scale = 1;  // Hunt-Crossley and unloading factor on the stresses
+  // the rut ahead (multi-pass): its depth below the undisturbed surface and
+  // the largest normal stress the soil there has carried; 0: virgin soil
+  double rut_depth_m = 0, rut_pressure_pa = 0;
+  double bulldozing_scale = 1;  // on the bulldozing resistance (the contact's fade at low speed)
 };
 
 struct SoilWheelForces {
@@ -94,7 +135,13 @@ struct SoilWheelForces {
   double lateral = 0;       // N, against the lateral slip
   double torque = 0;        // N m, resisting the wheel's rotation
   double entry_angle = 0, exit_angle = 0, max_stress_angle = 0;  // rad
+  double bulldozing = 0;    // N, Bekker's bulldozing resistance (already in drawbar_pull)
+  double max_pressure = 0;  // Pa, the largest normal stress on the rim
 };
+
+// Bekker's bulldozing resistance R_b (N) of a wheel of width b sunk z into
+// the soil (the formula above, with gamma = rho g).
+double BulldozingResistance(const terrain::SoilClass& soil, double width, double sinkage, double gravity);
 
 // Throws selene::Error if the soil cannot carry a wheel of that width
 // (k_c / b + k_phi <= 0) or the parameters are out of range.
@@ -121,7 +168,11 @@ SoilFn MapSoil(const terrain::SoilMap* map);
 
 class SoilWheelContact final : public WheelContact {
  public:
-  SoilWheelContact(GroundFn ground, SoilFn soil, const SoilModelParams& params);
+  // layer: the shared deformation layer every wheel writes its rut to and
+  // reads the ruts ahead from (it must outlive the contact); null: every
+  // wheel meets virgin soil.
+  SoilWheelContact(GroundFn ground, SoilFn soil, const SoilModelParams& params,
+                   terrain::DeformationLayer* layer = nullptr);
   void Compute(const WheelContactInput& in, WheelContactOutput* out) override;
   // soil is far softer than the rigid penalty spring (soil_contact_test)
   double ValidatedStep() const override { return 4e-3; }
@@ -134,6 +185,7 @@ class SoilWheelContact final : public WheelContact {
   GroundFn ground_;
   SoilFn soil_;
   SoilModelParams p_;
+  terrain::DeformationLayer* layer_ = nullptr;
   const terrain::SoilClass* validated_ = nullptr;  // the last soil checked against the wheel
   double validated_width_ = 0;
   double slip_x_ = 0, slip_y_ = 0;  // relaxed slip states
@@ -141,8 +193,10 @@ class SoilWheelContact final : public WheelContact {
   double rolled_ = 0;  // half contact lengths rolled out of the rut, in [-1, 1] (0: standing pressed in)
 };
 
-// Six soil contacts on one ground and soil.
+// Six soil contacts on one ground and soil (and one deformation layer, if
+// given: multi-pass).
 std::array<std::unique_ptr<WheelContact>, 6> SoilContacts(const GroundFn& ground, const SoilFn& soil,
-                                                          const SoilModelParams& params = {});
+                                                          const SoilModelParams& params = {},
+                                                          terrain::DeformationLayer* layer = nullptr);
 
 }  // namespace selene::vehicle
