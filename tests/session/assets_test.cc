@@ -116,7 +116,7 @@ struct AssetsRunResult {
   std::string series1, series2, links;
 };
 
-AssetsRunResult RunTwoRovers(const fs::path& dir) {
+AssetsRunResult RunTwoRovers(const fs::path& dir, int threads = 0) {
   const fs::path s = AssetsScenario(dir,
                                     "  - {name: hab, type: habitat, x_m: -10}\n"
                                     "  - {name: rover1, x_m: 0, y_m: 0, waypoints_file: east.csv, relay: true}\n"
@@ -125,6 +125,7 @@ AssetsRunResult RunTwoRovers(const fs::path& dir) {
   RunOptions run;
   run.scenario = s;
   run.out_dir = dir / "out";
+  run.overrides = {"loop.rover_threads=" + std::to_string(threads)};
   EXPECT_EQ(RunScenario(run), 0);
   const auto read = [](const fs::path& f) {
     std::ifstream in(f);
@@ -142,8 +143,11 @@ AssetsRunResult RunTwoRovers(const fs::path& dir) {
 }
 
 TEST(AssetsRun, OneLoopStepsEveryRoverByItsOwnRouteTheSameBitsEachRun) {
-  const AssetsRunResult a = RunTwoRovers(selene_test::TempDir("a"));
-  const AssetsRunResult b = RunTwoRovers(selene_test::TempDir("b"));
+  // one thread for all the rovers, then one thread each: the same bits
+  const AssetsRunResult a = RunTwoRovers(selene_test::TempDir("a"), 1);
+  const AssetsRunResult b = RunTwoRovers(selene_test::TempDir("b"), 3);
+  EXPECT_EQ(a.report["rover_threads"], 1);
+  EXPECT_EQ(b.report["rover_threads"], 3);
   const nlohmann::json& as = a.report["assets"];
   ASSERT_EQ(as.size(), 4u);
   EXPECT_EQ(a.report["rovers"], 3);

@@ -4,6 +4,10 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <functional>
+#include <mutex>
+#include <utility>
 #include <fstream>
 #include <limits>
 #include <memory>
@@ -27,6 +31,7 @@
 #include "selene/runtime/check.h"
 #include "selene/runtime/fixed_rate_loop.h"
 #include "selene/runtime/log.h"
+#include "selene/runtime/realtime.h"
 #include "selene/runtime/runtime_params.h"
 #include "selene/runtime/sim_time.h"
 #include "selene/terrain/terrain_maps.h"
@@ -109,6 +114,87 @@ io::TelemetrySample AssetTelemetrySample(uint32_t due, double stamp_s, const veh
   }
   return t;
 }
+
+// Steps a tick's rovers on several threads: rover i on thread i % n, thread
+// 0 the caller's. The rovers share nothing that changes (each has its own
+// world, terrain cache and state), so the order does not matter and the
+// bits are those of one thread.
+class RoverStepPool {
+ public:
+  // Each worker takes the loop's scheduling priority (realtime.fifo_priority),
+  // neither its CPU nor the memory lock, which are the loop thread's.
+  RoverStepPool(int threads, size_t rovers, std::function<void(size_t)> step, const RealtimeSettings& realtime)
+      : n_(std::max(1, threads)), rovers_(rovers), step_(std::move(step)) {
+    const RealtimeSettings worker{.fifo_priority = realtime.fifo_priority, .cpu = -1, .lock_memory = false};
+    for (int k = 1; k < n_; ++k)
+      workers_.emplace_back([this, k, worker] {
+        if (worker.fifo_priority > 0) ApplyRealtimeSettings(worker);
+        Work(k);
+      });
+  }
+  ~RoverStepPool() {
+    {
+      std::lock_guard<std::mutex> l(m_);
+      stop_ = true;
+    }
+    start_.notify_all();
+    for (std::thread& t : workers_) t.join();
+  }
+  RoverStepPool(const RoverStepPool&) = delete;
+  RoverStepPool& operator=(const RoverStepPool&) = delete;
+
+  // Steps every rover; returns when all are done (rethrows a worker's failure).
+  void Run() {
+    if (n_ > 1) {
+      std::lock_guard<std::mutex> l(m_);
+      ++generation_;
+      pending_ = n_ - 1;
+    }
+    start_.notify_all();
+    Share(0);
+    if (n_ > 1) {
+      std::unique_lock<std::mutex> l(m_);
+      done_.wait(l, [this] { return pending_ == 0; });
+      if (failure_) std::rethrow_exception(std::exchange(failure_, nullptr));
+    }
+  }
+  int threads() const { return n_; }
+
+ private:
+  void Share(int k) {
+    for (size_t i = static_cast<size_t>(k); i < rovers_; i += static_cast<size_t>(n_)) step_(i);
+  }
+  void Work(int k) {
+    int64_t seen = 0;
+    for (;;) {
+      {
+        std::unique_lock<std::mutex> l(m_);
+        start_.wait(l, [&] { return stop_ || generation_ != seen; });
+        if (stop_) return;
+        seen = generation_;
+      }
+      std::exception_ptr e;
+      try {
+        Share(k);
+      } catch (...) {
+        e = std::current_exception();
+      }
+      std::lock_guard<std::mutex> l(m_);
+      if (e && !failure_) failure_ = e;
+      if (--pending_ == 0) done_.notify_one();
+    }
+  }
+  const int n_;
+  const size_t rovers_;
+  std::function<void(size_t)> step_;
+  std::mutex m_;
+  std::condition_variable start_, done_;
+  int64_t generation_ = 0;
+  int pending_ = 0;
+  bool stop_ = false;
+  std::exception_ptr failure_;
+  std::vector<std::thread> workers_;
+};
 
 std::string RouteText(const std::vector<int>& route, const std::vector<std::string>& names) {
   std::string s;
@@ -300,18 +386,24 @@ int RunAssets(const RunOptions& options, const Config& config) {
       r.link_route.push_back(route);
     }
   };
+  // the rovers of a tick on loop.rover_threads threads (0: one a rover, at most the cores)
+  int64_t step_tick = 0;
+  const int threads_wanted = static_cast<int>(config.GetInt("loop.rover_threads"));
+  const int cores = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  RoverStepPool pool(std::min<int>(static_cast<int>(rovers.size()), threads_wanted > 0 ? threads_wanted : cores),
+                     rovers.size(), [&](size_t i) { rovers[i].mission->Step(step_tick, latched[i].cmd); },
+                     rp.realtime);
   const auto tick_fn = [&](int64_t tick) {
     const double t_s = sim_clock.ElapsedS(tick);
     for (size_t i = 0; i < rovers.size(); ++i) {
       AssetRover& r = rovers[i];
       latched[i] = r.source ? r.watchdog->Latch(r.source->Newest(t_s, r.mission->rover_state())) : LatchedCommand{};
     }
+    step_tick = tick;
+    pool.Run();
     bool all_done = can_finish;
-    for (size_t i = 0; i < rovers.size(); ++i) {
-      AssetRover& r = rovers[i];
-      r.mission->Step(tick, latched[i].cmd);
+    for (const AssetRover& r : rovers)
       if (r.spec->drive == AssetDrive::kWaypoints) all_done = all_done && r.mission->finished() != vehicle::MissionEnd::kNone;
-    }
     if (tick % sample_every == 0) links(tick);
     if (all_done) halt.store(true, std::memory_order_relaxed);
     uint32_t due = 0;
@@ -332,9 +424,10 @@ int RunAssets(const RunOptions& options, const Config& config) {
 
   std::exception_ptr failure;
   std::atomic<bool> failed{false};
-  log::Info("scenario '{}' from {}: {} rovers{}, {} ticks of {} ms, {} mode", rp.name, config.source(),
+  log::Info("scenario '{}' from {}: {} rovers{} on {} thread{}, {} ticks of {} ms, {} mode", rp.name, config.source(),
             rovers.size(), nodes.size() > rovers.size() + 1 ? fmt::format(" and {} masts", nodes.size() - rovers.size() - 1) : "",
-            total_ticks, static_cast<double>(rp.step_ns) * 1e-6, realtime ? "realtime" : "batch");
+            pool.threads(), pool.threads() == 1 ? "" : "s", total_ticks, static_cast<double>(rp.step_ns) * 1e-6,
+            realtime ? "realtime" : "batch");
   std::thread sim([&] {
     try {
       rt_outcome = ApplyRealtimeSettings(rp.realtime);
@@ -380,6 +473,7 @@ int RunAssets(const RunOptions& options, const Config& config) {
       {"realtime", {{"fifo", rt_outcome.fifo}, {"pinned", rt_outcome.pinned},
                     {"memory_locked", rt_outcome.memory_locked}, {"warnings", rt_outcome.warnings}}},
       {"rovers", rovers.size()},
+      {"rover_threads", pool.threads()},
   };
   // the run's totals over its rovers (each rover's own under assets)
   double distance = 0, consumed = 0, generated = 0, soc_min = 1;
