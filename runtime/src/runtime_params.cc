@@ -26,6 +26,9 @@ void AddRuntimeSchema(Schema* s) {
   s->AddInt("loop.rt_priority", 0, 0, 99, "", "SCHED_FIFO priority of the loop thread (0: do not ask)");
   s->AddInt("loop.cpu", -1, -1, 1023, "", "pin the loop thread to this CPU (-1: do not pin)");
   s->AddBool("loop.lock_memory", false, "mlockall the process before the loop starts");
+  s->AddInt("loop.rover_threads", 0, 0, 64, "",
+            "threads that step a run's rovers (a scenario's assets), each rover on one of them; 0: one a rover, at "
+            "most the cores; 1: all on the loop's thread. Any number gives the same bits");
   s->AddEnum("log.level", "info", {"trace", "debug", "info", "warn", "error", "off"}, "log level");
   s->AddDouble("log.status_period_s", 1.0, 0.0, 3600.0, "s",
                "wall time between status lines in realtime mode (0: none)");
@@ -47,6 +50,7 @@ RuntimeParams RuntimeParamsFromConfig(const Config& c) {
   p.mode = c.GetString("loop.mode") == "batch" ? LoopMode::kBatch : LoopMode::kRealTime;
   p.real_time_factor = c.GetDouble("loop.real_time_factor");
   p.spin_ns = std::llround(c.GetDouble("loop.spin_us") * 1e3);
+  p.rover_threads = static_cast<int>(c.GetInt("loop.rover_threads"));
   p.nap_ns = std::llround(c.GetDouble("loop.nap_us") * 1e3);
   p.realtime.fifo_priority = static_cast<int>(c.GetInt("loop.rt_priority"));
   p.realtime.cpu = static_cast<int>(c.GetInt("loop.cpu"));

@@ -57,9 +57,6 @@ void AddAssetSchema(Schema* schema) {
   item.AddDouble("height_m", 0, 0, 1000, "m", "a habitat's or mast's height; 0: 3.5 (habitat), its antenna (mast)");
   item.AddBool("relay", false, "others' links may go through this asset (a mast always relays)");
   item.AddString("via", "", "comma-separated relays this asset's link may use; empty: every relay");
-  schema->AddInt("loop.rover_threads", 0, 0, 64, "",
-                 "threads that step a run's rovers (assets), each rover on one of them; 0: one a rover, at most "
-                 "the cores; 1: all on the loop's thread. Any number gives the same bits");
   schema->AddList("assets", std::move(item),
                   "several assets in one world: rovers (each its own vehicle, drive, namespace and CAN interface), the "
                   "habitat (the base) and repeater masts; without it the scenario is the one rover of rover.*");

@@ -388,7 +388,7 @@ int RunAssets(const RunOptions& options, const Config& config) {
   };
   // the rovers of a tick on loop.rover_threads threads (0: one a rover, at most the cores)
   int64_t step_tick = 0;
-  const int threads_wanted = static_cast<int>(config.GetInt("loop.rover_threads"));
+  const int threads_wanted = rp.rover_threads;
   const int cores = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   RoverStepPool pool(std::min<int>(static_cast<int>(rovers.size()), threads_wanted > 0 ? threads_wanted : cores),
                      rovers.size(), [&](size_t i) { rovers[i].mission->Step(step_tick, latched[i].cmd); },

@@ -3,7 +3,7 @@
 //   name, description, seed
 //   time.epoch_utc, time.step_s, time.duration_s
 //   loop.mode, loop.real_time_factor, loop.spin_us, loop.nap_us, loop.rt_priority,
-//   loop.cpu, loop.lock_memory
+//   loop.cpu, loop.lock_memory, loop.rover_threads
 //   log.level, log.status_period_s
 #pragma once
 
@@ -27,6 +27,7 @@ struct RuntimeParams {
   LoopMode mode = LoopMode::kRealTime;
   double real_time_factor = 1.0;
   int64_t spin_ns = 0;
+  int rover_threads = 0;  // loop.rover_threads: 0, one a rover (at most the cores)
   int64_t nap_ns = 0;
   RealtimeSettings realtime;
   log::Level log_level = log::Level::kInfo;
