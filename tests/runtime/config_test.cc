@@ -133,7 +133,7 @@ TEST_F(ConfigTest, SetOverridesAnyKeyAndIsValidatedTheSameWay) {
             "--set key 'time.step_s': value 2 is out of range: expected 1e-05 <= time.step_s <= 1 s");
   EXPECT_EQ(ErrorOf(p, {"loop=1"}),
             "--set loop: 'loop' is a section; set one of its keys (mode, real_time_factor, spin_us, nap_us, "
-            "rt_priority, cpu, lock_memory)");
+            "rt_priority, cpu, lock_memory, rover_threads)");
 }
 
 // Paths in a scenario are relative to its folder, on the command line to
