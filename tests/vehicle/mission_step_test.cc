@@ -6,9 +6,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include <gtest/gtest.h>
+
+#include "selene/runtime/check.h"
+#include "selene/vehicle/soil_contact.h"
+#include "support.h"
 
 #include "selene/runtime/ephemeris.h"
 #include "selene/runtime/sim_time.h"
@@ -178,6 +183,50 @@ TEST(MissionStep, ACopiedStateSteppedAgainGivesTheSameBits) {
 // tips at atan(1) in roll and atan(1.5) in pitch; on a plane rising 10 deg
 // to the east the grade is all along the heading driving east, all across
 // it driving north (the left side, west, lower: negative).
+// soil.multipass: the LER driving 10 s east on flat lunar soil leaves its
+// ruts in the world's layer, under its left and right wheels and not
+// between them; without the key there is no layer.
+TEST(MissionStep, MultipassRoverLeavesItsRutsInTheWorldsLayer) {
+  MissionParams p = FlatTraverse();
+  p.power = false;
+  p.multibody = true;
+  p.rover_vehicle_file = selene_test::SourceDir() + "/vehicle/models/ler.yaml";
+  p.soil_classes = terrain::LoadSoilClasses(ReferenceSoilSets());
+  p.soil_class = "lunar_classic";
+  {
+    MissionWorld w;
+    MissionState s;
+    OpenMission(p, TenthSecond(), 100, &w, &s);
+    EXPECT_EQ(w.deformation, nullptr);
+  }
+  p.soil_multipass = true;
+  MissionWorld w;
+  MissionState s;
+  const MissionModel m = OpenMission(p, TenthSecond(), 100, &w, &s);
+  ASSERT_NE(w.deformation, nullptr);
+  StepTicks(m, 0, 100, &w, &s);
+  const Eigen::Vector3d at = w.rover->state().position;
+  EXPECT_GT(at.x(), 3.0);
+  const double half_track = 0.5 * LoadVehicle(p.rover_vehicle_file).track_m, behind = at.x() - 2.5;
+  const float left = w.deformation->At(behind, at.y() + half_track).rut_depth_m;
+  const float right = w.deformation->At(behind, at.y() - half_track).rut_depth_m;
+  std::printf("ruts 2.5 m behind the centre: left %.1f mm, right %.1f mm\n", 1e3 * left, 1e3 * right);
+  EXPECT_GT(left, 0.02f);
+  EXPECT_GT(right, 0.02f);
+  EXPECT_EQ(w.deformation->At(behind, at.y()).rut_depth_m, 0.0f);
+  // 1 cm cells in 1 MB cannot hold the rover's ruts at once: refused, naming the keys
+  p.soil_multipass_cell_m = 0.01;
+  p.soil_multipass_budget_mb = 1;
+  MissionWorld small;
+  MissionState small_state;
+  try {
+    OpenMission(p, TenthSecond(), 100, &small, &small_state);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'soil.multipass_budget_mb'"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Hazards, TipMarginStallAndSlopeAgainstClosedForms) {
   VehicleDescription v;
   v.track_m = 2;

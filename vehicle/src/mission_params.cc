@@ -75,6 +75,16 @@ void AddMissionSchema(Schema* s) {
   s->AddPath("soil.map_file", PathKind::kInputFile, "raster of soil class ids in the terrain frame (any GDAL format); empty: none");
   s->AddBool("soil.perturb", false,
              "draw every soil parameter once from its class's spread, seeded by the run's seed (Monte Carlo runs)");
+  s->AddBool("soil.bulldozing", false,
+             "Bekker's bulldozing resistance of the soil pushed ahead of a sunk wheel (vehicle/include/selene/vehicle/soil_contact.h)");
+  s->AddDouble("soil.slip_sinkage_n1", 0, 0, 2, "",
+               "slip sinkage (Ding et al. 2011): the sinkage exponent is n + n1 |slip|; 0: off");
+  s->AddBool("soil.multipass", false,
+             "multi-pass: every wheel leaves its rut in a deformation layer and reads the ruts ahead of it (Wong's "
+             "repetitive loading), so a rear wheel in a front wheel's rut meets compacted soil");
+  s->AddDouble("soil.multipass_cell_m", 0.05, 0.01, 1, "m", "cell size of the deformation layer");
+  s->AddDouble("soil.multipass_budget_mb", 16, 1, 4096, "MB",
+               "memory for the ruts; the least recently pressed ground past it is virgin again");
   s->AddBool("power.enabled", false, "run the power assembly (panel, battery, consumer)");
   s->AddDouble("power.panel.max_power_w", 2000, 0, 1e6, "W", "panel output at 1 AU, normal incidence");
   s->AddDouble("power.panel.incidence_exponent", 1.0, 0.1, 10, "", "k in cos(incidence)^k (1: cosine law)");
@@ -240,6 +250,11 @@ MissionParams MissionParamsFromConfig(const Config& c) {
     }
     m.soil_perturb = c.GetBool("soil.perturb");
     m.soil_seed = static_cast<uint64_t>(c.GetInt("seed"));
+    m.soil_bulldozing = c.GetBool("soil.bulldozing");
+    m.soil_slip_sinkage_n1 = c.GetDouble("soil.slip_sinkage_n1");
+    m.soil_multipass = c.GetBool("soil.multipass");
+    m.soil_multipass_cell_m = c.GetDouble("soil.multipass_cell_m");
+    m.soil_multipass_budget_mb = c.GetDouble("soil.multipass_budget_mb");
   }
   m.power = c.GetBool("power.enabled");
   m.panel.max_power_w = c.GetDouble("power.panel.max_power_w");

@@ -62,7 +62,22 @@ void OpenRover(MissionModel* m, MissionWorld* w, const TraverseState& start) {
                                ? terrain::SoilMap::Uniform(terrain::FindSoilClass(p.soil_classes, p.soil_class))
                                : terrain::LoadSoilMap(p.soil_map_file, p.soil_classes);
     w->soil = std::make_unique<terrain::SoilMap>(p.soil_perturb ? map.Perturbed(p.soil_seed) : std::move(map));
-    contacts = SoilContacts(ground, MapSoil(w->soil.get()));
+    SoilModelParams soil_model;
+    soil_model.bulldozing = p.soil_bulldozing;
+    soil_model.gravity_m_s2 = p.rover_gravity_m_s2;
+    soil_model.slip_sinkage_n1 = p.soil_slip_sinkage_n1;
+    if (p.soil_multipass) {
+      terrain::DeformationLayerParams layer;
+      layer.cell_m = p.soil_multipass_cell_m;
+      layer.budget_bytes = static_cast<int64_t>(p.soil_multipass_budget_mb * (1 << 20));
+      try {
+        w->deformation = std::make_unique<terrain::DeformationLayer>(layer);
+        w->deformation->Reserve(start.x, start.y, v.wheelbase_m + v.track_m);  // the rover's ruts at once
+      } catch (const Error& e) {
+        throw Error(fmt::format("keys 'soil.multipass_cell_m' and 'soil.multipass_budget_mb': {}", e.what()));
+      }
+    }
+    contacts = SoilContacts(ground, MapSoil(w->soil.get()), soil_model, w->deformation.get());
   } else {
     contacts = RigidContacts(ground);
   }

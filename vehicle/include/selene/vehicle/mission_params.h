@@ -7,7 +7,8 @@
 //   traverse.end_when_complete, traverse.stops_file, traverse.plan.*
 //   rover.model, rover.command, rover.command_file, rover.vehicle_file,
 //   rover.gravity_m_s2, rover.contact
-//   soil.classes_file, soil.class, soil.map_file, soil.perturb
+//   soil.classes_file, soil.class, soil.map_file, soil.perturb, soil.bulldozing,
+//   soil.slip_sinkage_n1, soil.multipass, soil.multipass_cell_m, soil.multipass_budget_mb
 //   power.enabled, power.panel.*, power.battery.*, power.consumer.*,
 //   power.vehicle_file
 //   thermal.enabled, thermal.battery.*, thermal.avionics.*, thermal.radiator.area_m2,
@@ -66,6 +67,12 @@ struct MissionParams {
   std::filesystem::path soil_map_file;           // raster of class ids; empty: none
   bool soil_perturb = false;                     // draw each class from its spreads
   uint64_t soil_seed = 1;                        // the run's seed
+  // the soil model's options (SoilModelParams), all off by default
+  bool soil_bulldozing = false;       // Bekker's bulldozing resistance
+  double soil_slip_sinkage_n1 = 0;    // Ding et al.'s slip sinkage: n + n1 |slip|
+  bool soil_multipass = false;        // ruts in a deformation layer every wheel reads and writes
+  double soil_multipass_cell_m = 0.05;
+  double soil_multipass_budget_mb = 16;
   bool power = false;
   SolarPanelParams panel;
   BatteryParams battery;

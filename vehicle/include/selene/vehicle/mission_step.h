@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "selene/runtime/sim_time.h"
+#include "selene/terrain/deformation_layer.h"
 #include "selene/terrain/dem.h"
 #include "selene/terrain/soil_map.h"
 #include "selene/terrain/terrain_query.h"
@@ -78,6 +79,11 @@ struct MissionWorld {
   // the terrain frame's latitude and longitude (null: the sky at the site)
   std::unique_ptr<terrain::FrameGeography> geo;
   std::unique_ptr<terrain::SoilMap> soil;         // outlives the rover's contacts
+  // soil.multipass: the ruts the wheels leave (outlives the rover's
+  // contacts); the scene can draw them (DeformationLayer::RutDepths, on
+  // the thread that steps the mission). Null without soil.multipass. World,
+  // not MissionState: a copied state stepped again meets the first's ruts.
+  std::unique_ptr<terrain::DeformationLayer> deformation;
   std::unique_ptr<MultibodyRover> rover;          // rover.model multibody; else null
 };
 
