@@ -108,7 +108,6 @@ bool RenderShadowMaps(Renderer::Impl& m, const RendererOptions& o, const Eigen::
     }
   }
   stats->static_shadow_refreshes = m.static_refreshes;
-  stats->static_shadow_refreshes = m.static_refreshes;
   return shadows;
 }
 
