@@ -125,6 +125,9 @@ add_dependencies(terrain_test selene)
 selene_add_test(vehicle_test
   SOURCES
     vehicle/dc_motor_test.cc
+    vehicle/drive_test.cc
+    vehicle/steering_test.cc
+    vehicle/suspension_test.cc
     vehicle/drive_power_test.cc
     vehicle/mission_step_test.cc
     vehicle/multibody_rover_test.cc

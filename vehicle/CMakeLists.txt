@@ -5,6 +5,9 @@ pkg_check_modules(BULLET64 REQUIRED IMPORTED_TARGET bullet-float64)
 
 add_library(selene_vehicle
   src/dc_motor.cc
+  src/drive.cc
+  src/steering.cc
+  src/suspension.cc
   src/drive_power.cc
   src/navigator.cc
   src/power.cc

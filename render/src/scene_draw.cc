@@ -174,9 +174,9 @@ void DrawAll(Renderer::Impl& m, const RendererOptions& o, DrawContext dc, const 
                              .toRotationMatrix();
     head_pose.translation() -= head_pose.linear().col(0) * 0.08;  // behind the lenses
     part(m.box, head_pose, {0.12, m.mast.baseline_m + 0.1, 0.1}, 0.3);
-    const double r = v.wheel_radius_m, xs[3] = {0.5 * v.wheelbase_m, 0.0, -0.5 * v.wheelbase_m};
-    for (int k = 0; k < 6; ++k) {
-      const double wx = xs[k / 2], side = k % 2 == 0 ? 1.0 : -1.0, wy = side * 0.5 * v.track_m;
+    const double r = v.wheel_radius_m;
+    for (int k = 0; k < v.wheel_count(); ++k) {
+      const double wx = v.wheels[k].x_m, side = v.wheels[k].left ? 1.0 : -1.0, wy = v.wheels[k].y_m;
       const double wz = r - h + s.suspension[k];
       Eigen::Isometry3d wheel = at(wx, wy, wz);
       wheel.linear() = (Eigen::AngleAxisd(s.steer[k], Eigen::Vector3d::UnitZ()) *

@@ -80,5 +80,36 @@ TEST(DcMotor, BadParamsNameTheField) {
   }
 }
 
+// A series-wound motor (torque L i^2, EMF L i w) spun up freely against a
+// constant load settles where DcMotorSteady's series closed form puts it,
+// and its energy ledger closes.
+TEST(DcMotor, SeriesWindingSettlesAtItsSteadyState) {
+  DcMotorParams p;
+  p.winding = DcMotorWinding::kSeries;
+  p.field_inductance = 0.00415;
+  p.resistance_ohm = 1.1;
+  p.damping = 1e-6;
+  p.rotor_inertia = 5e-5;
+  p.max_voltage = 36;
+  p.max_current = 30;
+  p.gear_ratio = 80;
+  p.gear_efficiency = 0.8;
+  ValidateDcMotorParams(p);
+  const double load = 12.0;
+  DcMotorState s;
+  DcMotorOutput out;
+  for (int k = 0; k < 200000; ++k) StepDcMotor(p, {36, load}, 1e-5, &s, &out);
+  const DcMotorSteadyState steady = DcMotorSteady(p, 36, load);
+  EXPECT_NEAR(s.speed / steady.speed, 1.0, 1e-3);
+  EXPECT_NEAR(out.current / steady.current, 1.0, 1e-3);
+  // L i^2 balances the reflected load
+  EXPECT_NEAR(p.field_inductance * steady.current * steady.current - p.damping * steady.speed,
+              load / (p.gear_ratio * p.gear_efficiency), 1e-9);
+  const double ledger = s.copper_loss_J + s.damping_loss_J + s.gear_loss_J + s.output_work_J + s.kinetic_energy_J;
+  EXPECT_NEAR(ledger / s.electrical_energy_J, 1.0, 2e-3);
+  p.field_inductance = 0;
+  EXPECT_THROW(ValidateDcMotorParams(p), Error);
+}
+
 }  // namespace
 }  // namespace selene::vehicle

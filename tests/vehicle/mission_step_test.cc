@@ -239,6 +239,7 @@ TEST(Hazards, TipMarginStallAndSlopeAgainstClosedForms) {
   const double a = 10 * kDeg;
   const Eigen::Vector3d n(-std::sin(a), 0, std::cos(a));
   RoverState st;
+  st.wheels = 6;
   st.roll = 0.2;
   st.pitch = 0.1;
   st.velocity = {0.1, 0, 0};  // under a fifth of 1 m/s: a stall

@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <span>
 #include <cstdio>
+#include <cstring>
 #include <numbers>
 #include <tuple>
 
@@ -20,7 +22,7 @@ namespace {
 
 const std::string kLer = selene_test::SourceDir() + "/vehicle/models/ler.yaml";
 
-std::array<std::unique_ptr<WheelContact>, 6> FlatContacts() { return RigidContacts(TerrainGround(nullptr)); }
+WheelContacts FlatContacts() { return RigidContacts(6, TerrainGround(nullptr)); }
 
 // At rest on flat ground the six wheel loads carry the whole weight, and by
 // the symmetry of the geometry (centre of mass over the middle axle, equal
@@ -33,13 +35,13 @@ TEST(MultibodyRover, StaticWheelLoadsCarryTheWeight) {
     MultibodyRover rover(v, o, FlatContacts());
     for (int k = 0; k < static_cast<int>(8.0 / rover.step_s()); ++k) rover.Step({});
     double sum = 0;
-    for (double f : rover.state().normal_force) sum += f;
+    const std::span<const double> loads(rover.state().normal_force.data(), rover.wheel_count());
+    for (double f : loads) sum += f;
     const double weight = v.total_mass_kg() * g;
     std::printf("g %.3f: wheel loads sum %.2f N of %.2f N (%.4f); per wheel %.1f .. %.1f N\n", g, sum, weight,
-                sum / weight, *std::min_element(rover.state().normal_force.begin(), rover.state().normal_force.end()),
-                *std::max_element(rover.state().normal_force.begin(), rover.state().normal_force.end()));
+                sum / weight, *std::min_element(loads.begin(), loads.end()), *std::max_element(loads.begin(), loads.end()));
     EXPECT_NEAR(sum / weight, 1.0, 0.005) << "g = " << g;
-    for (double f : rover.state().normal_force) EXPECT_NEAR(f / (weight / 6), 1.0, 0.02) << "g = " << g;
+    for (double f : loads) EXPECT_NEAR(f / (weight / 6), 1.0, 0.02) << "g = " << g;
     EXPECT_NEAR(rover.state().velocity.norm(), 0.0, 1e-3);
   }
 }
@@ -172,11 +174,11 @@ namespace {
 
 // The contacts a rover test runs on: the rigid one, and the soil model on
 // the classic lunar soil.
-std::array<std::unique_ptr<WheelContact>, 6> ContactsFor(const std::string& kind, const GroundFn& ground) {
-  if (kind == "rigid") return RigidContacts(ground);
+WheelContacts ContactsFor(const std::string& kind, const GroundFn& ground) {
+  if (kind == "rigid") return RigidContacts(6, ground);
   static const terrain::SoilClass lunar =
       terrain::FindSoilClass(terrain::LoadSoilClasses(ReferenceSoilSets()), "lunar_classic");
-  return SoilContacts(ground, [](double, double) { return &lunar; });
+  return SoilContacts(6, ground, [](double, double) { return &lunar; });
 }
 
 // A 20 cm step under the front-left wheel's track: the body's response is
@@ -414,7 +416,7 @@ TEST(MultibodyRover, BodyInTheGroundIsPushedOutByTheContactSpring) {
     MultibodyRoverOptions o;
     o.step_s = step;
     o.collision.ground = mound;  // the body only: the wheels stand on flat ground
-    MultibodyRover rover(v, o, RigidContacts(TerrainGround(nullptr)));
+    MultibodyRover rover(v, o, RigidContacts(6, TerrainGround(nullptr)));
     double max_up = 0;
     for (int k = 0; k < static_cast<int>(2.0 / step); ++k) {
       rover.Step({});
@@ -433,13 +435,13 @@ TEST(MultibodyRover, BadCollisionOptionsAreRejected) {
   MultibodyRoverOptions o;
   o.collision.ground = TerrainGround(nullptr);
   o.collision.spacing_m = 0.001;
-  EXPECT_THROW(MultibodyRover(v, o, RigidContacts(TerrainGround(nullptr))), Error);
+  EXPECT_THROW(MultibodyRover(v, o, RigidContacts(6, TerrainGround(nullptr))), Error);
   o.collision.spacing_m = 0.5;
   o.collision.rocks = {{1, 1, 0, 0.2}};
-  EXPECT_THROW(MultibodyRover(v, o, RigidContacts(TerrainGround(nullptr))), Error);
+  EXPECT_THROW(MultibodyRover(v, o, RigidContacts(6, TerrainGround(nullptr))), Error);
   o.collision.rocks.clear();
   o.collision.contact_stiffness_N_m = 0;
-  EXPECT_THROW(MultibodyRover(v, o, RigidContacts(TerrainGround(nullptr))), Error);
+  EXPECT_THROW(MultibodyRover(v, o, RigidContacts(6, TerrainGround(nullptr))), Error);
 }
 
 }  // namespace
@@ -504,7 +506,7 @@ TEST(MultibodyRover, PlaceOnGroundStandsTheRoverOnTheGround) {
       MultibodyRoverOptions o;
       o.collision.ground = ground;
       PlaceOnGround(v, ground, x, y, yaw, &o);
-      MultibodyRover rover(v, o, RigidContacts(ground));
+      MultibodyRover rover(v, o, RigidContacts(6, ground));
       rover.Step({});
       // one 0.5 ms step from rest sinks nothing measurable
       const RoverState& st = rover.state();
@@ -596,6 +598,95 @@ TEST(MultibodyRover, NavigatorDriveOverRoughTerrainStaysOnTheGround) {
     EXPECT_LT(d.path, 1.3 * l.speed * l.seconds) << where;
     EXPECT_GT(d.path, 0.2 * l.speed * l.seconds) << where;
   }
+}
+
+// Every number of the state that the next step starts from, bit for bit.
+void ExpectSameBits(const RoverState& a, const RoverState& b) {
+  const auto same = [](double x, double y) { return std::memcmp(&x, &y, sizeof x) == 0; };
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_TRUE(same(a.position[i], b.position[i])) << i << ": " << a.position[i] << " vs " << b.position[i];
+    EXPECT_TRUE(same(a.velocity[i], b.velocity[i])) << i;
+    EXPECT_TRUE(same(a.imu_accel[i], b.imu_accel[i])) << i;
+  }
+  ASSERT_EQ(a.coordinates.joints, b.coordinates.joints);
+  for (int j = 0; j < a.coordinates.joints; ++j) {
+    EXPECT_TRUE(same(a.coordinates.q[j], b.coordinates.q[j])) << j;
+    EXPECT_TRUE(same(a.coordinates.qd[j], b.coordinates.qd[j])) << j;
+  }
+  for (int k = 0; k < a.wheels; ++k) {
+    EXPECT_TRUE(same(a.drive[k].speed_integral_rad, b.drive[k].speed_integral_rad)) << k;
+    EXPECT_TRUE(same(a.contact_history[k].plastic_sinkage_m, b.contact_history[k].plastic_sinkage_m)) << k;
+    EXPECT_TRUE(same(a.contact_history[k].slip_x, b.contact_history[k].slip_x)) << k;
+    EXPECT_EQ(a.encoder_count[k], b.encoder_count[k]) << k;
+  }
+  EXPECT_TRUE(same(a.electrical_energy_J, b.electrical_energy_J));
+  EXPECT_TRUE(same(a.time_s, b.time_s));
+  EXPECT_EQ(a.imu_samples, b.imu_samples);
+  EXPECT_EQ(a.collision_window_moves, b.collision_window_moves);
+}
+
+// The rover's state is plain data: a copy restored, into the same rover or
+// a second one built alike, steps on to the same bits as the rover that
+// went on from it -- the speed loops' integrators, the IMU's noise stream,
+// the encoders, the soil's ruts and relaxed slips, the collision window.
+TEST(MultibodyRover, RestoredStateStepsOnToTheSameBits) {
+  const VehicleDescription v = LoadVehicle(kLer);
+  static const terrain::SoilClass lunar = terrain::FindSoilClass(
+      terrain::LoadSoilClasses(selene_test::SourceDir() + "/terrain_cache/soils/reference_sets.json"), "lunar_classic");
+  const auto make = [&] {
+    MultibodyRoverOptions o;
+    o.collision.ground = TerrainGround(nullptr);  // a window streamed along, never touched
+    o.collision.window_m = 8;
+    o.imu.gyro_noise = 1e-3;
+    return std::make_unique<MultibodyRover>(
+        v, o, SoilContacts(6, TerrainGround(nullptr), [](double, double) { return &lunar; }));
+  };
+  auto rover = make();
+  const VelocityControllerParams cp = ControllerParamsFor(*rover);
+  VelocityControllerState cs;
+  const auto drive = [&](MultibodyRover* r, VelocityControllerState* s, int steps) {
+    for (int k = 0; k < steps; ++k) {
+      VelocityControllerOutput out;
+      StepVelocityController(cp, {1.2, 0.1}, r->step_s(), s, &out);
+      r->Step({out.steer, out.wheel_speed, -1});
+    }
+  };
+  drive(rover.get(), &cs, 1500);
+  const RoverState saved = rover->state();
+  const VelocityControllerState saved_controller = cs;
+  drive(rover.get(), &cs, 1500);
+  const RoverState went_on = rover->state();
+  EXPECT_GT(went_on.collision_window_moves, saved.collision_window_moves);  // the window moved meanwhile
+  // back into the same rover
+  rover->Restore(saved);
+  cs = saved_controller;
+  drive(rover.get(), &cs, 1500);
+  ExpectSameBits(rover->state(), went_on);
+  // into a second rover
+  auto twin = make();
+  twin->Restore(saved);
+  VelocityControllerState twin_cs = saved_controller;
+  drive(twin.get(), &twin_cs, 1500);
+  ExpectSameBits(twin->state(), went_on);
+  // a state of another layout does not fit
+  const VehicleDescription lrv = LoadVehicle(selene_test::SourceDir() + "/vehicle/models/lrv.yaml");
+  MultibodyRover four(lrv, {}, RigidContacts(4, TerrainGround(nullptr)));
+  EXPECT_THROW(four.Restore(saved), Error);
+}
+
+// Advance substeps a tick; a tick that is no whole number of steps is refused.
+TEST(MultibodyRover, AdvanceSubstepsATick) {
+  const VehicleDescription v = LoadVehicle(kLer);
+  MultibodyRoverOptions o;
+  o.step_s = 0.002;
+  MultibodyRover a(v, o, FlatContacts()), b(v, o, FlatContacts());
+  RoverCommand c;
+  c.wheel_speed.fill(1.0);
+  EXPECT_EQ(a.Advance(0.01, c), 5);
+  for (int k = 0; k < 5; ++k) b.Step(c);
+  ExpectSameBits(a.state(), b.state());
+  EXPECT_THROW(a.Advance(0.003, c), Error);
+  EXPECT_THROW(a.Advance(0, c), Error);
 }
 
 }  // namespace

@@ -425,7 +425,7 @@ Climb DriveUphill(const SoilClass& soil, double angle, double speed, double seco
   MultibodyRoverOptions o;
   o.gravity = g;
   o.start_pitch = angle;
-  MultibodyRover rover(v, o, SoilContacts(InclinedPlane(angle), [&soil](double, double) { return &soil; }));
+  MultibodyRover rover(v, o, SoilContacts(6, InclinedPlane(angle), [&soil](double, double) { return &soil; }));
   const VelocityControllerParams cp = ControllerParamsFor(rover);
   VelocityControllerState cs;
   Climb c;
@@ -501,7 +501,7 @@ TEST(SoilRover, NoCreepAtRestOnASlope) {
     MultibodyRoverOptions o;
     o.gravity = GravityFor(s);
     o.start_pitch = angle;
-    MultibodyRover rover(v, o, SoilContacts(InclinedPlane(angle), [&s](double, double) { return &s; }));
+    MultibodyRover rover(v, o, SoilContacts(6, InclinedPlane(angle), [&s](double, double) { return &s; }));
     for (int k = 0; k < static_cast<int>(6.0 / rover.step_s()); ++k) rover.Step({});
     const Eigen::Vector3d p0 = rover.state().position;
     for (int k = 0; k < static_cast<int>(10.0 / rover.step_s()); ++k) rover.Step({});
@@ -532,7 +532,7 @@ TEST(SoilRover, SameSeedSameTrajectory) {
     const SoilClass s = terrain::PerturbSoilClass(lunar, seed);
     const VehicleDescription v = LoadVehicle(kSoilLer);
     MultibodyRoverOptions o;
-    MultibodyRover rover(v, o, SoilContacts(InclinedPlane(0.05), [&s](double, double) { return &s; }));
+    MultibodyRover rover(v, o, SoilContacts(6, InclinedPlane(0.05), [&s](double, double) { return &s; }));
     const VelocityControllerParams cp = ControllerParamsFor(rover);
     VelocityControllerState cs;
     for (int k = 0; k < 8000; ++k) {

@@ -316,7 +316,7 @@ TEST(SoilMultipass, RearWheelsOfTheRoverSinkLessAndASecondTraverseDiffers) {
   const auto drive = [&]() {
     MultibodyRoverOptions o;
     o.gravity = kMpMoonG;
-    MultibodyRover rover(v, o, SoilContacts(InclinedPlane(0), [&s](double, double) { return &s; }, {}, &layer));
+    MultibodyRover rover(v, o, SoilContacts(6, InclinedPlane(0), [&s](double, double) { return &s; }, {}, &layer));
     const VelocityControllerParams cp = ControllerParamsFor(rover);
     VelocityControllerState cs;
     Traverse t;

@@ -32,7 +32,7 @@ void ImpliedMotion(const VelocityControllerParams& p, const VelocityControllerOu
                    double* w) {
   // normal equations of the 3-parameter fit
   double a[3][3] = {}, b[3] = {};
-  for (int k = 0; k < kWheels; ++k) {
+  for (int k = 0; k < 6; ++k) {
     const double sx = o.wheel_speed[k] * p.wheel_radius * std::cos(o.steer[k]);
     const double sy = o.wheel_speed[k] * p.wheel_radius * std::sin(o.steer[k]);
     const double rows[2][3] = {{1, 0, -p.wheel_y[k]}, {0, 1, p.wheel_x[k]}};
@@ -66,12 +66,12 @@ TEST(VelocityController, StraightAheadAndReverse) {
   ValidateVelocityControllerParams(p);
   VelocityControllerState s;
   VelocityControllerOutput o = Settle(p, {1.0, 0.0}, &s);
-  for (int k = 0; k < kWheels; ++k) {
+  for (int k = 0; k < 6; ++k) {
     EXPECT_NEAR(o.steer[k], 0.0, 1e-12);
     EXPECT_NEAR(o.wheel_speed[k], 1.0 / 0.4, 1e-9);
   }
   o = Settle(p, {-0.5, 0.0}, &s);
-  for (int k = 0; k < kWheels; ++k) {
+  for (int k = 0; k < 6; ++k) {
     EXPECT_NEAR(o.steer[k], 0.0, 1e-9);  // no half-turn of the wheels to reverse
     EXPECT_NEAR(o.wheel_speed[k], -0.5 / 0.4, 1e-9);
   }
@@ -84,7 +84,7 @@ TEST(VelocityController, ArcAboutOneCentreWithoutWheelFighting) {
   VelocityControllerState s;
   const VelocityControllerOutput o = Settle(p, {1.0, 0.2}, &s);
   const double icr_y = 1.0 / 0.2;
-  for (int k = 0; k < kWheels; ++k) {
+  for (int k = 0; k < 6; ++k) {
     const double rx = p.wheel_x[k], ry = p.wheel_y[k] - icr_y;  // ICR -> wheel
     const double dir_x = std::cos(o.steer[k]), dir_y = std::sin(o.steer[k]);
     EXPECT_NEAR(dir_x * rx + dir_y * ry, 0.0, 1e-9) << k;
@@ -113,19 +113,19 @@ TEST(VelocityController, PointTurnAboutTheOrigin) {
   EXPECT_NEAR(std::abs(o.wheel_speed[2]) * p.wheel_radius, 0.3 * 1.0, 1e-9);
   // corner wheels tangent to the circle through them
   EXPECT_NEAR(std::abs(o.wheel_speed[0]) * p.wheel_radius, 0.3 * std::hypot(1.6, 1.0), 1e-9);
-  for (int k = 0; k < kWheels; ++k) EXPECT_LE(std::abs(o.steer[k]), p.max_steer + 1e-12);
+  for (int k = 0; k < 6; ++k) EXPECT_LE(std::abs(o.steer[k]), p.max_steer + 1e-12);
 }
 
 TEST(VelocityController, SteerRateAccelerationAndJerkLimits) {
   const VelocityControllerParams p = Rover();
   VelocityControllerState s;
   VelocityControllerOutput o;
-  std::array<double, kWheels> prev{};
+  std::array<double, 6> prev{};
   double prev_v = 0, prev_a = 0;
   const double dt = 1e-3;
   for (int k = 0; k < 5000; ++k) {
     StepVelocityController(p, {2.0, 0.4}, dt, &s, &o);
-    for (int i = 0; i < kWheels; ++i) {
+    for (int i = 0; i < 6; ++i) {
       EXPECT_LE(std::abs(o.steer[i] - prev[i]), p.max_steer_rate * dt + 1e-12);
       prev[i] = o.steer[i];
     }
@@ -137,7 +137,7 @@ TEST(VelocityController, SteerRateAccelerationAndJerkLimits) {
   }
   // the fastest wheel at the top speed, not beyond
   double fastest = 0;
-  for (int i = 0; i < kWheels; ++i) fastest = std::max(fastest, std::abs(o.wheel_speed[i]) * p.wheel_radius);
+  for (int i = 0; i < 6; ++i) fastest = std::max(fastest, std::abs(o.wheel_speed[i]) * p.wheel_radius);
   EXPECT_LE(fastest, p.max_speed + 1e-9);
 }
 
@@ -145,7 +145,7 @@ TEST(VelocityController, NonFiniteCommandsStop) {
   const VelocityControllerParams p = Rover();
   VelocityControllerState s;
   const VelocityControllerOutput o = Settle(p, {std::nan(""), INFINITY}, &s);
-  for (int k = 0; k < kWheels; ++k) EXPECT_EQ(o.wheel_speed[k], 0.0);
+  for (int k = 0; k < 6; ++k) EXPECT_EQ(o.wheel_speed[k], 0.0);
 }
 
 TEST(VelocityController, BadParams) {
@@ -153,6 +153,39 @@ TEST(VelocityController, BadParams) {
   p.wheel_x[1] = p.wheel_x[0];
   p.wheel_y[1] = p.wheel_y[0];
   EXPECT_THROW(ValidateVelocityControllerParams(p), Error);
+}
+
+// Skid steering: no wheel steers; each rolls at the forward part of its
+// contact point's velocity, v - w y (the rest is scrub), so a point turn
+// drives the sides in opposite directions.
+TEST(VelocityController, UnsteeredWheelsRollStraightAtTheirForwardSpeed) {
+  VelocityControllerParams p = Rover();
+  for (int k = 0; k < 6; ++k) p.unsteered[k] = true;
+  p.max_steer = 0;
+  ValidateVelocityControllerParams(p);
+  VelocityControllerState s;
+  const VelocityControllerOutput o = Settle(p, {0.4, 0.2}, &s);
+  for (int k = 0; k < 6; ++k) {
+    EXPECT_EQ(o.steer[k], 0.0) << k;
+    EXPECT_NEAR(o.wheel_speed[k] * p.wheel_radius, 0.4 - 0.2 * p.wheel_y[k], 1e-9) << k;
+  }
+  VelocityControllerState t;
+  const VelocityControllerOutput turn = Settle(p, {0, 0.2}, &t);
+  EXPECT_LT(turn.wheel_speed[0] * turn.wheel_speed[1], 0.0);  // left and right opposite
+}
+
+// A linkage-steered vehicle makes no point turns: the yaw rate is held to
+// |v| times its tightest curvature, and at rest it does not turn at all.
+TEST(VelocityController, MaxCurvatureHoldsTheTurn) {
+  VelocityControllerParams p = Rover();
+  p.max_curvature = 0.25;  // 4 m
+  VelocityControllerState s;
+  const VelocityControllerOutput o = Settle(p, {0.8, 0.5}, &s);
+  EXPECT_NEAR(o.w, 0.2, 1e-6);
+  VelocityControllerState t;
+  const VelocityControllerOutput still = Settle(p, {0.0, 0.5}, &t);
+  EXPECT_NEAR(still.w, 0.0, 1e-9);
+  for (int k = 0; k < 6; ++k) EXPECT_NEAR(still.wheel_speed[k], 0.0, 1e-9) << k;
 }
 
 }  // namespace

@@ -184,7 +184,7 @@ nlohmann::json BenchPredict(const BenchPredictOptions& b) {
   const double x0 = 256, y0 = 206;
   o.start = {x0, y0, *q.Height(x0, y0)};
   o.collision.ground = ground;
-  vehicle::MultibodyRover rover(v, o, vehicle::SoilContacts(ground, [&soil](double, double) { return &soil; }));
+  vehicle::MultibodyRover rover(v, o, vehicle::SoilContacts(v.wheel_count(), ground, [&soil](double, double) { return &soil; }));
   const vehicle::VelocityControllerParams cp = vehicle::ControllerParamsFor(rover);
   vehicle::VelocityControllerState cs;
   vehicle::PredictorParams pp;

@@ -34,7 +34,7 @@ Drive DriveOn(const vehicle::VehicleDescription& v, const terrain::SoilClass& so
   vehicle::MultibodyRoverOptions o;
   o.gravity = g;
   o.start_pitch = angle;
-  vehicle::MultibodyRover rover(v, o, vehicle::SoilContacts(vehicle::InclinedPlane(angle), [&soil](double, double) { return &soil; }));
+  vehicle::MultibodyRover rover(v, o, vehicle::SoilContacts(v.wheel_count(), vehicle::InclinedPlane(angle), [&soil](double, double) { return &soil; }));
   const vehicle::VelocityControllerParams cp = vehicle::ControllerParamsFor(rover);
   vehicle::VelocityControllerState cs;
   const int steps = static_cast<int>(seconds / rover.step_s());
@@ -104,8 +104,8 @@ nlohmann::json BenchRover(const std::string& vehicle_file, double step_s, double
       o.collision.rocks = small_rocks;
       vehicle::MultibodyRover rover(v, o,
                                     kinds[c] == "rigid"
-                                        ? vehicle::RigidContacts(ground)
-                                        : vehicle::SoilContacts(ground, [&soil](double, double) { return &soil; }));
+                                        ? vehicle::RigidContacts(v.wheel_count(), ground)
+                                        : vehicle::SoilContacts(v.wheel_count(), ground, [&soil](double, double) { return &soil; }));
       const vehicle::VelocityControllerParams cp = vehicle::ControllerParamsFor(rover);
       vehicle::VelocityControllerState cs;
       // the navigator holds the line to a point straight ahead, beyond the

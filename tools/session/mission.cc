@@ -76,7 +76,7 @@ void Mission::AddReportFields(nlohmann::json* r) const {
       (*r)["rover_drive_energy_Wh"] = rover->state().electrical_energy_J / 3600.0;
       (*r)["rover_contact"] = p.soil_contact ? "soil" : "rigid";
       (*r)["wheel_sinkage_max_m"] = hs.sinkage_max_m;
-      (*r)["wheel_slip_mean"] = hs.slip_samples ? hs.slip_sum / (6.0 * static_cast<double>(hs.slip_samples)) : 0.0;
+      (*r)["wheel_slip_mean"] = hs.slip_samples ? hs.slip_sum / (static_cast<double>(rover->wheel_count()) * static_cast<double>(hs.slip_samples)) : 0.0;
       (*r)["body_contact_s"] = hs.body_contact_s;
       nlohmann::json hz = {{"tip_margin_min_deg", hs.tip_margin_min_deg},
                            {"tip_over", hs.tip_margin_min_deg < 0},

@@ -101,8 +101,9 @@ io::RosFrames RosFramesOf(const vehicle::MissionParams& mp, const render::Render
   if (!mp.multibody || mp.rover_vehicle_file.empty()) return f;
   const vehicle::VehicleDescription v = vehicle::LoadVehicle(mp.rover_vehicle_file);
   const vehicle::StanceGeometry g = vehicle::StanceGeometryOf(v);
-  f.wheels = true;
-  for (int k = 0; k < 6; ++k) f.hub[k] = {g.wheel_x[k], g.wheel_y[k], v.wheel_radius_m - v.cg_height_m};
+  // the ROS frames name six wheels (fl .. rr); another count publishes none yet
+  f.wheels = v.wheel_count() == 6;
+  for (int k = 0; f.wheels && k < 6; ++k) f.hub[k] = {g.wheel_x[k], g.wheel_y[k], v.wheel_radius_m - v.cg_height_m};
   f.camera = true;
   const Eigen::Vector3d head = render::MastHeadFor(v);
   for (int k = 0; k < 3; ++k) f.camera_position[k] = head[k];

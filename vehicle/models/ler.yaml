@@ -7,7 +7,7 @@ description: pressurised six-wheel rover; UPR chassis plus a rigid cabin
 templates:
   chassis: rigid_chassis_with_cabin
   suspension: double_wishbone
-  steering: revolute_steer
+  steering: corner_revolute
   drive: dc_motor_gearbox
 chassis:
   mass_kg: 1300            # [assumed] the UPR chassis without wheels (see upr.yaml)

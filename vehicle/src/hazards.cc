@@ -45,10 +45,10 @@ void StepHazards(const HazardParams& p, const HazardInput& in, HazardState* s) {
     }
   }
   s->slip_now = 0;
-  for (int w = 0; w < 6; ++w) {
+  for (int w = 0; w < st.wheels; ++w) {
     s->sinkage_max_m = std::max(s->sinkage_max_m, st.sinkage[w]);
     s->slip_sum += std::abs(st.slip[w]);
-    s->slip_now += std::abs(st.slip[w]) / 6;
+    s->slip_now += std::abs(st.slip[w]) / static_cast<double>(st.wheels);
   }
   ++s->slip_samples;
 }

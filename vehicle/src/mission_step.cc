@@ -56,7 +56,7 @@ void OpenRover(MissionModel* m, MissionWorld* w, const TraverseState& start) {
   const MissionParams& p = m->params;
   const VehicleDescription v = LoadVehicle(p.rover_vehicle_file);
   const GroundFn ground = TerrainGround(w->terrain.get());
-  std::array<std::unique_ptr<WheelContact>, 6> contacts;
+  WheelContacts contacts;
   if (p.soil_contact) {
     terrain::SoilMap map = p.soil_map_file.empty()
                                ? terrain::SoilMap::Uniform(terrain::FindSoilClass(p.soil_classes, p.soil_class))
@@ -77,9 +77,9 @@ void OpenRover(MissionModel* m, MissionWorld* w, const TraverseState& start) {
         throw Error(fmt::format("keys 'soil.multipass_cell_m' and 'soil.multipass_budget_mb': {}", e.what()));
       }
     }
-    contacts = SoilContacts(ground, MapSoil(w->soil.get()), soil_model, w->deformation.get());
+    contacts = SoilContacts(v.wheel_count(), ground, MapSoil(w->soil.get()), soil_model, w->deformation.get());
   } else {
-    contacts = RigidContacts(ground);
+    contacts = RigidContacts(v.wheel_count(), ground);
   }
   // physics substeps of at most the contacts' validated step
   double validated = contacts[0]->ValidatedStep();
@@ -195,7 +195,7 @@ void StepPower(const MissionModel& m, const TraverseOutput& motion, int64_t tick
                {std::hypot(motion.horizontal_speed_m_s, motion.vertical_speed_m_s),
                 std::atan2(motion.vertical_speed_m_s, std::max(1e-9, motion.horizontal_speed_m_s)),
                 p.consumer.mass_kg, p.consumer.gravity_m_s2, p.consumer.rolling_resistance_fraction,
-                v.wheel_radius_m},
+                v.wheel_radius_m, v.wheel_count()},
                &drive);
     pw.motor_Wh += drive.electrical_w * dt / 3600.0;
     pw.wheel_work_Wh += drive.mechanical_w * dt / 3600.0;

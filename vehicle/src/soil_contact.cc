@@ -346,10 +346,9 @@ void SoilWheelContact::Compute(const WheelContactInput& in, WheelContactOutput* 
   out->slip_angle = std::atan2(vy, std::abs(vx));
 }
 
-std::array<std::unique_ptr<WheelContact>, 6> SoilContacts(const GroundFn& ground, const SoilFn& soil,
-                                                          const SoilModelParams& params,
-                                                          terrain::DeformationLayer* layer) {
-  std::array<std::unique_ptr<WheelContact>, 6> c;
+WheelContacts SoilContacts(int wheels, const GroundFn& ground, const SoilFn& soil, const SoilModelParams& params,
+                           terrain::DeformationLayer* layer) {
+  WheelContacts c(static_cast<size_t>(std::max(wheels, 0)));
   for (auto& w : c) w = std::make_unique<SoilWheelContact>(ground, soil, params, layer);
   return c;
 }

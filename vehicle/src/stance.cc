@@ -21,7 +21,7 @@ Stance StanceOnGround(const GroundFn& ground, const StanceGeometry& g, double x,
   Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
   Eigen::Vector3d atz = Eigen::Vector3d::Zero();
   if (ground) {
-    for (int k = 0; k < 6; ++k) {
+    for (int k = 0; k < g.wheels; ++k) {
       const Eigen::Vector2d centre = Eigen::Vector2d(x, y) + g.wheel_x[k] * fwd + g.wheel_y[k] * left;
       std::optional<double> contact;
       for (const double f : kTyreSamples) {
@@ -70,10 +70,10 @@ Stance StanceOnGround(const GroundFn& ground, const StanceGeometry& g, double x,
 
 StanceGeometry StanceGeometryOf(const VehicleDescription& v) {
   StanceGeometry g;
-  const double xs[3] = {0.5 * v.wheelbase_m, 0.0, -0.5 * v.wheelbase_m};
-  for (int k = 0; k < 6; ++k) {
-    g.wheel_x[k] = xs[k / 2];
-    g.wheel_y[k] = (k % 2 == 0 ? 0.5 : -0.5) * v.track_m;
+  g.wheels = v.wheel_count();
+  for (int k = 0; k < g.wheels; ++k) {
+    g.wheel_x[k] = v.wheels[k].x_m;
+    g.wheel_y[k] = v.wheels[k].y_m;
   }
   g.wheel_radius_m = v.wheel_radius_m;
   return g;

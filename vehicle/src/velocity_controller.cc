@@ -38,12 +38,19 @@ void Limit(double target, double max_rate, double max_jerk, double dt, double* v
 
 void ValidateVelocityControllerParams(const VelocityControllerParams& p) {
   SELENE_THROW_UNLESS(p.wheel_radius > 0, "wheel_radius {} must be positive", p.wheel_radius);
-  SELENE_THROW_UNLESS(p.max_steer > 0 && p.max_steer <= kPi, "max_steer {} must lie in (0, pi]", p.max_steer);
-  for (const auto& [v, name] : {std::pair{p.max_steer_rate, "max_steer_rate"}, {p.max_speed, "max_speed"},
+  SELENE_THROW_UNLESS(p.wheels >= 2 && p.wheels <= kMaxWheels, "wheels {} must lie in [2, {}]", p.wheels, kMaxWheels);
+  bool any_steered = false;
+  for (int k = 0; k < p.wheels; ++k) any_steered = any_steered || !p.unsteered[k];
+  SELENE_THROW_UNLESS((!any_steered && p.max_steer == 0) || (p.max_steer > 0 && p.max_steer <= kPi),
+                      "max_steer {} must lie in (0, pi] (0 with no steered wheel)", p.max_steer);
+  SELENE_THROW_UNLESS(std::isfinite(p.max_curvature) && p.max_curvature >= 0, "max_curvature {} must be >= 0",
+                      p.max_curvature);
+  if (any_steered) SELENE_THROW_UNLESS(std::isfinite(p.max_steer_rate) && p.max_steer_rate > 0, "max_steer_rate {} must be positive", p.max_steer_rate);
+  for (const auto& [v, name] : {std::pair{p.max_speed, "max_speed"},
                                 {p.max_yaw_rate, "max_yaw_rate"}, {p.max_accel, "max_accel"},
                                 {p.max_yaw_accel, "max_yaw_accel"}, {p.max_jerk, "max_jerk"}})
     SELENE_THROW_UNLESS(std::isfinite(v) && v > 0, "{} {} must be positive", name, v);
-  for (int i = 0; i < kWheels; ++i) {
+  for (int i = 0; i < p.wheels; ++i) {
     for (int j = 0; j < i; ++j)
       SELENE_THROW_UNLESS(std::hypot(p.wheel_x[i] - p.wheel_x[j], p.wheel_y[i] - p.wheel_y[j]) > 1e-3,
                           "wheels {} and {} are at the same place", j, i);
@@ -54,6 +61,11 @@ void IdealWheel(const VelocityControllerParams& p, int k, double v, double w, do
   const double x = p.wheel_x[k], y = p.wheel_y[k];
   // contact-point velocity of a rigid body moving at (v, 0) with yaw rate w
   const double vx = v - w * y, vy = w * x;
+  if (p.unsteered[k]) {  // straight ahead, rolling at the forward part
+    *speed = vx;
+    *steer = 0;
+    return;
+  }
   *speed = std::hypot(vx, vy);
   *steer = *speed > 1e-12 ? std::atan2(vy, vx) : 0.0;
 }
@@ -62,13 +74,17 @@ void StepVelocityController(const VelocityControllerParams& p, const VelocityCom
                             VelocityControllerState* s, VelocityControllerOutput* out) {
   double v_cmd = std::clamp(std::isfinite(cmd.v) ? cmd.v : 0.0, -p.max_speed, p.max_speed);
   double w_cmd = std::clamp(std::isfinite(cmd.w) ? cmd.w : 0.0, -p.max_yaw_rate, p.max_yaw_rate);
-  if (std::abs(v_cmd) < p.point_turn_speed) v_cmd = 0;  // a point turn, not a slow wide arc
+  if (p.max_curvature > 0) {
+    w_cmd = std::clamp(w_cmd, -p.max_curvature * std::abs(v_cmd), p.max_curvature * std::abs(v_cmd));
+  } else if (std::abs(v_cmd) < p.point_turn_speed) {
+    v_cmd = 0;  // a point turn, not a slow wide arc
+  }
   // no wheel may roll faster than the top speed
   double fastest = 0;
-  for (int k = 0; k < kWheels; ++k) {
+  for (int k = 0; k < p.wheels; ++k) {
     double steer, speed;
     IdealWheel(p, k, v_cmd, w_cmd, &steer, &speed);
-    fastest = std::max(fastest, speed);
+    fastest = std::max(fastest, std::abs(speed));
   }
   if (fastest > p.max_speed) {
     v_cmd *= p.max_speed / fastest;
@@ -79,9 +95,14 @@ void StepVelocityController(const VelocityControllerParams& p, const VelocityCom
   out->v = s->v;
   out->w = s->w;
 
-  for (int k = 0; k < kWheels; ++k) {
+  for (int k = 0; k < p.wheels; ++k) {
     double steer, speed;
     IdealWheel(p, k, s->v, s->w, &steer, &speed);
+    if (p.unsteered[k]) {
+      out->steer_target[k] = out->steer[k] = s->steer[k] = 0;
+      out->wheel_speed[k] = speed / p.wheel_radius;
+      continue;
+    }
     // while the followed command is still at rest, turn the wheels to the
     // angles the new command needs, without driving
     if (speed < 1e-9) {

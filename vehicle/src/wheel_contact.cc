@@ -67,8 +67,8 @@ GroundFn InclinedPlane(double grade) {
   };
 }
 
-std::array<std::unique_ptr<WheelContact>, 6> RigidContacts(const GroundFn& ground, const RigidContactParams& params) {
-  std::array<std::unique_ptr<WheelContact>, 6> c;
+WheelContacts RigidContacts(int wheels, const GroundFn& ground, const RigidContactParams& params) {
+  WheelContacts c(static_cast<size_t>(std::max(wheels, 0)));
   for (auto& w : c) w = std::make_unique<RigidWheelContact>(ground, params);
   return c;
 }

@@ -7,7 +7,7 @@ description: un-pressurised six-wheel rover; the LER chassis without the cabin
 templates:
   chassis: rigid_chassis
   suspension: double_wishbone
-  steering: revolute_steer
+  steering: corner_revolute
   drive: dc_motor_gearbox
 chassis:
   mass_kg: 1300            # [assumed] the UPR chassis without wheels (see upr.yaml)

@@ -1,17 +1,31 @@
-// The six-wheel rover as a Bullet multibody (btMultiBody, Featherstone).
+// The rover as a Bullet multibody (btMultiBody, Featherstone), built from
+// its vehicle file's templates.
 //
-// Tree: the chassis (with the cabin, one rigid body) is the base; each
-// wheel hangs from it through three joints in series -- suspension,
-// steer (revolute about the body z axis), spin (revolute about the wheel
-// axle). The suspension joint is a prismatic joint along body z: it stands
-// for the wishbone four-bar with parallel links, whose upright keeps its
-// orientation and moves the wheel on an arc of the link length; over the
-// travel used here the arc's sideways part stays below a few centimetres,
-// and the vertical motion, spring and damper are the four-bar's. A
-// spring-damper acts on that joint about the commanded ride height (active
-// suspension), the steer joint is held by a stiff PD servo standing for the
-// steer motor, and each wheel is driven by its DC motor through the gearbox.
-// Ground forces come from one WheelContact per wheel.
+// Tree: the chassis (with the cabin, one rigid body) is the base. Each
+// wheel hangs from its suspension through an optional steer joint
+// (revolute about the body z axis; steered wheels only) and its spin joint
+// (revolute about the wheel axle). The suspension template decides what
+// it hangs from (suspension.h):
+//   double_wishbone: a prismatic joint along body z per wheel. It stands for
+//     the wishbone four-bar with parallel links, whose upright keeps its
+//     orientation and moves the wheel on an arc of the link length; over the
+//     travel used here the arc's sideways part stays below a few
+//     centimetres, and the vertical motion, spring and damper are the
+//     four-bar's. A spring-damper acts on that joint about the commanded
+//     ride height (active suspension).
+//   rocker_bogie: per side a rocker (revolute about body y) carrying the
+//     front wheel and a bogie (revolute about y) carrying the middle and
+//     rear wheels, the rockers held opposite by the differential.
+// The steering template turns the steer joints through a stiff PD servo
+// standing for the steer motor (steering.h), and the drive template drives
+// each wheel by its DC motor through the gearbox (drive.h). Ground forces
+// come from one WheelContact per wheel.
+//
+// Step reads as its subsystems: suspension, steering, drive, wheel
+// contacts, body collisions, then Bullet integrates and the sensors read
+// the result. Everything that changes lives in RoverState, plain data: a
+// copy of it restored with Restore steps on to the same bits (Bullet's
+// own contact cache of body and rock collisions excepted, see Restore).
 //
 // Body frame: x forward, y left, z up; world frame: x east, y north, z up.
 // Bullet types stay inside the implementation.
@@ -25,10 +39,12 @@
 
 #include "selene/terrain/synthetic.h"
 #include "selene/vehicle/dc_motor.h"
+#include "selene/vehicle/drive.h"
 #include "selene/vehicle/sensors.h"
 #include "selene/vehicle/vehicle_description.h"
 #include "selene/vehicle/velocity_controller.h"
 #include "selene/vehicle/wheel_contact.h"
+#include "selene/vehicle/wheel_set.h"
 
 namespace selene::vehicle {
 
@@ -61,7 +77,7 @@ struct BodyCollision {
 
 struct MultibodyRoverOptions {
   double gravity = 1.625;  // m/s^2, down
-  double step_s = 0;  // 0: the contacts' validated step (the smallest of the six)
+  double step_s = 0;  // 0: the contacts' validated step (the smallest of the wheels')
   // The start pose: the chassis at this point plus its own z axis times
   // the centre-of-mass height, the wheels at nominal ride height with their
   // lowest points in the chassis plane through `start`. On uneven ground
@@ -78,29 +94,46 @@ struct MultibodyRoverOptions {
 };
 
 struct RoverCommand {
-  std::array<double, 6> steer{};         // rad
-  std::array<double, 6> wheel_speed{};   // rad/s, drive speed targets
-  double ride_height = -1;               // m above the wheel centres' plane; < 0: nominal
+  PerWheel<double> steer{};        // rad (steered wheels)
+  PerWheel<double> wheel_speed{};  // rad/s, drive speed targets
+  double ride_height = -1;         // m above the wheel centres' plane; < 0: nominal (double_wishbone)
+};
+
+// Bullet's generalised coordinates of the multibody: the base's pose and
+// velocity and every joint's position and rate, in the order the rover
+// builds its links.
+inline constexpr int kMaxRoverJoints = 32;
+struct MultibodyCoordinates {
+  std::array<double, 4> world_to_base{0, 0, 0, 1};  // quaternion x, y, z, w
+  std::array<double, 3> base_position{}, base_velocity{}, base_omega{};
+  int joints = 0;
+  std::array<double, kMaxRoverJoints> q{}, qd{};
 };
 
 struct RoverState {
+  int wheels = 0;
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  // chassis centre of mass, world
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
   Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();
   double yaw = 0, pitch = 0, roll = 0;
-  std::array<double, 6> steer{}, wheel_speed{}, suspension{};  // joint positions/rates
-  std::array<double, 6> wheel_angle{};                         // spin joint positions, rad
-  std::array<double, 6> normal_force{}, motor_current{}, motor_voltage{};
+  // joint positions/rates; suspension: each wheel centre's height above
+  // its nominal place in the body frame (the double wishbone's joint)
+  PerWheel<double> steer{}, wheel_speed{}, suspension{};
+  PerWheel<double> wheel_angle{};  // spin joint positions, rad
+  PerWheel<double> normal_force{}, motor_current{}, motor_voltage{};
   // from the wheel contacts: sinkage (m), slip ratio, slip angle (rad) and
   // the ground's torque about each wheel axle (N m, + along the axle)
-  std::array<double, 6> sinkage{}, slip{}, slip_angle{}, ground_torque{};
+  PerWheel<double> sinkage{}, slip{}, slip_angle{}, ground_torque{};
+  // rocker_bogie: the rockers' and bogies' angles to the body about body y,
+  // left then right (rad, + front end down, as pitch)
+  std::array<double, 2> rocker{}, bogie{};
   // sensors: the latest IMU sample (body frame; specific force, so +g up
   // at rest) and the wheel encoders
   Vec3d imu_gyro{}, imu_accel{};
   int64_t imu_samples = 0;
-  std::array<int64_t, 6> encoder_count{};
-  std::array<double, 6> encoder_speed{};
-  double electrical_energy_J = 0;  // into the six drive motors
+  PerWheel<int64_t> encoder_count{};
+  PerWheel<double> encoder_speed{};
+  double electrical_energy_J = 0;  // into the drive motors
   // where it went: work of the wheel joints on the rover (torque x joint
   // speed over the step, from Bullet's motion) and the motors' losses
   double wheel_work_J = 0, copper_loss_J = 0, motor_damping_loss_J = 0, gear_loss_J = 0;
@@ -111,24 +144,49 @@ struct RoverState {
   int64_t collision_window_moves = 0;
   int active_rocks = 0;
   double time_s = 0;
+
+  // What the next step starts from, beyond the readouts above: the
+  // multibody's coordinates, each subsystem's state, the sensors', the
+  // contacts' memory and where the collision window and rock set stand.
+  MultibodyCoordinates coordinates;
+  PerWheel<DriveState> drive{};
+  ImuState imu;
+  PerWheel<EncoderState> encoders{};
+  PerWheel<WheelContactHistory> contact_history{};
+  double window_x = 0, window_y = 0;  // the collision window's centre (on its lattice)
+  double rocks_x = 1e300, rocks_y = 1e300;  // where the rock set was last updated
 };
 
 class MultibodyRover {
  public:
-  // Throws selene::Error on bad options.
-  MultibodyRover(const VehicleDescription& vehicle, const MultibodyRoverOptions& options,
-                 std::array<std::unique_ptr<WheelContact>, 6> contacts);
+  // One contact per wheel of the vehicle (vehicle.wheel_count()). Throws
+  // selene::Error on bad options.
+  MultibodyRover(const VehicleDescription& vehicle, const MultibodyRoverOptions& options, WheelContacts contacts);
   ~MultibodyRover();
   MultibodyRover(const MultibodyRover&) = delete;
   MultibodyRover& operator=(const MultibodyRover&) = delete;
 
+  // One physics step of step_s().
   void Step(const RoverCommand& command);
+  // A tick of tick_dt_s: as many steps as fit it (tick_dt_s a whole number
+  // of step_s(), within 1e-9 of it), the command held. Throws
+  // selene::Error otherwise. Returns the steps taken.
+  int Advance(double tick_dt_s, const RoverCommand& command);
   const RoverState& state() const { return state_; }
+  // Puts the rover back to a state this rover had (a copy of state()): the
+  // steps after it give the same bits as the steps after the copy did.
+  // Bullet's contact cache of body and rock collisions (the warm start of
+  // its solver) is cleared, so where the body or a wheel touched the
+  // collision window or a rock, the following steps differ from the
+  // original ones within the solver's tolerance. Throws selene::Error for a
+  // state of another layout.
+  void Restore(const RoverState& state);
   const VehicleDescription& vehicle() const { return vehicle_; }
   double step_s() const;  // the physics step in use
+  int wheel_count() const { return vehicle_.wheel_count(); }
   // Wheel contact points in the body frame (x, y), for the controller.
-  std::array<double, 6> wheel_x() const;
-  std::array<double, 6> wheel_y() const;
+  PerWheel<double> wheel_x() const;
+  PerWheel<double> wheel_y() const;
 
  private:
   struct Impl;
@@ -140,7 +198,7 @@ class MultibodyRover {
 // Sets options->start, start_yaw, start_pitch and start_roll so that the
 // rover, heading yaw (rad from +x) with its centre over (x, y), starts
 // standing on the ground instead of in it: the chassis tilted to the plane
-// fitted through the ground under its six wheels, and as low as it can be
+// fitted through the ground under its wheels, and as low as it can be
 // with no wheel rim below the ground under that wheel (the measure the
 // wheel contacts use) and, when options->collision.ground is set, the body
 // box's bottom clear of the collision window made from it (its spacing
@@ -152,8 +210,11 @@ class MultibodyRover {
 void PlaceOnGround(const VehicleDescription& vehicle, const GroundFn& wheels, double x, double y, double yaw,
                    MultibodyRoverOptions* options);
 
-// The velocity-mode controller for a rover: its wheel layout and the
-// vehicle file's steer, speed, yaw-rate, acceleration and jerk limits.
+// The velocity-mode controller for a rover: its wheel layout (the wheels
+// its steering template does not steer held straight; a double_ackermann
+// vehicle's tightest turn where its inner front wheel reaches the steer
+// limit) and the vehicle file's steer, speed, yaw-rate, acceleration and
+// jerk limits.
 VelocityControllerParams ControllerParamsFor(const MultibodyRover& rover);
 
 }  // namespace selene::vehicle

@@ -49,7 +49,7 @@ struct ImuParams {
 };
 
 struct ImuState {
-  Random rng;
+  Random rng{1};
   Vec3d gyro_bias{}, accel_bias{};
   double since_sample = 0;
 };

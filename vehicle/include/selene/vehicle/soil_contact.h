@@ -177,6 +177,14 @@ class SoilWheelContact final : public WheelContact {
   // soil is far softer than the rigid penalty spring (soil_contact_test)
   double ValidatedStep() const override { return 4e-3; }
 
+  WheelContactHistory history() const override { return {slip_x_, slip_y_, z_plastic_, rolled_}; }
+  void set_history(const WheelContactHistory& h) override {
+    slip_x_ = h.slip_x;
+    slip_y_ = h.slip_y;
+    z_plastic_ = h.plastic_sinkage_m;
+    rolled_ = h.rolled;
+  }
+
   // Internal states, for telemetry and tests.
   double plastic_sinkage() const { return z_plastic_; }
   double standing() const { return 1 - std::abs(rolled_); }
@@ -193,10 +201,9 @@ class SoilWheelContact final : public WheelContact {
   double rolled_ = 0;  // half contact lengths rolled out of the rut, in [-1, 1] (0: standing pressed in)
 };
 
-// Six soil contacts on one ground and soil (and one deformation layer, if
-// given: multi-pass).
-std::array<std::unique_ptr<WheelContact>, 6> SoilContacts(const GroundFn& ground, const SoilFn& soil,
-                                                          const SoilModelParams& params = {},
-                                                          terrain::DeformationLayer* layer = nullptr);
+// Soil contacts on one ground and soil, one per wheel (and one deformation
+// layer, if given: multi-pass).
+WheelContacts SoilContacts(int wheels, const GroundFn& ground, const SoilFn& soil, const SoilModelParams& params = {},
+                           terrain::DeformationLayer* layer = nullptr);
 
 }  // namespace selene::vehicle

@@ -1,9 +1,9 @@
-// Where a six-wheel rover stands on the ground, from its wheels: each wheel
+// Where a rover stands on the ground, from its wheels: each wheel
 // rests on the highest ground under its tyre (the wheel's circle swept along
 // the heading: an obstacle at horizontal distance d from the wheel's centre
 // lifts it by h + sqrt(r^2 - d^2) - r), and the chassis lies on the plane
-// fitted through the six contacts (least squares). A bump under one wheel
-// tilts the chassis by a sixth of what a one-point terrain normal would.
+// fitted through the contacts (least squares). A bump under one wheel of
+// six tilts the chassis by a sixth of what a one-point terrain normal would.
 // Used for the standing rover of a render, and the predictor's attitude.
 #pragma once
 
@@ -12,11 +12,13 @@
 #include <Eigen/Core>
 
 #include "selene/vehicle/wheel_contact.h"
+#include "selene/vehicle/wheel_set.h"
 
 namespace selene::vehicle {
 
 struct StanceGeometry {
-  std::array<double, 6> wheel_x{}, wheel_y{};  // contact points in the body frame (x forward, y left), m
+  int wheels = 6;
+  PerWheel<double> wheel_x{}, wheel_y{};  // contact points in the body frame (x forward, y left), m
   double wheel_radius_m = 0;                   // 0: each wheel on the one point below its centre
 };
 
@@ -34,8 +36,8 @@ struct Stance {
 // at z = 0 and on_ground false.
 Stance StanceOnGround(const GroundFn& ground, const StanceGeometry& geometry, double x, double y, double yaw);
 
-// The wheel layout of a vehicle file: three axles wheelbase apart, track
-// wide, wheels of its radius.
+// The wheel layout of a vehicle file (VehicleDescription::wheels), wheels
+// of its radius.
 struct VehicleDescription;
 StanceGeometry StanceGeometryOf(const VehicleDescription& v);
 

@@ -1,6 +1,6 @@
 // Velocity mode: a commanded chassis linear speed v (body x, forward) and
-// yaw rate w become six steer angles and six wheel speeds about one
-// instantaneous centre of rotation (ICR), with all-wheel steering.
+// yaw rate w become a steer angle and a speed for each wheel about one
+// instantaneous centre of rotation (ICR).
 //
 // Body frame: x forward, y left, z up (ISO 8855), origin at the chassis
 // reference point the command refers to. The ICR lies on the body y axis at
@@ -14,17 +14,26 @@
 // wheel is still steering, its speed is cut by the cosine of its error, so
 // the drive does not push a wheel sideways. Commands pass through
 // acceleration and jerk limits first.
+//
+// A wheel without a steer joint (skid steering, a fixed middle axle) stays
+// straight and turns at the forward part of its contact point's velocity,
+// v - w y: about the ICR the rest is the sideways scrub of skid steering.
+// A vehicle steered through linkages (max_curvature > 0) makes no point
+// turns: the yaw rate is held to |v| times its tightest curvature.
 #pragma once
 
 #include <array>
 
+#include "selene/vehicle/wheel_set.h"
+
 namespace selene::vehicle {
 
-inline constexpr int kWheels = 6;
-
 struct VelocityControllerParams {
-  std::array<double, kWheels> wheel_x{};  // contact points in the body frame, m
-  std::array<double, kWheels> wheel_y{};
+  int wheels = 6;
+  PerWheel<double> wheel_x{};  // contact points in the body frame, m
+  PerWheel<double> wheel_y{};
+  PerWheel<bool> unsteered{};  // wheels without a steer joint
+  double max_curvature = 0;    // 1/m: the tightest turn of a linkage-steered vehicle; 0: any, point turns too
   double wheel_radius = 0.5;              // m
   double max_steer = 1.75;                // rad, each way (beyond 90 deg: can point sideways)
   double max_steer_rate = 1.0;            // rad/s
@@ -39,7 +48,7 @@ struct VelocityControllerParams {
 struct VelocityControllerState {
   double v = 0, w = 0;      // limited command being followed
   double a = 0, alpha = 0;  // its rates of change
-  std::array<double, kWheels> steer{};  // rad, actual (rate-limited)
+  PerWheel<double> steer{};  // rad, actual (rate-limited)
 };
 
 struct VelocityCommand {
@@ -47,9 +56,9 @@ struct VelocityCommand {
 };
 
 struct VelocityControllerOutput {
-  std::array<double, kWheels> steer{};        // commanded this step, rad
-  std::array<double, kWheels> wheel_speed{};  // rad/s about the wheel axle (+ forward)
-  std::array<double, kWheels> steer_target{};  // ideal angles
+  PerWheel<double> steer{};         // commanded this step, rad
+  PerWheel<double> wheel_speed{};   // rad/s about the wheel axle (+ forward)
+  PerWheel<double> steer_target{};  // ideal angles
   double v = 0, w = 0;                        // the limited command
 };
 

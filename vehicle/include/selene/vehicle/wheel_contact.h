@@ -10,6 +10,7 @@
 #include <array>
 #include <functional>
 #include <memory>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -42,10 +43,22 @@ struct WheelContactOutput {
   double slip_angle = 0;     // rad (soil model)
 };
 
+// What a contact remembers between steps (the soil model's relaxed slip,
+// its rut and how far the wheel has rolled out of it): plain data, so that
+// a rover's whole state can be copied and restored (RoverState).
+struct WheelContactHistory {
+  double slip_x = 0, slip_y = 0;  // relaxed slip states
+  double plastic_sinkage_m = 0;   // the rut under the wheel
+  double rolled = 0;              // half contact lengths rolled out of it, in [-1, 1]
+};
+
 class WheelContact {
  public:
   virtual ~WheelContact() = default;
   virtual void Compute(const WheelContactInput& in, WheelContactOutput* out) = 0;
+  // The contact's memory; a memoryless contact has none.
+  virtual WheelContactHistory history() const { return {}; }
+  virtual void set_history(const WheelContactHistory&) {}
   // The largest physics step (s) at which the rover with this contact
   // passes its step-halving check (end position and energy of a 100 m
   // drive over rough terrain within 1 %).
@@ -84,8 +97,9 @@ GroundFn TerrainGround(terrain::TerrainQuery* terrain);
 // ground at z = 0), for test rigs, benchmarks and gradeability runs.
 GroundFn InclinedPlane(double grade_rad);
 
-// Six rigid contacts on one ground, one per wheel.
-std::array<std::unique_ptr<WheelContact>, 6> RigidContacts(const GroundFn& ground,
-                                                           const RigidContactParams& params = {});
+using WheelContacts = std::vector<std::unique_ptr<WheelContact>>;
+
+// Rigid contacts on one ground, one per wheel.
+WheelContacts RigidContacts(int wheels, const GroundFn& ground, const RigidContactParams& params = {});
 
 }  // namespace selene::vehicle
