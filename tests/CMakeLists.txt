@@ -139,6 +139,7 @@ selene_add_test(vehicle_test
     vehicle/relay_link_test.cc
     vehicle/route_planner_test.cc
     vehicle/vehicle_description_test.cc
+    vehicle/vehicle_fidelity_test.cc
     vehicle/velocity_controller_test.cc
     vehicle/sensors_test.cc
     vehicle/sight_test.cc
