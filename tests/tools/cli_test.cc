@@ -609,7 +609,9 @@ TEST(CliBench, RenderReportsThePredictedViewPipeline) {
     EXPECT_GT(q["ssim_warped_median"].get<double>(), q["ssim_unwarped_median"].get<double>()) << q.dump();
     EXPECT_LT(q["ssim_warped_median"].get<double>(), 1.0);
   }
-  EXPECT_GE(p["realtime"]["full_renders"].get<int>(), 1);
+  // the real-time window opens at the first displayed frame, so it shows
+  // warped frames whatever the machine's speed (how many is a timing)
+  EXPECT_GE(p["realtime"]["displayed_frames"].get<int>(), 1);
   const Result none = Selene("bench render --sizes 160x120 --frames 1 --los 1 --pipeline none", true);
   ASSERT_EQ(none.code, 0) << none.output;
   EXPECT_FALSE(nlohmann::json::parse(none.output).contains("predicted_view"));

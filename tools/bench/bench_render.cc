@@ -159,7 +159,15 @@ nlohmann::json PredictedViewPipeline(render::Renderer& r, const render::MastMoun
   auto next = Clock::now();
   double first_display = -1;
   int64_t renders_at_first = 0;
-  for (int64_t tick = 0; now_s() < b.pipeline_seconds && thread.running(); ++tick) {
+  // the window of pipeline_seconds opens at the first displayed frame: the
+  // render thread's start (scene, shaders; seconds under a sanitizer) is
+  // not part of the pipeline's rates
+  constexpr double kFirstRenderTimeoutS = 120;
+  const auto in_window = [&] {
+    const double t = now_s();
+    return first_display < 0 ? t < kFirstRenderTimeoutS : t - first_display < b.pipeline_seconds;
+  };
+  for (int64_t tick = 0; in_window() && thread.running(); ++tick) {
     std::this_thread::sleep_until(next);
     next += period;
     const double t = now_s();
@@ -193,8 +201,10 @@ nlohmann::json PredictedViewPipeline(render::Renderer& r, const render::MastMoun
   }
   thread.Stop();
   SELENE_THROW_UNLESS(thread.error().empty(), "bench render: the pipeline's render thread: {}", thread.error());
+  SELENE_THROW_UNLESS(first_display >= 0, "bench render: the pipeline's render thread gave no frame in {} s",
+                      kFirstRenderTimeoutS);
   full_renders -= renders_at_first;
-  const double span = b.pipeline_seconds - first_display;
+  const double span = b.pipeline_seconds;
   return {{"width", w},
           {"height", h},
           {"source_width", source.intrinsics.width},
