@@ -36,7 +36,7 @@ endfunction()
 selene_add_fuzzer(can_fuzz SOURCES can_fuzz.cc LIBS selene::io)
 selene_add_fuzzer(dds_command_fuzz SOURCES dds_command_fuzz.cc LIBS selene::io selene_io_msgs)
 selene_add_fuzzer(scenario_fuzz
-  SOURCES scenario_fuzz.cc ${PROJECT_SOURCE_DIR}/tools/session/scenario_schema.cc
+  SOURCES scenario_fuzz.cc ${PROJECT_SOURCE_DIR}/tools/session/scenario_schema.cc ${PROJECT_SOURCE_DIR}/tools/session/assets.cc
     ${PROJECT_SOURCE_DIR}/tools/report/mission_report.cc ${PROJECT_SOURCE_DIR}/tools/report/json_file.cc
     ${PROJECT_SOURCE_DIR}/render/src/render_params.cc ${PROJECT_SOURCE_DIR}/render/src/camera.cc
     ${PROJECT_SOURCE_DIR}/render/src/photometry.cc
